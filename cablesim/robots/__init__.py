@@ -1,0 +1,1 @@
+"""Robot adapters and analytic models, one pair per robot."""

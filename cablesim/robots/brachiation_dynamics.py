@@ -1,0 +1,201 @@
+"""Lagrangian model of the 3-link brachiation robot, paper 001 eq. (1)-(3).
+
+``D(theta) theta_dd + H(theta, theta_d) + G(theta) = P u - Fv``, ``P = [0 1 0]^T``,
+``Fv = diag(b) theta_d``. Coordinates of the fixed hand's chain: theta1 the absolute angle of
+the fixed arm (hand -> shoulder), theta2 the free arm relative to it, theta3 the body relative
+to it; angles counter-clockwise from the line's +x axis, y up (MuJoCo's z).
+
+The same functions build numpy arrays or CasADi expressions: pass ``xp=numpy`` (default) or
+``xp=casadi``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from cablesim.errors import ModelError
+
+P_INPUT = np.array([0.0, 1.0, 0.0])
+
+
+@dataclass(frozen=True)
+class LinkChain:
+    """Parameters of the chain seen from the fixed hand (link 1 = fixed arm)."""
+
+    l1: float  # fixed arm length, hand -> shoulder (m)
+    l2: float  # free arm length, shoulder -> hand (m)
+    r1: float  # centre of mass of the fixed arm, from the fixed hand (m)
+    r2: float  # centre of mass of the free arm, from the shoulder (m)
+    r3: float  # centre of mass of the body, from the shoulder (m)
+    m1: float
+    m2: float
+    m3: float
+    i1: float  # moments of inertia about each centre of mass, normal to the plane (kg m^2)
+    i2: float
+    i3: float
+    damping: tuple[float, float, float]  # Fv coefficients (N m s/rad) of theta1..3
+    g: float = 9.81
+
+    def mirrored(self) -> LinkChain:
+        """The chain with the roles of the two arms exchanged (other hand fixed)."""
+        return replace(self, l1=self.l2, l2=self.l1, r1=self.l2 - self.r2, r2=self.l1 - self.r1,
+                       m1=self.m2, m2=self.m1, i1=self.i2, i2=self.i1)
+
+
+def _inertia_about_y(model: mujoco.MjModel, body: str) -> float:
+    b = model.body(body)
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, b.iquat)
+    rot = rot.reshape(3, 3)
+    return float((rot @ np.diag(b.inertia) @ rot.T)[1, 1])
+
+
+def chain_from_model(model: mujoco.MjModel, fixed_hand: int = 1) -> LinkChain:
+    """Read the chain of ``fixed_hand`` (1 or 2) from the compiled brachiation model."""
+    try:
+        l1 = float(model.body("arm_2").pos[0])
+        l2 = float(model.site("hand_2").pos[0])
+        chain = LinkChain(
+            l1=l1,
+            l2=l2,
+            r1=float(model.body("arm_1").ipos[0]),
+            r2=float(model.body("arm_2").ipos[0]),
+            r3=float(model.body("body").ipos[0]),
+            m1=float(model.body("arm_1").mass[0]),
+            m2=float(model.body("arm_2").mass[0]),
+            m3=float(model.body("body").mass[0]),
+            i1=_inertia_about_y(model, "arm_1"),
+            i2=_inertia_about_y(model, "arm_2"),
+            i3=_inertia_about_y(model, "body"),
+            damping=tuple(float(model.joint(f"theta{i}").damping[0]) for i in (1, 2, 3)),
+            g=float(-model.opt.gravity[2]),
+        )
+    except KeyError as exc:
+        raise ModelError(f"brachiation model lacks an element: {exc}") from exc
+    if fixed_hand not in (1, 2):
+        raise ValueError("fixed_hand must be 1 or 2")
+    if fixed_hand == 1:
+        return chain
+    damping = (float(model.tendon_damping[model.tendon("pivot_2").id]), chain.damping[1],
+               float(model.tendon_damping[model.tendon("body_2").id]))
+    return replace(chain.mirrored(), damping=damping)
+
+
+def _backend(xp):
+    if xp is np:
+        return np.sin, np.cos, lambda rows: np.array(rows, dtype=float), lambda v: np.array(v, dtype=float)
+    return xp.sin, xp.cos, lambda rows: xp.vertcat(*[xp.horzcat(*r) for r in rows]), lambda v: xp.vertcat(*v)
+
+
+def mass_matrix(chain: LinkChain, theta, xp=np):
+    """D(theta) of eq. (1)."""
+    sin, cos, mat, _ = _backend(xp)
+    c = chain
+    a11 = c.i1 + c.m1 * c.r1**2 + (c.m2 + c.m3) * c.l1**2
+    a22 = c.i2 + c.m2 * c.r2**2
+    a33 = c.i3 + c.m3 * c.r3**2
+    k12 = c.m2 * c.l1 * c.r2 * cos(theta[1])  # cos(phi1 - phi2), phi = absolute angles
+    k13 = c.m3 * c.l1 * c.r3 * cos(theta[2])
+    # D = T^T M_phi T with phi = (t1, t1 + t2, t1 + t3)
+    d11 = a11 + a22 + a33 + 2 * k12 + 2 * k13
+    d12 = a22 + k12
+    d13 = a33 + k13
+    return mat([[d11, d12, d13], [d12, a22, 0.0], [d13, 0.0, a33]])
+
+
+def coriolis(chain: LinkChain, theta, theta_dot, xp=np):
+    """H(theta, theta_dot) of eq. (1)."""
+    sin, _, _, vec = _backend(xp)
+    c = chain
+    w1 = theta_dot[0]
+    w2 = theta_dot[0] + theta_dot[1]
+    w3 = theta_dot[0] + theta_dot[2]
+    s12 = c.m2 * c.l1 * c.r2 * sin(theta[1])  # a12 sin(phi2 - phi1)
+    s13 = c.m3 * c.l1 * c.r3 * sin(theta[2])
+    h1 = -s12 * w2**2 - s13 * w3**2
+    h2 = s12 * w1**2
+    h3 = s13 * w1**2
+    return vec([h1 + h2 + h3, h2, h3])
+
+
+def gravity(chain: LinkChain, theta, xp=np):
+    """G(theta) of eq. (1)."""
+    _, cos, _, vec = _backend(xp)
+    c = chain
+    p1, p2, p3 = theta[0], theta[0] + theta[1], theta[0] + theta[2]
+    g1 = c.g * (c.m1 * c.r1 + (c.m2 + c.m3) * c.l1) * cos(p1)
+    g2 = c.g * c.m2 * c.r2 * cos(p2)
+    g3 = c.g * c.m3 * c.r3 * cos(p3)
+    return vec([g1 + g2 + g3, g2, g3])
+
+
+def friction(chain: LinkChain, theta_dot, xp=np):
+    """Fv = diag(b) theta_dot."""
+    _, _, _, vec = _backend(xp)
+    b = chain.damping
+    return vec([b[0] * theta_dot[0], b[1] * theta_dot[1], b[2] * theta_dot[2]])
+
+
+def acceleration(chain: LinkChain, theta, theta_dot, u, xp=np):
+    """theta_dd = D^-1 (P u - Fv - H - G), the lower half of eq. (3)."""
+    rhs_terms = -friction(chain, theta_dot, xp) - coriolis(chain, theta, theta_dot, xp) - gravity(
+        chain, theta, xp
+    )
+    if xp is np:
+        rhs = rhs_terms + P_INPUT * u
+        return np.linalg.solve(mass_matrix(chain, theta), rhs)
+    rhs = rhs_terms + xp.DM(P_INPUT) * u
+    return xp.solve(mass_matrix(chain, theta, xp), rhs)
+
+
+def state_derivative(chain: LinkChain, q, u, xp=np):
+    """f(q, u) of eq. (3) with q = [theta; theta_dot]."""
+    acc = acceleration(chain, q[0:3], q[3:6], u, xp)
+    if xp is np:
+        return np.concatenate([np.asarray(q[3:6]), acc])
+    return xp.vertcat(q[3:6], acc)
+
+
+def free_hand_position(chain: LinkChain, theta, xp=np):
+    """Free hand relative to the fixed hand, (x along the line, y up)."""
+    sin, cos, _, vec = _backend(xp)
+    p1, p2 = theta[0], theta[0] + theta[1]
+    return vec([chain.l1 * cos(p1) + chain.l2 * cos(p2), chain.l1 * sin(p1) + chain.l2 * sin(p2)])
+
+
+def shoulder_position(chain: LinkChain, theta, xp=np):
+    sin, cos, _, vec = _backend(xp)
+    return vec([chain.l1 * cos(theta[0]), chain.l1 * sin(theta[0])])
+
+
+def energy(chain: LinkChain, theta, theta_dot) -> float:
+    """Kinetic plus potential energy (numpy), the potential zero at the line."""
+    kinetic = 0.5 * theta_dot @ mass_matrix(chain, theta) @ theta_dot
+    c = chain
+    p1, p2, p3 = theta[0], theta[0] + theta[1], theta[0] + theta[2]
+    potential = c.g * (
+        c.m1 * c.r1 * np.sin(p1)
+        + c.m2 * (c.l1 * np.sin(p1) + c.r2 * np.sin(p2))
+        + c.m3 * (c.l1 * np.sin(p1) + c.r3 * np.sin(p3))
+    )
+    return float(kinetic + potential)
+
+
+def wrap_angle(a: float) -> float:
+    """Wrap to (-pi, pi]."""
+    return float(np.pi - np.mod(np.pi - a, 2 * np.pi))
+
+
+def switch_coordinates(theta, theta_dot):
+    """Re-assign joints when the other hand becomes the fixed one (paper 001, section V).
+
+    theta1' = theta1 + theta2 + pi, theta2' = -theta2, theta3' = theta3 - theta2 - pi.
+    theta1' and theta3' are wrapped to (-pi, pi]; the shoulder angle theta2 is never wrapped.
+    """
+    t1, t2, t3 = theta
+    new = np.array([wrap_angle(t1 + t2 + np.pi), -t2, wrap_angle(t3 - t2 - np.pi)])
+    d1, d2, d3 = theta_dot
+    return new, np.array([d1 + d2, -d2, d3 - d2])

@@ -1,0 +1,128 @@
+"""Newton-Euler model of the 6-cable robot, paper 000 eq. (1)-(3), read from the compiled MJCF.
+
+World-frame form of eq. (2): ``M xdd + C xd + D = J u`` with ``xdd = [c_dd; alpha]``, ``alpha``
+the angular acceleration in the world frame, ``M = diag(m I, I_w)``, ``C xd = [0; w x I_w w]``,
+``D = -[m g; 0]`` (no external load) and ``J = [l_i; R b_i x l_i]`` (columns per cable), ``l_i``
+the unit vector from the platform point towards the anchor. Input-output form of section 4 for
+the output ``y = [c; eta]`` (Z-Y-X Euler angles): ``y'' = P + W u``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from cablesim.errors import ModelError
+from cablesim.robots.rotations import (
+    euler_rate_matrix,
+    euler_rate_matrix_dot,
+    rotation_from_euler,
+)
+
+N_CABLES = 6
+
+
+@dataclass(frozen=True)
+class CableRobotParameters:
+    mass: float
+    inertia_body: np.ndarray  # 3x3, about the centre of mass, platform frame
+    anchors: np.ndarray  # 6x3 a_i, world frame
+    attachments: np.ndarray  # 6x3 b_i, platform frame
+    gravity: np.ndarray  # 3
+    tension_max: np.ndarray  # 6, upper end of each motor's ctrlrange
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> CableRobotParameters:
+        """Read every parameter from the compiled model (the single source of truth)."""
+        try:
+            body = model.body("platform")
+            anchors = np.array([model.site(f"anchor_{i + 1}").pos for i in range(N_CABLES)])
+            attach = np.array([model.site(f"attach_{i + 1}").pos for i in range(N_CABLES)])
+            umax = np.array([model.actuator(f"tension_{i + 1}").ctrlrange[1] for i in range(N_CABLES)])
+        except KeyError as exc:
+            raise ModelError(f"cable robot model lacks an element: {exc}") from exc
+        if np.linalg.norm(body.ipos) > 1e-12:
+            raise ModelError("platform centre of mass must sit at the origin of the b_i frame")
+        rot_i = np.zeros(9)
+        mujoco.mju_quat2Mat(rot_i, body.iquat)
+        rot_i = rot_i.reshape(3, 3)
+        inertia = rot_i @ np.diag(body.inertia) @ rot_i.T
+        return cls(
+            mass=float(body.mass[0]),
+            inertia_body=inertia,
+            anchors=anchors,
+            attachments=attach,
+            gravity=np.array(model.opt.gravity),
+            tension_max=umax,
+        )
+
+
+class CableRobotDynamics:
+    """Analytic model of paper 000; all quantities in the world frame unless named otherwise."""
+
+    def __init__(self, params: CableRobotParameters):
+        self.params = params
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
+        return cls(CableRobotParameters.from_model(model))
+
+    def cable_vectors(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """T_i = a_i - R b_i - c, one row per cable (section 2)."""
+        p = self.params
+        return p.anchors - (rot @ p.attachments.T).T - position
+
+    def cable_lengths(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(self.cable_vectors(position, rot), axis=1)
+
+    def structure_matrix(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """J of eq. (2): column i is [l_i; R b_i x l_i]."""
+        vec = self.cable_vectors(position, rot)
+        unit = vec / np.linalg.norm(vec, axis=1, keepdims=True)
+        arm = (rot @ self.params.attachments.T).T
+        return np.vstack([unit.T, np.cross(arm, unit).T])
+
+    def inertia_world(self, rot: np.ndarray) -> np.ndarray:
+        return rot @ self.params.inertia_body @ rot.T
+
+    def mass_matrix(self, rot: np.ndarray) -> np.ndarray:
+        """M of eq. (2)."""
+        m = np.zeros((6, 6))
+        m[:3, :3] = self.params.mass * np.eye(3)
+        m[3:, 3:] = self.inertia_world(rot)
+        return m
+
+    def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """C xd + D of eq. (2): [-m g; w x I_w w]."""
+        i_w = self.inertia_world(rot)
+        return np.concatenate([-self.params.mass * self.params.gravity, np.cross(omega, i_w @ omega)])
+
+    def static_tensions(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
+        """Tensions J^-1 (-D) that hold the platform at rest against gravity."""
+        return np.linalg.solve(self.structure_matrix(position, rot), self.bias(rot, np.zeros(3)))
+
+    def accelerations(self, position, rot, omega, tensions) -> np.ndarray:
+        """[c_dd; alpha] from eq. (2)."""
+        rhs = self.structure_matrix(position, rot) @ tensions - self.bias(rot, omega)
+        return np.linalg.solve(self.mass_matrix(rot), rhs)
+
+    def output_affine(self, pose: np.ndarray, pose_rate: np.ndarray):
+        """(P, W) with y'' = P + W u for y = pose = [c; eta] (section 4, eq. 4).
+
+        Includes the orientation-rate term: eta_dd = E^-1 (alpha - E_dot eta_dot).
+        """
+        position, eta = pose[:3], pose[3:]
+        eta_dot = pose_rate[3:]
+        rot = rotation_from_euler(eta)
+        e = euler_rate_matrix(eta)
+        omega = e @ eta_dot
+        m_inv = np.linalg.inv(self.mass_matrix(rot))
+        jac = self.structure_matrix(position, rot)
+        bias = self.bias(rot, omega)
+        out = np.eye(6)
+        out[3:, 3:] = np.linalg.inv(e)
+        drift = -m_inv @ bias
+        drift[3:] -= euler_rate_matrix_dot(eta, eta_dot) @ eta_dot
+        return out @ drift, out @ m_inv @ jac

@@ -1,0 +1,1 @@
+"""Sinks: called on every controller tick (trace, rerun stream, video, progress)."""

@@ -1,0 +1,1 @@
+"""Controller plugins, registered through the ``cablesim.controllers`` entry-point group."""

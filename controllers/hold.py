@@ -1,0 +1,32 @@
+"""``hold``: cable tensions that cancel gravity and the current bias wrench (zero commanded
+acceleration): u = J^-1 (C xd + D), paper 000 eq. (2) with xdd = 0."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.protocol import StepResult
+
+
+@dataclass(frozen=True)
+class HoldSettings:
+    pass
+
+
+class HoldController:
+    robot = "cable"
+    Settings = HoldSettings
+
+    def __init__(self, model, settings: HoldSettings, period: float):
+        self.model = model
+        self.period = period
+
+    def reset(self, observation) -> None:
+        pass
+
+    def step(self, obs) -> StepResult:
+        jac = self.model.structure_matrix(obs.position, obs.rotation)
+        u = np.linalg.solve(jac, self.model.bias(obs.rotation, obs.omega))
+        return StepResult(command=u)
