@@ -89,6 +89,9 @@ def _print_summary(metrics: dict, out: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    mujoco.set_mju_user_warning(lambda msg: None)  # the loop turns MuJoCo warnings into errors
     args = _build_parser().parse_args(argv)
     try:
         if args.command == "list":

@@ -49,6 +49,18 @@ def steps_per_tick(model: mujoco.MjModel, period: float) -> int:
     return n
 
 
+_BAD_STATE = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
+
+def _bad_state_count(data: mujoco.MjData) -> int:
+    """MuJoCo resets a non-finite state itself and only counts a warning: read the counters."""
+    return sum(int(data.warning[w].number) for w in _BAD_STATE)
+
+
 def simulate(model, data, robot, controller, period: float, duration: float, sinks) -> RunOutcome:
     """Run ``duration`` seconds. A CablesimError mid-run stops the loop; the sinks are closed
     with what they have and the error is returned in the outcome (not raised)."""
@@ -61,6 +73,7 @@ def simulate(model, data, robot, controller, period: float, duration: float, sin
     start = time.perf_counter()
     outcome = RunOutcome(0, 0.0, 0.0)
     pending_events: list[dict] = []
+    bad_before = _bad_state_count(data)
     try:
         for k in range(n_ticks):
             obs = robot.observe(data)
@@ -76,9 +89,10 @@ def simulate(model, data, robot, controller, period: float, duration: float, sin
             for _ in range(n_sub):
                 mujoco.mj_step(model, data)
                 pending_events.extend(robot.after_physics_step(data))
-            if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            if _bad_state_count(data) > bad_before or not np.all(np.isfinite(data.qvel)):
                 raise SimulationDiverged(
-                    f"simulation diverged at t = {data.time:.4f} s (non-finite state)"
+                    f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; "
+                    "MuJoCo reset it)"
                 )
             outcome.ticks = k + 1
     except CablesimError as exc:

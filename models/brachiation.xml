@@ -22,10 +22,11 @@
   the shoulder, uniform rod; viscous friction Fv = 0.05 N m s/rad at the grasping hand's pivot,
   the shoulder motor joint and the body joint.
 
-  Joint stops |theta| <= 4pi/3 sit on the two physical joints at the shoulder, theta2 (arm 2 on
-  arm 1, the motor) and theta3 (body on arm 1). theta1 is the rotation of arm 1 in the plane;
-  over a brachiation cycle each arm turns a full circle, so it has no stop: the paper's bound
-  on the fixed hand's angle is a wrapped coordinate the controller keeps (README).
+  Joint stop |theta2| <= 4pi/3 on the shoulder motor joint (arm 2 on arm 1), the one relative
+  angle that stays bounded while the robot brachiates. Over a brachiation cycle each arm turns a
+  full circle relative to the line and to the hanging body, so theta1 (arm 1 in the plane) and
+  theta3 (body on arm 1) have no stops: the paper's bounds on theta1 and theta3 are bounds on
+  wrapped coordinates of the fixed hand's chain, which the controller keeps (README).
 
   Friction at the pivot and body joint belongs to the fixed hand's chain: with hand 1 fixed it
   is the damping of joints theta1 and theta3; with hand 2 fixed the same values act through the
@@ -54,7 +55,7 @@
     <geom contype="0" conaffinity="0"/>
     <joint type="hinge" axis="0 -1 0" range="-4.18879020479 4.18879020479" damping="0.05"
            armature="0"/>
-    <equality solref="0.002 1"/>
+    <equality solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </default>
 
   <worldbody>
@@ -84,7 +85,7 @@
       </body>
       <!-- Body: hinged at the shoulder. -->
       <body name="body" pos="0.5 0 0">
-        <joint name="theta3"/>
+        <joint name="theta3" limited="false"/>
         <inertial pos="0.25 0 0" mass="3.0" diaginertia="0.001 0.0625 0.0625"/>
         <geom name="body" type="capsule" fromto="0 0 0 0.5 0 0" size="0.05" material="body" mass="0"/>
         <site name="shoulder" pos="0 0 0" size="0.035" rgba="0.2 0.2 0.2 1"/>

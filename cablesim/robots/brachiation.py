@@ -69,9 +69,9 @@ def apply_plant(spec: mujoco.MjSpec, plant: BrachiationPlant, rng: np.random.Gen
         spec.body("body").mass = plant.body_mass
     if plant.friction is not None:
         for name in THETA_JOINTS:
-            spec.joint(name).damping = [plant.friction]
+            spec.joint(name).damping = [plant.friction, 0.0, 0.0]
         for name in ("pivot_2", "body_2"):
-            spec.tendon(name).damping = plant.friction
+            spec.tendon(name).damping = [plant.friction, 0.0, 0.0]
 
 
 @dataclass
@@ -281,7 +281,7 @@ class BrachiationRobot:
         grasps = [e for e in self.events if e["kind"] == "grasp" and e["t"] > 0]
         limit = 4 * np.pi / 3
         q = trace["joint_q"]
-        physical_excess = np.max(np.abs(q[:, 1:])) - limit
+        physical_excess = np.max(np.abs(q[:, 1])) - limit
         paper_excess = np.max(np.abs(trace["theta"])) - limit
         hands = np.stack([trace["hand_1"][:, 1], trace["hand_2"][:, 1]], axis=1)
         dt = np.diff(t, append=t[-1] + (t[1] - t[0] if t.size > 1 else 0.0))

@@ -1,0 +1,138 @@
+"""Paper 000 eq. (1)-(3) against MuJoCo's own computation at random states."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from cablesim.model_files import compile_spec, load_spec
+from cablesim.robots.cable import CableRobot, CableTask
+from cablesim.robots.cable_dynamics import CableRobotDynamics
+from cablesim.robots.rotations import rotation_from_quat
+
+RTOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def model():
+    return compile_spec(load_spec("cable_robot"))
+
+
+def random_states(model, n=20, seed=1):
+    rng = np.random.default_rng(seed)
+    data = mujoco.MjData(model)
+    for _ in range(n):
+        data.qpos[:3] = rng.uniform([-0.4, -0.4, 0.8], [0.4, 0.4, 2.2])
+        data.qpos[3:7] = _small_rotation(rng)
+        data.qvel[:] = rng.normal(scale=[0.5, 0.5, 0.5, 1.0, 1.0, 1.0])
+        mujoco.mj_forward(model, data)
+        yield data
+
+
+def _small_rotation(rng):
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = rng.uniform(-0.5, 0.5)
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+
+
+def frame_map(rot):
+    """qvel (world linear, body angular) -> world-frame velocity: T = diag(I, R)."""
+    t = np.eye(6)
+    t[3:, 3:] = rot
+    return t
+
+
+def rel_err(a, b):
+    return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-12)
+
+
+def test_structure_matrix_matches_actuator_moments(model):
+    dyn = CableRobotDynamics.from_model(model)
+    worst = 0.0
+    for data in random_states(model):
+        rot = rotation_from_quat(data.qpos[3:7])
+        moment = np.zeros((model.nu, model.nv))
+        mujoco.mju_sparse2dense(moment, data.actuator_moment, data.moment_rownnz,
+                                data.moment_rowadr, data.moment_colind)
+        # generalized force of unit tensions in qvel coordinates = T^T J
+        expected = moment.T
+        got = frame_map(rot).T @ dyn.structure_matrix(data.qpos[:3], rot)
+        worst = max(worst, rel_err(got, expected))
+    assert worst < RTOL
+
+
+def test_mass_matrix_matches_fullM(model):
+    dyn = CableRobotDynamics.from_model(model)
+    worst = 0.0
+    for data in random_states(model):
+        rot = rotation_from_quat(data.qpos[3:7])
+        full = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, full)
+        t = frame_map(rot)
+        worst = max(worst, rel_err(t.T @ dyn.mass_matrix(rot) @ t, full))
+    assert worst < RTOL
+
+
+def test_bias_matches_qfrc_bias(model):
+    dyn = CableRobotDynamics.from_model(model)
+    worst = 0.0
+    for data in random_states(model):
+        rot = rotation_from_quat(data.qpos[3:7])
+        omega = rot @ data.qvel[3:6]
+        got = frame_map(rot).T @ dyn.bias(rot, omega)
+        worst = max(worst, rel_err(got, data.qfrc_bias))
+    assert worst < RTOL
+
+
+def test_cable_lengths_match_ten_length(model):
+    dyn = CableRobotDynamics.from_model(model)
+    worst = 0.0
+    for data in random_states(model):
+        rot = rotation_from_quat(data.qpos[3:7])
+        worst = max(worst, rel_err(dyn.cable_lengths(data.qpos[:3], rot), data.ten_length))
+    assert worst < RTOL
+
+
+def test_forward_accelerations_match_mujoco(model):
+    dyn = CableRobotDynamics.from_model(model)
+    rng = np.random.default_rng(3)
+    for data in random_states(model, n=5):
+        u = rng.uniform(0, 100, 6)
+        data.ctrl[:] = u
+        mujoco.mj_forward(model, data)
+        rot = rotation_from_quat(data.qpos[3:7])
+        omega = rot @ data.qvel[3:6]
+        acc = dyn.accelerations(data.qpos[:3], rot, omega, u)
+        # MuJoCo: linear acceleration world, angular acceleration body frame
+        np.testing.assert_allclose(acc[:3], data.qacc[:3], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(acc[3:], rot @ data.qacc[3:], rtol=1e-9, atol=1e-9)
+
+
+def test_static_tensions_hold_platform_still(model):
+    dyn = CableRobotDynamics.from_model(model)
+    robot = CableRobot(model, CableTask())
+    data = mujoco.MjData(model)
+    robot.reset(data)
+    start = data.qpos[:3].copy()
+    rot = rotation_from_quat(data.qpos[3:7])
+    u = dyn.static_tensions(start, rot)
+    assert np.all(u > 0)
+    np.testing.assert_allclose(dyn.structure_matrix(start, rot) @ u, [0, 0, 98.1, 0, 0, 0],
+                               atol=1e-9)
+    data.ctrl[:] = u
+    drift = 0.0
+    while data.time < 1.0:
+        mujoco.mj_step(model, data)
+        drift = max(drift, np.linalg.norm(data.qpos[:3] - start))
+    assert drift < 1e-3
+
+
+def test_negative_command_is_never_a_push(model):
+    robot = CableRobot(model, CableTask())
+    data = mujoco.MjData(model)
+    robot.reset(data)
+    applied = robot.apply(data, np.array([-50.0, 20.0, -1e-3, 150.0, 30.0, 0.0]))
+    assert np.all(applied >= 0) and np.all(applied <= 100)
+    mujoco.mj_forward(model, data)
+    assert np.all(data.actuator_force >= 0)
+    assert np.all(data.sensordata >= 0)
