@@ -17,6 +17,7 @@ from cablesim.settings import apply_overrides, require, split_assignments
 
 ROBOTS = {"cable": cable.CableRobot, "brachiation": brachiation.BrachiationRobot}
 PLANT_EDITS = {"cable": cable.apply_plant, "brachiation": brachiation.apply_plant}
+TASK_EDITS = {"cable": cable.apply_task, "brachiation": brachiation.apply_task}
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,12 @@ SCENARIOS: dict[str, Scenario] = {
         Scenario(
             "cable-seed",
             "paper 000 section 6: X0 -> sinusoid/cubic reference, umax = 100 N, 5 s",
-            "cable", 5.0, "hold", 0.01, cable.CableTask(), cable.CablePlant(),
+            "cable", 5.0, "iol-lmpc", 0.01, cable.CableTask(), cable.CablePlant(),
+        ),
+        Scenario(
+            "cable-seed-tight",
+            "cable-seed with umax = 50 N: the upper tension bound binds near t = 4.5 s",
+            "cable", 5.0, "iol-lmpc", 0.01, cable.CableTask(umax=50.0), cable.CablePlant(),
         ),
         Scenario(
             "brachiation-sim1",
@@ -144,8 +150,11 @@ def prepare(
     overrides.update(groups.get("controller", {}))
     settings = apply_overrides(cls.Settings(), overrides, "controller")
 
-    nominal = compile_spec(load_spec(robot_cls.model_name))
+    nominal_spec = load_spec(robot_cls.model_name)
+    TASK_EDITS[scenario.robot](nominal_spec, task)
+    nominal = compile_spec(nominal_spec)
     spec = load_spec(robot_cls.model_name)
+    TASK_EDITS[scenario.robot](spec, task)
     PLANT_EDITS[scenario.robot](spec, plant, np.random.default_rng(seed))
     model = compile_spec(spec)
     data = mujoco.MjData(model)

@@ -74,6 +74,10 @@ def apply_plant(spec: mujoco.MjSpec, plant: BrachiationPlant, rng: np.random.Gen
             spec.tendon(name).damping = [plant.friction, 0.0, 0.0]
 
 
+def apply_task(spec: mujoco.MjSpec, task: BrachiationTask) -> None:
+    """No task setting of the brachiation robot changes the robot itself."""
+
+
 @dataclass
 class BrachiationObservation:
     """Paper coordinates of the fixed hand's chain, and the task."""

@@ -28,14 +28,12 @@ class CablePlant:
     mass: float | None = None  # kg; None keeps the MJCF value
     inertia: tuple[float, ...] | None = None  # principal moments (kg m^2)
     anchor_noise: float = 0.0  # std of a seeded random offset of each anchor, per axis (m)
-    umax: float | None = None  # tension limit of every cable (N), written into ctrlrange
 
     def __post_init__(self):
         require(self.mass is None or self.mass > 0, "mass must be > 0")
         require(self.inertia is None or (len(self.inertia) == 3 and min(self.inertia) > 0),
                 "inertia needs three positive principal moments")
         require(0.0 <= self.anchor_noise <= 0.5, "anchor_noise must be in [0, 0.5] m")
-        require(self.umax is None or self.umax > 0, "umax must be > 0")
 
 
 @dataclass(frozen=True)
@@ -45,9 +43,11 @@ class CableTask:
     initial_pose: tuple[float, ...] = (-0.1, -0.1, 1.5, 0.002, 0.001, -0.001)
     reference: str = "paper"  # "paper" or a CSV path (t, x, y, z, roll, pitch, yaw)
     settle_time: float = 1.5  # s; metrics "settled" from here on
+    umax: float | None = None  # tension limit of every cable (N); None keeps the MJCF ctrlrange
 
     def __post_init__(self):
         require(len(self.initial_pose) == 6, "initial_pose needs 6 numbers")
+        require(self.umax is None or self.umax > 0, "umax must be > 0")
         require(self.settle_time >= 0, "settle_time must be >= 0")
 
 
@@ -62,9 +62,13 @@ def apply_plant(spec: mujoco.MjSpec, plant: CablePlant, rng: np.random.Generator
         for i in range(N_CABLES):
             site = spec.site(f"anchor_{i + 1}")
             site.pos = np.asarray(site.pos) + rng.normal(0.0, plant.anchor_noise, 3)
-    if plant.umax is not None:
+
+
+def apply_task(spec: mujoco.MjSpec, task: CableTask) -> None:
+    """Task settings that change the robot itself (plant and controller model alike)."""
+    if task.umax is not None:
         for i in range(N_CABLES):
-            spec.actuator(f"tension_{i + 1}").ctrlrange = [0.0, plant.umax]
+            spec.actuator(f"tension_{i + 1}").ctrlrange = [0.0, task.umax]
 
 
 @dataclass

@@ -126,3 +126,58 @@ class CableRobotDynamics:
         drift = -m_inv @ bias
         drift[3:] -= euler_rate_matrix_dot(eta, eta_dot) @ eta_dot
         return out @ drift, out @ m_inv @ jac
+
+
+def _rotations_from_euler(eta: np.ndarray) -> np.ndarray:
+    """Batched Z-Y-X rotation matrices, eta of shape (n, 3) -> (n, 3, 3)."""
+    r, p, y = eta[:, 0], eta[:, 1], eta[:, 2]
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    out = np.empty((eta.shape[0], 3, 3))
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = -sp, cp * sr, cp * cr
+    return out
+
+
+def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.ndarray):
+    """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, 6)."""
+    p = dyn.params
+    n = poses.shape[0]
+    eta, eta_dot = poses[:, 3:], rates[:, 3:]
+    rot = _rotations_from_euler(eta)
+    pitch, yaw = eta[:, 1], eta[:, 2]
+    dp, dy = eta_dot[:, 1], eta_dot[:, 2]
+    cp, sp, cy, sy = np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    e = np.zeros((n, 3, 3))
+    e[:, 0, 0], e[:, 0, 1] = cp * cy, -sy
+    e[:, 1, 0], e[:, 1, 1] = cp * sy, cy
+    e[:, 2, 0], e[:, 2, 2] = -sp, 1.0
+    e_dot = np.zeros((n, 3, 3))
+    e_dot[:, 0, 0], e_dot[:, 0, 1] = -sp * cy * dp - cp * sy * dy, -cy * dy
+    e_dot[:, 1, 0], e_dot[:, 1, 1] = -sp * sy * dp + cp * cy * dy, -sy * dy
+    e_dot[:, 2, 0] = -cp * dp
+    omega = (e @ eta_dot[:, :, None])[:, :, 0]
+    arm = rot @ p.attachments.T  # (n, 3, 6 cables)
+    vec = p.anchors.T[None] - arm - poses[:, :3, None]
+    unit = vec / np.sqrt((vec * vec).sum(axis=1, keepdims=True))
+    moment = _cross_columns(arm, unit)
+    rot_t = np.transpose(rot, (0, 2, 1))
+    i_w_inv = rot @ np.linalg.inv(p.inertia_body) @ rot_t
+    i_w = rot @ p.inertia_body @ rot_t
+    e_inv = np.linalg.inv(e)
+    gyro = _cross_columns(omega[:, :, None], i_w @ omega[:, :, None])
+    drift = np.empty((n, 6))
+    drift[:, :3] = p.gravity
+    ang = -(i_w_inv @ gyro)[:, :, 0] - (e_dot @ eta_dot[:, :, None])[:, :, 0]
+    drift[:, 3:] = (e_inv @ ang[:, :, None])[:, :, 0]
+    w = np.empty((n, 6, 6))
+    w[:, :3, :] = unit / p.mass
+    w[:, 3:, :] = e_inv @ i_w_inv @ moment
+    return drift, w
+
+
+def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise cross products of (n, 3, k) stacks."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)

@@ -1,0 +1,69 @@
+"""``ctc-tdqp`` baseline, as CASPR users would build it: computed-torque control with PD in
+task space, then a bounded least-squares tension distribution
+min ||J u - w||^2 s.t. u_min <= u <= umax (scipy's lsq_linear)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from cablesim.protocol import StepResult
+from cablesim.robots.rotations import euler_rate_matrix, rotation_from_euler
+from cablesim.settings import require
+
+
+@dataclass(frozen=True)
+class CtcTdqpSettings:
+    natural_frequency: float = 8.0  # rad/s
+    damping_ratio: float = 1.0
+    tension_min: float = 1.0  # N, lower bound of the distribution (keeps cables taut)
+
+    def __post_init__(self):
+        require(self.natural_frequency > 0, "natural_frequency must be > 0")
+        require(self.damping_ratio > 0, "damping_ratio must be > 0")
+        require(self.tension_min >= 0, "tension_min must be >= 0")
+
+
+def _rotation_vector(rot: np.ndarray) -> np.ndarray:
+    """Axis-angle vector of a rotation (world frame)."""
+    c = np.clip((np.trace(rot) - 1) / 2, -1.0, 1.0)
+    angle = np.arccos(c)
+    skew = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+    if angle < 1e-9:
+        return 0.5 * skew
+    return angle / (2 * np.sin(angle)) * skew
+
+
+class CtcTdqpController:
+    robot = "cable"
+    Settings = CtcTdqpSettings
+
+    def __init__(self, model, settings: CtcTdqpSettings, period: float):
+        self.dyn = model
+        self.period = period
+        w, z = settings.natural_frequency, settings.damping_ratio
+        self.kp, self.kd = w * w, 2.0 * z * w
+        umax = model.params.tension_max
+        self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
+
+    def reset(self, observation) -> None:
+        pass
+
+    def step(self, obs) -> StepResult:
+        pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
+        rot_ref = rotation_from_euler(pose[3:])
+        e_ref = euler_rate_matrix(pose[3:])
+        omega_ref = e_ref @ rate[3:]
+        alpha_ref = e_ref @ acc[3:]  # neglects E_dot eta_dot of the reference (zero here)
+        lin = acc[:3] + self.kd * (rate[:3] - obs.velocity) + self.kp * (pose[:3] - obs.position)
+        ang = alpha_ref + self.kd * (omega_ref - obs.omega) + self.kp * _rotation_vector(
+            rot_ref @ obs.rotation.T)
+        wrench = self.dyn.mass_matrix(obs.rotation) @ np.concatenate([lin, ang]) + self.dyn.bias(
+            obs.rotation, obs.omega)
+        jac = self.dyn.structure_matrix(obs.position, obs.rotation)
+        sol = lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
+        residual = float(np.linalg.norm(jac @ sol.x - wrench))
+        return StepResult(command=sol.x, cost=residual, status="ok" if sol.success else "failed",
+                          solver_iterations=int(sol.nit), failed=not sol.success)

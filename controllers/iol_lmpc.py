@@ -1,0 +1,201 @@
+"""``iol-lmpc``: input-output linearization + constraint mapping + linear MPC (paper 000, §4-5).
+
+Each tick: measure the pose y and its rate, evaluate y'' = P(X) + W(X) u along the horizon
+(§4, eq. 4), map 0 <= u <= umax onto v (§5.1, ``mapping``), solve the condensed QP of eq.
+(10)-(14) with OSQP (built once, constant Hessian factorized once, warm-started), and apply
+u = W^-1 (v_0 - P) (eq. 16).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from cablesim.errors import SolverError
+from cablesim.protocol import StepResult
+from cablesim.robots.cable_dynamics import output_affine_batch
+from cablesim.settings import require
+from controllers.constraint_mapping import box_bounds, exact_rows, tensions
+from controllers.lmpc_qp import (
+    NY,
+    CondensedLmpc,
+    SlotMatrix,
+    block_diagonal_slots,
+    steady_state_target,
+)
+
+
+@dataclass(frozen=True)
+class IolLmpcSettings:
+    horizon: int = 25  # N
+    q: float = 100.0  # Q = q I on the outputs (the paper: 1, see README)
+    r: float = 1.0  # R = r I on the input increments
+    s: float = 0.01  # S = s I on the input's distance to its target
+    qs: float = 1.0  # Qs of the steady-state target calculation, eq. (15)
+    mapping: Literal["exact", "box"] = "exact"
+    margin: float = 0.5  # N kept from each tension bound (exact mapping)
+    terminal: Literal["soft", "hard"] = "soft"
+    terminal_weight: float = 1.0  # soft: multiple of the discrete Riccati solution
+    target: Literal["preview", "steady"] = "preview"
+    eps: float = 1e-5  # OSQP eps_abs = eps_rel
+    max_iter: int = 4000
+
+    def __post_init__(self):
+        require(1 <= self.horizon <= 200, "horizon must be in [1, 200]")
+        require(self.q > 0 and self.r >= 0 and self.s >= 0 and self.qs > 0,
+                "weights must be q > 0, r >= 0, s >= 0, qs > 0")
+        require(self.r + self.s > 0, "r + s must be > 0")
+        require(self.margin >= 0, "margin must be >= 0")
+        require(self.terminal_weight >= 0, "terminal_weight must be >= 0")
+        require(1e-10 <= self.eps <= 1e-1, "eps must be in [1e-10, 0.1]")
+        require(self.max_iter >= 10, "max_iter must be >= 10")
+
+
+class IolLmpcController:
+    robot = "cable"
+    Settings = IolLmpcSettings
+
+    def __init__(self, model, settings: IolLmpcSettings, period: float):
+        self.dyn = model
+        self.settings = settings
+        self.period = period
+        n = settings.horizon
+        umax = model.params.tension_max
+        margin = settings.margin if settings.mapping == "exact" else 0.0
+        if np.any(umax - 2 * margin <= 0):
+            raise SolverError("margin leaves no room between the tension bounds")
+        self.u_lo = np.full(umax.shape, margin)
+        self.u_hi = umax - margin
+        soft_weight = settings.terminal_weight if settings.terminal == "soft" else 0.0
+        self.qp = CondensedLmpc(period, n, settings.q, settings.r, settings.s, soft_weight)
+        self.fallback_qp = (CondensedLmpc(period, n, settings.q, settings.r, settings.s,
+                                          max(settings.terminal_weight, 1.0))
+                            if settings.terminal == "hard" else None)
+        self.problem = self._build(self.qp, hard=settings.terminal == "hard")
+        self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
+        self.reset(None)
+
+    # -- problem construction --------------------------------------------------------------
+    def _build(self, qp: CondensedLmpc, hard: bool):
+        n = self.settings.horizon
+        nv = n * NY
+        extra = qp.last_rows if hard else None
+        if self.settings.mapping == "exact":
+            slots = block_diagonal_slots(n, NY, extra)
+            block_vals = np.tile(np.eye(NY).ravel(), n)
+        else:
+            rows = np.arange(nv)
+            er = ec = np.zeros(0, dtype=int)
+            if hard:
+                er, ec = np.meshgrid(np.arange(extra.shape[0]), np.arange(nv), indexing="ij")
+            slots = SlotMatrix(np.concatenate([rows, nv + er.ravel()]),
+                               np.concatenate([rows, ec.ravel()]),
+                               (nv + (extra.shape[0] if hard else 0), nv))
+            block_vals = np.ones(nv)
+        values = np.concatenate([block_vals, extra.ravel()]) if hard else block_vals
+        a_mat = slots.with_values(values)
+        m = a_mat.shape[0]
+        prob = osqp.OSQP()
+        prob.setup(sp.triu(sp.csc_matrix(qp.hessian), format="csc"), np.zeros(nv), a_mat,
+                   -np.full(m, 1e6), np.full(m, 1e6), eps_abs=self.settings.eps,
+                   eps_rel=self.settings.eps, max_iter=self.settings.max_iter,
+                   warm_starting=True, polishing=False, verbose=False)
+        return {"qp": qp, "osqp": prob, "slots": slots, "extra": extra, "hard": hard, "m": m}
+
+    # -- protocol --------------------------------------------------------------------------
+    def reset(self, observation) -> None:
+        self.plan = None  # predicted [y; y_dot] for j = 1..N from the last solve
+        self.v_plan = None
+        self.v_prev = np.zeros(NY)
+        self.stats = {"box_unreachable": 0, "hard_fallbacks": 0}
+
+    def _targets(self, obs):
+        n, dt = self.settings.horizon, self.period
+        if self.settings.target == "preview":
+            pose, rate, _ = obs.reference.sample(obs.t + dt * np.arange(1, n + 1))
+            _, _, acc = obs.reference.sample(obs.t + dt * np.arange(n))
+            return np.hstack([pose, rate]), acc
+        pose, _, _ = obs.reference.sample(obs.t)
+        xi_d, v_d = steady_state_target(self.qp.a, self.qp.b, pose[0], qs=self.settings.qs)
+        return np.tile(xi_d, (n, 1)), np.tile(v_d, (n, 1))
+
+    def _horizon_states(self, xi0):
+        """X(k+j|k-1) from the previous solution (eq. 9); X(k|k) is the measurement."""
+        n = self.settings.horizon
+        if self.plan is None:
+            states = np.tile(xi0, (n, 1))  # eq. (8): first tick, current state over the horizon
+        else:
+            states = np.vstack([xi0, self.plan[1:n]])
+        return states[:, :NY], states[:, NY:]
+
+    def step(self, obs) -> StepResult:
+        xi0 = np.concatenate([obs.pose, obs.pose_rate])
+        xi_ref, v_ref = self._targets(obs)
+        poses, rates = self._horizon_states(xi0)
+        drift, gain = output_affine_batch(self.dyn, poses, rates)
+        result = self._solve(self.problem, xi0, xi_ref, v_ref, drift, gain)
+        status = result["status"]
+        if status != "solved" and self.fallback is not None:
+            self.stats["hard_fallbacks"] += 1
+            result = self._solve(self.fallback, xi0, xi_ref, v_ref, drift, gain)
+            status = "hard_terminal_fallback" if result["status"] == "solved" else result["status"]
+        failed = result["status"] != "solved"
+        if failed:
+            if self.v_plan is None:
+                raise SolverError(f"OSQP failed on the first tick ({result['status']})")
+            v = np.vstack([self.v_plan[1:], self.v_plan[-1:]])  # hold the shifted last plan
+            status = f"fallback_shifted_plan ({result['status']})"
+        else:
+            v = result["x"].reshape(-1, NY)
+        u = tensions(drift[0], gain[0], v[0])
+        outside = np.any(u < -1e-6) or np.any(u > self.dyn.params.tension_max + 1e-6)
+        if self.settings.mapping == "box" and outside:
+            self.stats["box_unreachable"] += 1
+        self.v_plan = v
+        self.v_prev = v[0]
+        self.plan = self.qp.predict(xi0, v)
+        return StepResult(
+            command=u,
+            cost=result["cost"],
+            status=status,
+            solver_iterations=result["iter"],
+            solver_time_s=result["solve_time"],
+            failed=failed,
+            prediction=self.plan[:, :NY],
+            extra={"v0_norm": float(np.linalg.norm(v[0]))},
+        )
+
+    def _solve(self, problem, xi0, xi_ref, v_ref, drift, gain):
+        qp = problem["qp"]
+        n = self.settings.horizon
+        q = qp.linear_term(xi0, xi_ref, v_ref, self.v_prev)
+        if self.settings.mapping == "exact":
+            rows, lo, hi = exact_rows(drift, gain, self.u_lo, self.u_hi)
+            values = rows.reshape(-1)
+        else:
+            lo, hi = box_bounds(drift, gain, self.u_lo, self.u_hi)
+            values = np.ones(n * NY)
+        lo, hi = lo.ravel(), hi.ravel()
+        if problem["hard"]:
+            target = xi_ref[-1] - qp.a_pow_n @ xi0
+            values = np.concatenate([values, problem["extra"].ravel()])
+            lo, hi = np.concatenate([lo, target]), np.concatenate([hi, target])
+        prob = problem["osqp"]
+        t0 = time.perf_counter()
+        if self.settings.mapping == "exact":
+            prob.update(q=q, l=lo, u=hi, Ax=problem["slots"].csc_values(values))
+        else:
+            prob.update(q=q, l=lo, u=hi)
+        if self.v_plan is not None:
+            shifted = np.vstack([self.v_plan[1:], self.v_plan[-1:]]).ravel()
+            prob.warm_start(x=shifted)
+        res = prob.solve(raise_error=False)
+        wall = time.perf_counter() - t0
+        return {"status": res.info.status, "x": res.x, "iter": int(res.info.iter),
+                "cost": float(res.info.obj_val), "solve_time": float(res.info.solve_time),
+                "wall": wall}

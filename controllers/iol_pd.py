@@ -1,0 +1,45 @@
+"""``iol-pd`` baseline: input-output linearization with a PD outer loop (paper 000 §4),
+v = y_ref'' + Kd (y_ref' - y') + Kp (y_ref - y), u = W^-1 (v - P) clipped to [0, umax]."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.protocol import StepResult
+from cablesim.settings import require
+
+
+@dataclass(frozen=True)
+class IolPdSettings:
+    natural_frequency: float = 8.0  # rad/s of each closed-loop output (Kp = w^2, Kd = 2 zeta w)
+    damping_ratio: float = 1.0
+
+    def __post_init__(self):
+        require(self.natural_frequency > 0, "natural_frequency must be > 0")
+        require(self.damping_ratio > 0, "damping_ratio must be > 0")
+
+
+class IolPdController:
+    robot = "cable"
+    Settings = IolPdSettings
+
+    def __init__(self, model, settings: IolPdSettings, period: float):
+        self.dyn = model
+        self.period = period
+        w, z = settings.natural_frequency, settings.damping_ratio
+        self.kp, self.kd = w * w, 2.0 * z * w
+
+    def reset(self, observation) -> None:
+        pass
+
+    def step(self, obs) -> StepResult:
+        pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
+        v = acc + self.kd * (rate - obs.pose_rate) + self.kp * (pose - obs.pose)
+        drift, gain = self.dyn.output_affine(obs.pose, obs.pose_rate)
+        raw = np.linalg.solve(gain, v - drift)
+        u = np.clip(raw, 0.0, self.dyn.params.tension_max)
+        clipped = bool(np.any(u != raw))
+        return StepResult(command=u, status="clipped" if clipped else "ok",
+                          extra={"clipped": float(clipped)})

@@ -1,0 +1,200 @@
+"""Input-output linearization, constraint mapping and the LMPC QP of paper 000 §4-5."""
+
+import json
+
+import casadi as ca
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from cablesim.cli import main
+from cablesim.model_files import compile_spec, load_spec
+from cablesim.robots.cable import CableObservation, CableRobot, CableTask
+from cablesim.robots.cable_dynamics import CableRobotDynamics, output_affine_batch
+from cablesim.robots.reference import PaperReference
+from cablesim.robots.rotations import (
+    euler_rate_matrix,
+    euler_rate_matrix_dot,
+    rotation_from_quat,
+)
+from controllers.constraint_mapping import box_bounds, exact_rows, tensions
+from controllers.iol_lmpc import IolLmpcController, IolLmpcSettings
+
+
+@pytest.fixture(scope="module")
+def model():
+    return compile_spec(load_spec("cable_robot"))
+
+
+def random_state(model, data, rng):
+    data.qpos[:3] = rng.uniform([-0.3, -0.3, 0.9], [0.3, 0.3, 2.0])
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = rng.uniform(-0.4, 0.4)
+    data.qpos[3:7] = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+    data.qvel[:] = rng.normal(scale=[0.4, 0.4, 0.4, 0.8, 0.8, 0.8])
+    mujoco.mj_forward(model, data)
+
+
+def test_iol_gives_commanded_output_acceleration_in_mujoco(model):
+    """u = W^-1 (v - P) applied in MuJoCo gives y'' = v (to 1e-8)."""
+    dyn = CableRobotDynamics.from_model(model)
+    robot = CableRobot(model, CableTask())
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for _ in range(20):
+        random_state(model, data, rng)
+        obs = robot.observe(data)
+        drift, gain = dyn.output_affine(obs.pose, obs.pose_rate)
+        v = rng.normal(scale=2.0, size=6)
+        data.ctrl[:] = 0
+        mujoco.mj_forward(model, data)
+        # apply u as a generalized force so negative tensions are exercised too
+        u = tensions(drift, gain, v)
+        moment = np.zeros((6, 6))
+        mujoco.mju_sparse2dense(moment, data.actuator_moment, data.moment_rownnz,
+                                data.moment_rowadr, data.moment_colind)
+        data.qfrc_applied[:] = moment.T @ u
+        mujoco.mj_forward(model, data)
+        rot = rotation_from_quat(data.qpos[3:7])
+        eta = obs.pose[3:]
+        eta_dot = obs.pose_rate[3:]
+        alpha_w = rot @ data.qacc[3:]  # body-frame angular acceleration -> world
+        eta_dd = np.linalg.solve(euler_rate_matrix(eta),
+                                 alpha_w - euler_rate_matrix_dot(eta, eta_dot) @ eta_dot)
+        y_dd = np.concatenate([data.qacc[:3], eta_dd])
+        worst = max(worst, np.max(np.abs(y_dd - v)))
+        data.qfrc_applied[:] = 0
+    assert worst < 1e-8
+
+
+def _affine_at_random_state(seed):
+    model = compile_spec(load_spec("cable_robot"))
+    dyn = CableRobotDynamics.from_model(model)
+    rng = np.random.default_rng(seed)
+    pose = np.concatenate([rng.uniform([-0.3, -0.3, 0.9], [0.3, 0.3, 2.0]),
+                           rng.uniform(-0.3, 0.3, 3)])
+    rate = rng.normal(scale=0.5, size=6)
+    drift, gain = output_affine_batch(dyn, pose[None], rate[None])
+    return drift, gain, dyn.params.tension_max
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), weights=st.lists(st.floats(-1, 1), min_size=6, max_size=6))
+def test_exact_constraints_map_into_tension_bounds_and_box_contains_them(seed, weights):
+    drift, gain, umax = _affine_at_random_state(seed)
+    lo, hi = np.zeros(6), umax
+    # a point of the exact set: v = P + W u for u in the box
+    u = lo + (np.asarray(weights) + 1) / 2 * (hi - lo)
+    v = drift[0] + gain[0] @ u
+    rows, l_exact, h_exact = exact_rows(drift, gain, lo, hi)
+    g = rows[0] @ v
+    assert np.all(g >= l_exact[0] - 1e-9) and np.all(g <= h_exact[0] + 1e-9)
+    u_back = tensions(drift[0], gain[0], v)
+    assert np.all(u_back >= -1e-9) and np.all(u_back <= umax + 1e-9)
+    vmin, vmax = box_bounds(drift, gain, lo, hi)
+    assert np.all(v >= vmin[0] - 1e-9) and np.all(v <= vmax[0] + 1e-9)
+
+
+def _observation(model, seed=0):
+    robot = CableRobot(model, CableTask())
+    data = mujoco.MjData(model)
+    robot.reset(data)
+    rng = np.random.default_rng(seed)
+    data.qvel[:] = rng.normal(scale=0.2, size=6)
+    mujoco.mj_forward(model, data)
+    obs = robot.observe(data)
+    assert isinstance(obs, CableObservation)
+    return obs
+
+
+@pytest.mark.parametrize("mapping", ["exact", "box"])
+def test_osqp_solution_matches_an_independent_solver(model, mapping):
+    """The same QP solved by CasADi's qpOASES (an active-set method): first tensions agree
+    to 1e-4 of their size."""
+    dyn = CableRobotDynamics.from_model(model)
+    ctrl = IolLmpcController(dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9,
+                                                  max_iter=20000), 0.01)
+    obs = _observation(model)
+    result = ctrl.step(obs)
+    assert result.status == "solved"
+    # rebuild the QP data exactly as the controller did on its first tick
+    ctrl.reset(None)
+    xi0 = np.concatenate([obs.pose, obs.pose_rate])
+    xi_ref, v_ref = ctrl._targets(obs)
+    poses, rates = ctrl._horizon_states(xi0)
+    drift, gain = output_affine_batch(dyn, poses, rates)
+    qp = ctrl.qp
+    q = qp.linear_term(xi0, xi_ref, v_ref, ctrl.v_prev)
+    if mapping == "exact":
+        rows, lo, hi = exact_rows(drift, gain, ctrl.u_lo, ctrl.u_hi)
+        a = np.zeros((30, 30))
+        for j in range(5):
+            a[6 * j:6 * j + 6, 6 * j:6 * j + 6] = rows[j]
+    else:
+        lo, hi = box_bounds(drift, gain, ctrl.u_lo, ctrl.u_hi)
+        a = np.eye(30)
+    lo, hi = lo.ravel(), hi.ravel()
+    solver = ca.conic("qp", "qpoases", {"h": ca.DM(qp.hessian).sparsity(),
+                                       "a": ca.DM(a).sparsity()},
+                      {"printLevel": "none", "error_on_fail": True})
+    sol = solver(h=qp.hessian, g=q, a=a, lba=lo, uba=hi)
+    x_ref = np.asarray(sol["x"]).ravel()
+    ctrl2 = IolLmpcController(dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9,
+                                                   max_iter=20000), 0.01)
+    res = ctrl2.step(obs)
+    u_ref = tensions(drift[0], gain[0], x_ref[:6])
+    np.testing.assert_allclose(res.command, u_ref, atol=1e-4 * np.max(np.abs(u_ref)))
+
+
+def test_reference_derivatives_are_consistent():
+    ref = PaperReference()
+    t = np.linspace(0, 5, 11)
+    h = 1e-6
+    p1, r1, a1 = ref.sample(t)
+    p2, r2, _ = ref.sample(t + h)
+    np.testing.assert_allclose((p2 - p1) / h, r1, atol=1e-5)
+    np.testing.assert_allclose((r2 - r1) / h, a1, atol=1e-5)
+
+
+def _run(tmp_path, *args):
+    out = tmp_path / "run"
+    assert main(["run", *args, "--out", str(out), "--quiet"]) == 0
+    return json.loads((out / "metrics.json").read_text())
+
+
+@pytest.mark.slow
+def test_cable_seed_closed_loop_meets_the_figures(tmp_path):
+    m = _run(tmp_path, "cable-seed")
+    assert m["tension_violation_ticks"] == 0
+    assert m["position_rms_settled_m"] < 1e-3
+    assert m["orientation_rms_rad"] < np.deg2rad(0.2)
+    assert 0 <= m["tension_applied_min_N"] and m["tension_applied_max_N"] <= 100 + 1e-9
+    assert m["solver_failures"] == 0
+
+
+@pytest.mark.slow
+def test_box_mapping_completes_and_reports_violations(tmp_path):
+    m = _run(tmp_path, "cable-seed", "--set", "controller.mapping=box")
+    assert m["completed"]
+    assert isinstance(m["tension_violation_ticks"], int)
+    assert m["tension_applied_min_N"] >= 0
+
+
+@pytest.mark.slow
+def test_tight_bounds_stay_inside_with_exact_mapping(tmp_path):
+    m = _run(tmp_path, "cable-seed-tight")
+    assert m["completed"]
+    assert m["tension_violation_ticks"] == 0
+    assert m["tension_requested_max_N"] <= 50 + 1e-6
+    assert m["position_rms_m"] < 0.5
+
+
+@pytest.mark.slow
+def test_mass_mismatch_stays_stable(tmp_path):
+    m = _run(tmp_path, "cable-seed", "--set", "plant.mass=12")
+    assert m["completed"]
+    assert m["position_max_settled_m"] < 0.05
