@@ -112,7 +112,8 @@ def main():
     lines = [
         f"Machine: {results['machine']}. cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
         "",
-        "| | tick median (ms) | tick p99 (ms) | OSQP solve median (ms) | overhead over OSQP | real-time factor |",
+        "| | tick median (ms) | tick p99 (ms) | OSQP solve median (ms) | overhead over OSQP "
+        "| real-time factor |",
         "|---|---|---|---|---|---|",
     ]
     for mapping in ("exact", "box"):

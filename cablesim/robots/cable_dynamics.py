@@ -15,11 +15,6 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
-from cablesim.robots.rotations import (
-    euler_rate_matrix,
-    euler_rate_matrix_dot,
-    rotation_from_euler,
-)
 
 N_CABLES = 6
 
@@ -113,19 +108,8 @@ class CableRobotDynamics:
 
         Includes the orientation-rate term: eta_dd = E^-1 (alpha - E_dot eta_dot).
         """
-        position, eta = pose[:3], pose[3:]
-        eta_dot = pose_rate[3:]
-        rot = rotation_from_euler(eta)
-        e = euler_rate_matrix(eta)
-        omega = e @ eta_dot
-        m_inv = np.linalg.inv(self.mass_matrix(rot))
-        jac = self.structure_matrix(position, rot)
-        bias = self.bias(rot, omega)
-        out = np.eye(6)
-        out[3:, 3:] = np.linalg.inv(e)
-        drift = -m_inv @ bias
-        drift[3:] -= euler_rate_matrix_dot(eta, eta_dot) @ eta_dot
-        return out @ drift, out @ m_inv @ jac
+        drift, gain = output_affine_batch(self, np.asarray(pose)[None], np.asarray(pose_rate)[None])
+        return drift[0], gain[0]
 
 
 def _rotations_from_euler(eta: np.ndarray) -> np.ndarray:
