@@ -87,7 +87,8 @@ def run_switchable(fixed_hand, theta0, seconds, friction=None):
 
 
 def test_switchable_model_follows_fixed_hand_variant():
-    """2 s passive swing: the constraint is soft (solref 2 ms), so allow 2 mrad."""
+    """2 s passive swing. The pivot is a stiff soft constraint (solref 2 ms, solimp 0.9999);
+    measured 8e-8 rad, allowed 1e-5 rad."""
     model, _, _, swing = run_switchable(1, SIM1, 2.0)
     fixed = fixed_hand_model()
     data = mujoco.MjData(fixed)
@@ -96,7 +97,7 @@ def test_switchable_model_follows_fixed_hand_variant():
     for _, theta, _ in swing:
         mujoco.mj_step(fixed, data)
         worst = max(worst, np.max(np.abs(theta - data.qpos)))
-    assert worst < 2e-3, worst
+    assert worst < 1e-5, worst
 
 
 def test_hand2_chain_follows_analytic_model():
@@ -109,7 +110,7 @@ def test_hand2_chain_follows_analytic_model():
     sol = solve_ivp(lambda t, q: bd.state_derivative(chain, q, 0.0), (t0, times[-1]),
                     np.concatenate([theta0, rate0]), t_eval=times, rtol=1e-10, atol=1e-10)
     got = np.array([s[1] for s in swing])
-    assert np.max(np.abs(sol.y[:3].T - got)) < 3e-3
+    assert np.max(np.abs(sol.y[:3].T - got)) < 1e-5  # measured 1.6e-7 rad
 
 
 def test_grasp_switch_causes_no_jump():
@@ -130,8 +131,9 @@ def test_grasp_switch_causes_no_jump():
 
 
 def test_passive_swing_conserves_energy_without_friction():
-    """Friction off, 2 s: RK4 on the fixed-hand tree drifts < 1e-6 J; the soft-constraint
-    switchable model < 0.5 % of the swing's energy range."""
+    """Friction off, 2 s: RK4 on the fixed-hand tree drifts < 1e-8 J (measured 2e-10 J); the
+    switchable model, whose pivot is a constraint, < 1e-5 J (measured 4.5e-7 J of an 11 J
+    kinetic-energy peak)."""
     fixed = fixed_hand_model(friction=0.0)
     chain = bd.chain_from_model(switchable_model(friction=0.0), 1)
     data = mujoco.MjData(fixed)
@@ -141,11 +143,10 @@ def test_passive_swing_conserves_energy_without_friction():
     while data.time < 2.0:
         mujoco.mj_step(fixed, data)
         drift = max(drift, abs(bd.energy(chain, data.qpos.copy(), data.qvel.copy()) - e0))
-    assert drift < 1e-6
+    assert drift < 1e-8
     _, _, _, swing = run_switchable(1, SIM1, 2.0, friction=0.0)
     energies = np.array([bd.energy(chain, th, w) for _, th, w in swing])
-    kinetic_peak = max(0.5 * w @ bd.mass_matrix(chain, th) @ w for _, th, w in swing)
-    assert np.max(np.abs(energies - e0)) < 5e-3 * kinetic_peak
+    assert np.max(np.abs(energies - e0)) < 1e-5
 
 
 def test_switch_map_sends_mirrored_sim1_onto_sim1():
