@@ -12,6 +12,7 @@ from scipy.optimize import lsq_linear
 from cablesim.protocol import StepResult
 from cablesim.robots.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.settings import require
+from controllers.iol_pd import pd_gains
 
 
 @dataclass(frozen=True)
@@ -43,8 +44,7 @@ class CtcTdqpController:
     def __init__(self, model, settings: CtcTdqpSettings, period: float):
         self.dyn = model
         self.period = period
-        w, z = settings.natural_frequency, settings.damping_ratio
-        self.kp, self.kd = w * w, 2.0 * z * w
+        self.kp, self.kd = pd_gains(settings.natural_frequency, settings.damping_ratio)
         umax = model.params.tension_max
         self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
 

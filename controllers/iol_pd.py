@@ -21,6 +21,11 @@ class IolPdSettings:
         require(self.damping_ratio > 0, "damping_ratio must be > 0")
 
 
+def pd_gains(natural_frequency: float, damping_ratio: float) -> tuple[float, float]:
+    """(Kp, Kd) of a critically shaped second-order error: Kp = w^2, Kd = 2 zeta w."""
+    return natural_frequency**2, 2.0 * damping_ratio * natural_frequency
+
+
 class IolPdController:
     robot = "cable"
     Settings = IolPdSettings
@@ -28,8 +33,7 @@ class IolPdController:
     def __init__(self, model, settings: IolPdSettings, period: float):
         self.dyn = model
         self.period = period
-        w, z = settings.natural_frequency, settings.damping_ratio
-        self.kp, self.kd = w * w, 2.0 * z * w
+        self.kp, self.kd = pd_gains(settings.natural_frequency, settings.damping_ratio)
 
     def reset(self, observation) -> None:
         pass

@@ -198,3 +198,11 @@ def test_mass_mismatch_stays_stable(tmp_path):
     m = _run(tmp_path, "cable-seed", "--set", "plant.mass=12")
     assert m["completed"]
     assert m["position_max_settled_m"] < 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", ["iol-pd", "ctc-tdqp"])
+def test_baselines_track_inside_the_bounds(tmp_path, controller):
+    m = _run(tmp_path, "cable-seed", "--controller", controller)
+    assert m["tension_violation_ticks"] == 0
+    assert m["position_rms_settled_m"] < 1e-3
