@@ -100,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     except CablesimError as exc:
         print(f"cablesim: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `cablesim list | head`
+        sys.stdout = open(os.devnull, "w")
+        return 0
     except KeyboardInterrupt:
         print("cablesim: interrupted", file=sys.stderr)
         return 130
