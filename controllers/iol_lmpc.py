@@ -8,7 +8,6 @@ u = W^-1 (v_0 - P) (eq. 16).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Literal
 
@@ -112,7 +111,6 @@ class IolLmpcController:
         self.plan = None  # predicted [y; y_dot] for j = 1..N from the last solve
         self.v_plan = None
         self.v_prev = np.zeros(NY)
-        self.stats = {"box_unreachable": 0, "hard_fallbacks": 0}
 
     def _targets(self, obs):
         n, dt = self.settings.horizon, self.period
@@ -141,7 +139,6 @@ class IolLmpcController:
         result = self._solve(self.problem, xi0, xi_ref, v_ref, drift, gain)
         status = result["status"]
         if status != "solved" and self.fallback is not None:
-            self.stats["hard_fallbacks"] += 1
             result = self._solve(self.fallback, xi0, xi_ref, v_ref, drift, gain)
             status = "hard_terminal_fallback" if result["status"] == "solved" else result["status"]
         failed = result["status"] != "solved"
@@ -153,9 +150,6 @@ class IolLmpcController:
         else:
             v = result["x"].reshape(-1, NY)
         u = tensions(drift[0], gain[0], v[0])
-        outside = np.any(u < -1e-6) or np.any(u > self.dyn.params.tension_max + 1e-6)
-        if self.settings.mapping == "box" and outside:
-            self.stats["box_unreachable"] += 1
         self.v_plan = v
         self.v_prev = v[0]
         self.plan = self.qp.predict(xi0, v)
@@ -186,7 +180,6 @@ class IolLmpcController:
             values = np.concatenate([values, problem["extra"].ravel()])
             lo, hi = np.concatenate([lo, target]), np.concatenate([hi, target])
         prob = problem["osqp"]
-        t0 = time.perf_counter()
         if self.settings.mapping == "exact":
             prob.update(q=q, l=lo, u=hi, Ax=problem["slots"].csc_values(values))
         else:
@@ -195,7 +188,5 @@ class IolLmpcController:
             shifted = np.vstack([self.v_plan[1:], self.v_plan[-1:]]).ravel()
             prob.warm_start(x=shifted)
         res = prob.solve(raise_error=False)
-        wall = time.perf_counter() - t0
         return {"status": res.info.status, "x": res.x, "iter": int(res.info.iter),
-                "cost": float(res.info.obj_val), "solve_time": float(res.info.solve_time),
-                "wall": wall}
+                "cost": float(res.info.obj_val), "solve_time": float(res.info.solve_time)}

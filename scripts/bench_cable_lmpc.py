@@ -69,7 +69,7 @@ def cvxpy_times(recorded, ctrl):
         g = blocks[j] @ v[j * NY:(j + 1) * NY]
         cons += [g >= lo[j * NY:(j + 1) * NY], g <= hi[j * NY:(j + 1) * NY]]
     prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(chol.T @ v) + q @ v), cons)
-    times, firsts = [], []
+    times = []
     eps = ctrl.settings.eps
     for qv, rows, l_val, h_val in recorded:
         q.value = qv
@@ -79,7 +79,6 @@ def cvxpy_times(recorded, ctrl):
         t0 = time.perf_counter()
         prob.solve(solver=cp.OSQP, warm_start=True, eps_abs=eps, eps_rel=eps, polish=False)
         times.append(time.perf_counter() - t0)
-        firsts.append(v.value[:NY].copy())
     return np.array(times[1:])  # the first call compiles the problem
 
 
