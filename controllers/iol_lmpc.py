@@ -115,9 +115,8 @@ class IolLmpcController:
     def _targets(self, obs):
         n, dt = self.settings.horizon, self.period
         if self.settings.target == "preview":
-            pose, rate, _ = obs.reference.sample(obs.t + dt * np.arange(1, n + 1))
-            _, _, acc = obs.reference.sample(obs.t + dt * np.arange(n))
-            return np.hstack([pose, rate]), acc
+            pose, rate, acc = obs.reference.sample(obs.t + dt * np.arange(n + 1))
+            return np.hstack([pose[1:], rate[1:]]), acc[:n]
         pose, _, _ = obs.reference.sample(obs.t)
         xi_d, v_d = steady_state_target(self.qp.a, self.qp.b, pose[0], qs=self.settings.qs)
         return np.tile(xi_d, (n, 1)), np.tile(v_d, (n, 1))
@@ -161,7 +160,8 @@ class IolLmpcController:
             solver_time_s=result["solve_time"],
             failed=failed,
             prediction=self.plan[:, :NY],
-            extra={"v0_norm": float(np.linalg.norm(v[0]))},
+            extra={"v0_norm": float(np.linalg.norm(v[0])),
+                   "osqp_update_time_s": result["update_time"]},
         )
 
     def _solve(self, problem, xi0, xi_ref, v_ref, drift, gain):
@@ -189,4 +189,5 @@ class IolLmpcController:
             prob.warm_start(x=shifted)
         res = prob.solve(raise_error=False)
         return {"status": res.info.status, "x": res.x, "iter": int(res.info.iter),
-                "cost": float(res.info.obj_val), "solve_time": float(res.info.solve_time)}
+                "cost": float(res.info.obj_val), "solve_time": float(res.info.solve_time),
+                "update_time": float(res.info.update_time)}

@@ -1,7 +1,8 @@
 """Benchmark of the cable robot's iol-lmpc: per-tick controller time for the box and exact
 mappings, OSQP's own solve time beside it, the closed loop's real-time factor, and the same QPs
-(recorded from the closed loop) solved through cvxpy (parametrized, warm-started OSQP) as a
-ratio. Writes ``OUT/bench_cable_lmpc.json`` and ``OUT/bench_cable_lmpc.md``.
+(recorded from the closed loop) solved through cvxpy (parametrized, warm-started OSQP) and
+through do-mpc (the same OCP in multiple-shooting form, its default IPOPT setup) as ratios.
+Writes ``OUT/bench_cable_lmpc.json`` and ``OUT/bench_cable_lmpc.md``.
 
     python scripts/bench_cable_lmpc.py [--out runs/bench] [--repeats 3]
 """
@@ -31,12 +32,13 @@ def closed_loop(mapping: str, record_every: int = 0):
         original = ctrl._solve
 
         def recording(problem, xi0, xi_ref, v_ref, drift, gain):
-            if len(recorded) < 10_000 and (len(recorded) == 0 or ctrl._ticks % record_every == 0):
-                q = problem["qp"].linear_term(xi0, xi_ref, v_ref, ctrl.v_prev)
-                rows, lo, hi = exact_rows(drift, gain, ctrl.u_lo, ctrl.u_hi)
-                recorded.append((q, rows, lo, hi))
+            result = original(problem, xi0, xi_ref, v_ref, drift, gain)
+            if ctrl._ticks % record_every == 0:
+                recorded.append({"xi0": xi0, "xi_ref": xi_ref, "v_ref": v_ref,
+                                 "v_prev": ctrl.v_prev.copy(), "drift": drift, "gain": gain,
+                                 "v0_osqp": result["x"][:NY].copy()})
             ctrl._ticks += 1
-            return original(problem, xi0, xi_ref, v_ref, drift, gain)
+            return result
 
         ctrl._ticks = 0
         ctrl._solve = recording
@@ -48,6 +50,7 @@ def closed_loop(mapping: str, record_every: int = 0):
         "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
         "osqp_median_ms": float(np.median(a["solver_time_s"]) * 1e3),
         "osqp_p99_ms": float(np.percentile(a["solver_time_s"], 99) * 1e3),
+        "osqp_update_median_ms": float(np.median(a["extra_osqp_update_time_s"]) * 1e3),
         "real_time_factor": outcome.real_time_factor,
     }, recorded, ctrl
 
@@ -71,7 +74,9 @@ def cvxpy_times(recorded, ctrl):
     prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(chol.T @ v) + q @ v), cons)
     times = []
     eps = ctrl.settings.eps
-    for qv, rows, l_val, h_val in recorded:
+    for rec in recorded:
+        qv = ctrl.qp.linear_term(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
+        rows, l_val, h_val = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
         q.value = qv
         for j in range(n):
             blocks[j].value = rows[j]
@@ -80,6 +85,82 @@ def cvxpy_times(recorded, ctrl):
         prob.solve(solver=cp.OSQP, warm_start=True, eps_abs=eps, eps_rel=eps, polish=False)
         times.append(time.perf_counter() - t0)
     return np.array(times[1:])  # the first call compiles the problem
+
+
+def do_mpc_times(recorded, ctrl):
+    """The same OCP in do-mpc: discrete double integrators (eq. 6), stage cost on xi_1..xi_N
+    and v, rterm R on the increments, the soft terminal weight as mterm, the exact mapping as
+    per-stage linear constraints with G_j = W_j^-1 and their bounds as time-varying parameters.
+    Returns the solve times and the largest first-input difference to OSQP's solution."""
+    import warnings
+
+    import casadi as ca
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import do_mpc
+
+    st = ctrl.settings
+    qp = ctrl.qp
+    model = do_mpc.model.Model("discrete")
+    xi = model.set_variable("_x", "xi", shape=(2 * NY, 1))
+    v = model.set_variable("_u", "v", shape=(NY, 1))
+    xi_ref = model.set_variable("_tvp", "xi_ref", shape=(2 * NY, 1))
+    v_ref = model.set_variable("_tvp", "v_ref", shape=(NY, 1))
+    g = model.set_variable("_tvp", "g", shape=(NY, NY))
+    lo = model.set_variable("_tvp", "lo", shape=(NY, 1))
+    hi = model.set_variable("_tvp", "hi", shape=(NY, 1))
+    model.set_rhs("xi", ca.DM(qp.a) @ xi + ca.DM(qp.b) @ v)
+    model.setup()
+    mpc = do_mpc.controller.MPC(model)
+    mpc.settings.n_horizon = st.horizon
+    mpc.settings.t_step = ctrl.period
+    mpc.settings.store_full_solution = False
+    mpc.settings.supress_ipopt_output()
+    err = xi - xi_ref
+    lterm = st.q * ca.sumsqr(err[:NY]) + st.s * ca.sumsqr(v - v_ref)
+    mterm = st.q * ca.sumsqr(err[:NY]) + ca.mtimes([err.T, ca.DM(qp.terminal), err])
+    mpc.set_objective(lterm=lterm, mterm=mterm)
+    mpc.set_rterm(v=st.r)
+    mpc.set_nl_cons("upper", g @ v - hi, ub=0.0)
+    mpc.set_nl_cons("lower", lo - g @ v, ub=0.0)
+    template = mpc.get_tvp_template()
+    current = {"rec": recorded[0]}
+
+    def tvp_fun(t_now):
+        rec = current["rec"]
+        rows, l_val, h_val = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
+        for k in range(st.horizon + 1):
+            j = min(k, st.horizon - 1)
+            # stage k's state cost acts on xi_k; our xi_ref row k-1 is xi_k (k = 1..N)
+            template["_tvp", k, "xi_ref"] = rec["xi_ref"][max(k - 1, 0)]
+            template["_tvp", k, "v_ref"] = rec["v_ref"][j]
+            template["_tvp", k, "g"] = rows[j]
+            template["_tvp", k, "lo"] = l_val[j]
+            template["_tvp", k, "hi"] = h_val[j]
+        return template
+
+    mpc.set_tvp_fun(tvp_fun)
+    mpc.setup()
+    times, diffs = [], []
+    mpc.x0 = recorded[0]["xi0"]
+    mpc.set_initial_guess()
+    for rec in recorded:
+        current["rec"] = rec
+        mpc.x0 = rec["xi0"]
+        mpc.u0 = rec["v_prev"]
+        t0 = time.perf_counter()
+        v0 = np.asarray(mpc.make_step(rec["xi0"])).ravel()
+        times.append(time.perf_counter() - t0)
+        diffs.append(np.max(np.abs(v0 - rec["v0_osqp"])) / max(1.0, np.max(np.abs(rec["v0_osqp"]))))
+    return np.array(times[1:]), float(np.max(diffs))
+
+
+def peer_entry(times, tick_ms, extra=None):
+    entry = {"median_ms": float(np.median(times) * 1e3), "p99_ms": float(np.percentile(times, 99) * 1e3),
+             "qps": int(times.size), "ratio_to_iol_lmpc_tick": float(np.median(times) * 1e3 / tick_ms)}
+    entry.update(extra or {})
+    return entry
 
 
 def main():
@@ -95,36 +176,44 @@ def main():
         runs = [closed_loop(mapping)[0] for _ in range(args.repeats)]
         results[mapping] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
     stats, recorded, ctrl = closed_loop("exact", record_every=5)
+    tick_ms = results["exact"]["tick_median_ms"]
     try:
-        cv = cvxpy_times(recorded, ctrl)
-        results["cvxpy_exact"] = {"median_ms": float(np.median(cv) * 1e3),
-                                  "p99_ms": float(np.percentile(cv, 99) * 1e3),
-                                  "qps": int(cv.size),
-                                  "ratio_to_iol_lmpc_tick": float(np.median(cv) * 1e3
-                                                                  / results["exact"]["tick_median_ms"])}
+        results["cvxpy_exact"] = peer_entry(cvxpy_times(recorded, ctrl), tick_ms)
     except ImportError:
         results["cvxpy_exact"] = None
+    try:
+        times, diff = do_mpc_times(recorded, ctrl)
+        results["do_mpc_exact"] = peer_entry(times, tick_ms, {"max_rel_first_input_diff": diff})
+    except ImportError:
+        results["do_mpc_exact"] = None
     for mapping in ("exact", "box"):
         r = results[mapping]
         r["overhead_over_osqp"] = r["tick_median_ms"] / r["osqp_median_ms"] - 1.0
+        r["overhead_over_osqp_update_and_solve"] = (
+            r["tick_median_ms"] / (r["osqp_median_ms"] + r["osqp_update_median_ms"]) - 1.0)
     (out / "bench_cable_lmpc.json").write_text(json.dumps(results, indent=2))
     lines = [
         f"Machine: {results['machine']}. cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
         "",
-        "| | tick median (ms) | tick p99 (ms) | OSQP solve median (ms) | overhead over OSQP "
-        "| real-time factor |",
-        "|---|---|---|---|---|---|",
+        "| | tick median (ms) | tick p99 (ms) | OSQP solve median (ms) | OSQP update median (ms) "
+        "| overhead over OSQP solve / update + solve | real-time factor |",
+        "|---|---|---|---|---|---|---|",
     ]
     for mapping in ("exact", "box"):
         r = results[mapping]
         lines.append(f"| iol-lmpc, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
-                     f"| {r['osqp_median_ms']:.3f} | {100 * r['overhead_over_osqp']:.0f} % "
+                     f"| {r['osqp_median_ms']:.3f} | {r['osqp_update_median_ms']:.3f} "
+                     f"| {100 * r['overhead_over_osqp']:.0f} % / "
+                     f"{100 * r['overhead_over_osqp_update_and_solve']:.0f} % "
                      f"| {r['real_time_factor']:.1f} |")
-    cv = results["cvxpy_exact"]
-    if cv:
-        lines.append(f"| cvxpy (parametrized, warm-started OSQP), same recorded exact QPs ({cv['qps']}) "
-                     f"| {cv['median_ms']:.3f} | {cv['p99_ms']:.3f} | | "
-                     f"{cv['ratio_to_iol_lmpc_tick']:.1f}x the iol-lmpc tick | |")
+    peers = {"cvxpy_exact": "cvxpy (parametrized, warm-started OSQP)",
+             "do_mpc_exact": "do-mpc (multiple shooting, default IPOPT)"}
+    for key, label in peers.items():
+        cv = results[key]
+        if cv:
+            lines.append(f"| {label}, same recorded exact QPs ({cv['qps']}) "
+                         f"| {cv['median_ms']:.3f} | {cv['p99_ms']:.3f} | | | "
+                         f"{cv['ratio_to_iol_lmpc_tick']:.1f}x the iol-lmpc tick | |")
     (out / "bench_cable_lmpc.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -43,6 +43,8 @@ class TraceSink:
         self._add("cost", r.cost)
         for key, value in tick.robot_row.items():
             self._add(key, np.asarray(value, dtype=float))
+        for key, value in r.extra.items():
+            self._add(f"extra_{key}", np.asarray(value, dtype=float))
 
     def close(self, outcome: RunOutcome) -> None:
         self.arrays = {k: np.array(v) for k, v in self.rows.items()}
