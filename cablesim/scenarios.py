@@ -11,7 +11,7 @@ from cablesim.errors import ControllerError, ScenarioError, SettingsError
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.registry import load_controller_class
 from cablesim.robots import brachiation, cable
-from cablesim.robots.brachiation_dynamics import chain_from_model
+from cablesim.robots.brachiation_dynamics import BrachiationModel
 from cablesim.robots.cable_dynamics import CableRobotDynamics
 from cablesim.settings import apply_overrides, require, split_assignments
 
@@ -56,16 +56,26 @@ SCENARIOS: dict[str, Scenario] = {
         ),
         Scenario(
             "brachiation-sim1",
-            "paper 001 section V, simulation 1: theta = (-3pi/4, -pi/2, pi/4)",
-            "brachiation", 20.0, "zero", 0.01,
+            "paper 001 section V, simulation 1: theta = (-3pi/4, -pi/2, pi/4), paper NMPC",
+            "brachiation", 20.0, "nmpc", 0.1,
             brachiation.BrachiationTask(initial_theta=(-3 * np.pi / 4, -np.pi / 2, np.pi / 4)),
             brachiation.BrachiationPlant(),
+            controller_overrides={"preset": "paper"},
         ),
         Scenario(
             "brachiation-sim2",
-            "paper 001 section V, simulation 2: stretched, theta = (-pi, 0, pi/2)",
-            "brachiation", 20.0, "zero", 0.01,
-            brachiation.BrachiationTask(initial_theta=(-np.pi, 0.0, np.pi / 2), grasp_step=0.7),
+            "paper 001 section V, simulation 2: stretched, theta = (-pi, 0, pi/2), paper NMPC",
+            "brachiation", 20.0, "nmpc", 0.1,
+            brachiation.BrachiationTask(initial_theta=(-np.pi, 0.0, np.pi / 2)),
+            brachiation.BrachiationPlant(),
+            controller_overrides={"preset": "paper"},
+        ),
+        Scenario(
+            "brachiation-traverse",
+            "continuous brachiation for 60 s from the sim-1 pose, strict catch rule (5 cm)",
+            "brachiation", 60.0, "nmpc", 0.02,
+            brachiation.BrachiationTask(initial_theta=(-3 * np.pi / 4, -np.pi / 2, np.pi / 4),
+                                        catch_target_radius=0.05),
             brachiation.BrachiationPlant(),
         ),
     )
@@ -86,7 +96,7 @@ def analytic_model(robot: str, model: mujoco.MjModel):
     """The controller's model, read from a (nominal) compiled model."""
     if robot == "cable":
         return CableRobotDynamics.from_model(model)
-    return {1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}
+    return BrachiationModel.from_model(model)
 
 
 @dataclass

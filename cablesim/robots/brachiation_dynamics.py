@@ -84,6 +84,26 @@ def chain_from_model(model: mujoco.MjModel, fixed_hand: int = 1) -> LinkChain:
     return replace(chain.mirrored(), damping=damping)
 
 
+@dataclass(frozen=True)
+class BrachiationModel:
+    """What a brachiation controller knows: both hands' chains and the limits, all read from
+    the compiled model (the shoulder motor's torque range, the theta2 joint stop)."""
+
+    chains: dict[int, LinkChain]
+    torque_max: float
+    theta_max: float
+
+    @classmethod
+    def from_model(cls, model: mujoco.MjModel) -> BrachiationModel:
+        try:
+            torque_max = float(model.actuator("shoulder").ctrlrange[1])
+            theta_max = float(model.joint("theta2").range[1])
+        except KeyError as exc:
+            raise ModelError(f"brachiation model lacks an element: {exc}") from exc
+        return cls({1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}, torque_max,
+                   theta_max)
+
+
 def _backend(xp):
     if xp is np:
         return np.sin, np.cos, lambda rows: np.array(rows, dtype=float), lambda v: np.array(v, dtype=float)
@@ -147,8 +167,16 @@ def acceleration(chain: LinkChain, theta, theta_dot, u, xp=np):
     if xp is np:
         rhs = rhs_terms + P_INPUT * u
         return np.linalg.solve(mass_matrix(chain, theta), rhs)
-    rhs = rhs_terms + xp.DM(P_INPUT) * u
-    return xp.solve(mass_matrix(chain, theta, xp), rhs)
+    return _solve_arrow(chain, theta, rhs_terms + xp.DM(P_INPUT) * u, xp)
+
+
+def _solve_arrow(chain: LinkChain, theta, rhs, xp):
+    """D^-1 rhs in closed form: D has zeros at (2, 3) and (3, 2), so one Schur complement on
+    the first row solves it (a far smaller expression graph than a symbolic factorization)."""
+    d = mass_matrix(chain, theta, xp)
+    d11, d12, d13, a22, a33 = d[0, 0], d[0, 1], d[0, 2], d[1, 1], d[2, 2]
+    x1 = (rhs[0] - d12 * rhs[1] / a22 - d13 * rhs[2] / a33) / (d11 - d12**2 / a22 - d13**2 / a33)
+    return xp.vertcat(x1, (rhs[1] - d12 * x1) / a22, (rhs[2] - d13 * x1) / a33)
 
 
 def state_derivative(chain: LinkChain, q, u, xp=np):

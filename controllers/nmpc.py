@@ -1,0 +1,211 @@
+"""``nmpc``: nonlinear MPC of the brachiation robot's shoulder torque (paper 001, §III-IV).
+
+Two presets of one multiple-shooting OCP (:mod:`controllers.nmpc_ocp`):
+
+* ``paper``: the paper's problem as written: explicit Euler (eq. 18), N = 4 stages of one
+  control period, cost (19) with Q = 30 I, R = 0.15 on the free hand's position error to the
+  target grasp point, |u| <= 30 N m, |theta_i| <= 4 pi / 3.
+* ``swing`` (default): one whole swing per phase. After each grasp a catch time
+  ``swing_time`` ahead is planned; the N stages (RK4) span the time left to it (never less
+  than ``min_horizon_time``), the cost weighs torque and the hand error along the way and, at
+  the end, the hand's error and velocity. Re-solved every tick from the measured state,
+  warm-started from the previous plan resampled onto the new stage grid.
+
+A solve that fails, or that exceeds ``max_solve_time`` of wall time, is replaced by the last
+feasible plan shifted by one tick; each such tick is counted (status and ``failed``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+
+from cablesim.errors import SolverError
+from cablesim.protocol import StepResult
+from cablesim.robots.brachiation_dynamics import (
+    BrachiationModel,
+    LinkChain,
+    free_hand_position,
+    wrap_angle,
+)
+from cablesim.settings import require
+from controllers.nmpc_ocp import NX, OcpWeights, build_ocp, solver_options
+
+PRESETS = {
+    "paper": {"horizon": 4, "integrator": "euler", "q": 30.0, "r": 0.15, "q_terminal": 0.0,
+              "q_terminal_velocity": 0.0, "max_iter": 100},
+    "swing": {"horizon": 30, "integrator": "rk4", "q": 0.0, "r": 0.1, "q_terminal": 2000.0,
+              "q_terminal_velocity": 20.0, "max_iter": 100},
+}
+
+
+@dataclass(frozen=True)
+class NmpcSettings:
+    preset: Literal["swing", "paper"] = "swing"
+    horizon: int | None = None  # N; None: the preset's
+    integrator: Literal["euler", "rk4"] | None = None
+    substeps: int = 1  # integrator steps per stage
+    q: float | None = None  # Q = q I on the free hand's position error (eq. 19)
+    r: float | None = None  # R on the torque (eq. 19)
+    q_terminal: float | None = None  # on the hand error at stage N
+    q_terminal_velocity: float | None = None  # on the hand velocity at stage N
+    soft_weight: float = 1e4  # on squared violations of the soft joint / line bounds
+    swing_time: float = 2.5  # s, swing preset: catch planned this long after a grasp
+    min_horizon_time: float = 0.3  # s, swing preset: shortest horizon once the time is up
+    solver: Literal["ipopt", "fatrop", "sqpmethod"] = "ipopt"
+    max_iter: int | None = None
+    tol: float = 1e-6
+    max_solve_time: float | None = None  # s of wall time per solve (None: no cap)
+
+    def __post_init__(self):
+        require(self.horizon is None or 1 <= self.horizon <= 200, "horizon must be in [1, 200]")
+        require(1 <= self.substeps <= 20, "substeps must be in [1, 20]")
+        for name in ("q", "r", "q_terminal", "q_terminal_velocity"):
+            value = getattr(self, name)
+            require(value is None or value >= 0, f"{name} must be >= 0")
+        require(self.soft_weight > 0, "soft_weight must be > 0")
+        require(0.1 <= self.swing_time <= 10, "swing_time must be in [0.1, 10] s")
+        require(0 < self.min_horizon_time <= self.swing_time,
+                "min_horizon_time must be in (0, swing_time]")
+        require(self.max_iter is None or self.max_iter >= 1, "max_iter must be >= 1")
+        require(1e-12 <= self.tol <= 1e-1, "tol must be in [1e-12, 0.1]")
+        require(self.max_solve_time is None or self.max_solve_time > 0,
+                "max_solve_time must be > 0")
+
+    def resolved(self) -> NmpcSettings:
+        """The settings with every None filled from the preset."""
+        preset = PRESETS[self.preset]
+        return replace(self, **{k: v for k, v in preset.items() if getattr(self, k) is None})
+
+
+def catch_pose(chain: LinkChain, target: np.ndarray, theta_now: np.ndarray) -> np.ndarray:
+    """Joint angles with the free hand on ``target`` (shoulder below the line) and the body
+    hanging, each angle taken nearest to its current value: the swing's initial guess."""
+    d = float(np.linalg.norm(target))
+    reach = chain.l1 + chain.l2
+    d = min(max(d, abs(chain.l1 - chain.l2) + 1e-6), reach - 1e-6)
+    direction = np.arctan2(target[1], target[0])
+    cos_a = (chain.l1**2 + d**2 - chain.l2**2) / (2 * chain.l1 * d)
+    theta1 = direction - np.arccos(np.clip(cos_a, -1.0, 1.0))  # shoulder below the line
+    shoulder = chain.l1 * np.array([np.cos(theta1), np.sin(theta1)])
+    to_hand = np.arctan2(target[1] - shoulder[1], target[0] - shoulder[0])
+    raw = np.array([theta1, to_hand - theta1, -np.pi / 2 - theta1])
+    nearest = theta_now + np.mod(raw - theta_now + np.pi, 2 * np.pi) - np.pi
+    nearest[1] = wrap_angle(raw[1])  # the shoulder joint has stops: never a full turn
+    return nearest
+
+
+class NmpcController:
+    robot = "brachiation"
+    Settings = NmpcSettings
+
+    def __init__(self, model: BrachiationModel, settings: NmpcSettings, period: float):
+        if not isinstance(model, BrachiationModel):
+            raise SolverError("nmpc needs the brachiation robot's model")
+        self.model = model
+        self.settings = settings
+        self.cfg = settings.resolved()
+        self.period = period
+        cfg = self.cfg
+        weights = OcpWeights(cfg.q, cfg.r, cfg.q_terminal, cfg.q_terminal_velocity,
+                             time_weighted=cfg.preset == "swing", soft_weight=cfg.soft_weight)
+        opts = solver_options(cfg.solver, cfg.max_iter, cfg.tol, cfg.max_solve_time)
+        self.ocps = {}
+        built = {}
+        for hand, chain in model.chains.items():
+            if chain not in built:
+                built[chain] = build_ocp(chain, cfg.horizon, weights, cfg.integrator,
+                                         cfg.substeps, model.torque_max, model.theta_max,
+                                         cfg.solver, opts)
+            self.ocps[hand] = built[chain]
+        self.reset(None)
+
+    def reset(self, observation) -> None:
+        self.plan = None  # (times from the plan's start, states, inputs, start time)
+        self.phase_key = None
+        self.catch_time = None
+        self.lam_g = None
+        self.fallbacks = 0
+
+    # -- horizon ---------------------------------------------------------------------------
+    def _stage_length(self, obs) -> float:
+        if self.cfg.preset == "paper":
+            return self.period
+        remaining = self.catch_time - obs.t
+        if remaining < -self.cfg.swing_time:  # missed by a whole swing: plan a new one
+            self.catch_time = obs.t + self.cfg.swing_time
+            remaining = self.cfg.swing_time
+        return max(remaining, self.cfg.min_horizon_time) / self.cfg.horizon
+
+    def _initial_guess(self, ocp, obs, x_meas, dt) -> np.ndarray:
+        n = self.cfg.horizon
+        times = dt * np.arange(n + 1)
+        if self.plan is not None:
+            p_times, p_states, p_inputs, p_start = self.plan
+            shifted = times + (obs.t - p_start)
+            xs = np.column_stack([np.interp(shifted, p_times, p_states[:, i]) for i in range(NX)])
+            us = np.interp(shifted[:-1], p_times[:-1], p_inputs)
+            xs[0] = x_meas
+            return ocp.pack(xs, us)
+        xs = np.tile(x_meas, (n + 1, 1))
+        if self.cfg.preset == "swing":
+            goal = catch_pose(self.model.chains[obs.fixed_hand], obs.target_relative, obs.theta)
+            frac = (times / times[-1])[:, None]
+            xs[:, :3] = obs.theta + frac * (goal - obs.theta)
+            xs[1:, 3:] = (goal - obs.theta) / times[-1]
+        return ocp.pack(xs, np.zeros(n))
+
+    # -- protocol --------------------------------------------------------------------------
+    def step(self, obs) -> StepResult:
+        key = (obs.fixed_hand, obs.grasps)
+        if key != self.phase_key:  # a switch re-assigned the joints: old plans are void
+            self.phase_key = key
+            self.plan = None
+            self.lam_g = None
+            self.catch_time = obs.t + self.cfg.swing_time
+        ocp = self.ocps[obs.fixed_hand]
+        x_meas = np.concatenate([obs.theta, obs.theta_dot])
+        dt = self._stage_length(obs)
+        p = np.concatenate([x_meas, obs.target_relative, [dt]])
+        w0 = self._initial_guess(ocp, obs, x_meas, dt)
+        t0 = time.perf_counter()
+        sol, stats = ocp.solve(w0, p, self.lam_g)
+        wall = time.perf_counter() - t0
+        w = np.asarray(sol["x"], dtype=float).ravel()
+        status = str(stats.get("return_status", "unknown"))
+        success = bool(stats.get("success", False)) and np.all(np.isfinite(w))
+        over_time = self.cfg.max_solve_time is not None and wall > self.cfg.max_solve_time
+        failed = not success or over_time
+        times = dt * np.arange(self.cfg.horizon + 1)
+        fallback = failed and self.plan is not None
+        if fallback:
+            self.fallbacks += 1
+            p_times, p_states, p_inputs, p_start = self.plan
+            u = float(np.interp(obs.t - p_start, p_times[:-1], p_inputs))
+            status = f"fallback_last_plan ({'wall_time_cap' if over_time else status})"
+        elif not np.all(np.isfinite(w)):
+            raise SolverError(f"NMPC {self.cfg.solver} returned a non-finite solution ({status})")
+        else:
+            xs, us = ocp.unpack(w)
+            self.plan = (times, xs, us, obs.t)
+            self.lam_g = np.asarray(sol["lam_g"], dtype=float).ravel()
+            u = float(us[0])
+            if failed:
+                status = f"first_solve_unconverged ({status})"
+        _, states, _, _ = self.plan
+        chain = self.model.chains[obs.fixed_hand]
+        hand_path = np.array([free_hand_position(chain, s[:3]) for s in states])
+        return StepResult(
+            command=np.array([u]),
+            cost=float(sol["f"]),
+            status=status,
+            solver_iterations=int(stats.get("iter_count", 0)),
+            solver_time_s=float(stats.get("t_wall_total", wall)),
+            failed=failed,
+            prediction=hand_path,
+            extra={"horizon_time_s": dt * self.cfg.horizon,
+                   "fallback": float(fallback)},
+        )

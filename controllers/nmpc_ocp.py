@@ -1,0 +1,178 @@
+"""The brachiation NMPC's optimal control problem in CasADi (paper 001 eq. 5-19).
+
+Multiple shooting over N stages, decision vector ordered stage by stage,
+``w = [x_0, u_0, x_1, u_1, ..., x_{N-1}, u_{N-1}, x_N]`` with x = [theta; theta_dot], so that
+fatrop's structure detection sees one stage's variables and constraints together. Parameters
+``p = [x_meas (6), target (2), dt]``: the measured state, the target grasp point relative to the
+fixed hand, and the stage length (fixed to the control period for the paper's problem,
+shrinking towards the planned catch time for the swing problem).
+
+Constraints: x_0 = x_meas (eq. 10), x_{k+1} = F(x_k, u_k) (eq. 11, explicit Euler of eq. 3 as
+in eq. 18, or RK4), |u| <= u_max as variable bounds (eq. 13, 20). The joint bounds
+|theta_i| <= theta_max (eq. 12, 21) and "free hand not above the line" are soft: a quadratic
+penalty on the violation, so a post-grasp state outside them keeps the problem feasible
+(the plant's own stop on theta2 is in the MJCF).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from cablesim.robots.brachiation_dynamics import LinkChain, free_hand_position, state_derivative
+
+NX = 6
+
+
+@dataclass(frozen=True)
+class OcpWeights:
+    """Cost weights. Stage cost (eq. 19) ``q |e_k|^2 + r u_{k-1}^2`` for k = 1..N, times dt
+    when ``time_weighted``; terminal ``q_terminal |e_N|^2 + q_terminal_velocity |e_N'|^2``."""
+
+    q: float
+    r: float
+    q_terminal: float = 0.0
+    q_terminal_velocity: float = 0.0
+    time_weighted: bool = False
+    soft_weight: float = 1e4  # on squared violations of the soft bounds
+
+
+def _hand_velocity(chain: LinkChain, theta, theta_dot):
+    pos = free_hand_position(chain, theta, ca)
+    return ca.jtimes(pos, theta, theta_dot)
+
+
+def step_function(chain: LinkChain, integrator: str, substeps: int) -> ca.Function:
+    """F(x, u, dt): one stage of the prediction model (eq. 18 for ``euler``)."""
+    x = ca.SX.sym("x", NX)
+    u = ca.SX.sym("u")
+    dt = ca.SX.sym("dt")
+    h = dt / substeps
+    xk = x
+    for _ in range(substeps):
+        if integrator == "euler":
+            xk = xk + h * state_derivative(chain, xk, u, ca)
+        else:
+            k1 = state_derivative(chain, xk, u, ca)
+            k2 = state_derivative(chain, xk + 0.5 * h * k1, u, ca)
+            k3 = state_derivative(chain, xk + 0.5 * h * k2, u, ca)
+            k4 = state_derivative(chain, xk + h * k3, u, ca)
+            xk = xk + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("F", [x, u, dt], [xk])
+
+
+@dataclass
+class Ocp:
+    """A built NLP: ``solve`` returns (w, status, success, iterations, cost, stats)."""
+
+    n: int
+    nlp: dict
+    solver: ca.Function
+    lbw: np.ndarray
+    ubw: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    solver_name: str
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States (N+1, 6) and inputs (N,) from the stage-ordered decision vector."""
+        w = np.asarray(w, dtype=float).ravel()
+        stride = NX + 1
+        xs = np.array([w[k * stride:k * stride + NX] for k in range(self.n + 1)])
+        us = np.array([w[k * stride + NX] for k in range(self.n)])
+        return xs, us
+
+    def pack(self, xs: np.ndarray, us: np.ndarray) -> np.ndarray:
+        parts = []
+        for k in range(self.n):
+            parts.extend([xs[k], [us[k]]])
+        parts.append(xs[self.n])
+        return np.concatenate(parts)
+
+    def solve(self, w0: np.ndarray, p: np.ndarray, lam_g0: np.ndarray | None = None,
+              lam_x0: np.ndarray | None = None):
+        args = {"x0": w0, "p": p, "lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg,
+                "ubg": self.ubg}
+        if lam_g0 is not None:
+            args["lam_g0"] = lam_g0
+        if lam_x0 is not None:
+            args["lam_x0"] = lam_x0
+        sol = self.solver(**args)
+        stats = self.solver.stats()
+        return sol, stats
+
+
+def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, substeps: int,
+              u_max: float, theta_max: float, solver: str, solver_options: dict) -> Ocp:
+    """The multiple-shooting NLP of eq. (9)-(13) with cost (19) and the soft bounds."""
+    step = step_function(chain, integrator, substeps)
+    p = ca.SX.sym("p", NX + 3)
+    x_meas, target, dt = p[:NX], p[NX:NX + 2], p[NX + 2]
+    w, g, lbw, ubw, lbg, ubg, equality = [], [], [], [], [], [], []
+    cost = 0
+    xs = [ca.SX.sym(f"x{k}", NX) for k in range(n + 1)]
+    us = [ca.SX.sym(f"u{k}") for k in range(n)]
+    inf = np.inf
+
+    def soft(theta, theta_dot):
+        hand = free_hand_position(chain, theta, ca)
+        over = ca.fmax(0, ca.fabs(theta) - theta_max)
+        above = ca.fmax(0, hand[1])
+        return weights.soft_weight * (ca.sumsqr(over) + above**2), hand
+
+    for k in range(n):
+        w += [xs[k], us[k]]
+        lbw += [-inf] * NX + [-u_max]
+        ubw += [inf] * NX + [u_max]
+        g.append(xs[k + 1] - step(xs[k], us[k], dt))  # the gap first (fatrop's stage order)
+        lbg += [0.0] * NX
+        ubg += [0.0] * NX
+        equality += [True] * NX
+        if k == 0:
+            g.append(xs[0] - x_meas)
+            lbg += [0.0] * NX
+            ubg += [0.0] * NX
+            equality += [True] * NX
+        penalty, hand = soft(xs[k + 1][:3], xs[k + 1][3:])
+        err = hand - target
+        stage = weights.q * ca.sumsqr(err) + weights.r * us[k] ** 2
+        cost += (dt * stage if weights.time_weighted else stage) + penalty
+    w.append(xs[n])
+    lbw += [-inf] * NX
+    ubw += [inf] * NX
+    theta_n, rate_n = xs[n][:3], xs[n][3:]
+    err_n = free_hand_position(chain, theta_n, ca) - target
+    cost += weights.q_terminal * ca.sumsqr(err_n)
+    cost += weights.q_terminal_velocity * ca.sumsqr(_hand_velocity(chain, theta_n, rate_n))
+    nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*g)}
+    opts = dict(solver_options)
+    if solver == "fatrop":
+        opts.setdefault("structure_detection", "auto")
+        opts["equality"] = equality
+    nlpsol = ca.nlpsol("nmpc", solver, nlp, opts)
+    return Ocp(n, nlp, nlpsol, np.array(lbw, float), np.array(ubw, float), np.array(lbg, float),
+               np.array(ubg, float), solver)
+
+
+def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float | None) -> dict:
+    """Quiet, bounded options for each supported NLP solver."""
+    if solver == "ipopt":
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": max_iter, "ipopt.tol": tol, "ipopt.acceptable_tol": 10 * tol,
+                "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3,
+                "expand": True}
+        if max_wall_time is not None:
+            opts["ipopt.max_wall_time"] = max_wall_time
+        return opts
+    if solver == "fatrop":
+        return {"expand": True, "print_time": False,
+                "fatrop": {"print_level": 0, "max_iter": max_iter, "tol": tol}}
+    if solver == "sqpmethod":
+        return {"qpsol": "qrqp", "expand": True, "print_time": False, "print_header": False,
+                "print_iteration": False, "print_status": False, "max_iter": max_iter,
+                "tol_pr": tol, "tol_du": tol, "convexify_strategy": "regularize",
+                "qpsol_options": {"print_iter": False, "print_header": False,
+                                  "error_on_fail": False}}
+    raise ValueError(f"unknown NLP solver {solver!r}")
