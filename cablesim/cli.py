@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 
 from cablesim.errors import CablesimError
@@ -27,6 +28,28 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="override a setting: controller.KEY, plant.KEY, task.KEY or run.period")
     run.add_argument("--seed", type=int, default=0, help="seed of the plant perturbations")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    viz = run.add_argument_group("rerun (any combination)")
+    viz.add_argument("--rerun", metavar="FILE.rrd", help="save a rerun recording")
+    viz.add_argument("--rerun-spawn", action="store_true", help="open rerun's native viewer")
+    viz.add_argument("--rerun-connect", metavar="URL",
+                     help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
+    viz.add_argument("--rerun-web", action="store_true",
+                     help="serve the web viewer on localhost and print its address")
+    viz.add_argument("--rerun-web-port", type=int, default=9090, help="web viewer port (9090)")
+    vid = run.add_argument_group("video (offscreen, MUJOCO_GL=egl with an osmesa fallback)")
+    vid.add_argument("--video", metavar="FILE.mp4", help="render an H.264 video")
+    vid.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
+    vid.add_argument("--width", type=int, default=1280, help="frame width in pixels (1280)")
+    vid.add_argument("--height", type=int, default=720, help="frame height in pixels (720)")
+    vid.add_argument("--camera", help="model camera (default: workspace / track)")
+    vid.add_argument("--no-overlay", action="store_true", help="no time and figures on frames")
+    vid.add_argument("--shadows", action="store_true",
+                     help="render shadows and reflections (about 3x slower on a CPU renderer)")
+    run.add_argument("--plots", action="store_true", help="write the figures into OUT/figures")
+
+    plot = sub.add_parser("plot", help="write the figures of a run folder as PNGs")
+    plot.add_argument("run_dir", help="a folder with trace.npz and metrics.json")
+    plot.add_argument("--out", default=None, help="figure folder (default: RUN_DIR/figures)")
     return parser
 
 
@@ -48,6 +71,31 @@ def _cmd_list() -> int:
     return 0
 
 
+def _sinks(args, run, out: Path) -> tuple[list, dict]:
+    """The run's sinks beyond the trace: rerun, video, progress."""
+    extra: dict = {}
+    sinks = []
+    from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
+
+    targets = RerunTargets(Path(args.rerun) if args.rerun else None, args.rerun_spawn,
+                           args.rerun_connect, args.rerun_web, args.rerun_web_port)
+    if targets.any():
+        extra["rerun"] = RerunSink(targets, run.info(), announce=lambda m: print(m, flush=True))
+        sinks.append(extra["rerun"])
+    if args.video:
+        from cablesim.sinks.video import VideoSettings, VideoSink
+
+        settings = VideoSettings(Path(args.video), args.fps, args.width, args.height, args.camera,
+                                 overlay=not args.no_overlay, shadows=args.shadows)
+        extra["video"] = VideoSink(settings, run.info())
+        sinks.append(extra["video"])
+    from cablesim.sinks.progress import ProgressSink
+
+    if not args.quiet and ProgressSink.wanted():
+        sinks.append(ProgressSink())
+    return sinks, extra
+
+
 def _cmd_run(args) -> int:
     from cablesim.loop import simulate
     from cablesim.scenarios import prepare
@@ -56,13 +104,37 @@ def _cmd_run(args) -> int:
     run = prepare(args.scenario, args.controller, args.duration, args.sets, args.seed)
     out = Path(args.out) if args.out else Path("runs") / args.scenario
     trace = TraceSink(out, run.info())
-    sinks = [trace]
+    sinks, extra = _sinks(args, run, out)
     outcome = simulate(run.model, run.data, run.robot, run.controller, run.period,
-                       run.duration, sinks)
+                       run.duration, [trace, *sinks])
     if not args.quiet:
         _print_summary(trace.metrics, out)
+        if "video" in extra:
+            video = extra["video"]
+            fps = video.frames / video.render_s if video.render_s > 0 else float("nan")
+            print(f"  {'video':28s} {args.video} ({video.frames} frames, {fps:.1f} rendered/s)")
+        if args.rerun:
+            print(f"  {'rerun recording':28s} {args.rerun}")
+    if args.plots and outcome.ticks >= 2:
+        from cablesim.plots import write_figures
+
+        paths = write_figures(out)
+        if not args.quiet:
+            print(f"  {'figures':28s} {', '.join(str(p) for p in paths)}")
     if outcome.error is not None:
         raise outcome.error
+    if "rerun" in extra and extra["rerun"].web_url and sys.stdout.isatty():
+        print(f"serving the recording at {extra['rerun'].web_url}; Ctrl+C to stop", flush=True)
+        while True:
+            time.sleep(3600)
+    return 0
+
+
+def _cmd_plot(args) -> int:
+    from cablesim.plots import write_figures
+
+    for path in write_figures(args.run_dir, args.out):
+        print(path)
     return 0
 
 
@@ -87,16 +159,22 @@ def _print_summary(metrics: dict, out: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    import mujoco
-
-    mujoco.set_mju_user_warning(lambda msg: None)  # the loop turns MuJoCo warnings into errors
     args = _build_parser().parse_args(argv)
     try:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        if getattr(args, "video", None):
+            from cablesim.rendering import choose_gl_backend
+
+            choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
+        import mujoco
+
+        mujoco.set_mju_user_warning(lambda msg: None)  # the loop turns bad states into errors
         if args.command == "list":
             return _cmd_list()
         if args.command == "run":
             return _cmd_run(args)
+        if args.command == "plot":
+            return _cmd_plot(args)
     except CablesimError as exc:
         print(f"cablesim: error: {exc}", file=sys.stderr)
         return 2

@@ -1,5 +1,6 @@
 """The stepping loop: physics at model.opt.timestep, the controller at its own period,
-zero-order hold of the command between ticks, sinks called on every tick."""
+zero-order hold of the command between ticks, sinks called on every tick (and, for a sink
+with an ``on_physics_step`` method such as the video, on every physics step)."""
 
 from __future__ import annotations
 
@@ -74,6 +75,7 @@ def simulate(model, data, robot, controller, period: float, duration: float, sin
     outcome = RunOutcome(0, 0.0, 0.0)
     pending_events: list[dict] = []
     bad_before = _bad_state_count(data)
+    step_sinks = [s for s in sinks if hasattr(s, "on_physics_step")]
     try:
         for k in range(n_ticks):
             obs = robot.observe(data)
@@ -89,6 +91,8 @@ def simulate(model, data, robot, controller, period: float, duration: float, sin
             for _ in range(n_sub):
                 mujoco.mj_step(model, data)
                 pending_events.extend(robot.after_physics_step(data))
+                for sink in step_sinks:
+                    sink.on_physics_step(data)
             if _bad_state_count(data) > bad_before or not np.all(np.isfinite(data.qvel)):
                 raise SimulationDiverged(
                     f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; "

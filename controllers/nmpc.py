@@ -36,9 +36,10 @@ from controllers.nmpc_ocp import NX, OcpWeights, build_ocp, solver_options
 
 PRESETS = {
     "paper": {"horizon": 4, "integrator": "euler", "q": 30.0, "r": 0.15, "q_terminal": 0.0,
-              "q_terminal_velocity": 0.0, "max_iter": 100},
+              "q_terminal_velocity": 0.0, "max_iter": 100, "limit_margin": 0.0, "substeps": 1},
     "swing": {"horizon": 30, "integrator": "rk4", "q": 0.0, "r": 0.1, "q_terminal": 2000.0,
-              "q_terminal_velocity": 20.0, "max_iter": 100},
+              "q_terminal_velocity": 20.0, "max_iter": 100, "limit_margin": 0.15,
+              "substeps": 2},
 }
 
 
@@ -47,12 +48,13 @@ class NmpcSettings:
     preset: Literal["swing", "paper"] = "swing"
     horizon: int | None = None  # N; None: the preset's
     integrator: Literal["euler", "rk4"] | None = None
-    substeps: int = 1  # integrator steps per stage
+    substeps: int | None = None  # integrator steps per stage
     q: float | None = None  # Q = q I on the free hand's position error (eq. 19)
     r: float | None = None  # R on the torque (eq. 19)
     q_terminal: float | None = None  # on the hand error at stage N
     q_terminal_velocity: float | None = None  # on the hand velocity at stage N
     soft_weight: float = 1e4  # on squared violations of the soft joint / line bounds
+    limit_margin: float | None = None  # rad kept from the joint bound theta_max in predictions
     swing_time: float = 2.5  # s, swing preset: catch planned this long after a grasp
     min_horizon_time: float = 0.3  # s, swing preset: shortest horizon once the time is up
     solver: Literal["ipopt", "fatrop", "sqpmethod"] = "ipopt"
@@ -62,11 +64,13 @@ class NmpcSettings:
 
     def __post_init__(self):
         require(self.horizon is None or 1 <= self.horizon <= 200, "horizon must be in [1, 200]")
-        require(1 <= self.substeps <= 20, "substeps must be in [1, 20]")
+        require(self.substeps is None or 1 <= self.substeps <= 20, "substeps must be in [1, 20]")
         for name in ("q", "r", "q_terminal", "q_terminal_velocity"):
             value = getattr(self, name)
             require(value is None or value >= 0, f"{name} must be >= 0")
         require(self.soft_weight > 0, "soft_weight must be > 0")
+        require(self.limit_margin is None or 0 <= self.limit_margin < 1.0,
+                "limit_margin must be in [0, 1) rad")
         require(0.1 <= self.swing_time <= 10, "swing_time must be in [0.1, 10] s")
         require(0 < self.min_horizon_time <= self.swing_time,
                 "min_horizon_time must be in (0, swing_time]")
@@ -118,7 +122,8 @@ class NmpcController:
         for hand, chain in model.chains.items():
             if chain not in built:
                 built[chain] = build_ocp(chain, cfg.horizon, weights, cfg.integrator,
-                                         cfg.substeps, model.torque_max, model.theta_max,
+                                         cfg.substeps, model.torque_max,
+                                         model.theta_max - cfg.limit_margin,
                                          cfg.solver, opts)
             self.ocps[hand] = built[chain]
         self.reset(None)

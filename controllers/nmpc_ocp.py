@@ -172,7 +172,7 @@ def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float 
     if solver == "sqpmethod":
         return {"qpsol": "qrqp", "expand": True, "print_time": False, "print_header": False,
                 "print_iteration": False, "print_status": False, "max_iter": max_iter,
-                "tol_pr": tol, "tol_du": tol, "convexify_strategy": "regularize",
+                "tol_pr": tol, "tol_du": tol, "convexify_strategy": "eigen-clip",
                 "qpsol_options": {"print_iter": False, "print_header": False,
                                   "error_on_fail": False}}
     raise ValueError(f"unknown NLP solver {solver!r}")

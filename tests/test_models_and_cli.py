@@ -42,11 +42,11 @@ def test_every_scenario_runs(scenario, tmp_path):
     assert rc == 0
     trace = np.load(tmp_path / "trace.npz")
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert trace["t"].size == 50
+    assert trace["t"].size == round(0.5 / SCENARIOS[scenario].period)
     for key in ("t", "qpos", "qvel", "command", "ctrl", "eq_active", "solve_time_s", "cost"):
         assert key in trace
     if SCENARIOS[scenario].robot == "cable":
-        assert trace["pose_ref"].shape == (50, 6)
+        assert trace["pose_ref"].shape == (trace["t"].size, 6)
     assert metrics["completed"] is True
 
 

@@ -54,6 +54,7 @@
   <default>
     <geom contype="0" conaffinity="0"/>
     <joint type="hinge" axis="0 -1 0" range="-4.18879020479 4.18879020479" damping="0.05"
+           solreflimit="0.002 1" solimplimit="0.9999 0.9999 0.001 0.5 2"
            armature="0"/>
     <equality solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </default>
@@ -66,7 +67,6 @@
     </body>
 
     <camera name="side" pos="0.6 -4.2 1.6" xyaxes="1 0 0 0 0 1" fovy="45"/>
-    <camera name="track" mode="trackcom" pos="0 -3.5 -0.3" xyaxes="1 0 0 0 0 1" fovy="45"/>
 
     <!-- Arm 1: body frame origin at hand 1, shoulder at x = 0.5. -->
     <body name="arm_1" pos="0 0 2">
@@ -76,6 +76,8 @@
       <inertial pos="0.25 0 0" mass="1.2" diaginertia="0.0005 0.025 0.025"/>
       <geom name="arm_1" type="capsule" fromto="0 0 0 0.5 0 0" size="0.02" material="arm1" mass="0"/>
       <site name="hand_1" pos="0 0 0" size="0.03" rgba="0.1 0.1 0.6 1"/>
+      <!-- Follows the robot's centre of mass at a fixed world offset (the default video view). -->
+      <camera name="track" mode="trackcom" pos="0.5 -2.7 -0.3" xyaxes="1 0 0 0 0 1" fovy="45"/>
       <!-- Arm 2: hinged at the shoulder, hand 2 at its far end. -->
       <body name="arm_2" pos="0.5 0 0">
         <joint name="theta2"/>

@@ -58,7 +58,7 @@
     <site name="anchor_5" pos="-2.309 0 3"/>
     <site name="anchor_6" pos="-2.309 0 3"/>
 
-    <camera name="workspace" pos="4.2 -4.2 3.2" xyaxes="0.707 0.707 0 -0.33 0.33 0.88" fovy="50"/>
+    <camera name="workspace" pos="4.2 -4.2 3.2" xyaxes="0.707 0.707 0 -0.196 0.196 0.961" fovy="55"/>
     <camera name="top" pos="0 0 7.5" xyaxes="1 0 0 0 1 0" fovy="55"/>
 
     <!-- Platform: free body, centre of mass at the origin of the b_i frame. -->

@@ -301,6 +301,7 @@ class BrachiationRobot:
             "hand_travel_max_m": float(all_x.max() - start_x),
             "mean_swing_time_s": float(np.mean(swing_times)) if grasps else None,
             "torque_max_abs_Nm": float(np.max(np.abs(torque))),
+            "torque_limit_Nm": self.torque_max,
             "torque_requested_max_abs_Nm": float(np.max(np.abs(trace["command"][:, 0]))),
             "joint_limit_excess_max_rad": float(max(physical_excess, 0.0)),
             "paper_theta_limit_excess_max_rad": float(max(paper_excess, 0.0)),

@@ -1,0 +1,186 @@
+"""Benchmark of the brachiation nmpc: per-tick time (median, p99) of each NLP solver on the
+paper preset (``brachiation-sim1``) and on the default swing preset
+(``brachiation-traverse``), the closed loop's real-time factor and grasps, and the same OCP in
+do-mpc (its default IPOPT setup) on states recorded from the IPOPT run, as a ratio. Writes
+``OUT/bench_brachiation_nmpc.json`` and ``OUT/bench_brachiation_nmpc.md``.
+
+    python scripts/bench_brachiation_nmpc.py [--out runs/bench] [--duration 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from cablesim.loop import simulate
+from cablesim.robots.brachiation_dynamics import free_hand_position
+from cablesim.scenarios import prepare
+from cablesim.sinks.trace import TraceSink
+from controllers.nmpc_ocp import NX, step_function
+
+CASES = {"paper": "brachiation-sim1", "swing": "brachiation-traverse"}
+SOLVERS = ("ipopt", "fatrop", "sqpmethod")
+
+
+def closed_loop(scenario: str, solver: str, duration: float, record_every: int = 0):
+    run = prepare(scenario, sets=[f"controller.solver={solver}"], duration=duration)
+    ctrl = run.controller
+    recorded = []
+    if record_every:
+        original = ctrl.step
+
+        def recording(obs):
+            dt = ctrl._stage_length(obs) if ctrl.phase_key == (obs.fixed_hand, obs.grasps) else None
+            result = original(obs)
+            if len(recorded) < 10_000 and ctrl._ticks % record_every == 0 and dt is not None:
+                recorded.append({"x": np.concatenate([obs.theta, obs.theta_dot]),
+                                 "target": obs.target_relative.copy(), "dt": dt,
+                                 "hand": obs.fixed_hand, "u0": float(result.command[0])})
+            ctrl._ticks += 1
+            return result
+
+        ctrl._ticks = 0
+        ctrl.step = recording
+    sink = TraceSink(None, run.info())
+    outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
+    a, m = sink.arrays, sink.metrics
+    return {
+        "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
+        "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
+        "iterations_median": float(np.median(a["solver_iterations"])),
+        "solver_failures": int(m["solver_failures"]),
+        "real_time_factor": outcome.real_time_factor,
+        "grasps": int(m.get("grasps", 0)),
+        "completed": outcome.error is None,
+    }, recorded, run
+
+
+def do_mpc_times(recorded, run):
+    """The controller's OCP in do-mpc: the same stage map F (Euler or RK4 with its substeps) as
+    a discrete model with the stage length as a time-varying parameter, the same cost and soft
+    penalties (do-mpc's lterm acts on x_k, so the penalties on x_1..x_N go into lterm on
+    k = 1..N-1 plus the mterm), the torque bound as an input bound."""
+    import casadi as ca
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import do_mpc
+
+    ctrl = run.controller
+    cfg = ctrl.cfg
+    chains = ctrl.model.chains
+    if chains[1] != chains[2]:
+        raise RuntimeError("the do-mpc comparison assumes the nominal, symmetric chains")
+    chain = chains[1]
+    model = do_mpc.model.Model("discrete")
+    x = model.set_variable("_x", "x", shape=(NX, 1))
+    u = model.set_variable("_u", "u")
+    dt = model.set_variable("_tvp", "dt")
+    target = model.set_variable("_tvp", "target", shape=(2, 1))
+    step = step_function(chain, cfg.integrator, cfg.substeps)
+    model.set_rhs("x", step(x, u, dt))
+    model.setup()
+    theta_max = ctrl.model.theta_max - cfg.limit_margin
+    hand = free_hand_position(chain, x[:3], ca)
+    err = hand - target
+    soft = cfg.soft_weight * (ca.sumsqr(ca.fmax(0, ca.fabs(x[:3]) - theta_max))
+                              + ca.fmax(0, hand[1]) ** 2)
+    scale = dt if cfg.preset == "swing" else 1.0
+    velocity = ca.jtimes(hand, x[:3], x[3:])
+    mpc = do_mpc.controller.MPC(model)
+    mpc.settings.n_horizon = cfg.horizon
+    mpc.settings.t_step = ctrl.period
+    mpc.settings.store_full_solution = False
+    mpc.settings.supress_ipopt_output()
+    lterm = scale * (cfg.q * ca.sumsqr(err) + cfg.r * u**2) + soft
+    mterm = (cfg.q + cfg.q_terminal) * ca.sumsqr(err) + soft \
+        + cfg.q_terminal_velocity * ca.sumsqr(velocity)
+    mpc.set_objective(lterm=lterm, mterm=mterm)
+    mpc.bounds["lower", "_u", "u"] = -ctrl.model.torque_max
+    mpc.bounds["upper", "_u", "u"] = ctrl.model.torque_max
+    template = mpc.get_tvp_template()
+    current = {"rec": recorded[0]}
+
+    def tvp_fun(t_now):
+        for k in range(cfg.horizon + 1):
+            template["_tvp", k, "dt"] = current["rec"]["dt"]
+            template["_tvp", k, "target"] = current["rec"]["target"]
+        return template
+
+    mpc.set_tvp_fun(tvp_fun)
+    mpc.setup()
+    mpc.x0 = recorded[0]["x"]
+    mpc.set_initial_guess()
+    times, diffs = [], []
+    for rec in recorded:
+        current["rec"] = rec
+        t0 = time.perf_counter()
+        u0 = float(np.asarray(mpc.make_step(rec["x"])).ravel()[0])
+        times.append(time.perf_counter() - t0)
+        diffs.append(abs(u0 - rec["u0"]))
+    return np.array(times[1:]), float(np.median(diffs))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="runs/bench")
+    parser.add_argument("--duration", type=float, default=20.0)
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {"machine": f"{platform.processor() or platform.machine()}, "
+                          f"{platform.system()}, Python {platform.python_version()}",
+               "duration_s": args.duration}
+    for preset, scenario in CASES.items():
+        rows = {}
+        for solver in SOLVERS:
+            stats, recorded, run = closed_loop(scenario, solver, args.duration,
+                                               record_every=10 if solver == "ipopt" else 0)
+            rows[solver] = stats
+            if solver == "ipopt":
+                ipopt_recorded, ipopt_run = recorded, run
+        try:
+            times, diff = do_mpc_times(ipopt_recorded, ipopt_run)
+            rows["do-mpc"] = {"tick_median_ms": float(np.median(times) * 1e3),
+                              "tick_p99_ms": float(np.percentile(times, 99) * 1e3),
+                              "states": int(times.size),
+                              "median_abs_first_control_diff_Nm": diff,
+                              "ratio_to_ipopt": float(np.median(times) * 1e3
+                                                      / rows["ipopt"]["tick_median_ms"]),
+                              "ratio_to_fastest": float(np.median(times) * 1e3 / min(
+                                  rows[s]["tick_median_ms"] for s in SOLVERS))}
+        except ImportError:
+            rows["do-mpc"] = None
+        results[preset] = {"scenario": scenario, "rows": rows}
+    (out / "bench_brachiation_nmpc.json").write_text(json.dumps(results, indent=2))
+    lines = [f"Machine: {results['machine']}. {args.duration:g} s of each scenario per solver.", "",
+             "| preset (scenario) | solver | tick median (ms) | tick p99 (ms) | iterations (median) "
+             "| failures | real-time factor | grasps |",
+             "|---|---|---|---|---|---|---|---|"]
+    for preset, res in results.items():
+        if not isinstance(res, dict):
+            continue
+        for solver, r in res["rows"].items():
+            label = f"{preset} ({res['scenario']})"
+            if solver == "do-mpc":
+                if r:
+                    lines.append(f"| {label} | do-mpc (default IPOPT), {r['states']} recorded states "
+                                 f"| {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} | | | "
+                                 f"{r['ratio_to_fastest']:.1f}x the fastest solver's tick, "
+                                 f"{r['ratio_to_ipopt']:.1f}x IPOPT's | |")
+                continue
+            lines.append(f"| {label} | {solver} | {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} "
+                         f"| {r['iterations_median']:.0f} | {r['solver_failures']} "
+                         f"| {r['real_time_factor']:.2f} | {r['grasps']} |")
+    (out / "bench_brachiation_nmpc.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,164 @@
+"""The brachiation NMPC (paper 001 §III-V): solvers against each other, presets, fallbacks,
+the grasp supervisor's catch rule and impact projection, and closed-loop runs."""
+
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from cablesim.loop import simulate
+from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
+from cablesim.scenarios import prepare
+from cablesim.sinks.trace import TraceSink
+from controllers.nmpc import NmpcSettings
+
+sys.path.insert(0, str(Path(__file__).parent))
+from brachiation_variants import switchable_model  # noqa: E402
+
+SIM1 = (-3 * np.pi / 4, -np.pi / 2, np.pi / 4)
+MIRRORED_SIM1 = (-np.pi / 4, np.pi / 2, -np.pi / 4)  # hand 2 on the line 0.707 m ahead
+
+
+def first_tick(scenario, *sets):
+    run = prepare(scenario, sets=list(sets))
+    run.robot.reset(run.data)
+    obs = run.robot.observe(run.data)
+    run.controller.reset(obs)
+    return run, obs, run.controller.step(obs)
+
+
+def test_paper_preset_is_the_paper_problem():
+    cfg = NmpcSettings(preset="paper").resolved()
+    assert (cfg.horizon, cfg.integrator, cfg.q, cfg.r) == (4, "euler", 30.0, 0.15)
+    assert cfg.q_terminal == 0 and cfg.q_terminal_velocity == 0 and cfg.limit_margin == 0
+    # an explicit setting wins over the preset
+    assert NmpcSettings(preset="paper", horizon=8).resolved().horizon == 8
+
+
+@pytest.mark.parametrize("scenario", ["brachiation-sim1", "brachiation-traverse"])
+def test_ipopt_fatrop_and_sqpmethod_agree_on_the_first_control(scenario):
+    """The same OCP (paper preset on sim-1; the swing problem on traverse) solved by three NLP
+    solvers: IPOPT and fatrop to 1e-5 relative (measured 1e-9), sqpmethod + qrqp to 1e-3
+    (measured 1.3e-5 and 3.2e-5; its eigen-clip convexification stops on a slightly different
+    iterate, and from a cold start on the swing problem it needs about 470 iterations)."""
+    u = {}
+    for solver in ("ipopt", "fatrop", "sqpmethod"):
+        _, _, result = first_tick(scenario, f"controller.solver={solver}", "controller.max_iter=600")
+        assert not result.failed, (solver, result.status)
+        u[solver] = float(result.command[0])
+    scale = max(1.0, abs(u["ipopt"]))
+    assert abs(u["fatrop"] - u["ipopt"]) <= 1e-5 * scale
+    assert abs(u["sqpmethod"] - u["ipopt"]) <= 1e-3 * scale
+
+
+def test_prediction_honours_torque_bound():
+    run, _, result = first_tick("brachiation-traverse")
+    planned_torques = run.controller.plan[2]
+    assert np.max(np.abs(planned_torques)) <= run.controller.model.torque_max + 1e-6
+    assert abs(result.command[0]) <= run.controller.model.torque_max + 1e-6
+
+
+def test_unconverged_solve_falls_back_to_the_last_plan():
+    """max_iter = 1 cannot converge: the first tick applies its iterate, later ticks the last
+    feasible plan, each counted as failed with the fallback in the status."""
+    run, obs, first = first_tick("brachiation-sim1", "controller.max_iter=1")
+    assert first.failed and "unconverged" in first.status
+    second = run.controller.step(obs)
+    assert second.failed and second.status.startswith("fallback_last_plan")
+    assert run.controller.fallbacks == 1
+
+
+def test_wall_time_cap_is_counted():
+    run, obs, _ = first_tick("brachiation-sim1", "controller.max_solve_time=1e-9")
+    result = run.controller.step(obs)
+    assert result.failed and "wall_time_cap" in result.status
+    assert result.extra["fallback"] == 1.0
+
+
+def robot_at(theta, task: BrachiationTask, time=1.0, model=None):
+    model = model or switchable_model()
+    robot = BrachiationRobot(model, task)
+    data = mujoco.MjData(model)
+    robot.task = task
+    robot.reset(data)
+    data.qpos[robot._qadr] = theta
+    data.time = time
+    mujoco.mj_forward(model, data)
+    return robot, data
+
+
+def test_catch_rule():
+    strict = BrachiationTask(catch_target_radius=0.05)
+    robot, data = robot_at(MIRRORED_SIM1, strict)
+    assert robot.catch_ready(data)  # 0.707 ahead, on the line, 7 mm from the 0.7 m target
+    robot, data = robot_at(SIM1, strict)
+    assert not robot.catch_ready(data)  # on the line but behind the fixed hand
+    robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(catch_target_radius=0.05, grasp_step=0.6))
+    assert not robot.catch_ready(data)  # 10.7 cm from the target point
+    robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(catch_min_interval=2.0), time=1.0)
+    assert not robot.catch_ready(data)  # too soon after the last switch
+    robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(catch_min_advance=0.8))
+    assert not robot.catch_ready(data)
+    lowered = (MIRRORED_SIM1[0] - 0.1, MIRRORED_SIM1[1], MIRRORED_SIM1[2])
+    robot, data = robot_at(lowered, BrachiationTask())
+    assert not robot.catch_ready(data)  # hand below the line's tolerance band
+
+
+def test_projected_impact_leaves_the_new_hand_at_rest():
+    """Grasp hand 2 while it moves: after the projection its velocity is 0 to 1e-6 and over
+    the next second (both pivots swapped, hand 1 released) it drifts less than 1 mm."""
+    model = switchable_model()
+    robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(), time=0.0, model=model)
+    data.qvel[robot._dadr] = [1.5, -2.0, 3.0]
+    mujoco.mj_forward(model, data)
+    site = model.site("hand_2").id
+    jac = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, data, jac, None, site)
+    assert np.linalg.norm(jac @ data.qvel) > 0.5
+    robot._grasp(data, 2, release=1, project=True)
+    mujoco.mj_jacSite(model, data, jac, None, site)
+    assert np.linalg.norm(jac @ data.qvel) < 1e-6
+    grasp_point = data.site_xpos[site].copy()
+    drift = 0.0
+    while data.time < 1.0:
+        mujoco.mj_step(model, data)
+        drift = max(drift, np.linalg.norm(data.site_xpos[site] - grasp_point))
+    assert drift < 1e-3
+
+
+def closed_loop(scenario, *sets, duration=None):
+    run = prepare(scenario, sets=list(sets), duration=duration)
+    sink = TraceSink(None, run.info())
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
+                       [sink])
+    assert outcome.error is None, outcome.error
+    return sink.metrics
+
+
+def assert_plant_limits(metrics):
+    assert metrics["torque_max_abs_Nm"] <= 30.0 + 1e-9
+    assert metrics["joint_limit_excess_max_rad"] <= 1e-3  # the MJCF stop's own compliance
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["brachiation-sim1", "brachiation-sim2"])
+def test_paper_preset_makes_a_first_grasp(scenario):
+    metrics = closed_loop(scenario)
+    assert metrics["controller_settings"]["preset"] == "paper"
+    assert metrics["grasps"] >= 1
+    assert metrics["catch_rule"]["catch_line_tolerance"] == 0.02
+    assert_plant_limits(metrics)
+
+
+@pytest.mark.slow
+def test_traverse_makes_five_strict_forward_grasps():
+    metrics = closed_loop("brachiation-traverse")
+    assert metrics["catch_rule"]["catch_target_radius"] == 0.05
+    assert metrics["grasps"] >= 5
+    grasps = [e for e in metrics["events"] if e["kind"] == "grasp" and e["t"] > 0]
+    xs = [e["x"] for e in grasps]
+    assert all(b > a for a, b in zip(xs, xs[1:], strict=False))  # every grasp forward
+    assert grasps[4]["t"] <= 60.0
+    assert_plant_limits(metrics)
