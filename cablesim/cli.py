@@ -8,7 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from cablesim.errors import CablesimError
+from cablesim.errors import CablesimError, RenderError
+from cablesim.rendering import choose_gl_backend
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -72,7 +73,8 @@ def _cmd_list() -> int:
 
 
 def _sinks(args, run, out: Path) -> tuple[list, dict]:
-    """The run's sinks beyond the trace: rerun, video, progress."""
+    """The run's sinks beyond the trace: rerun, video, progress. A video that cannot open a GL
+    context is dropped and its error kept (``extra["video_error"]``): the run still goes on."""
     extra: dict = {}
     sinks = []
     from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
@@ -87,8 +89,14 @@ def _sinks(args, run, out: Path) -> tuple[list, dict]:
 
         settings = VideoSettings(Path(args.video), args.fps, args.width, args.height, args.camera,
                                  overlay=not args.no_overlay, shadows=args.shadows)
-        extra["video"] = VideoSink(settings, run.info())
-        sinks.append(extra["video"])
+        video = VideoSink(settings, run.info())
+        try:
+            choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
+            video.prepare(run.model, run.robot.kind)
+            extra["video"] = video
+            sinks.append(video)
+        except RenderError as exc:
+            extra["video_error"] = exc
     from cablesim.sinks.progress import ProgressSink
 
     if not args.quiet and ProgressSink.wanted():
@@ -105,8 +113,26 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / args.scenario
     trace = TraceSink(out, run.info())
     sinks, extra = _sinks(args, run, out)
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period,
-                       run.duration, [trace, *sinks])
+    rerun_sink = extra.get("rerun")
+    try:
+        outcome = simulate(run.model, run.data, run.robot, run.controller, run.period,
+                           run.duration, [trace, *sinks])
+        _report(args, trace, extra, out, outcome)
+        if outcome.error is not None:
+            raise outcome.error
+        if "video_error" in extra:
+            raise RenderError(f"{extra['video_error']} (the trace and metrics were written)")
+        if rerun_sink is not None and rerun_sink.web_url and sys.stdout.isatty():
+            print(f"serving the recording at {rerun_sink.web_url}; Ctrl+C to stop", flush=True)
+            while rerun_sink.web_process.poll() is None:
+                time.sleep(0.5)
+    finally:
+        if rerun_sink is not None:
+            rerun_sink.shutdown()
+    return 0
+
+
+def _report(args, trace, extra, out: Path, outcome) -> None:
     if not args.quiet:
         _print_summary(trace.metrics, out)
         if "video" in extra:
@@ -121,13 +147,6 @@ def _cmd_run(args) -> int:
         paths = write_figures(out)
         if not args.quiet:
             print(f"  {'figures':28s} {', '.join(str(p) for p in paths)}")
-    if outcome.error is not None:
-        raise outcome.error
-    if "rerun" in extra and extra["rerun"].web_url and sys.stdout.isatty():
-        print(f"serving the recording at {extra['rerun'].web_url}; Ctrl+C to stop", flush=True)
-        while True:
-            time.sleep(3600)
-    return 0
 
 
 def _cmd_plot(args) -> int:
@@ -162,10 +181,11 @@ def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     try:
         os.environ.setdefault("MUJOCO_GL", "egl")
-        if getattr(args, "video", None):
-            from cablesim.rendering import choose_gl_backend
-
-            choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
+        if getattr(args, "video", None):  # MuJoCo reads MUJOCO_GL on its first import
+            try:
+                choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
+            except RenderError:
+                pass  # reported after the run, whose results are still written
         import mujoco
 
         mujoco.set_mju_user_warning(lambda msg: None)  # the loop turns bad states into errors

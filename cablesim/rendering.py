@@ -36,12 +36,20 @@ def backend_works(backend: str, timeout_s: float = 60.0) -> tuple[bool, str]:
     return proc.returncode == 0, (lines[-1] if lines else "")
 
 
+_choice: dict = {}  # the outcome of the first choice in this process
+
+
 def choose_gl_backend(announce=print) -> str:
-    """Set MUJOCO_GL to a backend that opens a context (EGL, else OSMesa), or raise."""
-    if "mujoco" in sys.modules and os.environ.get("MUJOCO_GL") in BACKENDS:
-        return os.environ["MUJOCO_GL"]  # already imported with a chosen backend
+    """Set MUJOCO_GL to a backend that opens a context (EGL, else OSMesa), or raise RenderError
+    naming both. The outcome is kept: MuJoCo cannot switch backends once imported."""
+    if "backend" in _choice:
+        return _choice["backend"]
+    if "error" in _choice:
+        raise _choice["error"]
     requested = os.environ.get("MUJOCO_GL", "egl")
     order = [requested] + [b for b in BACKENDS if b != requested]
+    if "mujoco" in sys.modules:  # too late to switch: only the current one can work
+        order = [requested]
     reasons = []
     for backend in order:
         ok, why = backend_works(backend)
@@ -52,7 +60,9 @@ def choose_gl_backend(announce=print) -> str:
             os.environ["MUJOCO_GL"] = backend
             if backend == "osmesa":
                 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+            _choice["backend"] = backend
             return backend
         reasons.append(f"{backend}: {why or 'failed'}")
-    raise RenderError("no headless OpenGL context: " + "; ".join(reasons)
-                      + " (install Mesa's libegl1 or libosmesa6)")
+    _choice["error"] = RenderError("no headless OpenGL context: " + "; ".join(reasons)
+                                   + " (install Mesa's libegl1 or libosmesa6)")
+    raise _choice["error"]

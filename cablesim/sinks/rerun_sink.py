@@ -7,6 +7,11 @@ address, and a web viewer served on localhost.
 
 from __future__ import annotations
 
+import shutil
+import socket
+import subprocess
+import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,11 +94,41 @@ class RerunSink:
         self.info = info
         self.announce = announce
         self.web_url: str | None = None
+        self.web_process: subprocess.Popen | None = None
 
     # -- set-up ----------------------------------------------------------------------------
+    def _serve_web(self) -> str:
+        """Start rerun's own server bound to 127.0.0.1 (the SDK's binds every interface), wait
+        for its gRPC port, and return the address to stream to."""
+        t = self.targets
+        exe = Path(sys.executable).parent / "rerun"
+        exe = str(exe) if exe.exists() else shutil.which("rerun")
+        if exe is None:
+            raise SettingsError("--rerun-web needs the 'rerun' executable of rerun-sdk on PATH")
+        self.web_process = subprocess.Popen(
+            [exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(t.grpc_port),
+             "--web-viewer-port", str(t.web_port), "--hide-welcome-screen"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline:
+            if self.web_process.poll() is not None:
+                raise SettingsError(f"the rerun web server exited at once (are ports {t.grpc_port} "
+                                    f"and {t.web_port} free?)")
+            try:
+                socket.create_connection(("127.0.0.1", t.grpc_port), timeout=0.5).close()
+                break
+            except OSError:
+                time.sleep(0.1)
+        else:
+            self.shutdown()
+            raise SettingsError("the rerun web server did not start within 30 s")
+        url = f"rerun+http://127.0.0.1:{t.grpc_port}/proxy"
+        self.web_url = f"http://localhost:{t.web_port}/?url={url}"
+        self.announce(f"rerun web viewer: {self.web_url}")
+        return url
+
     def _connect(self, bp: rrb.Blueprint) -> None:
         t = self.targets
-        rec = self.rec
         sinks = []
         if t.save is not None:
             t.save.parent.mkdir(parents=True, exist_ok=True)
@@ -101,24 +136,25 @@ class RerunSink:
         if t.connect:
             sinks.append(rr.GrpcSink(t.connect))
         if t.spawn:
-            rr.spawn(port=t.grpc_port, connect=False, hide_welcome_screen=True)
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{t.grpc_port}/proxy"))
-        if sinks:
-            rec.set_sinks(*sinks, default_blueprint=bp)
+            port = t.grpc_port + (1 if t.web else 0)
+            rr.spawn(port=port, connect=False, hide_welcome_screen=True)
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))
         if t.web:
-            url = rec.serve_grpc(grpc_port=t.grpc_port + (1 if t.spawn else 0),
-                                 default_blueprint=bp)
-            rr.serve_web_viewer(web_port=t.web_port, open_browser=False, connect_to=url)
-            self.web_url = f"http://localhost:{t.web_port}/?url={url}"
-            self.announce(f"rerun web viewer: {self.web_url}")
+            sinks.append(rr.GrpcSink(self._serve_web()))
+        self.rec.set_sinks(*sinks, default_blueprint=bp)
+
+    def shutdown(self) -> None:
+        """Stop the web server started by ``--rerun-web`` (if any)."""
+        if self.web_process is not None and self.web_process.poll() is None:
+            self.web_process.terminate()
+            self.web_process.wait(timeout=10)
 
     def open(self, model, data, robot, n_ticks, period):
         self.model, self.robot, self.kind = model, robot, robot.kind
         name = f"{self.info['scenario']}-{self.info['controller']}-seed{self.info['seed']}"
         self.rec = rr.RecordingStream("cablesim", recording_id=name)
         bp = blueprint(self.kind)
-        self._connect(bp)
-        self.rec.send_blueprint(bp)
+        self._connect(bp)  # each target gets the blueprint as its default layout
         self.moving = log_scene(self.rec, model, data)
         self.bodies = {b: f"/world/{body_name(model, b)}" for b in self.moving}
         self.trail: list[np.ndarray] = []

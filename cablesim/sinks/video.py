@@ -63,10 +63,10 @@ class VideoSink:
         self.frames = 0
         self.render_s = 0.0
 
-    def open(self, model, data, robot, n_ticks, period):
+    def prepare(self, model, robot_kind: str) -> None:
+        """Check the camera and open the GL context now (a RenderError names the backends)."""
         s = self.settings
-        self.robot = robot
-        camera = s.camera or DEFAULT_CAMERAS.get(robot.kind)
+        camera = s.camera or DEFAULT_CAMERAS.get(robot_kind)
         names = [model.camera(i).name for i in range(model.ncam)]
         if s.camera is not None and s.camera not in names:
             raise SettingsError(f"unknown camera '{s.camera}'; this model has: "
@@ -82,6 +82,12 @@ class VideoSink:
         if not s.shadows:
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+
+    def open(self, model, data, robot, n_ticks, period):
+        s = self.settings
+        self.robot = robot
+        if not hasattr(self, "renderer"):
+            self.prepare(model, robot.kind)
         s.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = imageio.get_writer(str(s.path), fps=s.fps, codec="libx264",
                                          pixelformat="yuv420p", macro_block_size=16,
