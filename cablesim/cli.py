@@ -37,6 +37,8 @@ def _build_parser() -> argparse.ArgumentParser:
     viz.add_argument("--rerun-web", action="store_true",
                      help="serve the web viewer on localhost and print its address")
     viz.add_argument("--rerun-web-port", type=int, default=9090, help="web viewer port (9090)")
+    viz.add_argument("--rerun-grpc-port", type=int, default=9876,
+                     help="gRPC port of the served or spawned viewer (9876)")
     vid = run.add_argument_group("video (offscreen, MUJOCO_GL=egl with an osmesa fallback)")
     vid.add_argument("--video", metavar="FILE.mp4", help="render an H.264 video")
     vid.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
@@ -80,7 +82,8 @@ def _sinks(args, run, out: Path) -> tuple[list, dict]:
     from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
 
     targets = RerunTargets(Path(args.rerun) if args.rerun else None, args.rerun_spawn,
-                           args.rerun_connect, args.rerun_web, args.rerun_web_port)
+                           args.rerun_connect, args.rerun_web, args.rerun_web_port,
+                           args.rerun_grpc_port)
     if targets.any():
         extra["rerun"] = RerunSink(targets, run.info(), announce=lambda m: print(m, flush=True))
         sinks.append(extra["rerun"])

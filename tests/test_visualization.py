@@ -4,6 +4,7 @@ import io
 import json
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -176,12 +177,19 @@ def test_progress_bar_shows_time_rate_and_eta():
     assert ProgressSink.wanted(io.StringIO()) is False
 
 
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 @pytest.mark.slow
 def test_rerun_web_answers_on_localhost_during_the_run(tmp_path):
-    port = 9191
+    port, grpc_port = free_port(), free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "cablesim.cli", "run", "brachiation-traverse", "--duration", "8",
-         "--out", str(tmp_path), "--rerun-web", "--rerun-web-port", str(port)],
+         "--out", str(tmp_path), "--rerun-web", "--rerun-web-port", str(port),
+         "--rerun-grpc-port", str(grpc_port)],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         line = ""
@@ -198,3 +206,5 @@ def test_rerun_web_answers_on_localhost_during_the_run(tmp_path):
         proc.wait(timeout=300)
     assert proc.returncode == 0
     assert json.loads((tmp_path / "metrics.json").read_text())["completed"]
+    with pytest.raises(OSError):  # the web server went with the run
+        socket.create_connection(("127.0.0.1", port), timeout=1).close()

@@ -7,7 +7,9 @@ address, and a web viewer served on localhost.
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -86,6 +88,14 @@ def blueprint(kind: str) -> rrb.Blueprint:
     )
 
 
+def _port_open(port: int) -> bool:
+    try:
+        socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+        return True
+    except OSError:
+        return False
+
+
 class RerunSink:
     def __init__(self, targets: RerunTargets, info: dict, announce=print):
         if not targets.any():
@@ -108,17 +118,19 @@ class RerunSink:
         self.web_process = subprocess.Popen(
             [exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(t.grpc_port),
              "--web-viewer-port", str(t.web_port), "--hide-welcome-screen"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        if _port_open(t.grpc_port) or _port_open(t.web_port):
+            self.shutdown()
+            raise SettingsError(f"port {t.grpc_port} or {t.web_port} is in use; choose others with "
+                                "--rerun-grpc-port / --rerun-web-port")
         deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:
             if self.web_process.poll() is not None:
                 raise SettingsError(f"the rerun web server exited at once (are ports {t.grpc_port} "
                                     f"and {t.web_port} free?)")
-            try:
-                socket.create_connection(("127.0.0.1", t.grpc_port), timeout=0.5).close()
+            if _port_open(t.grpc_port) and _port_open(t.web_port):
                 break
-            except OSError:
-                time.sleep(0.1)
+            time.sleep(0.1)
         else:
             self.shutdown()
             raise SettingsError("the rerun web server did not start within 30 s")
@@ -146,7 +158,7 @@ class RerunSink:
     def shutdown(self) -> None:
         """Stop the web server started by ``--rerun-web`` (if any)."""
         if self.web_process is not None and self.web_process.poll() is None:
-            self.web_process.terminate()
+            os.killpg(self.web_process.pid, signal.SIGTERM)  # the launcher and its viewer
             self.web_process.wait(timeout=10)
 
     def open(self, model, data, robot, n_ticks, period):
