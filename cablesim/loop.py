@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from cablesim.errors import CablesimError, ScenarioError, SimulationDiverged
+from cablesim.errors import CablesimError, ControllerError, ScenarioError, SimulationDiverged
 from cablesim.protocol import StepResult
 
 
@@ -80,7 +80,13 @@ def simulate(model, data, robot, controller, period: float, duration: float, sin
         for k in range(n_ticks):
             obs = robot.observe(data)
             t0 = time.perf_counter()
-            result = controller.step(obs)
+            try:
+                result = controller.step(obs)
+            except CablesimError:
+                raise
+            except Exception as exc:  # a plugin's own bug: stop cleanly, keep the trace
+                raise ControllerError(f"controller raised {type(exc).__name__} at "
+                                      f"t = {data.time:.4f} s: {exc}") from exc
             wall = time.perf_counter() - t0
             applied = robot.apply(data, result.command)
             tick = Tick(k, float(data.time), obs, result, applied, wall,

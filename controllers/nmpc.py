@@ -12,7 +12,9 @@ Two presets of one multiple-shooting OCP (:mod:`controllers.nmpc_ocp`):
   warm-started from the previous plan resampled onto the new stage grid.
 
 A solve that fails, or that exceeds ``max_solve_time`` of wall time, is replaced by the last
-feasible plan shifted by one tick; each such tick is counted (status and ``failed``).
+feasible plan shifted by one tick; each such tick is counted (status and ``failed``). fatrop
+can hang after a diverging iterate, so it runs in a worker process that is killed after
+``guard_time`` seconds (status ``guard_timeout``).
 """
 
 from __future__ import annotations
@@ -36,10 +38,11 @@ from controllers.nmpc_ocp import NX, OcpWeights, build_ocp, solver_options
 
 PRESETS = {
     "paper": {"horizon": 4, "integrator": "euler", "q": 30.0, "r": 0.15, "q_terminal": 0.0,
-              "q_terminal_velocity": 0.0, "max_iter": 100, "limit_margin": 0.0, "substeps": 1},
+              "q_terminal_velocity": 0.0, "max_iter": 100, "limit_margin": 0.0, "substeps": 1,
+              "hessian": "exact"},
     "swing": {"horizon": 30, "integrator": "rk4", "q": 0.0, "r": 0.1, "q_terminal": 2000.0,
               "q_terminal_velocity": 20.0, "max_iter": 100, "limit_margin": 0.15,
-              "substeps": 2},
+              "substeps": 2, "hessian": "exact"},
 }
 
 
@@ -58,9 +61,11 @@ class NmpcSettings:
     swing_time: float = 2.5  # s, swing preset: catch planned this long after a grasp
     min_horizon_time: float = 0.3  # s, swing preset: shortest horizon once the time is up
     solver: Literal["ipopt", "fatrop", "sqpmethod"] = "ipopt"
+    hessian: Literal["exact", "gauss-newton"] | None = None
     max_iter: int | None = None
     tol: float = 1e-6
     max_solve_time: float | None = None  # s of wall time per solve (None: no cap)
+    guard_time: float = 5.0  # s; fatrop runs in a worker killed after this long (0: off)
 
     def __post_init__(self):
         require(self.horizon is None or 1 <= self.horizon <= 200, "horizon must be in [1, 200]")
@@ -78,6 +83,7 @@ class NmpcSettings:
         require(1e-12 <= self.tol <= 1e-1, "tol must be in [1e-12, 0.1]")
         require(self.max_solve_time is None or self.max_solve_time > 0,
                 "max_solve_time must be > 0")
+        require(self.guard_time >= 0, "guard_time must be >= 0")
 
     def resolved(self) -> NmpcSettings:
         """The settings with every None filled from the preset."""
@@ -124,8 +130,11 @@ class NmpcController:
                 built[chain] = build_ocp(chain, cfg.horizon, weights, cfg.integrator,
                                          cfg.substeps, model.torque_max,
                                          model.theta_max - cfg.limit_margin,
-                                         cfg.solver, opts)
+                                         cfg.solver, opts, cfg.hessian)
             self.ocps[hand] = built[chain]
+        if cfg.solver == "fatrop" and cfg.guard_time > 0:
+            for ocp in built.values():
+                ocp.guard_with(cfg.guard_time)
         self.reset(None)
 
     def reset(self, observation) -> None:
@@ -185,14 +194,16 @@ class NmpcController:
         over_time = self.cfg.max_solve_time is not None and wall > self.cfg.max_solve_time
         failed = not success or over_time
         times = dt * np.arange(self.cfg.horizon + 1)
-        fallback = failed and self.plan is not None
-        if fallback:
+        fallback = failed and (self.plan is not None or not np.all(np.isfinite(w)))
+        if fallback and self.plan is not None:
             self.fallbacks += 1
             p_times, p_states, p_inputs, p_start = self.plan
             u = float(np.interp(obs.t - p_start, p_times[:-1], p_inputs))
             status = f"fallback_last_plan ({'wall_time_cap' if over_time else status})"
-        elif not np.all(np.isfinite(w)):
-            raise SolverError(f"NMPC {self.cfg.solver} returned a non-finite solution ({status})")
+        elif fallback:  # nothing usable and no plan yet in this phase: let the robot swing
+            self.fallbacks += 1
+            u = 0.0
+            status = f"fallback_zero_torque ({status})"
         else:
             xs, us = ocp.unpack(w)
             self.plan = (times, xs, us, obs.t)
@@ -200,12 +211,12 @@ class NmpcController:
             u = float(us[0])
             if failed:
                 status = f"first_solve_unconverged ({status})"
-        _, states, _, _ = self.plan
         chain = self.model.chains[obs.fixed_hand]
+        states = self.plan[1] if self.plan is not None else np.tile(x_meas, (2, 1))
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in states])
         return StepResult(
             command=np.array([u]),
-            cost=float(sol["f"]),
+            cost=float(np.asarray(sol["f"], dtype=float).ravel()[0]),
             status=status,
             solver_iterations=int(stats.get("iter_count", 0)),
             solver_time_s=float(stats.get("t_wall_total", wall)),

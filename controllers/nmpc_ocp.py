@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from cablesim.robots.brachiation_dynamics import LinkChain, free_hand_position, state_derivative
+from controllers.solver_guard import GuardedSolver
 
 NX = 6
 
@@ -65,7 +66,7 @@ def step_function(chain: LinkChain, integrator: str, substeps: int) -> ca.Functi
 
 @dataclass
 class Ocp:
-    """A built NLP: ``solve`` returns (w, status, success, iterations, cost, stats)."""
+    """A built NLP; ``solve`` returns (solution dict with x, f, lam_g, solver stats)."""
 
     n: int
     nlp: dict
@@ -75,6 +76,10 @@ class Ocp:
     lbg: np.ndarray
     ubg: np.ndarray
     solver_name: str
+    guard: GuardedSolver | None = None  # runs the solver in a worker with a wall-time limit
+
+    def guard_with(self, timeout_s: float) -> None:
+        self.guard = GuardedSolver(self.solver, timeout_s)
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """States (N+1, 6) and inputs (N,) from the stage-ordered decision vector."""
@@ -99,29 +104,48 @@ class Ocp:
             args["lam_g0"] = lam_g0
         if lam_x0 is not None:
             args["lam_x0"] = lam_x0
-        sol = self.solver(**args)
-        stats = self.solver.stats()
+        if self.guard is None:
+            sol = self.solver(**args)
+            return sol, self.solver.stats()
+        sol, stats = self.guard(**args)
+        if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
+            sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan,
+                   "lam_g": np.full(self.lbg.size, np.nan)}
         return sol, stats
 
 
+def gauss_newton_hessian(nlp: dict, residuals: ca.SX) -> ca.Function:
+    """Hessian of the Lagrangian approximated by 2 lam_f J'J (J: the residuals' Jacobian),
+    dropping the second derivatives of the residuals and of the dynamics."""
+    w, p = nlp["x"], nlp["p"]
+    lam_f = ca.SX.sym("lam_f")
+    lam_g = ca.SX.sym("lam_g", nlp["g"].shape[0])
+    jac = ca.jacobian(residuals, w)
+    hess = ca.triu(2 * lam_f * ca.mtimes(jac.T, jac))
+    return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
+                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+
+
 def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, substeps: int,
-              u_max: float, theta_max: float, solver: str, solver_options: dict) -> Ocp:
-    """The multiple-shooting NLP of eq. (9)-(13) with cost (19) and the soft bounds."""
+              u_max: float, theta_max: float, solver: str, solver_options: dict,
+              hessian: str = "exact") -> Ocp:
+    """The multiple-shooting NLP of eq. (9)-(13) with cost (19) and the soft bounds; its cost
+    is a sum of squared residuals, so ``hessian="gauss-newton"`` can replace the exact one."""
     step = step_function(chain, integrator, substeps)
     p = ca.SX.sym("p", NX + 3)
     x_meas, target, dt = p[:NX], p[NX:NX + 2], p[NX + 2]
     w, g, lbw, ubw, lbg, ubg, equality = [], [], [], [], [], [], []
-    cost = 0
     xs = [ca.SX.sym(f"x{k}", NX) for k in range(n + 1)]
     us = [ca.SX.sym(f"u{k}") for k in range(n)]
     inf = np.inf
 
-    def soft(theta, theta_dot):
+    def soft(theta):
+        """Residuals of the soft bounds: |theta_i| <= theta_max, hand not above the line."""
         hand = free_hand_position(chain, theta, ca)
         over = ca.fmax(0, ca.fabs(theta) - theta_max)
-        above = ca.fmax(0, hand[1])
-        return weights.soft_weight * (ca.sumsqr(over) + above**2), hand
+        return np.sqrt(weights.soft_weight) * ca.vertcat(over, ca.fmax(0, hand[1])), hand
 
+    residuals = []  # the cost is their sum of squares
     for k in range(n):
         w += [xs[k], us[k]]
         lbw += [-inf] * NX + [-u_max]
@@ -135,19 +159,22 @@ def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, su
             lbg += [0.0] * NX
             ubg += [0.0] * NX
             equality += [True] * NX
-        penalty, hand = soft(xs[k + 1][:3], xs[k + 1][3:])
-        err = hand - target
-        stage = weights.q * ca.sumsqr(err) + weights.r * us[k] ** 2
-        cost += (dt * stage if weights.time_weighted else stage) + penalty
+        penalty, hand = soft(xs[k + 1][:3])
+        scale = ca.sqrt(dt) if weights.time_weighted else 1.0
+        residuals += [scale * np.sqrt(weights.q) * (hand - target),
+                      scale * np.sqrt(weights.r) * us[k], penalty]
     w.append(xs[n])
     lbw += [-inf] * NX
     ubw += [inf] * NX
     theta_n, rate_n = xs[n][:3], xs[n][3:]
-    err_n = free_hand_position(chain, theta_n, ca) - target
-    cost += weights.q_terminal * ca.sumsqr(err_n)
-    cost += weights.q_terminal_velocity * ca.sumsqr(_hand_velocity(chain, theta_n, rate_n))
+    residuals += [np.sqrt(weights.q_terminal) * (free_hand_position(chain, theta_n, ca) - target),
+                  np.sqrt(weights.q_terminal_velocity) * _hand_velocity(chain, theta_n, rate_n)]
+    res = ca.vertcat(*residuals)
+    cost = ca.sumsqr(res)
     nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*g)}
     opts = dict(solver_options)
+    if hessian == "gauss-newton":
+        opts["hess_lag"] = gauss_newton_hessian(nlp, res)
     if solver == "fatrop":
         opts.setdefault("structure_detection", "auto")
         opts["equality"] = equality

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -57,6 +58,7 @@ def closed_loop(scenario: str, solver: str, duration: float, record_every: int =
         "solver_failures": int(m["solver_failures"]),
         "real_time_factor": outcome.real_time_factor,
         "grasps": int(m.get("grasps", 0)),
+        "ticks": int(outcome.ticks),
         "completed": outcome.error is None,
     }, recorded, run
 
@@ -140,13 +142,19 @@ def main():
     for preset, scenario in CASES.items():
         rows = {}
         for solver in SOLVERS:
-            stats, recorded, run = closed_loop(scenario, solver, args.duration,
-                                               record_every=10 if solver == "ipopt" else 0)
+            every = (2 if preset == "paper" else 10) if solver == "ipopt" else 0
+            start = time.perf_counter()
+            stats, recorded, run = closed_loop(scenario, solver, args.duration, record_every=every)
+            print(f"{scenario} / {solver}: {time.perf_counter() - start:.0f} s", file=sys.stderr,
+                  flush=True)
             rows[solver] = stats
             if solver == "ipopt":
                 ipopt_recorded, ipopt_run = recorded, run
         try:
+            start = time.perf_counter()
             times, diff = do_mpc_times(ipopt_recorded, ipopt_run)
+            print(f"{scenario} / do-mpc: {time.perf_counter() - start:.0f} s", file=sys.stderr,
+                  flush=True)
             rows["do-mpc"] = {"tick_median_ms": float(np.median(times) * 1e3),
                               "tick_p99_ms": float(np.percentile(times, 99) * 1e3),
                               "states": int(times.size),
@@ -154,7 +162,8 @@ def main():
                               "ratio_to_ipopt": float(np.median(times) * 1e3
                                                       / rows["ipopt"]["tick_median_ms"]),
                               "ratio_to_fastest": float(np.median(times) * 1e3 / min(
-                                  rows[s]["tick_median_ms"] for s in SOLVERS))}
+                                  rows[s]["tick_median_ms"] for s in SOLVERS
+                                  if rows[s]["solver_failures"] <= 0.01 * rows[s]["ticks"]))}
         except ImportError:
             rows["do-mpc"] = None
         results[preset] = {"scenario": scenario, "rows": rows}
@@ -172,7 +181,7 @@ def main():
                 if r:
                     lines.append(f"| {label} | do-mpc (default IPOPT), {r['states']} recorded states "
                                  f"| {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} | | | "
-                                 f"{r['ratio_to_fastest']:.1f}x the fastest solver's tick, "
+                                 f"{r['ratio_to_fastest']:.1f}x the fastest reliable solver's tick, "
                                  f"{r['ratio_to_ipopt']:.1f}x IPOPT's | |")
                 continue
             lines.append(f"| {label} | {solver} | {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} "

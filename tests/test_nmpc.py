@@ -2,17 +2,20 @@
 the grasp supervisor's catch rule and impact projection, and closed-loop runs."""
 
 import sys
+import time
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from cablesim.errors import ControllerError
 from cablesim.loop import simulate
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
 from controllers.nmpc import NmpcSettings
+from controllers.solver_guard import GuardedSolver
 
 sys.path.insert(0, str(Path(__file__).parent))
 from brachiation_variants import switchable_model  # noqa: E402
@@ -51,6 +54,18 @@ def test_ipopt_fatrop_and_sqpmethod_agree_on_the_first_control(scenario):
     scale = max(1.0, abs(u["ipopt"]))
     assert abs(u["fatrop"] - u["ipopt"]) <= 1e-5 * scale
     assert abs(u["sqpmethod"] - u["ipopt"]) <= 1e-3 * scale
+
+
+def test_gauss_newton_hessian_reaches_the_exact_solution():
+    """On the paper's problem the Gauss-Newton Hessian (2 J'J of the cost residuals) converges
+    to the exact-Hessian optimum (measured: equal first control to 1e-13, 12 vs 20 iterations)."""
+    u = {}
+    for hessian in ("exact", "gauss-newton"):
+        _, _, result = first_tick("brachiation-sim1", f"controller.hessian={hessian}",
+                                  "controller.max_iter=500", "controller.tol=1e-9")
+        assert not result.failed
+        u[hessian] = float(result.command[0])
+    assert abs(u["gauss-newton"] - u["exact"]) <= 1e-6 * abs(u["exact"])
 
 
 def test_prediction_honours_torque_bound():
@@ -162,3 +177,47 @@ def test_traverse_makes_five_strict_forward_grasps():
     assert all(b > a for a, b in zip(xs, xs[1:], strict=False))  # every grasp forward
     assert grasps[4]["t"] <= 60.0
     assert_plant_limits(metrics)
+
+
+class SlowSolver:
+    """Stands in for an NLP solver: sleeps ``x0`` seconds, then answers."""
+
+    def __call__(self, **args):
+        time.sleep(args["x0"])
+        return {"x": np.array([args["x0"]])}
+
+    def stats(self):
+        return {"return_status": "ok", "success": True}
+
+
+def test_solver_guard_kills_a_hanging_call_and_recovers():
+    guard = GuardedSolver(SlowSolver(), timeout_s=0.5)
+    try:
+        start = time.perf_counter()
+        sol, stats = guard(x0=30.0)
+        assert sol is None and stats["return_status"] == "guard_timeout"
+        assert time.perf_counter() - start < 5.0
+        sol, stats = guard(x0=0.0)  # a fresh worker answers the next call
+        assert stats["success"] and sol["x"][0] == 0.0
+        assert guard.timeouts == 1
+    finally:
+        guard.close()
+
+
+def test_a_controller_exception_stops_the_run_and_keeps_the_trace():
+    run = prepare("brachiation-sim1", duration=1.0)
+    original = run.controller.step
+    calls = {"n": 0}
+
+    def failing(obs):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise ValueError("boom")
+        return original(obs)
+
+    run.controller.step = failing
+    sink = TraceSink(None, run.info())
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
+                       [sink])
+    assert isinstance(outcome.error, ControllerError) and "ValueError" in str(outcome.error)
+    assert sink.arrays["t"].size == 3

@@ -1,0 +1,51 @@
+"""A wall-time guard for an NLP solver that can hang (fatrop, after a diverging iterate, may
+never return): each call runs in a forked worker process that already holds the built
+solver; a call that outlives the limit kills the worker, starts a fresh one and reports
+``guard_timeout``."""
+
+from __future__ import annotations
+
+import multiprocessing
+
+import numpy as np
+
+
+def _serve(solver, conn) -> None:
+    while True:
+        try:
+            args = conn.recv()
+        except EOFError:
+            return
+        sol = solver(**args)
+        conn.send(({k: np.asarray(v, dtype=float) for k, v in sol.items()}, solver.stats()))
+
+
+class GuardedSolver:
+    def __init__(self, solver, timeout_s: float):
+        self.solver = solver
+        self.timeout_s = timeout_s
+        self.timeouts = 0
+        self._start()
+
+    def _start(self) -> None:
+        ctx = multiprocessing.get_context("fork")
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_serve, args=(self.solver, child), daemon=True)
+        self.proc.start()
+        child.close()
+
+    def __call__(self, **args):
+        """(solution dict, stats), or (None, stats with return_status 'guard_timeout')."""
+        self.conn.send(args)
+        if self.conn.poll(self.timeout_s):
+            return self.conn.recv()
+        self.timeouts += 1
+        self.proc.kill()
+        self.proc.join()
+        self._start()
+        return None, {"return_status": "guard_timeout", "success": False, "iter_count": 0}
+
+    def close(self) -> None:
+        self.conn.close()
+        self.proc.kill()
+        self.proc.join()
