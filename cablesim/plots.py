@@ -43,6 +43,16 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _finish(fig, ax, metrics: dict, xlabel: str, ylabel: str, what: str, path: Path) -> Path:
+    """Labels, grid, legend and title of a one-panel figure; save it."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
+    _title(fig, metrics, what)
+    return _save(fig, path)
+
+
 def _grasp_times(metrics: dict) -> list[float]:
     return [e["t"] for e in metrics.get("events", []) if e["kind"] == "grasp" and e["t"] > 0]
 
@@ -100,12 +110,7 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
         for i in range(3):
             ax.plot(t, trace[key][:, i], lw=1.3, label=f"theta {i + 1}")
         _mark_grasps(ax, metrics)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(ylabel)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best")
-        _title(fig, metrics, what)
-        paths.append(_save(fig, out / name))
+        paths.append(_finish(fig, ax, metrics, "time (s)", ylabel, what, out / name))
 
     fig, ax = plt.subplots(figsize=SIZE_IN, constrained_layout=True)
     free = np.where(trace["fixed_hand"] == 1, trace["hand_2"], trace["hand_1"])
@@ -118,13 +123,9 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     grasps = [e for e in metrics.get("events", []) if e["kind"] == "grasp" and e["t"] > 0]
     if grasps:
         ax.plot([e["x"] for e in grasps], [e["z"] for e in grasps], "rv", label="grasps")
-    ax.set_xlabel("x along the line (m)")
-    ax.set_ylabel("height z (m)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best")
-    _title(fig, metrics, "Free hand in the plane (paper 001 Figs. 4, 8)")
-    paths.append(_save(fig, out / "hand_path.png"))
+    paths.append(_finish(fig, ax, metrics, "x along the line (m)", "height z (m)",
+                         "Free hand in the plane (paper 001 Figs. 4, 8)", out / "hand_path.png"))
 
     fig, ax = plt.subplots(figsize=SIZE_IN, constrained_layout=True)
     ax.plot(t, trace["ctrl"][:, 0], lw=1.3, label="applied")
@@ -133,12 +134,8 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
         ax.axhline(limit, color="k", lw=0.8, ls="--", label="bounds")
         ax.axhline(-limit, color="k", lw=0.8, ls="--")
     _mark_grasps(ax, metrics)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("shoulder torque (N m)")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best")
-    _title(fig, metrics, "Control input")
-    paths.append(_save(fig, out / "torque.png"))
+    paths.append(_finish(fig, ax, metrics, "time (s)", "shoulder torque (N m)", "Control input",
+                         out / "torque.png"))
 
     fig, ax = plt.subplots(figsize=SIZE_IN, constrained_layout=True)
     cost = trace["cost"].astype(float)
@@ -146,12 +143,8 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     _mark_grasps(ax, metrics)
     if np.all(cost[np.isfinite(cost)] > 0):
         ax.set_yscale("log")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("optimal cost")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best")
-    _title(fig, metrics, "NMPC objective (paper 001 Figs. 7, 9)")
-    paths.append(_save(fig, out / "objective.png"))
+    paths.append(_finish(fig, ax, metrics, "time (s)", "optimal cost",
+                         "NMPC objective (paper 001 Figs. 7, 9)", out / "objective.png"))
     return paths
 
 

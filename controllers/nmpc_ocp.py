@@ -79,7 +79,8 @@ class Ocp:
     guard: GuardedSolver | None = None  # runs the solver in a worker with a wall-time limit
 
     def guard_with(self, timeout_s: float) -> None:
-        self.guard = GuardedSolver(self.solver, timeout_s)
+        bounds = {"lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg, "ubg": self.ubg}
+        self.guard = GuardedSolver(self.solver, timeout_s, fixed=bounds)
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """States (N+1, 6) and inputs (N,) from the stage-ordered decision vector."""
@@ -98,14 +99,13 @@ class Ocp:
 
     def solve(self, w0: np.ndarray, p: np.ndarray, lam_g0: np.ndarray | None = None,
               lam_x0: np.ndarray | None = None):
-        args = {"x0": w0, "p": p, "lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg,
-                "ubg": self.ubg}
+        args = {"x0": w0, "p": p}
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         if lam_x0 is not None:
             args["lam_x0"] = lam_x0
         if self.guard is None:
-            sol = self.solver(**args)
+            sol = self.solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
             return sol, self.solver.stats()
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed

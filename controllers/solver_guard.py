@@ -9,20 +9,27 @@ import multiprocessing
 
 import numpy as np
 
+STATS_KEPT = ("return_status", "success", "iter_count", "t_wall_total")
 
-def _serve(solver, conn) -> None:
+
+def _serve(solver, fixed: dict, conn) -> None:
     while True:
         try:
             args = conn.recv()
         except EOFError:
             return
-        sol = solver(**args)
-        conn.send(({k: np.asarray(v, dtype=float) for k, v in sol.items()}, solver.stats()))
+        sol = solver(**fixed, **args)
+        stats = solver.stats()
+        conn.send(({k: np.asarray(v, dtype=float) for k, v in sol.items()},
+                   {k: stats[k] for k in STATS_KEPT if k in stats}))
 
 
 class GuardedSolver:
-    def __init__(self, solver, timeout_s: float):
+    """``fixed``: arguments that never change (the bounds), held by the worker."""
+
+    def __init__(self, solver, timeout_s: float, fixed: dict | None = None):
         self.solver = solver
+        self.fixed = dict(fixed or {})
         self.timeout_s = timeout_s
         self.timeouts = 0
         self._start()
@@ -30,7 +37,7 @@ class GuardedSolver:
     def _start(self) -> None:
         ctx = multiprocessing.get_context("fork")
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_serve, args=(self.solver, child), daemon=True)
+        self.proc = ctx.Process(target=_serve, args=(self.solver, self.fixed, child), daemon=True)
         self.proc.start()
         child.close()
 
