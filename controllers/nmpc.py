@@ -12,7 +12,9 @@ Two presets of one multiple-shooting OCP (:mod:`controllers.nmpc_ocp`):
   warm-started from the previous plan resampled onto the new stage grid.
 
 A solve that fails, or that exceeds ``max_solve_time`` of wall time, is replaced by the last
-feasible plan shifted by one tick; each such tick is counted (status and ``failed``). fatrop
+feasible plan shifted by one tick; each such tick is counted (status and ``failed``). The
+swing preset plans a new swing from a cold start when a catch is ``retry_after`` late or
+after ``reset_after_failures`` failed solves in a row. fatrop
 can hang after a diverging iterate, so it runs in a worker process that is killed after
 ``guard_time`` seconds (status ``guard_timeout``).
 """
@@ -60,6 +62,8 @@ class NmpcSettings:
     limit_margin: float | None = None  # rad kept from the joint bound theta_max in predictions
     swing_time: float = 2.5  # s, swing preset: catch planned this long after a grasp
     min_horizon_time: float = 0.3  # s, swing preset: shortest horizon once the time is up
+    retry_after: float = 0.5  # s past a missed catch before a new swing is planned
+    reset_after_failures: int = 5  # failed solves in a row before a cold start
     solver: Literal["ipopt", "fatrop", "sqpmethod"] = "ipopt"
     hessian: Literal["exact", "gauss-newton"] | None = None
     max_iter: int | None = None
@@ -80,6 +84,8 @@ class NmpcSettings:
         require(0 < self.min_horizon_time <= self.swing_time,
                 "min_horizon_time must be in (0, swing_time]")
         require(self.max_iter is None or self.max_iter >= 1, "max_iter must be >= 1")
+        require(self.retry_after > 0, "retry_after must be > 0")
+        require(self.reset_after_failures >= 1, "reset_after_failures must be >= 1")
         require(1e-12 <= self.tol <= 1e-1, "tol must be in [1e-12, 0.1]")
         require(self.max_solve_time is None or self.max_solve_time > 0,
                 "max_solve_time must be > 0")
@@ -143,16 +149,24 @@ class NmpcController:
         self.catch_time = None
         self.lam_g = None
         self.fallbacks = 0
+        self.failed_in_a_row = 0
+        self.replans = 0
 
     # -- horizon ---------------------------------------------------------------------------
     def _stage_length(self, obs) -> float:
         if self.cfg.preset == "paper":
             return self.period
         remaining = self.catch_time - obs.t
-        if remaining < -self.cfg.swing_time:  # missed by a whole swing: plan a new one
-            self.catch_time = obs.t + self.cfg.swing_time
+        if remaining < -self.cfg.retry_after:  # the catch was missed: plan a new swing, cold
+            self._replan(obs.t)
             remaining = self.cfg.swing_time
         return max(remaining, self.cfg.min_horizon_time) / self.cfg.horizon
+
+    def _replan(self, t: float) -> None:
+        self.catch_time = t + self.cfg.swing_time
+        self.plan = None
+        self.lam_g = None
+        self.replans += 1
 
     def _initial_guess(self, ocp, obs, x_meas, dt) -> np.ndarray:
         n = self.cfg.horizon
@@ -213,6 +227,10 @@ class NmpcController:
                 status = f"first_solve_unconverged ({status})"
         chain = self.model.chains[obs.fixed_hand]
         states = self.plan[1] if self.plan is not None else np.tile(x_meas, (2, 1))
+        self.failed_in_a_row = self.failed_in_a_row + 1 if failed else 0
+        if self.failed_in_a_row >= self.cfg.reset_after_failures and self.cfg.preset == "swing":
+            self._replan(obs.t)  # warm starts from a stale plan keep failing: start afresh
+            self.failed_in_a_row = 0
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in states])
         return StepResult(
             command=np.array([u]),
@@ -223,5 +241,5 @@ class NmpcController:
             failed=failed,
             prediction=hand_path,
             extra={"horizon_time_s": dt * self.cfg.horizon,
-                   "fallback": float(fallback)},
+                   "fallback": float(fallback), "replans": float(self.replans)},
         )

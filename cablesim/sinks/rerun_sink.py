@@ -23,10 +23,10 @@ import rerun.blueprint as rrb
 
 from cablesim.errors import SettingsError
 from cablesim.loop import RunOutcome, Tick
-from cablesim.sinks.rerun_scene import body_name, body_transform, log_scene, tendon_paths
+from cablesim.sinks.rerun_scene import body_name, log_scene, tendon_paths, xyzw
 
 TRAIL_EVERY = 5  # ticks between trail updates
-SERIES_FLUSH = 10  # ticks of time-series values sent together (one column batch per series)
+SERIES_FLUSH = 10  # ticks of per-tick data sent together (one column batch per entity)
 TRAIL_POINTS = 600  # at most this many points per trail (older ones thinned)
 SLACK_N = 0.5  # a cable under this tension is drawn as slack
 CABLE_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
@@ -171,6 +171,7 @@ class RerunSink:
         self.bodies = {b: f"/world/{body_name(model, b)}" for b in self.moving}
         self.trail: list[np.ndarray] = []
         self.series: dict[str, list[tuple[float, float]]] = {}
+        self.batches: dict[str, dict] = {}
         self._series_styles()
         self._task_static(data)
         self._last_status = None
@@ -205,6 +206,14 @@ class RerunSink:
     def _scalar(self, path: str, t: float, value: float) -> None:
         self.series.setdefault(path, []).append((t, float(value)))
 
+    def _queue(self, path: str, t: float, archetype, per_row: int | None = None, **fields) -> None:
+        """Buffer one tick of ``archetype`` fields (``per_row`` instances each) for a column send."""
+        batch = self.batches.setdefault(path, {"archetype": archetype, "per_row": per_row,
+                                               "t": [], "fields": {k: [] for k in fields}})
+        batch["t"].append(t)
+        for key, value in fields.items():
+            batch["fields"][key].append(value)
+
     def _flush_series(self) -> None:
         for path, rows in self.series.items():
             if rows:
@@ -212,12 +221,27 @@ class RerunSink:
                 self.rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=times)],
                                       columns=rr.Scalars.columns(scalars=values))
                 rows.clear()
+        for path, batch in self.batches.items():
+            if not batch["t"]:
+                continue
+            n = batch["per_row"]
+            fields = {k: ([item for row in v for item in row] if n else np.asarray(v))
+                      for k, v in batch["fields"].items()}
+            columns = batch["archetype"].columns(**fields)
+            if n:
+                columns = columns.partition([n] * len(batch["t"]))
+            self.rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=batch["t"])],
+                                  columns=columns)
+            batch["t"].clear()
+            for values in batch["fields"].values():
+                values.clear()
 
     def on_tick(self, tick: Tick, data) -> None:
         rec = self.rec
         rec.set_time("sim_time", duration=tick.t)
         for b, path in self.bodies.items():
-            rec.log(path, body_transform(data, b))
+            self._queue(path, tick.t, rr.Transform3D, translation=data.xpos[b].copy(),
+                        quaternion=xyzw(data.xquat[b]))
         row = tick.robot_row
         if self.kind == "cable":
             self._cable_tick(tick, data, row)
@@ -250,7 +274,8 @@ class RerunSink:
         paths = tendon_paths(self.model, data)
         colors = [tension_color(float(v), umax) for v in tension]
         radii = [0.008 if v >= SLACK_N else 0.003 for v in tension]
-        rec.log("/world/cables", rr.LineStrips3D(paths, colors=colors, radii=radii))
+        self._queue("/world/cables", tick.t, rr.LineStrips3D, per_row=len(paths),
+                    strips=paths, colors=colors, radii=radii)
         pose, ref = row["pose"], row["pose_ref"]
         self._scalar("/tracking/position_error", tick.t, np.linalg.norm(pose[:3] - ref[:3]))
         self._scalar("/tracking/orientation_error", tick.t, np.linalg.norm(pose[3:] - ref[3:]))
