@@ -26,7 +26,7 @@ from cablesim.loop import RunOutcome, Tick
 from cablesim.sinks.rerun_scene import body_name, log_scene, tendon_paths, xyzw
 
 TRAIL_EVERY = 5  # ticks between trail updates
-SERIES_FLUSH = 10  # ticks of per-tick data sent together (one column batch per entity)
+SERIES_FLUSH = 25  # ticks of per-tick data sent together (one column batch per entity)
 TRAIL_POINTS = 600  # at most this many points per trail (older ones thinned)
 SLACK_N = 0.5  # a cable under this tension is drawn as slack
 CABLE_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
@@ -196,6 +196,10 @@ class RerunSink:
         self._style("/solver/status", "failed / fallback (1)", (214, 39, 40))
 
     def _task_static(self, data) -> None:
+        self.rec.log("/world/reference/pose", rr.Points3D.from_fields(radii=[0.02],
+                                                                      colors=[(0, 0, 0)]), static=True)
+        self.rec.log("/world/target", rr.Points3D.from_fields(radii=[0.03], colors=[(214, 39, 40)]),
+                     static=True)
         if self.kind == "cable":
             t = np.linspace(0.0, self.info["duration_s"], 400)
             pose, _, _ = self.robot.reference.sample(t)
@@ -264,7 +268,6 @@ class RerunSink:
                 f"x = {event['x']:.3f} m, z = {event['z']:.3f} m", level="INFO"))
 
     def _cable_tick(self, tick, data, row) -> None:
-        rec = self.rec
         tension = row["tension"]
         umax = float(np.max(self.robot.umax))
         for i, value in enumerate(tension):
@@ -279,17 +282,16 @@ class RerunSink:
         pose, ref = row["pose"], row["pose_ref"]
         self._scalar("/tracking/position_error", tick.t, np.linalg.norm(pose[:3] - ref[:3]))
         self._scalar("/tracking/orientation_error", tick.t, np.linalg.norm(pose[3:] - ref[3:]))
-        rec.log("/world/reference/pose", rr.Points3D([ref[:3]], radii=[0.02], colors=[(0, 0, 0)]))
+        self._queue("/world/reference/pose", tick.t, rr.Points3D, per_row=1, positions=[ref[:3]])
         self._trail(tick, pose[:3], "/world/platform_trail", (214, 39, 40))
 
     def _brachiation_tick(self, tick, row) -> None:
-        rec = self.rec
         for i, value in enumerate(row["theta"]):
             self._scalar(f"/joints/theta_{i + 1}", tick.t, value)
         self._scalar("/torque", tick.t, tick.applied[0])
         target = row["target"]
-        rec.log("/world/target", rr.Points3D([[target[0], 0.0, target[1]]], radii=[0.03],
-                                             colors=[(214, 39, 40)]))
+        self._queue("/world/target", tick.t, rr.Points3D, per_row=1,
+                    positions=[[target[0], 0.0, target[1]]])
         free = row["hand_2"] if row["fixed_hand"][0] == 1 else row["hand_1"]
         self._trail(tick, np.array([free[0], 0.0, free[1]]), "/world/free_hand_path",
                     (31, 119, 180))
