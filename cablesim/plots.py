@@ -123,7 +123,11 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     grasps = [e for e in metrics.get("events", []) if e["kind"] == "grasp" and e["t"] > 0]
     if grasps:
         ax.plot([e["x"] for e in grasps], [e["z"] for e in grasps], "rv", label="grasps")
-    ax.set_aspect("equal", adjustable="datalim")
+    if np.ptp(free[:, 0]) < 3.0:  # a short path: true proportions
+        ax.set_aspect("equal", adjustable="datalim")
+    else:  # a long traverse: the height range only
+        ax.set_ylim(min(float(free[:, 1].min()), line_z) - 0.1,
+                    max(float(free[:, 1].max()), line_z) + 0.1)
     paths.append(_finish(fig, ax, metrics, "x along the line (m)", "height z (m)",
                          "Free hand in the plane (paper 001 Figs. 4, 8)", out / "hand_path.png"))
 
