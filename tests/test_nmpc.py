@@ -221,3 +221,18 @@ def test_a_controller_exception_stops_the_run_and_keeps_the_trace():
                        [sink])
     assert isinstance(outcome.error, ControllerError) and "ValueError" in str(outcome.error)
     assert sink.arrays["t"].size == 3
+
+
+def test_grasp_events_are_in_the_trace_with_time_and_position():
+    """brachiation-sim2 grasps with hand 2 at 0.61 s: the trace holds the grasp and the
+    release, with the same times and positions as metrics.json's events."""
+    run = prepare("brachiation-sim2", duration=1.0)
+    sink = TraceSink(None, run.info())
+    simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    a = sink.arrays
+    assert list(a["event_kind"]) == ["grasp", "release"]
+    assert list(a["event_hand"]) == [2, 1]
+    events = sink.metrics["events"]
+    np.testing.assert_allclose(a["event_t"], [e["t"] for e in events])
+    np.testing.assert_allclose(a["event_x"], [e["x"] for e in events])
+    assert abs(a["event_z"][0] - 2.0) <= 0.02  # on the line, within the catch band

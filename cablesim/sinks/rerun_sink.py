@@ -23,6 +23,7 @@ import rerun.blueprint as rrb
 
 from cablesim.errors import SettingsError
 from cablesim.loop import RunOutcome, Tick
+from cablesim.robots.rotations import orientation_error, rotation_from_euler
 from cablesim.sinks.rerun_scene import body_name, log_scene, tendon_paths, xyzw
 
 TRAIL_EVERY = 5  # ticks between trail updates
@@ -281,7 +282,8 @@ class RerunSink:
                     strips=paths, colors=colors, radii=radii)
         pose, ref = row["pose"], row["pose_ref"]
         self._scalar("/tracking/position_error", tick.t, np.linalg.norm(pose[:3] - ref[:3]))
-        self._scalar("/tracking/orientation_error", tick.t, np.linalg.norm(pose[3:] - ref[3:]))
+        self._scalar("/tracking/orientation_error", tick.t,
+                     orientation_error(rotation_from_euler(pose[3:]), rotation_from_euler(ref[3:])))
         self._queue("/world/reference/pose", tick.t, rr.Points3D, per_row=1, positions=[ref[:3]])
         self._trail(tick, pose[:3], "/world/platform_trail", (214, 39, 40))
 

@@ -1,4 +1,6 @@
-"""Trace sink: one row per controller tick -> ``trace.npz``; metrics -> ``metrics.json``."""
+"""Trace sink: one row per controller tick -> ``trace.npz`` (plus ``event_t``, ``event_kind``,
+``event_hand``, ``event_x``, ``event_z``: one row per grasp or release); metrics ->
+``metrics.json``."""
 
 from __future__ import annotations
 
@@ -23,6 +25,7 @@ class TraceSink:
     def open(self, model, data, robot, n_ticks, period):
         self.robot = robot
         self.rows = {}
+        self.events: list[dict] = []  # grasp / release events, with time and position
 
     def _add(self, key, value):
         self.rows.setdefault(key, []).append(value)
@@ -45,9 +48,13 @@ class TraceSink:
             self._add(key, np.asarray(value, dtype=float))
         for key, value in r.extra.items():
             self._add(f"extra_{key}", np.asarray(value, dtype=float))
+        self.events.extend(tick.events)
 
     def close(self, outcome: RunOutcome) -> None:
         self.arrays = {k: np.array(v) for k, v in self.rows.items()}
+        if self.events:
+            for key in ("t", "kind", "hand", "x", "z"):
+                self.arrays[f"event_{key}"] = np.array([e[key] for e in self.events])
         self.metrics = self.compute_metrics(outcome)
         if self.out_dir is None:
             return
