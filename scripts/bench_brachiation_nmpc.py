@@ -35,18 +35,19 @@ def closed_loop(scenario: str, solver: str, duration: float, record_every: int =
     recorded = []
     if record_every:
         original = ctrl.step
+        ticks = [0]
 
         def recording(obs):
-            dt = ctrl._stage_length(obs) if ctrl.phase_key == (obs.fixed_hand, obs.grasps) else None
+            """Record the state and the stage length the controller itself used."""
             result = original(obs)
-            if len(recorded) < 10_000 and ctrl._ticks % record_every == 0 and dt is not None:
+            if len(recorded) < 10_000 and ticks[0] % record_every == 0:
                 recorded.append({"x": np.concatenate([obs.theta, obs.theta_dot]),
-                                 "target": obs.target_relative.copy(), "dt": dt,
+                                 "target": obs.target_relative.copy(),
+                                 "dt": result.extra["horizon_time_s"] / ctrl.cfg.horizon,
                                  "hand": obs.fixed_hand, "u0": float(result.command[0])})
-            ctrl._ticks += 1
+            ticks[0] += 1
             return result
 
-        ctrl._ticks = 0
         ctrl.step = recording
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
@@ -153,6 +154,9 @@ def main():
         try:
             start = time.perf_counter()
             times, diff = do_mpc_times(ipopt_recorded, ipopt_run)
+            reliable = [rows[s]["tick_median_ms"] for s in SOLVERS
+                        if rows[s]["solver_failures"] <= 0.01 * rows[s]["ticks"]]
+            fastest = min(reliable, default=rows["ipopt"]["tick_median_ms"])
             print(f"{scenario} / do-mpc: {time.perf_counter() - start:.0f} s", file=sys.stderr,
                   flush=True)
             rows["do-mpc"] = {"tick_median_ms": float(np.median(times) * 1e3),
@@ -161,9 +165,7 @@ def main():
                               "median_abs_first_control_diff_Nm": diff,
                               "ratio_to_ipopt": float(np.median(times) * 1e3
                                                       / rows["ipopt"]["tick_median_ms"]),
-                              "ratio_to_fastest": float(np.median(times) * 1e3 / min(
-                                  rows[s]["tick_median_ms"] for s in SOLVERS
-                                  if rows[s]["solver_failures"] <= 0.01 * rows[s]["ticks"]))}
+                              "ratio_to_fastest": float(np.median(times) * 1e3 / fastest)}
         except ImportError:
             rows["do-mpc"] = None
         results[preset] = {"scenario": scenario, "rows": rows}

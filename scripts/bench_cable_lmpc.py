@@ -30,17 +30,17 @@ def closed_loop(mapping: str, record_every: int = 0):
     recorded = []
     if record_every:
         original = ctrl._solve
+        ticks = [0]
 
         def recording(problem, xi0, xi_ref, v_ref, drift, gain):
             result = original(problem, xi0, xi_ref, v_ref, drift, gain)
-            if ctrl._ticks % record_every == 0:
+            if ticks[0] % record_every == 0:
                 recorded.append({"xi0": xi0, "xi_ref": xi_ref, "v_ref": v_ref,
                                  "v_prev": ctrl.v_prev.copy(), "drift": drift, "gain": gain,
                                  "v0_osqp": result["x"][:NY].copy()})
-            ctrl._ticks += 1
+            ticks[0] += 1
             return result
 
-        ctrl._ticks = 0
         ctrl._solve = recording
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
