@@ -39,6 +39,8 @@ def _build_parser() -> argparse.ArgumentParser:
     viz.add_argument("--rerun-web-port", type=int, default=9090, help="web viewer port (9090)")
     viz.add_argument("--rerun-grpc-port", type=int, default=9876,
                      help="gRPC port of the served or spawned viewer (9876)")
+    viz.add_argument("--no-rerun-prediction", action="store_true",
+                     help="do not draw the controller's predicted path each tick")
     vid = run.add_argument_group("video (offscreen, MUJOCO_GL=egl with an osmesa fallback)")
     vid.add_argument("--video", metavar="FILE.mp4", help="render an H.264 video")
     vid.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
@@ -58,10 +60,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _cmd_list() -> int:
     from cablesim.registry import available_controllers, load_controller_class
-    from cablesim.scenarios import SCENARIOS
+    from cablesim.scenarios import all_scenarios
 
     print("scenarios:")
-    for s in SCENARIOS.values():
+    for s in all_scenarios().values():
         print(f"  {s.name:24s} [{s.robot}, {s.duration:g} s, default {s.default_controller}] "
               f"{s.description}")
     print("controllers:")
@@ -74,7 +76,7 @@ def _cmd_list() -> int:
     return 0
 
 
-def _sinks(args, run, out: Path) -> tuple[list, dict]:
+def _sinks(args, run) -> tuple[list, dict]:
     """The run's sinks beyond the trace: rerun, video, progress. A video that cannot open a GL
     context is dropped and its error kept (``extra["video_error"]``): the run still goes on."""
     extra: dict = {}
@@ -83,7 +85,7 @@ def _sinks(args, run, out: Path) -> tuple[list, dict]:
 
     targets = RerunTargets(Path(args.rerun) if args.rerun else None, args.rerun_spawn,
                            args.rerun_connect, args.rerun_web, args.rerun_web_port,
-                           args.rerun_grpc_port)
+                           args.rerun_grpc_port, prediction=not args.no_rerun_prediction)
     if targets.any():
         extra["rerun"] = RerunSink(targets, run.info(), announce=lambda m: print(m, flush=True))
         sinks.append(extra["rerun"])
@@ -95,7 +97,7 @@ def _sinks(args, run, out: Path) -> tuple[list, dict]:
         video = VideoSink(settings, run.info())
         try:
             choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
-            video.prepare(run.model, run.robot.kind)
+            video.prepare(run.model, run.robot.display)
             extra["video"] = video
             sinks.append(video)
         except RenderError as exc:
@@ -115,7 +117,7 @@ def _cmd_run(args) -> int:
     run = prepare(args.scenario, args.controller, args.duration, args.sets, args.seed)
     out = Path(args.out) if args.out else Path("runs") / args.scenario
     trace = TraceSink(out, run.info())
-    sinks, extra = _sinks(args, run, out)
+    sinks, extra = _sinks(args, run)
     rerun_sink = extra.get("rerun")
     try:
         outcome = simulate(run.model, run.data, run.robot, run.controller, run.period,
@@ -145,7 +147,7 @@ def _report(args, trace, extra, out: Path, outcome) -> None:
         if args.rerun:
             print(f"  {'rerun recording':28s} {args.rerun}")
     if args.plots and outcome.ticks >= 2:
-        from cablesim.plots import write_figures
+        from cablesim.figures import write_figures
 
         paths = write_figures(out)
         if not args.quiet:
@@ -153,7 +155,7 @@ def _report(args, trace, extra, out: Path, outcome) -> None:
 
 
 def _cmd_plot(args) -> int:
-    from cablesim.plots import write_figures
+    from cablesim.figures import write_figures
 
     for path in write_figures(args.run_dir, args.out):
         print(path)
@@ -167,7 +169,7 @@ _SUMMARY_KEYS = (
     "tension_applied_min_N", "tension_applied_max_N",
     "grasps", "time_to_first_grasp_s", "forward_distance_m", "torque_max_abs_Nm",
     "joint_limit_excess_max_rad", "energy_J",
-    "solve_time_median_ms", "solve_time_p99_ms", "solver_failures",
+    "controller_time_median_ms", "controller_time_p99_ms", "solver_failures",
 )
 
 

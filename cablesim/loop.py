@@ -1,6 +1,12 @@
 """The stepping loop: physics at model.opt.timestep, the controller at its own period,
 zero-order hold of the command between ticks, sinks called on every tick (and, for a sink
-with an ``on_physics_step`` method such as the video, on every physics step)."""
+with an ``on_physics_step`` method such as the video, on every physics step).
+
+Order within tick k: observe, controller step, apply, sinks' ``on_tick`` (the state at t_k),
+then the tick's physics interval. Events raised during that interval (a grasp) are appended to
+tick k's ``events``. Without a robot hook or a per-step sink the interval is one bulk
+``mj_step(..., nstep)`` call.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +17,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import CablesimError, ControllerError, ScenarioError, SimulationDiverged
-from cablesim.protocol import StepResult
+from cablesim.protocol import Controller, Robot, Sink, StepResult
 
 
 @dataclass
@@ -23,9 +29,19 @@ class Tick:
     observation: object
     result: StepResult
     applied: np.ndarray
-    wall_s: float  # controller's own wall time this tick
+    wall_s: float  # the controller's own wall time this tick (its step call)
     robot_row: dict
-    events: list[dict] = field(default_factory=list)
+    events: list[dict] = field(default_factory=list)  # complete after the tick's physics
+
+    def column(self, key: str):
+        """A per-tick value by trace name: the robot's row, or the loop's command columns."""
+        if key in self.robot_row:
+            return self.robot_row[key]
+        if key == "ctrl":
+            return self.applied
+        if key == "command":
+            return self.result.command
+        raise KeyError(key)
 
 
 @dataclass
@@ -62,7 +78,19 @@ def _bad_state_count(data: mujoco.MjData) -> int:
     return sum(int(data.warning[w].number) for w in _BAD_STATE)
 
 
-def simulate(model, data, robot, controller, period: float, duration: float, sinks) -> RunOutcome:
+def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult, float]:
+    t0 = time.perf_counter()
+    try:
+        result = controller.step(obs)
+    except CablesimError:
+        raise
+    except Exception as exc:  # a plugin's own bug: stop cleanly, keep the trace
+        raise ControllerError(f"controller raised {type(exc).__name__} at t = {t:.4f} s: {exc}") from exc
+    return result, time.perf_counter() - t0
+
+
+def simulate(model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, controller: Controller,
+             period: float, duration: float, sinks: list[Sink]) -> RunOutcome:
     """Run ``duration`` seconds. A CablesimError mid-run stops the loop; the sinks are closed
     with what they have and the error is returned in the outcome (not raised)."""
     n_sub = steps_per_tick(model, period)
@@ -73,33 +101,28 @@ def simulate(model, data, robot, controller, period: float, duration: float, sin
     controller.reset(robot.observe(data))
     start = time.perf_counter()
     outcome = RunOutcome(0, 0.0, 0.0)
-    pending_events: list[dict] = []
     bad_before = _bad_state_count(data)
-    step_sinks = [s for s in sinks if hasattr(s, "on_physics_step")]
+    hook = getattr(robot, "after_physics_step", None)
+    step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
+    bulk = hook is None and not step_sinks
     try:
         for k in range(n_ticks):
             obs = robot.observe(data)
-            t0 = time.perf_counter()
-            try:
-                result = controller.step(obs)
-            except CablesimError:
-                raise
-            except Exception as exc:  # a plugin's own bug: stop cleanly, keep the trace
-                raise ControllerError(f"controller raised {type(exc).__name__} at "
-                                      f"t = {data.time:.4f} s: {exc}") from exc
-            wall = time.perf_counter() - t0
+            result, wall = _step_controller(controller, obs, data.time)
             applied = robot.apply(data, result.command)
-            tick = Tick(k, float(data.time), obs, result, applied, wall,
-                        robot.trace_row(data, obs), pending_events)
+            tick = Tick(k, float(data.time), obs, result, applied, wall, robot.trace_row(data, obs))
             for sink in sinks:
                 sink.on_tick(tick, data)
-            pending_events = []
-            for _ in range(n_sub):
-                mujoco.mj_step(model, data)
-                pending_events.extend(robot.after_physics_step(data))
-                for sink in step_sinks:
-                    sink.on_physics_step(data)
-            if _bad_state_count(data) > bad_before or not np.all(np.isfinite(data.qvel)):
+            if bulk:
+                mujoco.mj_step(model, data, n_sub)
+            else:
+                for _ in range(n_sub):
+                    mujoco.mj_step(model, data)
+                    if hook is not None:
+                        tick.events.extend(hook(data))
+                    for on_step in step_sinks:
+                        on_step(data)
+            if _bad_state_count(data) > bad_before or not np.isfinite(data.qvel).all():
                 raise SimulationDiverged(
                     f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; "
                     "MuJoCo reset it)"

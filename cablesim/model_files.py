@@ -1,27 +1,17 @@
-"""Locate the shipped MJCF files, load them as MjSpec and compile them."""
+"""Load MJCF files as MjSpec and compile them, with MuJoCo's errors as ModelError."""
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 import mujoco
 
 from cablesim.errors import ModelError
 
-MODEL_NAMES = ("cable_robot", "brachiation")
 
-
-def model_path(name: str) -> Path:
-    """Path of a shipped model file, by name (``cable_robot`` or ``brachiation``)."""
-    if name not in MODEL_NAMES:
-        raise ModelError(f"unknown model '{name}'; choose one of: {', '.join(MODEL_NAMES)}")
-    return Path(str(resources.files("cablesim.models").joinpath(f"{name}.xml")))
-
-
-def load_spec(name_or_path: str | Path) -> mujoco.MjSpec:
-    """Parse a shipped model (by name) or an MJCF file (by path) into an editable MjSpec."""
-    path = Path(name_or_path) if str(name_or_path).endswith(".xml") else model_path(str(name_or_path))
+def load_spec(path: str | Path) -> mujoco.MjSpec:
+    """Parse an MJCF file into an editable MjSpec."""
+    path = Path(path)
     if not path.is_file():
         raise ModelError(f"model file not found: {path}")
     try:

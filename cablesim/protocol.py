@@ -1,40 +1,65 @@
-"""The controller protocol: as small as a MuJoCo MPC planner.
+"""The small interfaces of cablesim: Controller, Robot and Sink, and what flows between them.
 
-A controller is built from the robot's analytic model, its settings dataclass and its control
-period; it never sees ``MjData``. Each tick it receives an observation from the robot adapter
-and returns a :class:`StepResult`.
+Data flows one way: a :class:`Robot` turns ``MjData`` into an observation, a
+:class:`Controller` turns the observation into a :class:`StepResult`, the robot applies its
+command and writes one trace row per tick, and each :class:`Sink` reads the ticks. Metrics are
+a pure function of the trace arrays (:meth:`Robot.metrics`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
 
+class Status(StrEnum):
+    """What a controller tick achieved; the solver's own words go into ``StepResult.detail``."""
+
+    OK = "ok"  # solved as posed
+    SOFTENED = "softened"  # solved a relaxed problem (e.g. hard terminal -> soft terminal)
+    CLIPPED = "clipped"  # the command was clipped to its bounds
+    UNCONVERGED = "unconverged"  # the solver stopped short; its iterate was used
+    FALLBACK = "fallback"  # the solve failed; an earlier plan or a safe command was used
+    FAILED = "failed"  # the solve failed and nothing better was at hand
+
+    @property
+    def is_failure(self) -> bool:
+        return self in (Status.FALLBACK, Status.FAILED, Status.UNCONVERGED)
+
+
 @dataclass
 class StepResult:
-    """What one controller tick returns."""
+    """What one controller tick returns.
+
+    ``prediction`` is the controller's predicted trajectory (rows = stages), in the coordinates
+    the robot's :meth:`Robot.prediction_points` understands.
+    """
 
     command: np.ndarray
     cost: float = float("nan")
-    status: str = "ok"
+    status: Status = Status.OK
+    detail: str = ""
     solver_iterations: int = 0
-    solver_time_s: float = float("nan")
-    failed: bool = False
+    solver_time_s: float = float("nan")  # the solver's own time, as it reports it
     prediction: np.ndarray | None = None
     extra: dict[str, float] = field(default_factory=dict)
 
+    @property
+    def failed(self) -> bool:
+        return self.status.is_failure
 
-@runtime_checkable
+
 class Controller(Protocol):
-    """Controller plugin interface.
+    """Controller plugin interface (entry-point group ``cablesim.controllers``).
 
-    Class attributes: ``robot`` (the robot kind it drives: ``"cable"`` or ``"brachiation"``)
-    and ``Settings`` (a dataclass of its settings, each reachable as ``--set controller.KEY``).
-    Constructor: ``Controller(model, settings, period)`` where ``model`` is the robot's
-    analytic model (:mod:`cablesim.robots`).
+    Class attributes: ``robot`` (the registered name of the robot it drives) and ``Settings``
+    (a dataclass of its settings, each reachable as ``--set controller.KEY``). Constructor:
+    ``Controller(model, settings, period)`` where ``model`` is the robot's analytic model.
     """
 
     robot: ClassVar[str]
@@ -43,3 +68,152 @@ class Controller(Protocol):
     def reset(self, observation: Any) -> None: ...
 
     def step(self, observation: Any) -> StepResult: ...
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named run: robot, task and plant settings, duration, controller and its overrides.
+
+    ``controller_overrides`` apply only when the scenario's own ``default_controller`` runs.
+    """
+
+    name: str
+    description: str
+    robot: str
+    duration: float
+    default_controller: str
+    period: float
+    task: Any
+    plant: Any
+    controller_overrides: Mapping[str, str] = field(default_factory=dict)
+
+
+Color = tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class Series:
+    """One time series at rerun ``path``: ``scale`` times element ``index`` of the tick column
+    ``key`` (a trace constant's largest element when ``index`` is None), or the fixed ``value``."""
+
+    path: str
+    label: str
+    key: str = ""
+    index: int | None = None
+    color: Color = (31, 119, 180)
+    scale: float = 1.0
+    value: float | None = None
+
+
+@dataclass(frozen=True)
+class Panel:
+    """A time-series panel of the rerun blueprint."""
+
+    origin: str
+    name: str
+    series: tuple[Series, ...]
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A 3-D point per tick: the first three entries (world x, y, z) of the tick column ``key``,
+    optionally with its trail; ``video`` also draws it as a sphere in the video's frames."""
+
+    path: str
+    key: str
+    color: Color
+    radius: float = 0.02
+    trail: bool = False
+    video: bool = False
+
+
+@dataclass(frozen=True)
+class OverlayLine:
+    """One line of the video overlay: ``template.format(value * scale)`` of a tick column."""
+
+    template: str
+    key: str
+    index: int | None = None
+    scale: float = 1.0
+    reduce: str | None = None  # "min..max": the column's range, formatted as two values
+
+
+@dataclass(frozen=True)
+class Display:
+    """What the sinks show of a robot: panels, markers, cameras, overlay, the 3-D framing."""
+
+    panels: tuple[Panel, ...]
+    markers: tuple[Marker, ...] = ()
+    overlay: tuple[OverlayLine, ...] = ()
+    video_camera: str | None = None  # a model camera; None: MuJoCo's free camera
+    eye: tuple[float, float, float] = (3.0, -3.0, 2.0)  # rerun's 3-D view: camera position
+    look_at: tuple[float, float, float] = (0.0, 0.0, 0.0)  # and the point it looks at
+    tendon_tension: str | None = None  # tick column colouring the spatial tendons
+    tension_limit: str | None = None  # trace constant giving their upper bound
+    prediction_color: Color = (230, 120, 20)
+
+
+class Robot(Protocol):
+    """Robot plugin interface (entry-point group ``cablesim.robots``).
+
+    A robot owns its model file, its ``Plant`` and ``Task`` settings dataclasses (``--set
+    plant.KEY`` / ``task.KEY``), the MjSpec edits they make, its analytic model, the adapter
+    between ``MjData`` and its controllers, its trace columns, its metrics and its display.
+    A robot that needs a hook after every physics step (a grasp supervisor) defines
+    ``after_physics_step(data) -> list[dict]`` returning the events of that step; one that
+    does not leaves it out, and the loop steps the physics in bulk.
+    """
+
+    name: ClassVar[str]
+    Plant: ClassVar[type]
+    Task: ClassVar[type]
+    display: ClassVar[Display]
+    trace_schema: ClassVar[Mapping[str, str]]  # trace column -> meaning and unit
+    scenarios: ClassVar[tuple[Scenario, ...]]
+
+    @classmethod
+    def model_path(cls) -> Path: ...
+
+    @classmethod
+    def edit_spec(cls, spec: Any, task: Any, plant: Any | None, rng: np.random.Generator) -> None:
+        """Edit the MjSpec: the task's edits always, the plant's perturbations when given."""
+
+    @classmethod
+    def analytic_model(cls, model: Any) -> Any: ...
+
+    def reset(self, data: Any) -> None: ...
+
+    def observe(self, data: Any) -> Any: ...
+
+    def apply(self, data: Any, command: np.ndarray) -> np.ndarray: ...
+
+    def trace_row(self, data: Any, observation: Any) -> dict[str, np.ndarray]: ...
+
+    def constants(self) -> dict[str, np.ndarray]:
+        """Per-run constants written once into the trace (bounds, rules) for the metrics."""
+
+    def prediction_points(self, observation: Any, prediction: np.ndarray) -> np.ndarray:
+        """A controller's prediction as world points (n, 3) to draw."""
+
+    def static_paths(self, duration: float) -> dict[str, np.ndarray]:
+        """Fixed world polylines to draw once (e.g. the reference path), by rerun path."""
+
+    @classmethod
+    def metrics(cls, trace: Mapping[str, np.ndarray]) -> dict: ...
+
+    @classmethod
+    def figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]: ...
+
+
+class Sink(Protocol):
+    """Reads a run tick by tick. ``on_physics_step(data)`` is optional (a video's frames).
+
+    A tick's ``events`` list is complete once that tick's physics interval has run: read it at
+    the next tick or at ``close``.
+    """
+
+    def open(self, model: Any, data: Any, robot: Robot, n_ticks: int, period: float) -> None: ...
+
+    def on_tick(self, tick: Any, data: Any) -> None: ...
+
+    def close(self, outcome: Any) -> None: ...

@@ -1,23 +1,21 @@
-"""Named, validated run descriptions: model + plant overrides + task + duration + controller."""
+"""Named, validated run descriptions, gathered from the installed robots, and ``prepare``,
+which builds the plant, the robot adapter and the controller of a run."""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
+from functools import cache
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError, ScenarioError, SettingsError
 from cablesim.model_files import compile_spec, load_spec
+from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
-from cablesim.robots import brachiation, cable
-from cablesim.robots.brachiation_dynamics import BrachiationModel
-from cablesim.robots.cable_dynamics import CableRobotDynamics
+from cablesim.robots import available_robots, load_robot
 from cablesim.settings import apply_overrides, require, split_assignments
-
-ROBOTS = {"cable": cable.CableRobot, "brachiation": brachiation.BrachiationRobot}
-PLANT_EDITS = {"cable": cable.apply_plant, "brachiation": brachiation.apply_plant}
-TASK_EDITS = {"cable": cable.apply_task, "brachiation": brachiation.apply_task}
 
 
 @dataclass(frozen=True)
@@ -28,75 +26,23 @@ class RunSettings:
         require(0 < self.period <= 1.0, "period must be in (0, 1] s")
 
 
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    description: str
-    robot: str
-    duration: float
-    default_controller: str
-    period: float
-    task: object
-    plant: object
-    controller_overrides: dict[str, str] = field(default_factory=dict)
-
-
-SCENARIOS: dict[str, Scenario] = {
-    s.name: s
-    for s in (
-        Scenario(
-            "cable-seed",
-            "paper 000 section 6: X0 -> sinusoid/cubic reference, umax = 100 N, 5 s",
-            "cable", 5.0, "iol-lmpc", 0.01, cable.CableTask(), cable.CablePlant(),
-        ),
-        Scenario(
-            "cable-seed-tight",
-            "cable-seed with umax = 50 N: the upper tension bound binds near t = 4.5 s",
-            "cable", 5.0, "iol-lmpc", 0.01, cable.CableTask(umax=50.0), cable.CablePlant(),
-        ),
-        Scenario(
-            "brachiation-sim1",
-            "paper 001 section V, simulation 1: theta = (-3pi/4, -pi/2, pi/4), paper NMPC",
-            "brachiation", 20.0, "nmpc", 0.1,
-            brachiation.BrachiationTask(initial_theta=(-3 * np.pi / 4, -np.pi / 2, np.pi / 4)),
-            brachiation.BrachiationPlant(),
-            controller_overrides={"preset": "paper"},
-        ),
-        Scenario(
-            "brachiation-sim2",
-            "paper 001 section V, simulation 2: stretched, theta = (-pi, 0, pi/2), paper NMPC",
-            "brachiation", 20.0, "nmpc", 0.1,
-            brachiation.BrachiationTask(initial_theta=(-np.pi, 0.0, np.pi / 2)),
-            brachiation.BrachiationPlant(),
-            controller_overrides={"preset": "paper"},
-        ),
-        Scenario(
-            "brachiation-traverse",
-            "continuous brachiation for 60 s from the sim-1 pose, strict catch rule (5 cm)",
-            "brachiation", 60.0, "nmpc", 0.02,
-            brachiation.BrachiationTask(initial_theta=(-3 * np.pi / 4, -np.pi / 2, np.pi / 4),
-                                        catch_target_radius=0.05),
-            brachiation.BrachiationPlant(),
-        ),
-    )
-}
-
-
-def register(scenario: Scenario) -> None:
-    SCENARIOS[scenario.name] = scenario
+@cache
+def all_scenarios() -> dict[str, Scenario]:
+    """Every installed robot's scenarios, by name."""
+    out: dict[str, Scenario] = {}
+    for name in available_robots():
+        for scenario in load_robot(name).scenarios:
+            if scenario.name in out:
+                raise ScenarioError(f"scenario '{scenario.name}' is defined twice")
+            out[scenario.name] = scenario
+    return out
 
 
 def get_scenario(name: str) -> Scenario:
-    if name not in SCENARIOS:
-        raise ScenarioError(f"unknown scenario '{name}'; choose one of: {', '.join(SCENARIOS)}")
-    return SCENARIOS[name]
-
-
-def analytic_model(robot: str, model: mujoco.MjModel):
-    """The controller's model, read from a (nominal) compiled model."""
-    if robot == "cable":
-        return CableRobotDynamics.from_model(model)
-    return BrachiationModel.from_model(model)
+    scenarios = all_scenarios()
+    if name not in scenarios:
+        raise ScenarioError(f"unknown scenario '{name}'; choose one of: {', '.join(scenarios)}")
+    return scenarios[name]
 
 
 @dataclass
@@ -104,11 +50,11 @@ class PreparedRun:
     scenario: Scenario
     model: mujoco.MjModel
     data: mujoco.MjData
-    robot: object
-    controller: object
+    robot: Robot
+    controller: Controller
     controller_name: str
-    controller_settings: object
-    plant: object
+    controller_settings: Any
+    plant: Any
     period: float
     duration: float
     seed: int
@@ -116,6 +62,7 @@ class PreparedRun:
     def info(self) -> dict:
         return {
             "scenario": self.scenario.name,
+            "robot": self.scenario.robot,
             "controller": self.controller_name,
             "controller_settings": asdict(self.controller_settings),
             "plant": asdict(self.plant),
@@ -144,7 +91,7 @@ def prepare(
         raise SettingsError(
             f"unknown --set section '{sorted(unknown)[0]}'; choose one of: controller, plant, task, run"
         )
-    robot_cls = ROBOTS[scenario.robot]
+    robot_cls = load_robot(scenario.robot)
     task = apply_overrides(scenario.task, groups.get("task", {}), "task")
     plant = apply_overrides(scenario.plant, groups.get("plant", {}), "plant")
     run = apply_overrides(RunSettings(scenario.period), groups.get("run", {}), "run")
@@ -156,19 +103,18 @@ def prepare(
             f"controller '{controller_name}' drives the {getattr(cls, 'robot', '?')} robot, "
             f"not the {scenario.robot} robot of scenario '{name}'"
         )
-    overrides = dict(scenario.controller_overrides)
+    overrides = dict(scenario.controller_overrides) if controller_name == scenario.default_controller else {}
     overrides.update(groups.get("controller", {}))
     settings = apply_overrides(cls.Settings(), overrides, "controller")
 
-    nominal_spec = load_spec(robot_cls.model_name)
-    TASK_EDITS[scenario.robot](nominal_spec, task)
+    nominal_spec = load_spec(robot_cls.model_path())
+    robot_cls.edit_spec(nominal_spec, task, None, np.random.default_rng(seed))
     nominal = compile_spec(nominal_spec)
-    spec = load_spec(robot_cls.model_name)
-    TASK_EDITS[scenario.robot](spec, task)
-    PLANT_EDITS[scenario.robot](spec, plant, np.random.default_rng(seed))
+    spec = load_spec(robot_cls.model_path())
+    robot_cls.edit_spec(spec, task, plant, np.random.default_rng(seed))
     model = compile_spec(spec)
     data = mujoco.MjData(model)
     robot = robot_cls(model, task)
-    ctrl = cls(analytic_model(scenario.robot, nominal), settings, run.period)
+    ctrl = cls(robot_cls.analytic_model(nominal), settings, run.period)
     return PreparedRun(scenario, model, data, robot, ctrl, controller_name, settings, plant,
                        run.period, duration or scenario.duration, seed)

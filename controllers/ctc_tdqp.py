@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from cablesim.protocol import StepResult
-from cablesim.robots.rotations import euler_rate_matrix, rotation_from_euler
+from cablesim.protocol import Status, StepResult
+from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.settings import require
 from controllers.iol_pd import pd_gains
 
@@ -65,5 +65,6 @@ class CtcTdqpController:
         jac = self.dyn.structure_matrix(obs.position, obs.rotation)
         sol = lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
         residual = float(np.linalg.norm(jac @ sol.x - wrench))
-        return StepResult(command=sol.x, cost=residual, status="ok" if sol.success else "failed",
-                          solver_iterations=int(sol.nit), failed=not sol.success)
+        return StepResult(command=sol.x, cost=residual,
+                          status=Status.OK if sol.success else Status.FAILED,
+                          detail=str(sol.message), solver_iterations=int(sol.nit))

@@ -16,8 +16,8 @@ import osqp
 import scipy.sparse as sp
 
 from cablesim.errors import SolverError
-from cablesim.protocol import StepResult
-from cablesim.robots.cable_dynamics import output_affine_batch
+from cablesim.protocol import Status, StepResult
+from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.settings import require
 from controllers.constraint_mapping import box_bounds, exact_rows, tensions
 from controllers.lmpc_qp import (
@@ -136,16 +136,15 @@ class IolLmpcController:
         poses, rates = self._horizon_states(xi0)
         drift, gain = output_affine_batch(self.dyn, poses, rates)
         result = self._solve(self.problem, xi0, xi_ref, v_ref, drift, gain)
-        status = result["status"]
-        if status != "solved" and self.fallback is not None:
+        status = Status.OK
+        if not result["solved"] and self.fallback is not None:
             result = self._solve(self.fallback, xi0, xi_ref, v_ref, drift, gain)
-            status = "hard_terminal_fallback" if result["status"] == "solved" else result["status"]
-        failed = result["status"] != "solved"
-        if failed:
+            status = Status.SOFTENED
+        if not result["solved"]:
             if self.v_plan is None:
                 raise SolverError(f"OSQP failed on the first tick ({result['status']})")
             v = np.vstack([self.v_plan[1:], self.v_plan[-1:]])  # hold the shifted last plan
-            status = f"fallback_shifted_plan ({result['status']})"
+            status = Status.FALLBACK
         else:
             v = result["x"].reshape(-1, NY)
         u = tensions(drift[0], gain[0], v[0])
@@ -156,9 +155,9 @@ class IolLmpcController:
             command=u,
             cost=result["cost"],
             status=status,
+            detail=result["status"],
             solver_iterations=result["iter"],
             solver_time_s=result["solve_time"],
-            failed=failed,
             prediction=self.plan[:, :NY],
             extra={"v0_norm": float(np.linalg.norm(v[0])),
                    "osqp_update_time_s": result["update_time"]},
@@ -188,6 +187,8 @@ class IolLmpcController:
             shifted = np.vstack([self.v_plan[1:], self.v_plan[-1:]]).ravel()
             prob.warm_start(x=shifted)
         res = prob.solve(raise_error=False)
-        return {"status": res.info.status, "x": res.x, "iter": int(res.info.iter),
-                "cost": float(res.info.obj_val), "solve_time": float(res.info.solve_time),
+        solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
+        cost = float(res.info.obj_val) + qp.constant_term(xi0, xi_ref, v_ref, self.v_prev)
+        return {"solved": solved, "status": res.info.status, "x": res.x, "iter": int(res.info.iter),
+                "cost": cost, "solve_time": float(res.info.solve_time),
                 "update_time": float(res.info.update_time)}

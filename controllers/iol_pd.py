@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cablesim.protocol import StepResult
+from cablesim.protocol import Status, StepResult
 from cablesim.settings import require
 
 
@@ -45,5 +45,5 @@ class IolPdController:
         raw = np.linalg.solve(gain, v - drift)
         u = np.clip(raw, 0.0, self.dyn.params.tension_max)
         clipped = bool(np.any(u != raw))
-        return StepResult(command=u, status="clipped" if clipped else "ok",
+        return StepResult(command=u, status=Status.CLIPPED if clipped else Status.OK,
                           extra={"clipped": float(clipped)})

@@ -68,6 +68,13 @@ class CondensedLmpc:
         err0 = self.phi @ xi0 - xi_ref.ravel()
         return self._lx @ err0 + self._lv @ v_ref.ravel() + self._lp @ v_prev
 
+    def constant_term(self, xi0, xi_ref, v_ref, v_prev) -> float:
+        """The part of eq. (11) that does not depend on V (OSQP's objective leaves it out)."""
+        err0 = self.phi @ xi0 - xi_ref.ravel()
+        vr = v_ref.ravel()
+        first = self.rbar[:NY, :NY]
+        return float(err0 @ self.qbar @ err0 + vr @ self.sbar @ vr + v_prev @ first @ v_prev)
+
     def predict(self, xi0, v):
         return (self.phi @ xi0 + self.gamma @ v.ravel()).reshape(self.n, 2 * NY)
 

@@ -28,8 +28,8 @@ from typing import Literal
 import numpy as np
 
 from cablesim.errors import SolverError
-from cablesim.protocol import StepResult
-from cablesim.robots.brachiation_dynamics import (
+from cablesim.protocol import Status, StepResult
+from cablesim.robots.brachiation.dynamics import (
     BrachiationModel,
     LinkChain,
     free_hand_position,
@@ -203,7 +203,8 @@ class NmpcController:
         sol, stats = ocp.solve(w0, p, self.lam_g)
         wall = time.perf_counter() - t0
         w = np.asarray(sol["x"], dtype=float).ravel()
-        status = str(stats.get("return_status", "unknown"))
+        detail = str(stats.get("return_status", "unknown"))
+        status = Status.OK
         success = bool(stats.get("success", False)) and np.all(np.isfinite(w))
         over_time = self.cfg.max_solve_time is not None and wall > self.cfg.max_solve_time
         failed = not success or over_time
@@ -213,18 +214,20 @@ class NmpcController:
             self.fallbacks += 1
             p_times, p_states, p_inputs, p_start = self.plan
             u = float(np.interp(obs.t - p_start, p_times[:-1], p_inputs))
-            status = f"fallback_last_plan ({'wall_time_cap' if over_time else status})"
+            status = Status.FALLBACK
+            detail = f"last plan ({'wall-time cap' if over_time else detail})"
         elif fallback:  # nothing usable and no plan yet in this phase: let the robot swing
             self.fallbacks += 1
             u = 0.0
-            status = f"fallback_zero_torque ({status})"
+            status = Status.FALLBACK
+            detail = f"zero torque ({detail})"
         else:
             xs, us = ocp.unpack(w)
             self.plan = (times, xs, us, obs.t)
             self.lam_g = np.asarray(sol["lam_g"], dtype=float).ravel()
             u = float(us[0])
             if failed:
-                status = f"first_solve_unconverged ({status})"
+                status = Status.UNCONVERGED
         chain = self.model.chains[obs.fixed_hand]
         states = self.plan[1] if self.plan is not None else np.tile(x_meas, (2, 1))
         self.failed_in_a_row = self.failed_in_a_row + 1 if failed else 0
@@ -236,9 +239,9 @@ class NmpcController:
             command=np.array([u]),
             cost=float(np.asarray(sol["f"], dtype=float).ravel()[0]),
             status=status,
+            detail=detail,
             solver_iterations=int(stats.get("iter_count", 0)),
             solver_time_s=float(stats.get("t_wall_total", wall)),
-            failed=failed,
             prediction=hand_path,
             extra={"horizon_time_s": dt * self.cfg.horizon,
                    "fallback": float(fallback), "replans": float(self.replans)},

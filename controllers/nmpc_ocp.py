@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from cablesim.robots.brachiation_dynamics import LinkChain, free_hand_position, state_derivative
+from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
 from controllers.solver_guard import GuardedSolver
 
 NX = 6
@@ -75,7 +75,6 @@ class Ocp:
     ubw: np.ndarray
     lbg: np.ndarray
     ubg: np.ndarray
-    solver_name: str
     guard: GuardedSolver | None = None  # runs the solver in a worker with a wall-time limit
 
     def guard_with(self, timeout_s: float) -> None:
@@ -97,13 +96,10 @@ class Ocp:
         parts.append(xs[self.n])
         return np.concatenate(parts)
 
-    def solve(self, w0: np.ndarray, p: np.ndarray, lam_g0: np.ndarray | None = None,
-              lam_x0: np.ndarray | None = None):
+    def solve(self, w0: np.ndarray, p: np.ndarray, lam_g0: np.ndarray | None = None):
         args = {"x0": w0, "p": p}
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
-        if lam_x0 is not None:
-            args["lam_x0"] = lam_x0
         if self.guard is None:
             sol = self.solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
             return sol, self.solver.stats()
@@ -180,7 +176,7 @@ def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, su
         opts["equality"] = equality
     nlpsol = ca.nlpsol("nmpc", solver, nlp, opts)
     return Ocp(n, nlp, nlpsol, np.array(lbw, float), np.array(ubw, float), np.array(lbg, float),
-               np.array(ubg, float), solver)
+               np.array(ubg, float))
 
 
 def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float | None) -> dict:

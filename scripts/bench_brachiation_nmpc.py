@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from cablesim.loop import simulate
-from cablesim.robots.brachiation_dynamics import free_hand_position
+from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
 from controllers.nmpc_ocp import NX, step_function

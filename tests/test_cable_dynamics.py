@@ -6,8 +6,8 @@ import pytest
 
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable import CableRobot, CableTask
-from cablesim.robots.cable_dynamics import CableRobotDynamics
-from cablesim.robots.rotations import rotation_from_quat
+from cablesim.robots.cable.dynamics import CableRobotDynamics
+from cablesim.rotations import rotation_from_quat
 
 RTOL = 1e-9
 

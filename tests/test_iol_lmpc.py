@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 from cablesim.cli import main
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable import CableObservation, CableRobot, CableTask
-from cablesim.robots.cable_dynamics import CableRobotDynamics, output_affine_batch
-from cablesim.robots.reference import PaperReference
-from cablesim.robots.rotations import (
+from cablesim.robots.cable.dynamics import CableRobotDynamics, output_affine_batch
+from cablesim.robots.cable.reference import PaperReference
+from cablesim.rotations import (
     euler_rate_matrix,
     euler_rate_matrix_dot,
     rotation_from_quat,

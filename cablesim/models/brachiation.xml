@@ -28,10 +28,12 @@
   theta3 (body on arm 1) have no stops: the paper's bounds on theta1 and theta3 are bounds on
   wrapped coordinates of the fixed hand's chain, which the controller keeps (README).
 
-  Friction at the pivot and body joint belongs to the fixed hand's chain: with hand 1 fixed it
-  is the damping of joints theta1 and theta3; with hand 2 fixed the same values act through the
-  fixed tendons pivot_2 (theta1 + theta2, arm 2's absolute angle) and body_2 (theta3 - theta2,
-  body relative to arm 2). The robot adapter enables the pair that matches the grasping hand.
+  Friction at the pivot and body joint belongs to the fixed hand's chain. As loaded, hand 1
+  grasps, and the friction is the damping of joints theta1 (pivot), theta2 (shoulder) and
+  theta3 (body): this file simulates the documented Fv on its own. When hand 2 grasps, the
+  robot adapter moves the pivot and body values onto the fixed tendons pivot_2 (theta1 +
+  theta2, arm 2's absolute angle) and body_2 (theta3 - theta2, body relative to arm 2) and
+  zeroes them on theta1 and theta3; the tendons carry no damping here.
 -->
 <mujoco model="brachiation">
   <compiler angle="radian" autolimits="true"/>
@@ -45,7 +47,7 @@
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.85 0.9 0.95" rgb2="0.55 0.6 0.7"
              width="256" height="256"/>
-    <material name="line" rgba="0.2 0.2 0.2 1"/>
+    <material name="line" rgba="0.75 0.55 0.3 1"/>  <!-- reads on dark and light backgrounds -->
     <material name="arm1" rgba="0.15 0.45 0.75 1"/>
     <material name="arm2" rgba="0.85 0.45 0.1 1"/>
     <material name="body" rgba="0.35 0.65 0.35 1"/>
@@ -76,8 +78,9 @@
       <inertial pos="0.25 0 0" mass="1.2" diaginertia="0.0005 0.025 0.025"/>
       <geom name="arm_1" type="capsule" fromto="0 0 0 0.5 0 0" size="0.02" material="arm1" mass="0"/>
       <site name="hand_1" pos="0 0 0" size="0.03" rgba="0.1 0.1 0.6 1"/>
-      <!-- Follows the robot's centre of mass at a fixed world offset (the default video view). -->
-      <camera name="track" mode="trackcom" pos="0.5 -2.7 -0.3" xyaxes="1 0 0 0 0 1" fovy="45"/>
+      <!-- Follows the robot's centre of mass at a fixed world offset (the default video view),
+           level with the middle of the swing, so the line and the lowest body point both fit. -->
+      <camera name="track" mode="trackcom" pos="0.35 -3.4 0.05" xyaxes="1 0 0 0 0 1" fovy="45"/>
       <!-- Arm 2: hinged at the shoulder, hand 2 at its far end. -->
       <body name="arm_2" pos="0.5 0 0">
         <joint name="theta2"/>
@@ -101,8 +104,8 @@
   </equality>
 
   <tendon>
-    <fixed name="pivot_2" damping="0.05"><joint joint="theta1" coef="1"/><joint joint="theta2" coef="1"/></fixed>
-    <fixed name="body_2" damping="0.05"><joint joint="theta3" coef="1"/><joint joint="theta2" coef="-1"/></fixed>
+    <fixed name="pivot_2" damping="0"><joint joint="theta1" coef="1"/><joint joint="theta2" coef="1"/></fixed>
+    <fixed name="body_2" damping="0"><joint joint="theta3" coef="1"/><joint joint="theta2" coef="-1"/></fixed>
   </tendon>
 
   <actuator>

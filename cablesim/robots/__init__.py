@@ -1,1 +1,34 @@
-"""Robot adapters and analytic models, one pair per robot."""
+"""Robot plugins, found through the ``cablesim.robots`` entry-point group.
+
+Each robot is a package of its own (``cable``, ``brachiation`` here); nothing outside a robot's
+package names it.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib.metadata import entry_points
+
+from cablesim.errors import ScenarioError
+
+GROUP = "cablesim.robots"
+
+
+def available_robots() -> dict[str, object]:
+    """Name -> entry point, for every installed robot plugin."""
+    return {ep.name: ep for ep in entry_points(group=GROUP)}
+
+
+@cache
+def load_robot(name: str) -> type:
+    """The robot class registered as ``name``."""
+    eps = available_robots()
+    if name not in eps:
+        raise ScenarioError(f"unknown robot '{name}'; installed: {', '.join(sorted(eps)) or 'none'}")
+    try:
+        cls = eps[name].load()
+    except Exception as exc:  # a broken third-party plugin must not crash the others
+        raise ScenarioError(f"robot '{name}' failed to load: {exc}") from exc
+    if getattr(cls, "name", None) != name:
+        raise ScenarioError(f"robot entry point '{name}' loads a class named '{cls.name}'")
+    return cls

@@ -15,6 +15,7 @@ import rerun as rr
 GEOM = mujoco.mjtGeom
 VISIBLE_GROUPS = 3  # MuJoCo shows geom groups 0-2 by default
 PLANE_HALF_SIZE = 5.0  # m, drawn extent of an infinite plane
+FLOOR_COLOR = (105, 110, 120)  # planes: mid grey, neither glaring in the dark theme nor lost in the light one
 
 
 def xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
@@ -64,7 +65,7 @@ def geom_archetype(model: mujoco.MjModel, geom: int):
                               fill_mode="solid")
     if kind == GEOM.mjGEOM_PLANE:
         half = [size[0] or PLANE_HALF_SIZE, size[1] or PLANE_HALF_SIZE, 1e-3]
-        return rr.Boxes3D(half_sizes=[half], centers=[[0, 0, -1e-3]], colors=[rgba],
+        return rr.Boxes3D(half_sizes=[half], centers=[[0, 0, -1e-3]], colors=[FLOOR_COLOR],
                           fill_mode="solid")
     if kind == GEOM.mjGEOM_MESH:
         mesh = model.geom_dataid[geom]

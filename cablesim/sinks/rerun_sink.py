@@ -1,8 +1,11 @@
-"""Rerun sink: the scene from the compiled model, body poses, cables coloured by tension,
-task markers, time series and solver figures on a ``sim_time`` timeline, and a blueprint.
+"""Rerun sink: the scene from the compiled model, body poses, spatial tendons coloured by
+tension, the robot's markers and the controller's predicted path, time series and solver
+figures on a ``sim_time`` timeline, and a blueprint framed on the robot.
 
-Targets (any combination): a ``.rrd`` file, a spawned native viewer, a running viewer's gRPC
-address, and a web viewer served on localhost.
+What is shown comes from the robot's :class:`~cablesim.protocol.Display`; this module names no
+robot. Targets (any combination): a ``.rrd`` file, a spawned native viewer, a running viewer's
+gRPC address, and a web viewer served on localhost. Colours are chosen to read on rerun's
+dark and light themes alike.
 """
 
 from __future__ import annotations
@@ -23,16 +26,18 @@ import rerun.blueprint as rrb
 
 from cablesim.errors import SettingsError
 from cablesim.loop import RunOutcome, Tick
-from cablesim.robots.rotations import orientation_error, rotation_from_euler
+from cablesim.protocol import Display
 from cablesim.sinks.rerun_scene import body_name, log_scene, tendon_paths, xyzw
 
 TRAIL_EVERY = 5  # ticks between trail updates
 SERIES_FLUSH = 25  # ticks of per-tick data sent together (one column batch per entity)
 TRAIL_POINTS = 600  # at most this many points per trail (older ones thinned)
 SLACK_N = 0.5  # a cable under this tension is drawn as slack
-CABLE_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-                (140, 86, 75)]
-JOINT_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44)]
+SLACK_COLOR = (150, 150, 150)
+LOW, HIGH = np.array([50.0, 110.0, 240.0]), np.array([235.0, 50.0, 40.0])  # blue -> red
+COST_COLOR = (60, 180, 90)
+TIME_COLORS = ((170, 120, 220), (40, 190, 200))
+FLAG_COLOR = (230, 80, 70)
 
 
 @dataclass(frozen=True)
@@ -43,21 +48,18 @@ class RerunTargets:
     web: bool = False
     web_port: int = 9090
     grpc_port: int = 9876
+    prediction: bool = True  # draw the controller's predicted path every tick
 
     def any(self) -> bool:
         return bool(self.save or self.spawn or self.connect or self.web)
 
 
 def tension_color(tension: float, umax: float) -> tuple[int, int, int]:
-    """Blue (0) -> yellow -> red (umax); grey for a slack cable."""
+    """Blue (0 N) -> red (umax), linearly; grey for a slack cable."""
     if tension < SLACK_N:
-        return (150, 150, 150)
+        return SLACK_COLOR
     s = float(np.clip(tension / umax, 0.0, 1.0))
-    if s < 0.5:
-        k = s / 0.5
-        return (int(40 + 215 * k), int(90 + 140 * k), int(220 * (1 - k)))
-    k = (s - 0.5) / 0.5
-    return (255, int(230 * (1 - k)), 0)
+    return tuple(int(c) for c in np.round(LOW + s * (HIGH - LOW)))
 
 
 def thinned(points: list[np.ndarray]) -> np.ndarray:
@@ -68,20 +70,24 @@ def thinned(points: list[np.ndarray]) -> np.ndarray:
     return pts
 
 
-def blueprint(kind: str) -> rrb.Blueprint:
-    """The fixed layout: the 3-D view beside stacked time-series panels."""
-    if kind == "cable":
-        panels = [rrb.TimeSeriesView(origin="/tension", name="cable tensions (N)"),
-                  rrb.TimeSeriesView(origin="/tracking", name="tracking error (m, rad)")]
-    else:
-        panels = [rrb.TimeSeriesView(origin="/joints", name="joint angles (rad)"),
-                  rrb.TimeSeriesView(origin="/torque", name="shoulder torque (N m)")]
+def blueprint(display: Display) -> rrb.Blueprint:
+    """The 3-D view framed on the robot beside stacked time-series panels: the robot's own,
+    then the MPC cost, the controller's times and the failure flag (own panel, 0 / 1)."""
+    legend = rrb.PlotLegend(corner="RightTop", visible=True)
+    panels = [rrb.TimeSeriesView(origin=p.origin, name=p.name, plot_legend=legend)
+              for p in display.panels]
     panels += [rrb.TimeSeriesView(origin="/cost", name="MPC cost"),
-               rrb.TimeSeriesView(origin="/solver", name="solver: time (ms), status")]
+               rrb.TimeSeriesView(origin="/solver/time", name="controller time (ms)",
+                                  plot_legend=legend),
+               rrb.TimeSeriesView(origin="/solver/flags", name="failed / fallback (0 / 1)",
+                                  axis_y=rrb.ScalarAxis(range=(-0.1, 1.1)))]
+    view = rrb.Spatial3DView(origin="/world", name="scene",
+                             eye_controls=rrb.EyeControls3D(position=display.eye,
+                                                            look_target=display.look_at,
+                                                            eye_up=(0.0, 0.0, 1.0)))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(rrb.Spatial3DView(origin="/world", name="scene"),
-                         rrb.TextLogView(origin="/events", name="events"), row_shares=[4, 1]),
+            rrb.Vertical(view, rrb.TextLogView(origin="/events", name="events"), row_shares=[4, 1]),
             rrb.Vertical(*panels),
             column_shares=[3, 2],
         ),
@@ -163,49 +169,34 @@ class RerunSink:
             self.web_process.wait(timeout=10)
 
     def open(self, model, data, robot, n_ticks, period):
-        self.model, self.robot, self.kind = model, robot, robot.kind
+        self.model, self.robot, self.display = model, robot, robot.display
         name = f"{self.info['scenario']}-{self.info['controller']}-seed{self.info['seed']}"
         self.rec = rr.RecordingStream("cablesim", recording_id=name)
-        bp = blueprint(self.kind)
-        self._connect(bp)  # each target gets the blueprint as its default layout
+        self._connect(blueprint(self.display))  # each target gets it as its default layout
         self.moving = log_scene(self.rec, model, data)
         self.bodies = {b: f"/world/{body_name(model, b)}" for b in self.moving}
-        self.trail: list[np.ndarray] = []
+        self.constants = robot.constants()
+        self.trails: dict[str, list[np.ndarray]] = {}
         self.series: dict[str, list[tuple[float, float]]] = {}
         self.batches: dict[str, dict] = {}
         self._series_styles()
-        self._task_static(data)
+        for path, points in robot.static_paths(self.info["duration_s"]).items():
+            self.rec.log(path, rr.LineStrips3D([points], radii=[0.004], colors=[(250, 200, 40)]),
+                         static=True)
         self._last_status = None
+        self._unlogged_events: list[dict] = []
 
     def _style(self, path, name, color, width=1.5):
         self.rec.log(path, rr.SeriesLines(names=[name], colors=[color], widths=[width]), static=True)
 
     def _series_styles(self) -> None:
-        if self.kind == "cable":
-            for i, c in enumerate(CABLE_COLORS):
-                self._style(f"/tension/cable_{i + 1}", f"cable {i + 1}", c)
-            self._style("/tension/bound_min", "lower bound", (0, 0, 0), 1.0)
-            self._style("/tension/bound_max", "upper bound", (0, 0, 0), 1.0)
-            self._style("/tracking/position_error", "position error (m)", (214, 39, 40))
-            self._style("/tracking/orientation_error", "orientation error (rad)", (31, 119, 180))
-        else:
-            for i, c in enumerate(JOINT_COLORS):
-                self._style(f"/joints/theta_{i + 1}", f"theta {i + 1}", c)
-            self._style("/torque", "shoulder torque", (214, 39, 40))
-        self._style("/cost", "cost", (44, 160, 44))
-        self._style("/solver/solve_time_ms", "controller time (ms)", (148, 103, 189))
-        self._style("/solver/status", "failed / fallback (1)", (214, 39, 40))
-
-    def _task_static(self, data) -> None:
-        self.rec.log("/world/reference/pose", rr.Points3D.from_fields(radii=[0.02],
-                                                                      colors=[(0, 0, 0)]), static=True)
-        self.rec.log("/world/target", rr.Points3D.from_fields(radii=[0.03], colors=[(214, 39, 40)]),
-                     static=True)
-        if self.kind == "cable":
-            t = np.linspace(0.0, self.info["duration_s"], 400)
-            pose, _, _ = self.robot.reference.sample(t)
-            self.rec.log("/world/reference/path", rr.LineStrips3D([pose[:, :3]], radii=[0.004],
-                                                                 colors=[(40, 40, 40)]), static=True)
+        for panel in self.display.panels:
+            for s in panel.series:
+                self._style(s.path, s.label, s.color, 1.0 if s.value is not None else 1.5)
+        self._style("/cost", "objective", COST_COLOR)
+        self._style("/solver/time/controller", "controller step", TIME_COLORS[0])
+        self._style("/solver/time/solver", "solver's own", TIME_COLORS[1])
+        self._style("/solver/flags/failed", "failed / fallback", FLAG_COLOR)
 
     # -- per tick --------------------------------------------------------------------------
     def _scalar(self, path: str, t: float, value: float) -> None:
@@ -230,82 +221,91 @@ class RerunSink:
             if not batch["t"]:
                 continue
             n = batch["per_row"]
-            fields = {k: ([item for row in v for item in row] if n else np.asarray(v))
-                      for k, v in batch["fields"].items()}
-            columns = batch["archetype"].columns(**fields)
             if n:
-                columns = columns.partition([n] * len(batch["t"]))
+                fields = {k: [item for row in v for item in row] for k, v in batch["fields"].items()}
+                columns = batch["archetype"].columns(**fields).partition([n] * len(batch["t"]))
+            else:
+                fields = {k: np.asarray(v) for k, v in batch["fields"].items()}
+                columns = batch["archetype"].columns(**fields)
             self.rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=batch["t"])],
                                   columns=columns)
             batch["t"].clear()
             for values in batch["fields"].values():
                 values.clear()
 
+    def _value(self, tick: Tick, key: str, index: int | None) -> float:
+        if key in self.constants:
+            const = self.constants[key]
+            return float(const if index is None else np.ravel(const)[index])
+        column = np.ravel(tick.column(key))
+        return float(column[index] if index is not None else column.max())
+
     def on_tick(self, tick: Tick, data) -> None:
-        rec = self.rec
-        rec.set_time("sim_time", duration=tick.t)
+        self._log_events()
+        t = tick.t
         for b, path in self.bodies.items():
-            self._queue(path, tick.t, rr.Transform3D, translation=data.xpos[b].copy(),
+            self._queue(path, t, rr.Transform3D, translation=data.xpos[b].copy(),
                         quaternion=xyzw(data.xquat[b]))
-        row = tick.robot_row
-        if self.kind == "cable":
-            self._cable_tick(tick, data, row)
-        else:
-            self._brachiation_tick(tick, row)
+        for panel in self.display.panels:
+            for s in panel.series:
+                value = s.value if s.value is not None else self._value(tick, s.key, s.index)
+                self._scalar(s.path, t, s.scale * value)
+        for marker in self.display.markers:
+            point = np.ravel(tick.column(marker.key))[:3].astype(float)
+            self._queue(marker.path, t, rr.Points3D, per_row=1, positions=[point],
+                        radii=[marker.radius], colors=[marker.color])
+            if marker.trail:
+                self._trail(tick, point, f"{marker.path}/trail", marker.color)
+        if self.display.tendon_tension is not None:
+            self._tendons(tick, data)
         r = tick.result
+        if self.targets.prediction and r.prediction is not None:
+            points = self.robot.prediction_points(tick.observation, r.prediction)
+            self._queue("/world/prediction", t, rr.LineStrips3D, per_row=1, strips=[points],
+                        colors=[self.display.prediction_color], radii=[0.006])
         if np.isfinite(r.cost):
-            self._scalar("/cost", tick.t, r.cost)
-        self._scalar("/solver/solve_time_ms", tick.t, tick.wall_s * 1e3)
-        self._scalar("/solver/status", tick.t, 1.0 if r.failed else 0.0)
+            self._scalar("/cost", t, r.cost)
+        self._scalar("/solver/time/controller", t, tick.wall_s * 1e3)
+        if np.isfinite(r.solver_time_s):
+            self._scalar("/solver/time/solver", t, r.solver_time_s * 1e3)
+        self._scalar("/solver/flags/failed", t, 1.0 if r.failed else 0.0)
         if tick.index % SERIES_FLUSH == SERIES_FLUSH - 1:
             self._flush_series()
         if r.status != self._last_status:
-            rec.log("/events", rr.TextLog(f"solver status: {r.status}",
-                                          level="WARN" if r.failed else "INFO"))
+            detail = f" ({r.detail})" if r.detail else ""
+            self.rec.log("/events", rr.TextLog(f"t = {t:.3f} s: solver status {r.status}{detail}",
+                                               level="WARN" if r.failed else "INFO"))
             self._last_status = r.status
-        for event in tick.events:
-            rec.log("/events", rr.TextLog(
-                f"t = {event['t']:.3f} s: {event['kind']} hand {event['hand']} at "
-                f"x = {event['x']:.3f} m, z = {event['z']:.3f} m", level="INFO"))
+        self._unlogged_events = tick.events  # complete after this tick's physics interval
 
-    def _cable_tick(self, tick, data, row) -> None:
-        tension = row["tension"]
-        umax = float(np.max(self.robot.umax))
-        for i, value in enumerate(tension):
-            self._scalar(f"/tension/cable_{i + 1}", tick.t, value)
-        self._scalar("/tension/bound_min", tick.t, 0.0)
-        self._scalar("/tension/bound_max", tick.t, umax)
+    def _log_events(self) -> None:
+        for event in self._unlogged_events:
+            fields = ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+                               for k, v in event.items() if k not in ("t", "kind"))
+            self.rec.set_time("sim_time", duration=event["t"])
+            self.rec.log("/events", rr.TextLog(f"t = {event['t']:.3f} s: {event['kind']}, {fields}",
+                                               level="INFO"))
+        self._unlogged_events = []
+
+    def _tendons(self, tick: Tick, data) -> None:
+        tension = np.ravel(tick.column(self.display.tendon_tension))
+        umax = float(np.max(self.constants[self.display.tension_limit]))
         paths = tendon_paths(self.model, data)
         colors = [tension_color(float(v), umax) for v in tension]
         radii = [0.008 if v >= SLACK_N else 0.003 for v in tension]
         self._queue("/world/cables", tick.t, rr.LineStrips3D, per_row=len(paths),
                     strips=paths, colors=colors, radii=radii)
-        pose, ref = row["pose"], row["pose_ref"]
-        self._scalar("/tracking/position_error", tick.t, np.linalg.norm(pose[:3] - ref[:3]))
-        self._scalar("/tracking/orientation_error", tick.t,
-                     orientation_error(rotation_from_euler(pose[3:]), rotation_from_euler(ref[3:])))
-        self._queue("/world/reference/pose", tick.t, rr.Points3D, per_row=1, positions=[ref[:3]])
-        self._trail(tick, pose[:3], "/world/platform_trail", (214, 39, 40))
-
-    def _brachiation_tick(self, tick, row) -> None:
-        for i, value in enumerate(row["theta"]):
-            self._scalar(f"/joints/theta_{i + 1}", tick.t, value)
-        self._scalar("/torque", tick.t, tick.applied[0])
-        target = row["target"]
-        self._queue("/world/target", tick.t, rr.Points3D, per_row=1,
-                    positions=[[target[0], 0.0, target[1]]])
-        free = row["hand_2"] if row["fixed_hand"][0] == 1 else row["hand_1"]
-        self._trail(tick, np.array([free[0], 0.0, free[1]]), "/world/free_hand_path",
-                    (31, 119, 180))
 
     def _trail(self, tick, point, path, color) -> None:
-        self.trail.append(np.asarray(point, dtype=float))
+        trail = self.trails.setdefault(path, [])
+        trail.append(np.asarray(point, dtype=float))
         if tick.index % TRAIL_EVERY == 0:
-            self.rec.log(path, rr.LineStrips3D([thinned(self.trail)], radii=[0.004],
-                                               colors=[color]))
+            self.rec.set_time("sim_time", duration=tick.t)
+            self.rec.log(path, rr.LineStrips3D([thinned(trail)], radii=[0.004], colors=[color]))
 
     def close(self, outcome: RunOutcome) -> None:
         self._flush_series()
+        self._log_events()
         if outcome.error is not None:
             self.rec.log("/events", rr.TextLog(f"run stopped: {outcome.error}", level="ERROR"))
         self.rec.flush()

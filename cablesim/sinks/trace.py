@@ -1,15 +1,44 @@
-"""Trace sink: one row per controller tick -> ``trace.npz`` (plus ``event_t``, ``event_kind``,
-``event_hand``, ``event_x``, ``event_z``: one row per grasp or release); metrics ->
-``metrics.json``."""
+"""Trace sink: one row per controller tick -> ``trace.npz``; metrics -> ``metrics.json``.
+
+The trace layout, in one place (the README's "Trace" section lists the same):
+
+* loop columns, one row per tick: :data:`LOOP_SCHEMA`;
+* the robot's own columns and per-run constants (``const_*``): its ``trace_schema``;
+* events (grasp, release, ...), one row each: ``event_tick`` (the tick in whose physics
+  interval it happened), ``event_t``, ``event_kind`` and one ``event_<field>`` per field;
+* ``robot`` (the robot's registered name) and ``run_json`` (the run's description and outcome).
+
+``metrics.json`` is :func:`metrics_from_trace` of exactly these arrays, so the two cannot
+disagree; ``cablesim.sinks.trace.metrics_from_trace(np.load("trace.npz"))`` recomputes it.
+"""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from cablesim.loop import RunOutcome, Tick
+from cablesim.robots import load_robot
+
+LOOP_SCHEMA = {
+    "t": "simulated time at the tick (s)",
+    "qpos": "MuJoCo qpos at the tick",
+    "qvel": "MuJoCo qvel at the tick",
+    "command": "the controller's command, before the robot clamps it",
+    "ctrl": "the command applied (data.ctrl in the robot's units, e.g. N or N m)",
+    "eq_active": "MuJoCo equality constraints active at the tick (0/1)",
+    "controller_wall_time_s": "wall time of the controller's step call (s)",
+    "solver_own_time_s": "the solver's own time as it reports it (s, NaN: no solver)",
+    "solver_iterations": "solver iterations",
+    "solver_failed": "the tick's status is a failure (fallback, failed, unconverged)",
+    "status": "the tick's status (cablesim.protocol.Status values)",
+    "status_detail": "the solver's own status words",
+    "cost": "the controller's objective value (NaN: none)",
+    "extra_*": "a controller's own per-tick figures",
+}
 
 
 class TraceSink:
@@ -18,72 +47,93 @@ class TraceSink:
     def __init__(self, out_dir: str | Path | None, info: dict):
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.info = info
-        self.rows: dict[str, list] = {}
         self.arrays: dict[str, np.ndarray] = {}
         self.metrics: dict = {}
 
     def open(self, model, data, robot, n_ticks, period):
         self.robot = robot
-        self.rows = {}
-        self.events: list[dict] = []  # grasp / release events, with time and position
+        self.rows: dict[str, list] = {}
+        self.event_lists: list[tuple[int, list[dict]]] = []
 
     def _add(self, key, value):
-        self.rows.setdefault(key, []).append(value)
+        rows = self.rows.get(key)
+        if rows is None:
+            rows = self.rows[key] = []
+        rows.append(value)
 
     def on_tick(self, tick: Tick, data) -> None:
         r = tick.result
-        self._add("t", tick.t)
-        self._add("qpos", data.qpos.copy())
-        self._add("qvel", data.qvel.copy())
-        self._add("command", np.atleast_1d(np.asarray(r.command, dtype=float)).copy())
-        self._add("ctrl", tick.applied.copy())
-        self._add("eq_active", data.eq_active.astype(np.int8).copy())
-        self._add("solve_time_s", tick.wall_s)
-        self._add("solver_time_s", r.solver_time_s)
-        self._add("solver_iterations", r.solver_iterations)
-        self._add("solver_failed", r.failed)
-        self._add("status", r.status)
-        self._add("cost", r.cost)
+        add = self._add
+        add("t", tick.t)
+        add("qpos", data.qpos.copy())
+        add("qvel", data.qvel.copy())
+        add("command", np.array(r.command, dtype=float, ndmin=1))
+        add("ctrl", tick.applied.copy())
+        add("eq_active", data.eq_active.copy())
+        add("controller_wall_time_s", tick.wall_s)
+        add("solver_own_time_s", r.solver_time_s)
+        add("solver_iterations", r.solver_iterations)
+        add("solver_failed", r.failed)
+        add("status", str(r.status))
+        add("status_detail", r.detail)
+        add("cost", r.cost)
         for key, value in tick.robot_row.items():
-            self._add(key, np.asarray(value, dtype=float))
+            add(key, np.array(value, dtype=float))
         for key, value in r.extra.items():
-            self._add(f"extra_{key}", np.asarray(value, dtype=float))
-        self.events.extend(tick.events)
+            add(f"extra_{key}", value)
+        self.event_lists.append((tick.index, tick.events))  # complete once the tick has run
 
     def close(self, outcome: RunOutcome) -> None:
-        self.arrays = {k: np.array(v) for k, v in self.rows.items()}
-        if self.events:
-            for key in ("t", "kind", "hand", "x", "z"):
-                self.arrays[f"event_{key}"] = np.array([e[key] for e in self.events])
-        self.metrics = self.compute_metrics(outcome)
+        a = {k: np.array(v) for k, v in self.rows.items()}
+        if "eq_active" in a:
+            a["eq_active"] = a["eq_active"].astype(np.int8)
+        a.update(self.robot.constants())
+        events = [(k, e) for k, evs in self.event_lists for e in evs]
+        if events:
+            a["event_tick"] = np.array([k for k, _ in events])
+            for key in events[0][1]:
+                a[f"event_{key}"] = np.array([e[key] for _, e in events])
+        a["robot"] = np.array(self.robot.name)
+        run = dict(self.info, completed=outcome.error is None,
+                   error=str(outcome.error) if outcome.error else None, ticks=outcome.ticks,
+                   sim_time_s=outcome.sim_time, wall_time_s=outcome.wall_time,
+                   real_time_factor=outcome.real_time_factor)
+        a["run_json"] = np.array(json.dumps(run, default=_json_default))
+        self.arrays = a
+        self.metrics = metrics_from_trace(a)
         if self.out_dir is None:
             return
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(self.out_dir / "trace.npz", **self.arrays)
+        np.savez_compressed(self.out_dir / "trace.npz", **a)
         with open(self.out_dir / "metrics.json", "w") as fh:
             json.dump(self.metrics, fh, indent=2, default=_json_default)
 
-    def compute_metrics(self, outcome: RunOutcome) -> dict:
-        a = self.arrays
-        solve = a.get("solve_time_s", np.zeros(0))
-        out = dict(self.info)
-        out.update(
-            completed=outcome.error is None,
-            error=str(outcome.error) if outcome.error else None,
-            ticks=outcome.ticks,
-            sim_time_s=outcome.sim_time,
-            wall_time_s=outcome.wall_time,
-            real_time_factor=outcome.real_time_factor,
-            solve_time_median_ms=float(np.median(solve) * 1e3) if solve.size else None,
-            solve_time_p99_ms=float(np.percentile(solve, 99) * 1e3) if solve.size else None,
-            solver_failures=int(np.sum(a["solver_failed"])) if "solver_failed" in a else 0,
-        )
-        solver_t = a.get("solver_time_s")
-        if solver_t is not None and solver_t.size and np.any(np.isfinite(solver_t)):
-            out["solver_own_time_median_ms"] = float(np.nanmedian(solver_t) * 1e3)
-        if "t" in a and a["t"].size:
-            out.update(self.robot.metrics(a))
-        return out
+
+def events_from_trace(trace: Mapping[str, np.ndarray]) -> list[dict]:
+    """The event rows of a trace as dicts (``tick``, ``t``, ``kind`` and the robot's fields)."""
+    keys = [k for k in trace if k.startswith("event_")]
+    if "event_t" not in trace:
+        return []
+    n = len(trace["event_t"])
+    return [{k[len("event_"):]: trace[k][i].item() for k in keys} for i in range(n)]
+
+
+def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
+    """metrics.json of a trace: the run's description and outcome, the loop's figures and the
+    robot's metrics, from the arrays alone."""
+    out = json.loads(str(trace["run_json"]))
+    wall = trace.get("controller_wall_time_s", np.zeros(0))
+    out.update(
+        controller_time_median_ms=float(np.median(wall) * 1e3) if wall.size else None,
+        controller_time_p99_ms=float(np.percentile(wall, 99) * 1e3) if wall.size else None,
+        solver_failures=int(np.sum(trace["solver_failed"])) if "solver_failed" in trace else 0,
+    )
+    own = trace.get("solver_own_time_s")
+    if own is not None and own.size and np.any(np.isfinite(own)):
+        out["solver_own_time_median_ms"] = float(np.nanmedian(own) * 1e3)
+    if "t" in trace and trace["t"].size:
+        out.update(load_robot(str(trace["robot"])).metrics(trace))
+    return out
 
 
 def _json_default(obj):
@@ -92,3 +142,5 @@ def _json_default(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     raise TypeError(f"not JSON serializable: {type(obj)}")
+
+

@@ -1,6 +1,7 @@
 """Video sink: offscreen frames through ``mujoco.Renderer`` at the video rate, written as H.264
 (yuv420p, so common players open it) by imageio-ffmpeg, with a small overlay of the time and
-the run's key figures.
+the run's key figures, and the robot's video markers (the target grasp point, the reference
+pose) drawn as spheres. Camera, overlay and markers come from the robot's Display.
 
 Frame k shows the state at the first physics step with t >= k / fps (the sink renders from
 the physics loop, not at control ticks), so a run of D seconds gives round(D * fps) frames.
@@ -20,8 +21,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from cablesim.errors import RenderError, SettingsError
 from cablesim.loop import RunOutcome, Tick
-
-DEFAULT_CAMERAS = {"cable": "workspace", "brachiation": "track"}
+from cablesim.protocol import Display, OverlayLine
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,13 @@ def overlay_text(frame: np.ndarray, lines: list[str]) -> np.ndarray:
     return np.asarray(image)
 
 
+def overlay_line(line: OverlayLine, tick: Tick) -> str:
+    column = np.ravel(tick.column(line.key)).astype(float) * line.scale
+    if line.reduce == "min..max":
+        return line.template.format(column.min(), column.max())
+    return line.template.format(column[line.index if line.index is not None else 0])
+
+
 class VideoSink:
     def __init__(self, settings: VideoSettings, info: dict):
         self.settings = settings
@@ -63,10 +70,11 @@ class VideoSink:
         self.frames = 0
         self.render_s = 0.0
 
-    def prepare(self, model, robot_kind: str) -> None:
+    def prepare(self, model, display: Display) -> None:
         """Check the camera and open the GL context now (a RenderError names the backends)."""
         s = self.settings
-        camera = s.camera or DEFAULT_CAMERAS.get(robot_kind)
+        self.display = display
+        camera = s.camera or display.video_camera
         names = [model.camera(i).name for i in range(model.ncam)]
         if s.camera is not None and s.camera not in names:
             raise SettingsError(f"unknown camera '{s.camera}'; this model has: "
@@ -85,9 +93,8 @@ class VideoSink:
 
     def open(self, model, data, robot, n_ticks, period):
         s = self.settings
-        self.robot = robot
         if not hasattr(self, "renderer"):
-            self.prepare(model, robot.kind)
+            self.prepare(model, robot.display)
         s.path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = imageio.get_writer(str(s.path), fps=s.fps, codec="libx264",
                                          pixelformat="yuv420p", macro_block_size=16,
@@ -95,25 +102,31 @@ class VideoSink:
         self.n_frames = int(round(n_ticks * period * s.fps))
         self.label = f"{self.info['scenario']} / {self.info['controller']}"
 
-    def render(self, data) -> np.ndarray:
+    def render(self, data, tick: Tick | None = None) -> np.ndarray:
         self.renderer.update_scene(data, camera=self.camera)
+        if tick is not None:
+            self._draw_markers(tick)
         return self.renderer.render()
 
+    def _draw_markers(self, tick: Tick) -> None:
+        scene = self.renderer.scene
+        for marker in self.display.markers:
+            if not marker.video or scene.ngeom >= scene.maxgeom:
+                continue
+            pos = np.ravel(tick.column(marker.key))[:3].astype(float)
+            rgba = np.array([*marker.color, 255], dtype=np.float32) / 255.0
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
+                                np.array([max(marker.radius, 0.02), 0.0, 0.0]), pos,
+                                np.eye(3).ravel(), rgba)
+            scene.ngeom += 1
+
     def _lines(self, tick: Tick) -> list[str]:
-        row = tick.robot_row
-        lines = [self.label, f"t = {tick.t:6.2f} s"]
-        if self.robot.kind == "cable":
-            err = np.linalg.norm(row["pose"][:3] - row["pose_ref"][:3])
-            lines.append(f"position error {err * 1e3:7.2f} mm")
-            lines.append(f"tensions {row['tension'].min():5.1f} .. {row['tension'].max():5.1f} N")
-        else:
-            lines.append(f"torque {tick.applied[0]:+6.1f} N m   grasps {tick.observation.grasps}")
-        return lines
+        return [self.label, f"t = {tick.t:6.2f} s"] + [overlay_line(o, tick) for o in self.display.overlay]
 
     def _render_due(self, data) -> None:
         while self.frames < self.n_frames and data.time >= self.frames / self.settings.fps - 1e-9:
             start = time.perf_counter()
-            frame = self.render(data)
+            frame = self.render(data, self.tick)
             if self.settings.overlay:
                 frame = overlay_text(frame, self._lines(self.tick))
             self.writer.append_data(frame)

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
+from cablesim.rotations import body_inertia, euler_rate_matrix, euler_rate_matrix_dot, rotation_from_euler
 
 N_CABLES = 6
 
@@ -40,13 +41,9 @@ class CableRobotParameters:
             raise ModelError(f"cable robot model lacks an element: {exc}") from exc
         if np.linalg.norm(body.ipos) > 1e-12:
             raise ModelError("platform centre of mass must sit at the origin of the b_i frame")
-        rot_i = np.zeros(9)
-        mujoco.mju_quat2Mat(rot_i, body.iquat)
-        rot_i = rot_i.reshape(3, 3)
-        inertia = rot_i @ np.diag(body.inertia) @ rot_i.T
         return cls(
             mass=float(body.mass[0]),
-            inertia_body=inertia,
+            inertia_body=body_inertia(model, "platform"),
             anchors=anchors,
             attachments=attach,
             gravity=np.array(model.opt.gravity),
@@ -76,8 +73,8 @@ class CableRobotDynamics:
         """J of eq. (2): column i is [l_i; R b_i x l_i]."""
         vec = self.cable_vectors(position, rot)
         unit = vec / np.linalg.norm(vec, axis=1, keepdims=True)
-        arm = (rot @ self.params.attachments.T).T
-        return np.vstack([unit.T, np.cross(arm, unit).T])
+        arm = (rot @ self.params.attachments.T)[None]
+        return np.vstack([unit.T, _cross_columns(arm, unit.T[None])[0]])
 
     def inertia_world(self, rot: np.ndarray) -> np.ndarray:
         return rot @ self.params.inertia_body @ rot.T
@@ -92,7 +89,8 @@ class CableRobotDynamics:
     def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """C xd + D of eq. (2): [-m g; w x I_w w]."""
         i_w = self.inertia_world(rot)
-        return np.concatenate([-self.params.mass * self.params.gravity, np.cross(omega, i_w @ omega)])
+        gyro = _cross_columns(omega[None, :, None], (i_w @ omega)[None, :, None])[0, :, 0]
+        return np.concatenate([-self.params.mass * self.params.gravity, gyro])
 
     def static_tensions(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """Tensions J^-1 (-D) that hold the platform at rest against gravity."""
@@ -112,34 +110,14 @@ class CableRobotDynamics:
         return drift[0], gain[0]
 
 
-def _rotations_from_euler(eta: np.ndarray) -> np.ndarray:
-    """Batched Z-Y-X rotation matrices, eta of shape (n, 3) -> (n, 3, 3)."""
-    r, p, y = eta[:, 0], eta[:, 1], eta[:, 2]
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    out = np.empty((eta.shape[0], 3, 3))
-    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = -sp, cp * sr, cp * cr
-    return out
-
-
 def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.ndarray):
     """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, 6)."""
     p = dyn.params
     n = poses.shape[0]
     eta, eta_dot = poses[:, 3:], rates[:, 3:]
-    rot = _rotations_from_euler(eta)
-    pitch, yaw = eta[:, 1], eta[:, 2]
-    dp, dy = eta_dot[:, 1], eta_dot[:, 2]
-    cp, sp, cy, sy = np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
-    e = np.zeros((n, 3, 3))
-    e[:, 0, 0], e[:, 0, 1] = cp * cy, -sy
-    e[:, 1, 0], e[:, 1, 1] = cp * sy, cy
-    e[:, 2, 0], e[:, 2, 2] = -sp, 1.0
-    e_dot = np.zeros((n, 3, 3))
-    e_dot[:, 0, 0], e_dot[:, 0, 1] = -sp * cy * dp - cp * sy * dy, -cy * dy
-    e_dot[:, 1, 0], e_dot[:, 1, 1] = -sp * sy * dp + cp * cy * dy, -sy * dy
-    e_dot[:, 2, 0] = -cp * dp
+    rot = rotation_from_euler(eta)
+    e = euler_rate_matrix(eta)
+    e_dot = euler_rate_matrix_dot(eta, eta_dot)
     omega = (e @ eta_dot[:, :, None])[:, :, 0]
     arm = rot @ p.attachments.T  # (n, 3, 6 cables)
     vec = p.anchors.T[None] - arm - poses[:, :3, None]

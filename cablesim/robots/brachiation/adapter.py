@@ -3,79 +3,82 @@ supervisor (catch rule, grasp switch with impact projection, release, joint re-a
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
-from cablesim.robots.brachiation_dynamics import (
+from cablesim.protocol import Display, Marker, OverlayLine, Panel, Series
+from cablesim.robots.brachiation.dynamics import (
+    BrachiationModel,
     LinkChain,
     chain_from_model,
     free_hand_position,
+    switch_map,
     wrap_angle,
 )
-from cablesim.settings import require
+from cablesim.robots.brachiation.settings import (
+    SCENARIOS,
+    THETA_JOINTS,
+    BrachiationPlant,
+    BrachiationTask,
+    edit_plant,
+)
 
-THETA_JOINTS = ("theta1", "theta2", "theta3")
+JOINT_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90))
 
+TRACE_SCHEMA = {
+    "theta": "paper coordinates theta1..3 of the fixed hand's chain (rad), eq. (1)",
+    "theta_dot": "their rates (rad/s)",
+    "fixed_hand": "the grasping hand, 1 or 2",
+    "grasps": "grasps made so far",
+    "hand_1": "hand 1 position (x, z) in the world (m)",
+    "hand_2": "hand 2 position (x, z) in the world (m)",
+    "free_hand_xyz": "the free hand in the world (x, y, z) (m)",
+    "target": "target grasp point (x, z) in the world (m)",
+    "target_xyz": "the same as a world point (x, y, z) (m)",
+    "free_hand_model_error": "|free hand from MuJoCo - from the analytic chain| (m)",
+    "joint_q": "MuJoCo's theta1..3 joint positions (hand 1's chain) (rad)",
+    "const_line_height": "height of the line (m)",
+    "const_torque_limit": "shoulder torque bound (N m), the motor's ctrlrange",
+    "const_theta_max": "theta2 stop (rad), the joint's range",
+    "const_catch_line_tolerance": "catch rule: free hand within this of the line (m)",
+    "const_catch_target_radius": "catch rule: and within this of the target, NaN when off (m)",
+    "const_catch_min_advance": "catch rule: at least this far ahead of the fixed hand (m)",
+    "const_catch_min_interval": "catch rule: at least this long after the last switch (s)",
+    "const_grasp_step": "target grasp point ahead of the fixed hand (m)",
+    "event_hand": "the hand of each grasp / release event",
+    "event_x": "its x position (m)",
+    "event_z": "its height (m)",
+}
 
-@dataclass(frozen=True)
-class BrachiationPlant:
-    """Perturbations of the simulated plant; the controller's model stays nominal."""
-
-    arm_mass: float | None = None  # kg, each arm
-    body_mass: float | None = None  # kg
-    friction: float | None = None  # N m s/rad, every viscous friction coefficient
-
-    def __post_init__(self):
-        require(self.arm_mass is None or self.arm_mass > 0, "arm_mass must be > 0")
-        require(self.body_mass is None or self.body_mass > 0, "body_mass must be > 0")
-        require(self.friction is None or self.friction >= 0, "friction must be >= 0")
-
-
-@dataclass(frozen=True)
-class BrachiationTask:
-    """Initial pose, target and catch rule of a brachiation run."""
-
-    initial_theta: tuple[float, ...] = (-3 * np.pi / 4, -np.pi / 2, np.pi / 4)
-    grasp_step: float = 0.7  # m, target grasp point ahead of the fixed hand along the line
-    catch_line_tolerance: float = 0.02  # m, free hand at most this far from the line
-    catch_target_radius: float | None = None  # m, and this close to the target point (None: off)
-    catch_min_advance: float = 0.3  # m, free hand at least this far ahead of the fixed hand
-    catch_min_interval: float = 0.5  # s since the last switch
-    max_grasps: int = 1000  # stop switching after this many grasps
-
-    def __post_init__(self):
-        require(len(self.initial_theta) == 3, "initial_theta needs 3 angles")
-        require(self.grasp_step > 0, "grasp_step must be > 0")
-        require(self.catch_line_tolerance > 0, "catch_line_tolerance must be > 0")
-        require(self.catch_target_radius is None or self.catch_target_radius > 0,
-                "catch_target_radius must be > 0")
-        require(self.catch_min_advance >= 0, "catch_min_advance must be >= 0")
-        require(self.catch_min_interval >= 0, "catch_min_interval must be >= 0")
-
-    def catch_rule(self) -> dict:
-        keys = ("catch_line_tolerance", "catch_target_radius", "catch_min_advance",
-                "catch_min_interval", "grasp_step")
-        return {k: asdict(self)[k] for k in keys}
-
-
-def apply_plant(spec: mujoco.MjSpec, plant: BrachiationPlant, rng: np.random.Generator) -> None:
-    if plant.arm_mass is not None:
-        spec.body("arm_1").mass = plant.arm_mass
-        spec.body("arm_2").mass = plant.arm_mass
-    if plant.body_mass is not None:
-        spec.body("body").mass = plant.body_mass
-    if plant.friction is not None:
-        for name in THETA_JOINTS:
-            spec.joint(name).damping = [plant.friction, 0.0, 0.0]
-        for name in ("pivot_2", "body_2"):
-            spec.tendon(name).damping = [plant.friction, 0.0, 0.0]
-
-
-def apply_task(spec: mujoco.MjSpec, task: BrachiationTask) -> None:
-    """No task setting of the brachiation robot changes the robot itself."""
+DISPLAY = Display(
+    panels=(
+        Panel("/joints", "joint angles (rad)",
+              tuple(Series(f"/joints/theta_{i + 1}", f"theta {i + 1}", "theta", i, c)
+                    for i, c in enumerate(JOINT_COLORS))),
+        Panel("/torque", "shoulder torque (N m)",
+              (Series("/torque/applied", "applied", "ctrl", 0, (230, 80, 70)),
+               Series("/torque/limit_max", "bound", "const_torque_limit", None, (150, 150, 150)),
+               Series("/torque/limit_min", "bound", "const_torque_limit", None, (150, 150, 150),
+                      -1.0))),
+    ),
+    markers=(
+        Marker("/world/target", "target_xyz", (230, 60, 60), 0.03, video=True),
+        Marker("/world/free_hand", "free_hand_xyz", (70, 140, 230), 0.02, trail=True),
+    ),
+    overlay=(
+        OverlayLine("torque {:+6.1f} N m", "ctrl", 0),
+        OverlayLine("grasps {:.0f}", "grasps", 0),
+    ),
+    video_camera="track",
+    eye=(0.6, -4.5, 1.6),
+    look_at=(0.6, 0.0, 1.6),
+)
 
 
 @dataclass
@@ -104,10 +107,25 @@ class _Phase:
 class BrachiationRobot:
     """Adapter between MjData and a brachiation controller (one motor, joint theta2)."""
 
-    kind = "brachiation"
-    model_name = "brachiation"
+    name = "brachiation"
     Plant = BrachiationPlant
     Task = BrachiationTask
+    display = DISPLAY
+    trace_schema = TRACE_SCHEMA
+    scenarios = SCENARIOS
+
+    @classmethod
+    def model_path(cls) -> Path:
+        return Path(str(resources.files("cablesim.models").joinpath("brachiation.xml")))
+
+    @classmethod
+    def edit_spec(cls, spec, task: BrachiationTask, plant: BrachiationPlant | None, rng) -> None:
+        if plant is not None:
+            edit_plant(spec, plant)
+
+    @classmethod
+    def analytic_model(cls, model: mujoco.MjModel) -> BrachiationModel:
+        return BrachiationModel.from_model(model)
 
     def __init__(self, model: mujoco.MjModel, task: BrachiationTask):
         self.model = model
@@ -119,10 +137,10 @@ class BrachiationRobot:
         self._site = {1: model.site("hand_1").id, 2: model.site("hand_2").id}
         self._line = model.body("line").id
         self._damping_nominal = model.dof_damping.copy()
-        self._tendon_damping_nominal = model.tendon_damping.copy()
         self._tendon = {n: model.tendon(n).id for n in ("pivot_2", "body_2")}
         self.line_height = float(model.body("line").pos[2])
         self.torque_max = float(model.actuator("shoulder").ctrlrange[1])
+        self.theta_max = float(model.joint("theta2").range[1])
         self.phase = _Phase()
         self.events: list[dict] = []
 
@@ -131,7 +149,6 @@ class BrachiationRobot:
         mujoco.mj_resetData(self.model, data)
         data.qpos[self._qadr] = self.task.initial_theta
         self.phase = _Phase()
-        self.events = []
         mujoco.mj_forward(self.model, data)
         self._grasp(data, 1, release=None, project=False)
         self.phase.grasps = 0
@@ -145,8 +162,7 @@ class BrachiationRobot:
         dq = data.qvel[self._dadr]
         if self.phase.fixed_hand == 1:
             return q.copy(), dq.copy()
-        raw = np.array([q[0] + q[1] + np.pi, -q[1], q[2] - q[1] - np.pi])
-        return raw, np.array([dq[0] + dq[1], -dq[1], dq[2] - dq[1]])
+        return switch_map(q, dq)
 
     def theta(self, data) -> tuple[np.ndarray, np.ndarray]:
         """Paper coordinates of the current fixed hand (eq. 1), continuous within a phase."""
@@ -158,7 +174,7 @@ class BrachiationRobot:
         return np.array([p[0], p[2]])
 
     def target(self, data) -> np.ndarray:
-        fixed = self.hand_position(data, self.phase.fixed_hand)
+        fixed = data.site_xpos[self._site[self.phase.fixed_hand]]
         return np.array([fixed[0] + self.task.grasp_step, self.line_height])
 
     def observe(self, data: mujoco.MjData) -> BrachiationObservation:
@@ -188,29 +204,29 @@ class BrachiationRobot:
 
     # -- grasp supervisor ------------------------------------------------------------------
     def catch_ready(self, data: mujoco.MjData) -> bool:
-        """The catch rule (scenario settings, written into metrics.json)."""
-        task = self.task
-        if self.phase.grasps >= task.max_grasps:
+        """The catch rule (scenario settings, written into the trace); cheapest tests first,
+        since it runs after every physics step."""
+        task, phase = self.task, self.phase
+        if data.time - phase.last_switch < task.catch_min_interval or phase.grasps >= task.max_grasps:
             return False
-        if data.time - self.phase.last_switch < task.catch_min_interval:
+        free = data.site_xpos[self._site[3 - phase.fixed_hand]]
+        if abs(free[2] - self.line_height) > task.catch_line_tolerance:
             return False
-        free = self.hand_position(data, 3 - self.phase.fixed_hand)
-        fixed = self.hand_position(data, self.phase.fixed_hand)
-        if abs(free[1] - self.line_height) > task.catch_line_tolerance:
-            return False
-        if free[0] - fixed[0] < task.catch_min_advance:
+        fixed_x = data.site_xpos[self._site[phase.fixed_hand], 0]
+        if free[0] - fixed_x < task.catch_min_advance:
             return False
         if task.catch_target_radius is not None:
-            if np.linalg.norm(free - self.target(data)) > task.catch_target_radius:
+            dx = free[0] - (fixed_x + task.grasp_step)
+            dz = free[2] - self.line_height
+            if dx * dx + dz * dz > task.catch_target_radius**2:
                 return False
         return True
 
     def after_physics_step(self, data: mujoco.MjData) -> list[dict]:
         if not self.catch_ready(data):
             return []
-        new = 3 - self.phase.fixed_hand
         before = len(self.events)
-        self._grasp(data, new, release=self.phase.fixed_hand, project=True)
+        self._grasp(data, 3 - self.phase.fixed_hand, release=self.phase.fixed_hand, project=True)
         return self.events[before:]
 
     def project_impact(self, data: mujoco.MjData, hands: tuple[int, ...]) -> None:
@@ -256,57 +272,58 @@ class BrachiationRobot:
         m = self.model
         d1, d3 = self._dadr[0], self._dadr[2]
         m.dof_damping[:] = self._damping_nominal
-        m.tendon_damping[:] = self._tendon_damping_nominal
+        pivot, body = self._tendon["pivot_2"], self._tendon["body_2"]
         if hand == 1:
-            m.tendon_damping[[self._tendon["pivot_2"], self._tendon["body_2"]]] = 0.0
+            m.tendon_damping[[pivot, body]] = 0.0
         else:
+            m.tendon_damping[pivot] = self._damping_nominal[d1]
+            m.tendon_damping[body] = self._damping_nominal[d3]
             m.dof_damping[[d1, d3]] = 0.0
 
-    # -- trace and metrics -----------------------------------------------------------------
+    # -- trace, display and metrics --------------------------------------------------------
     def trace_row(self, data: mujoco.MjData, obs: BrachiationObservation) -> dict:
         rel = obs.free_hand_position - obs.fixed_hand_position
-        chain = self.chain()
-        model_rel = free_hand_position(chain, obs.theta)
+        model_rel = free_hand_position(self.chain(), obs.theta)
+        free = obs.free_hand_position
         return {
             "theta": obs.theta,
             "theta_dot": obs.theta_dot,
             "fixed_hand": np.array([obs.fixed_hand]),
+            "grasps": np.array([obs.grasps]),
             "hand_1": self.hand_position(data, 1),
             "hand_2": self.hand_position(data, 2),
+            "free_hand_xyz": np.array([free[0], 0.0, free[1]]),
             "target": obs.target,
+            "target_xyz": np.array([obs.target[0], 0.0, obs.target[1]]),
             "free_hand_model_error": np.array([np.linalg.norm(rel - np.asarray(model_rel))]),
             "joint_q": data.qpos[self._qadr].copy(),
         }
 
-    def metrics(self, trace: dict[str, np.ndarray]) -> dict:
-        t = trace["t"]
-        if t.size == 0:
-            return {}
-        grasps = [e for e in self.events if e["kind"] == "grasp" and e["t"] > 0]
-        limit = 4 * np.pi / 3
-        q = trace["joint_q"]
-        physical_excess = np.max(np.abs(q[:, 1])) - limit
-        paper_excess = np.max(np.abs(trace["theta"])) - limit
-        hands = np.stack([trace["hand_1"][:, 1], trace["hand_2"][:, 1]], axis=1)
-        dt = np.diff(t, append=t[-1] + (t[1] - t[0] if t.size > 1 else 0.0))
-        torque = trace["ctrl"][:, 0]
-        shoulder_rate = trace["theta_dot"][:, 1]
-        start_x = trace["hand_1"][0, 0]
-        all_x = np.concatenate([trace["hand_1"][:, 0], trace["hand_2"][:, 0]])
-        swing_times = np.diff([0.0] + [e["t"] for e in grasps])
-        return {
-            "grasps": len(grasps),
-            "time_to_first_grasp_s": grasps[0]["t"] if grasps else None,
-            "forward_distance_m": float(max(e["x"] for e in grasps) - start_x) if grasps else 0.0,
-            "hand_travel_max_m": float(all_x.max() - start_x),
-            "mean_swing_time_s": float(np.mean(swing_times)) if grasps else None,
-            "torque_max_abs_Nm": float(np.max(np.abs(torque))),
-            "torque_limit_Nm": self.torque_max,
-            "torque_requested_max_abs_Nm": float(np.max(np.abs(trace["command"][:, 0]))),
-            "joint_limit_excess_max_rad": float(max(physical_excess, 0.0)),
-            "paper_theta_limit_excess_max_rad": float(max(paper_excess, 0.0)),
-            "hand_above_line_max_m": float(np.max(hands - self.line_height)),
-            "energy_J": float(np.sum(np.abs(torque * shoulder_rate) * dt)),
-            "catch_rule": self.task.catch_rule(),
-            "events": self.events,
-        }
+    def constants(self) -> dict[str, np.ndarray]:
+        rule = self.task.catch_rule()
+        out = {"const_line_height": self.line_height, "const_torque_limit": self.torque_max,
+               "const_theta_max": self.theta_max}
+        for key, value in rule.items():
+            out[f"const_{key}"] = np.nan if value is None else value
+        return {k: np.asarray(v, dtype=float) for k, v in out.items()}
+
+    def prediction_points(self, obs: BrachiationObservation, prediction: np.ndarray) -> np.ndarray:
+        """The predicted free-hand path (relative to the fixed hand) as world points."""
+        rel = np.asarray(prediction, dtype=float).reshape(-1, 2)
+        base = obs.fixed_hand_position
+        return np.column_stack([base[0] + rel[:, 0], np.zeros(len(rel)), base[1] + rel[:, 1]])
+
+    def static_paths(self, duration: float) -> dict[str, np.ndarray]:
+        return {}
+
+    @classmethod
+    def metrics(cls, trace: Mapping[str, np.ndarray]) -> dict:
+        from cablesim.robots.brachiation.metrics import brachiation_metrics
+
+        return brachiation_metrics(trace)
+
+    @classmethod
+    def figures(cls, trace, metrics: dict, out: Path) -> list[Path]:
+        from cablesim.robots.brachiation.figures import brachiation_figures
+
+        return brachiation_figures(trace, metrics, out)

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
+from cablesim.rotations import body_inertia
 
 P_INPUT = np.array([0.0, 1.0, 0.0])
 
@@ -46,11 +47,8 @@ class LinkChain:
 
 
 def _inertia_about_y(model: mujoco.MjModel, body: str) -> float:
-    b = model.body(body)
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, b.iquat)
-    rot = rot.reshape(3, 3)
-    return float((rot @ np.diag(b.inertia) @ rot.T)[1, 1])
+    """Moment of inertia normal to the x-z plane of motion."""
+    return float(body_inertia(model, body)[1, 1])
 
 
 def chain_from_model(model: mujoco.MjModel, fixed_hand: int = 1) -> LinkChain:
@@ -77,11 +75,7 @@ def chain_from_model(model: mujoco.MjModel, fixed_hand: int = 1) -> LinkChain:
         raise ModelError(f"brachiation model lacks an element: {exc}") from exc
     if fixed_hand not in (1, 2):
         raise ValueError("fixed_hand must be 1 or 2")
-    if fixed_hand == 1:
-        return chain
-    damping = (float(model.tendon_damping[model.tendon("pivot_2").id]), chain.damping[1],
-               float(model.tendon_damping[model.tendon("body_2").id]))
-    return replace(chain.mirrored(), damping=damping)
+    return chain if fixed_hand == 1 else chain.mirrored()
 
 
 @dataclass(frozen=True)
@@ -194,11 +188,6 @@ def free_hand_position(chain: LinkChain, theta, xp=np):
     return vec([chain.l1 * cos(p1) + chain.l2 * cos(p2), chain.l1 * sin(p1) + chain.l2 * sin(p2)])
 
 
-def shoulder_position(chain: LinkChain, theta, xp=np):
-    sin, cos, _, vec = _backend(xp)
-    return vec([chain.l1 * cos(theta[0]), chain.l1 * sin(theta[0])])
-
-
 def energy(chain: LinkChain, theta, theta_dot) -> float:
     """Kinetic plus potential energy (numpy), the potential zero at the line."""
     kinetic = 0.5 * theta_dot @ mass_matrix(chain, theta) @ theta_dot
@@ -217,13 +206,17 @@ def wrap_angle(a: float) -> float:
     return float(np.pi - np.mod(np.pi - a, 2 * np.pi))
 
 
-def switch_coordinates(theta, theta_dot):
-    """Re-assign joints when the other hand becomes the fixed one (paper 001, section V).
-
-    theta1' = theta1 + theta2 + pi, theta2' = -theta2, theta3' = theta3 - theta2 - pi.
-    theta1' and theta3' are wrapped to (-pi, pi]; the shoulder angle theta2 is never wrapped.
-    """
+def switch_map(theta, theta_dot):
+    """The other hand's chain coordinates of the same configuration (paper 001, section V):
+    theta1' = theta1 + theta2 + pi, theta2' = -theta2, theta3' = theta3 - theta2 - pi. Its own
+    inverse up to multiples of 2 pi; the robot adapter reads hand 2's chain through it."""
     t1, t2, t3 = theta
-    new = np.array([wrap_angle(t1 + t2 + np.pi), -t2, wrap_angle(t3 - t2 - np.pi)])
     d1, d2, d3 = theta_dot
-    return new, np.array([d1 + d2, -d2, d3 - d2])
+    return np.array([t1 + t2 + np.pi, -t2, t3 - t2 - np.pi]), np.array([d1 + d2, -d2, d3 - d2])
+
+
+def switch_coordinates(theta, theta_dot):
+    """Re-assign the joints at a grasp: :func:`switch_map` with theta1' and theta3' wrapped to
+    (-pi, pi]; the shoulder angle theta2 is never wrapped."""
+    new, rate = switch_map(theta, theta_dot)
+    return np.array([wrap_angle(new[0]), new[1], wrap_angle(new[2])]), rate

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from cablesim.errors import SettingsError
 
@@ -25,6 +25,11 @@ class PaperReference:
         rate[:, 2] = 0.4 * t - 0.09 * t**2
         acc[:, 2] = 0.4 - 0.18 * t
         return pose, rate, acc
+
+    def pose_at(self, t: float) -> np.ndarray:
+        """The pose at one time, without the array machinery of :meth:`sample`."""
+        s = math.sin(t)
+        return np.array([0.2 * s, 0.4 * s, 1.0 + 0.2 * t * t - 0.03 * t**3, 0.0, 0.0, 0.0])
 
 
 class CsvReference:
@@ -47,6 +52,8 @@ class CsvReference:
             raise SettingsError(f"reference CSV {path}: times must be finite and increasing")
         self.t_end = data[-1, 0]
         self.t_start = data[0, 0]
+        from scipy.interpolate import CubicSpline  # heavy: imported only when a CSV is used
+
         self._spline = CubicSpline(data[:, 0], data[:, 1:], axis=0, bc_type="natural")
 
     def sample(self, t: np.ndarray):
@@ -59,6 +66,9 @@ class CsvReference:
         rate[outside] = 0.0
         acc[outside] = 0.0
         return pose, rate, acc
+
+    def pose_at(self, t: float) -> np.ndarray:
+        return self.sample(t)[0][0]
 
 
 def make_reference(source: str):

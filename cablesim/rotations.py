@@ -1,0 +1,84 @@
+"""Rotations and rigid-body helpers shared by the robots, their controllers and the tests.
+
+Orientation of the cable robot: Z-Y-X Euler angles (roll, pitch, yaw), ``R = Rz(yaw) Ry(pitch)
+Rx(roll)``; the pose vector is ``[x, y, z, roll, pitch, yaw]`` and ``omega_world = E(eta)
+eta_dot``. The Euler functions take one angle triple (3,) or a stack (n, 3).
+MuJoCo quaternions are w-x-y-z.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+
+def rotation_from_euler(eta: np.ndarray) -> np.ndarray:
+    """R(eta): (3,) -> (3, 3) or (n, 3) -> (n, 3, 3)."""
+    eta = np.asarray(eta, dtype=float)
+    r, p, y = eta[..., 0], eta[..., 1], eta[..., 2]
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    out = np.empty(eta.shape[:-1] + (3, 3))
+    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = -sp, cp * sr, cp * cr
+    return out
+
+
+def euler_from_rotation(rot: np.ndarray) -> np.ndarray:
+    pitch = -math.asin(min(1.0, max(-1.0, rot[2, 0])))
+    return np.array([math.atan2(rot[2, 1], rot[2, 2]), pitch, math.atan2(rot[1, 0], rot[0, 0])])
+
+
+def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
+    """E(eta) with omega_world = E eta_dot."""
+    eta = np.asarray(eta, dtype=float)
+    p, y = eta[..., 1], eta[..., 2]
+    cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    e = np.zeros(eta.shape[:-1] + (3, 3))
+    e[..., 0, 0], e[..., 0, 1] = cp * cy, -sy
+    e[..., 1, 0], e[..., 1, 1] = cp * sy, cy
+    e[..., 2, 0], e[..., 2, 2] = -sp, 1.0
+    return e
+
+
+def euler_rate_matrix_dot(eta: np.ndarray, eta_dot: np.ndarray) -> np.ndarray:
+    """Time derivative of E(eta) along eta_dot."""
+    eta, eta_dot = np.asarray(eta, dtype=float), np.asarray(eta_dot, dtype=float)
+    p, y = eta[..., 1], eta[..., 2]
+    dp, dy = eta_dot[..., 1], eta_dot[..., 2]
+    cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    e_dot = np.zeros(eta.shape[:-1] + (3, 3))
+    e_dot[..., 0, 0], e_dot[..., 0, 1] = -sp * cy * dp - cp * sy * dy, -cy * dy
+    e_dot[..., 1, 0], e_dot[..., 1, 1] = -sp * sy * dp + cp * cy * dy, -sy * dy
+    e_dot[..., 2, 0] = -cp * dp
+    return e_dot
+
+
+def quat_from_rotation(rot: np.ndarray) -> np.ndarray:
+    """MuJoCo w-x-y-z quaternion of a rotation matrix."""
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot, dtype=float).ravel())
+    return quat
+
+
+def rotation_from_quat(quat: np.ndarray) -> np.ndarray:
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    return mat.reshape(3, 3)
+
+
+def orientation_error(rot: np.ndarray, rot_ref: np.ndarray) -> np.ndarray | float:
+    """Angle (rad) of the rotation taking ``rot_ref`` to ``rot``; stacks give one per pair."""
+    c = (np.einsum("...ij,...ij->...", rot_ref, rot) - 1.0) / 2.0  # trace(rot_ref^T rot)
+    angle = np.arccos(np.clip(c, -1.0, 1.0))
+    return float(angle) if np.ndim(angle) == 0 else angle
+
+
+def body_inertia(model: mujoco.MjModel, body: str | int) -> np.ndarray:
+    """A body's 3x3 inertia about its centre of mass, in the body frame (MuJoCo stores the
+    principal moments and the rotation ``body_iquat`` to the principal axes)."""
+    b = model.body(body)
+    rot = rotation_from_quat(b.iquat)
+    return rot @ np.diag(b.inertia) @ rot.T

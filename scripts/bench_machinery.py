@@ -1,0 +1,108 @@
+"""Speed of the bare machinery, as ratios measured in one run (medians over repeats):
+
+* loop: the stepping loop with a trivial controller (``hold`` on the cable robot, ``zero`` on
+  the brachiation robot) against a bare Python ``mj_step`` loop on the same compiled model
+  over the same simulated time (>= 0.7 is the aim);
+* startup: ``cablesim list`` and ``cablesim run --help`` against
+  ``python -c "import mujoco, numpy"`` as whole processes (<= 1.3 is the aim).
+
+Writes ``OUT/machinery.json`` and prints a table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mujoco
+
+from cablesim.loop import simulate
+from cablesim.scenarios import prepare
+
+LOOP_CASES = (("cable-seed", "hold"), ("brachiation-traverse", "zero"))
+STARTUP_CASES = {
+    "cablesim list": [sys.executable, "-m", "cablesim.cli", "list"],
+    "cablesim run --help": [sys.executable, "-m", "cablesim.cli", "run", "--help"],
+}
+BASELINE = [sys.executable, "-c", "import mujoco, numpy"]
+
+
+def bare_loop_s(model: mujoco.MjModel, seconds: float) -> float:
+    data = mujoco.MjData(model)
+    n = int(round(seconds / model.opt.timestep))
+    start = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(model, data)
+    return time.perf_counter() - start
+
+
+def cablesim_loop_s(scenario: str, controller: str, seconds: float) -> tuple[float, object]:
+    run = prepare(scenario, controller, seconds)
+    start = time.perf_counter()
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [])
+    if outcome.error is not None:
+        raise outcome.error
+    return time.perf_counter() - start, run.model
+
+
+def process_s(cmd: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="runs/bench", help="folder of machinery.json")
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per loop run")
+    args = parser.parse_args()
+    results: dict = {"loop": {}, "startup": {}}
+    for scenario, controller in LOOP_CASES:
+        ratios, loop_times, bare_times = [], [], []
+        for _ in range(args.repeats):  # interleaved: the baseline is rerun beside each case
+            loop_t, model = cablesim_loop_s(scenario, controller, args.seconds)
+            bare_t = bare_loop_s(model, args.seconds)
+            loop_times.append(loop_t)
+            bare_times.append(bare_t)
+            ratios.append(bare_t / loop_t)
+        results["loop"][f"{scenario} / {controller}"] = {
+            "loop_s_median": statistics.median(loop_times),
+            "bare_mj_step_s_median": statistics.median(bare_times),
+            "speed_ratio_median": statistics.median(ratios),
+        }
+    for name, cmd in STARTUP_CASES.items():
+        ratios, times, base = [], [], []
+        process_s(cmd)  # warm the file cache
+        for _ in range(args.repeats):
+            t_base = process_s(BASELINE)
+            t_cmd = process_s(cmd)
+            times.append(t_cmd)
+            base.append(t_base)
+            ratios.append(t_cmd / t_base)
+        results["startup"][name] = {
+            "seconds_median": statistics.median(times),
+            "import_mujoco_numpy_s_median": statistics.median(base),
+            "time_ratio_median": statistics.median(ratios),
+        }
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "machinery.json").write_text(json.dumps(results, indent=2))
+    print(f"{'loop (x bare mj_step speed, aim >= 0.7)':44s} {'ratio':>7s} {'loop s':>8s} {'bare s':>8s}")
+    for name, r in results["loop"].items():
+        print(f"  {name:42s} {r['speed_ratio_median']:7.2f} {r['loop_s_median']:8.3f} "
+              f"{r['bare_mj_step_s_median']:8.3f}")
+    print(f"{'startup (x import mujoco, numpy, aim <= 1.3)':44s} {'ratio':>7s} {'s':>8s} {'base s':>8s}")
+    for name, r in results["startup"].items():
+        print(f"  {name:42s} {r['time_ratio_median']:7.2f} {r['seconds_median']:8.3f} "
+              f"{r['import_mujoco_numpy_s_median']:8.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
