@@ -3,11 +3,12 @@
 import mujoco
 
 from cablesim.model_files import compile_spec, load_spec
+from cablesim.robots.brachiation import BrachiationRobot
 
 
 def fixed_hand_model(friction: float | None = None) -> mujoco.MjModel:
     """Hand 1 pinned to the line by the tree itself: theta1..3 are the only joints."""
-    spec = load_spec("brachiation")
+    spec = load_spec(BrachiationRobot.model_path())
     for name in ("root_x", "root_z"):
         spec.delete(spec.joint(name))
     for eq in list(spec.equalities):
@@ -21,10 +22,10 @@ def fixed_hand_model(friction: float | None = None) -> mujoco.MjModel:
 
 
 def switchable_model(friction: float | None = None) -> mujoco.MjModel:
-    spec = load_spec("brachiation")
+    """The shipped model, with every joint's friction set (the adapter moves the pivot and body
+    values onto the hand-2 tendons when hand 2 grasps)."""
+    spec = load_spec(BrachiationRobot.model_path())
     if friction is not None:
         for name in ("theta1", "theta2", "theta3"):
             spec.joint(name).damping = [friction, 0.0, 0.0]
-        for name in ("pivot_2", "body_2"):
-            spec.tendon(name).damping = [friction, 0.0, 0.0]
     return compile_spec(spec)

@@ -1,3 +1,12 @@
 import os
 
+import pytest
+
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(autouse=True)
+def _in_a_temporary_directory(tmp_path, monkeypatch):
+    """Every test runs in its own working directory, so nothing lands in the tree (MuJoCo
+    writes MUJOCO_LOG.TXT into the working directory on a warning)."""
+    monkeypatch.chdir(tmp_path)

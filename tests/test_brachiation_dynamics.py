@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cablesim.robots import brachiation_dynamics as bd
+from cablesim.robots.brachiation import dynamics as bd
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
 
 sys.path.insert(0, str(Path(__file__).parent))

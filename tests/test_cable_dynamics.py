@@ -14,7 +14,7 @@ RTOL = 1e-9
 
 @pytest.fixture(scope="module")
 def model():
-    return compile_spec(load_spec("cable_robot"))
+    return compile_spec(load_spec(CableRobot.model_path()))
 
 
 def random_states(model, n=20, seed=1):

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from cablesim.cli import main
 from cablesim.model_files import compile_spec, load_spec
+from cablesim.protocol import Status
 from cablesim.robots.cable import CableObservation, CableRobot, CableTask
 from cablesim.robots.cable.dynamics import CableRobotDynamics, output_affine_batch
 from cablesim.robots.cable.reference import PaperReference
@@ -25,7 +26,7 @@ from controllers.iol_lmpc import IolLmpcController, IolLmpcSettings
 
 @pytest.fixture(scope="module")
 def model():
-    return compile_spec(load_spec("cable_robot"))
+    return compile_spec(load_spec(CableRobot.model_path()))
 
 
 def random_state(model, data, rng):
@@ -72,7 +73,7 @@ def test_iol_gives_commanded_output_acceleration_in_mujoco(model):
 
 
 def _affine_at_random_state(seed):
-    model = compile_spec(load_spec("cable_robot"))
+    model = compile_spec(load_spec(CableRobot.model_path()))
     dyn = CableRobotDynamics.from_model(model)
     rng = np.random.default_rng(seed)
     pose = np.concatenate([rng.uniform([-0.3, -0.3, 0.9], [0.3, 0.3, 2.0]),
@@ -120,7 +121,7 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
                                                   max_iter=20000), 0.01)
     obs = _observation(model)
     result = ctrl.step(obs)
-    assert result.status == "solved"
+    assert result.status == Status.OK and result.detail == "solved"
     # rebuild the QP data exactly as the controller did on its first tick
     ctrl.reset(None)
     xi0 = np.concatenate([obs.pose, obs.pose_rate])

@@ -11,17 +11,20 @@ import pytest
 from cablesim.cli import main
 from cablesim.errors import ModelError, SimulationDiverged
 from cablesim.loop import simulate
-from cablesim.model_files import MODEL_NAMES, compile_spec, load_spec
-from cablesim.scenarios import SCENARIOS, prepare
+from cablesim.model_files import compile_spec, load_spec
+from cablesim.robots import available_robots, load_robot
+from cablesim.scenarios import all_scenarios, prepare
+
+SCENARIOS = all_scenarios()
 from cablesim.sinks.trace import TraceSink
 
 
-@pytest.mark.parametrize("name", MODEL_NAMES)
+@pytest.mark.parametrize("name", sorted(available_robots()))
 def test_model_steps_one_second_without_warnings(name):
-    model = compile_spec(load_spec(name))
+    model = compile_spec(load_spec(load_robot(name).model_path()))
     data = mujoco.MjData(model)
     mujoco.mj_resetData(model, data)
-    if name == "cable_robot":
+    if name == "cable":
         data.ctrl[:] = 25.0
     while data.time < 1.0:
         mujoco.mj_step(model, data)
@@ -43,7 +46,7 @@ def test_every_scenario_runs(scenario, tmp_path):
     trace = np.load(tmp_path / "trace.npz")
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert trace["t"].size == round(0.5 / SCENARIOS[scenario].period)
-    for key in ("t", "qpos", "qvel", "command", "ctrl", "eq_active", "solve_time_s", "cost"):
+    for key in ("t", "qpos", "qvel", "command", "ctrl", "eq_active", "controller_wall_time_s", "cost"):
         assert key in trace
     if SCENARIOS[scenario].robot == "cable":
         assert trace["pose_ref"].shape == (trace["t"].size, 6)

@@ -11,6 +11,7 @@ import pytest
 
 from cablesim.errors import ControllerError
 from cablesim.loop import simulate
+from cablesim.protocol import Status
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
@@ -79,16 +80,16 @@ def test_unconverged_solve_falls_back_to_the_last_plan():
     """max_iter = 1 cannot converge: the first tick applies its iterate, later ticks the last
     feasible plan, each counted as failed with the fallback in the status."""
     run, obs, first = first_tick("brachiation-sim1", "controller.max_iter=1")
-    assert first.failed and "unconverged" in first.status
+    assert first.failed and first.status == Status.UNCONVERGED
     second = run.controller.step(obs)
-    assert second.failed and second.status.startswith("fallback_last_plan")
+    assert second.failed and second.status == Status.FALLBACK and "last plan" in second.detail
     assert run.controller.fallbacks == 1
 
 
 def test_wall_time_cap_is_counted():
     run, obs, _ = first_tick("brachiation-sim1", "controller.max_solve_time=1e-9")
     result = run.controller.step(obs)
-    assert result.failed and "wall_time_cap" in result.status
+    assert result.failed and result.status == Status.FALLBACK and "wall-time cap" in result.detail
     assert result.extra["fallback"] == 1.0
 
 

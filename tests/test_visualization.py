@@ -83,11 +83,19 @@ def test_rrd_holds_scene_poses_series_and_blueprint(cable_recording):
         _, values = entity_rows(chunks, f"/tension/cable_{i + 1}", "Scalars:scalars")
         np.testing.assert_allclose(np.array(values).ravel(), trace["tension"][:, i], rtol=0,
                                    atol=1e-12)
-    for path in ("/cost", "/solver/solve_time_ms", "/tension/bound_max"):
+    for path in ("/cost", "/solver/time/controller", "/solver/flags/failed", "/tension/bounds/max"):
         _, values = entity_rows(chunks, path, "Scalars:scalars")
         assert len(values) == n_ticks
+    _, cost = entity_rows(chunks, "/cost", "Scalars:scalars")
+    np.testing.assert_allclose(np.array(cost).ravel(), trace["cost"], rtol=1e-12)
+    assert np.all(trace["cost"] >= 0)  # the true objective, its constant term included
     _, cables = entity_rows(chunks, "/world/cables", "LineStrips3D:strips")
     assert len(cables) == n_ticks and len(cables[0]) == 6
+    _, prediction = entity_rows(chunks, "/world/prediction", "LineStrips3D:strips")
+    horizon = json.loads(str(trace["run_json"]))["controller_settings"]["horizon"]
+    assert len(prediction) == n_ticks and len(prediction[0][0]) == horizon
+    _, ref = entity_rows(chunks, "/world/reference/pose", "Points3D:positions")
+    np.testing.assert_allclose(np.array(ref).reshape(-1, 3), trace["pose_ref"][:, :3], atol=1e-6)
 
 
 def test_brachiation_recording_has_the_moving_bodies(tmp_path):
@@ -101,6 +109,10 @@ def test_brachiation_recording_has_the_moving_bodies(tmp_path):
     _, theta = entity_rows(chunks, "/joints/theta_2", "Scalars:scalars")
     trace = np.load(tmp_path / "trace.npz")
     np.testing.assert_allclose(np.array(theta).ravel(), trace["theta"][:, 1], atol=1e-12)
+    _, target = entity_rows(chunks, "/world/target", "Points3D:positions")
+    np.testing.assert_allclose(np.array(target).reshape(-1, 3), trace["target_xyz"], atol=1e-6)
+    _, prediction = entity_rows(chunks, "/world/prediction", "LineStrips3D:strips")
+    assert len(prediction) == 10 and len(prediction[0][0]) >= 2
 
 
 def test_video_reads_back(tmp_path):
@@ -118,7 +130,7 @@ def test_two_renders_of_one_state_are_equal(tmp_path):
     run = prepare("cable-seed")
     run.robot.reset(run.data)
     sink = VideoSink(VideoSettings(tmp_path / "x.mp4", width=320, height=240), run.info())
-    sink.prepare(run.model, run.robot.kind)
+    sink.prepare(run.model, run.robot.display)
     first, second = sink.render(run.data).copy(), sink.render(run.data).copy()
     np.testing.assert_array_equal(first, second)
     mujoco.mj_step(run.model, run.data, nstep=200)

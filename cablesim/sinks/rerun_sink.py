@@ -234,10 +234,7 @@ class RerunSink:
                 values.clear()
 
     def _value(self, tick: Tick, key: str, index: int | None) -> float:
-        if key in self.constants:
-            const = self.constants[key]
-            return float(const if index is None else np.ravel(const)[index])
-        column = np.ravel(tick.column(key))
+        column = np.ravel(self.constants[key] if key in self.constants else tick.column(key))
         return float(column[index] if index is not None else column.max())
 
     def on_tick(self, tick: Tick, data) -> None:

@@ -34,7 +34,7 @@ def cable_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
         ax.plot(t, trace["command"][:, i], ":", lw=1.0, label="requested")
         ax.axhline(0.0, color="k", lw=0.8, ls="--", label="bounds")
         ax.axhline(umax[i], color="k", lw=0.8, ls="--")
-        ax.settitle(f"cable {i + 1}")
+        ax.set_title(f"cable {i + 1}")
         ax.set_ylabel("tension (N)")
         ax.grid(alpha=0.3)
         if i >= 3:
