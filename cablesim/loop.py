@@ -66,16 +66,13 @@ def steps_per_tick(model: mujoco.MjModel, period: float) -> int:
     return n
 
 
-_BAD_STATE = (
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
+_BAD_STATE = np.array([mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                       mujoco.mjtWarning.mjWARN_BADQACC], dtype=int)
 
 
 def _bad_state_count(data: mujoco.MjData) -> int:
     """MuJoCo resets a non-finite state itself and only counts a warning: read the counters."""
-    return sum(int(data.warning[w].number) for w in _BAD_STATE)
+    return int(data.warning.number[_BAD_STATE].sum())
 
 
 def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult, float]:

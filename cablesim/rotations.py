@@ -17,6 +17,13 @@ import numpy as np
 def rotation_from_euler(eta: np.ndarray) -> np.ndarray:
     """R(eta): (3,) -> (3, 3) or (n, 3) -> (n, 3, 3)."""
     eta = np.asarray(eta, dtype=float)
+    if eta.shape == (3,):  # one rotation: scalar math, no array machinery (it runs every tick)
+        cr, sr = math.cos(eta[0]), math.sin(eta[0])
+        cp, sp = math.cos(eta[1]), math.sin(eta[1])
+        cy, sy = math.cos(eta[2]), math.sin(eta[2])
+        return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                         [-sp, cp * sr, cp * cr]])
     r, p, y = eta[..., 0], eta[..., 1], eta[..., 2]
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
     out = np.empty(eta.shape[:-1] + (3, 3))
@@ -29,6 +36,15 @@ def rotation_from_euler(eta: np.ndarray) -> np.ndarray:
 def euler_from_rotation(rot: np.ndarray) -> np.ndarray:
     pitch = -math.asin(min(1.0, max(-1.0, rot[2, 0])))
     return np.array([math.atan2(rot[2, 1], rot[2, 2]), pitch, math.atan2(rot[1, 0], rot[0, 0])])
+
+
+def euler_rates(eta: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """eta_dot = E(eta)^-1 omega_world in closed form (singular at pitch = +-pi/2)."""
+    cp, sp = math.cos(eta[1]), math.sin(eta[1])
+    cy, sy = math.cos(eta[2]), math.sin(eta[2])
+    wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+    roll_dot = (cy * wx + sy * wy) / cp
+    return np.array([roll_dot, -sy * wx + cy * wy, wz + sp * roll_dot])
 
 
 def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
@@ -71,9 +87,11 @@ def rotation_from_quat(quat: np.ndarray) -> np.ndarray:
 
 def orientation_error(rot: np.ndarray, rot_ref: np.ndarray) -> np.ndarray | float:
     """Angle (rad) of the rotation taking ``rot_ref`` to ``rot``; stacks give one per pair."""
-    c = (np.einsum("...ij,...ij->...", rot_ref, rot) - 1.0) / 2.0  # trace(rot_ref^T rot)
-    angle = np.arccos(np.clip(c, -1.0, 1.0))
-    return float(angle) if np.ndim(angle) == 0 else angle
+    if np.ndim(rot) == 2:
+        c = (float((rot_ref * rot).sum()) - 1.0) / 2.0  # trace(rot_ref^T rot)
+        return math.acos(min(1.0, max(-1.0, c)))
+    c = (np.einsum("...ij,...ij->...", rot_ref, rot) - 1.0) / 2.0
+    return np.arccos(np.clip(c, -1.0, 1.0))
 
 
 def body_inertia(model: mujoco.MjModel, body: str | int) -> np.ndarray:

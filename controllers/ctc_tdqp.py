@@ -7,12 +7,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
+from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.settings import require
 from controllers.iol_pd import pd_gains
+
+optimize = lazy_module("scipy.optimize")
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,7 @@ class CtcTdqpController:
         wrench = self.dyn.mass_matrix(obs.rotation) @ np.concatenate([lin, ang]) + self.dyn.bias(
             obs.rotation, obs.omega)
         jac = self.dyn.structure_matrix(obs.position, obs.rotation)
-        sol = lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
+        sol = optimize.lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
         residual = float(np.linalg.norm(jac @ sol.x - wrench))
         return StepResult(command=sol.x, cost=residual,
                           status=Status.OK if sol.success else Status.FAILED,

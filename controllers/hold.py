@@ -5,9 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from cablesim.protocol import StepResult
+from cablesim.robots.cable.dynamics import solve_small
 
 
 @dataclass(frozen=True)
@@ -28,5 +27,5 @@ class HoldController:
 
     def step(self, obs) -> StepResult:
         jac = self.model.structure_matrix(obs.position, obs.rotation)
-        u = np.linalg.solve(jac, self.model.bias(obs.rotation, obs.omega))
+        u = solve_small(jac, self.model.bias(obs.rotation, obs.omega))
         return StepResult(command=u)

@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
 from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.settings import require
@@ -27,6 +26,9 @@ from controllers.lmpc_qp import (
     block_diagonal_slots,
     steady_state_target,
 )
+
+osqp = lazy_module("osqp")
+sp = lazy_module("scipy.sparse")
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,12 @@ fixed-sparsity constraint matrix change per tick.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
-import scipy.sparse as sp
+
+from cablesim.lazy import lazy_module
 
 NY = 6
+linalg = lazy_module("scipy.linalg")
+sp = lazy_module("scipy.sparse")
 
 
 def double_integrator(period: float):
@@ -45,7 +47,7 @@ class CondensedLmpc:
         qx[:NY, :NY] = q * np.eye(NY)  # H' Q H: outputs only
         self.terminal = np.zeros((nx, nx))
         if terminal_weight > 0:
-            self.terminal = terminal_weight * scipy.linalg.solve_discrete_are(
+            self.terminal = terminal_weight * linalg.solve_discrete_are(
                 a, b, qx + 1e-9 * np.eye(nx), (s + r) * np.eye(NY))
         qbar = np.kron(np.eye(n), qx)
         qbar[-nx:, -nx:] += self.terminal

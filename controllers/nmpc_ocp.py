@@ -18,13 +18,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
+from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
 from controllers.solver_guard import GuardedSolver
 
 NX = 6
+
+ca = lazy_module("casadi")
 
 
 @dataclass(frozen=True)

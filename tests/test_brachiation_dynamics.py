@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cablesim.robots.brachiation import dynamics as bd
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
+from cablesim.robots.brachiation import dynamics as bd
 
 sys.path.insert(0, str(Path(__file__).parent))
 from brachiation_variants import fixed_hand_model, switchable_model  # noqa: E402

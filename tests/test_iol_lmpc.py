@@ -181,7 +181,9 @@ def test_cable_seed_closed_loop_meets_the_figures(tmp_path):
 def test_box_mapping_completes_and_reports_violations(tmp_path):
     m = _run(tmp_path, "cable-seed", "--set", "controller.mapping=box")
     assert m["completed"]
-    assert isinstance(m["tension_violation_ticks"], int)
+    # the box mapping ignores the coupling of the outputs: some requests leave [0, umax]
+    # (measured: 24 of 500 ticks, down to -37 N), and the plant clamps them
+    assert m["tension_violation_ticks"] > 0 and m["tension_requested_min_N"] < 0
     assert m["tension_applied_min_N"] >= 0
 
 

@@ -14,9 +14,9 @@ from cablesim.loop import simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots import available_robots, load_robot
 from cablesim.scenarios import all_scenarios, prepare
+from cablesim.sinks.trace import TraceSink
 
 SCENARIOS = all_scenarios()
-from cablesim.sinks.trace import TraceSink
 
 
 @pytest.mark.parametrize("name", sorted(available_robots()))
@@ -113,5 +113,8 @@ def test_same_seed_same_trace(tmp_path):
     for sub in ("a", "b"):
         main(["run", "cable-seed", "--duration", "0.3", "--set", "plant.anchor_noise=0.01",
               "--seed", "7", "--out", str(tmp_path / sub), "--quiet"])
-    a, b = np.load(tmp_path / "a" / "trace.npz"), np.load(tmp_path / "b" / "trace.npz")
+    main(["run", "cable-seed", "--duration", "0.3", "--set", "plant.anchor_noise=0.01",
+          "--seed", "8", "--out", str(tmp_path / "c"), "--quiet"])
+    a, b, c = (np.load(tmp_path / s / "trace.npz") for s in ("a", "b", "c"))
     np.testing.assert_array_equal(a["qpos"], b["qpos"])
+    assert np.abs(a["qpos"][-1, :3] - c["qpos"][-1, :3]).max() > 1e-5  # the seed moves the anchors

@@ -150,7 +150,7 @@ def closed_loop(scenario, *sets, duration=None):
     outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
                        [sink])
     assert outcome.error is None, outcome.error
-    return sink.metrics
+    return sink.metrics, sink.arrays
 
 
 def assert_plant_limits(metrics):
@@ -161,16 +161,18 @@ def assert_plant_limits(metrics):
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", ["brachiation-sim1", "brachiation-sim2"])
 def test_paper_preset_makes_a_first_grasp(scenario):
-    metrics = closed_loop(scenario)
-    assert metrics["controller_settings"]["preset"] == "paper"
+    metrics, trace = closed_loop(scenario)
+    # the paper preset ran: N = 4 Euler stages of one control period (T = 0.1 s) each
+    np.testing.assert_allclose(trace["extra_horizon_time_s"], 4 * 0.1, rtol=1e-12)
     assert metrics["grasps"] >= 1
-    assert metrics["catch_rule"]["catch_line_tolerance"] == 0.02
+    grasp_z = trace["event_z"][trace["event_kind"] == "grasp"]
+    assert np.all(np.abs(grasp_z - float(trace["const_line_height"])) <= 0.02 + 1e-9)
     assert_plant_limits(metrics)
 
 
 @pytest.mark.slow
 def test_traverse_makes_five_strict_forward_grasps():
-    metrics = closed_loop("brachiation-traverse")
+    metrics, _ = closed_loop("brachiation-traverse")
     assert metrics["catch_rule"]["catch_target_radius"] == 0.05
     assert metrics["grasps"] >= 5
     grasps = [e for e in metrics["events"] if e["kind"] == "grasp" and e["t"] > 0]

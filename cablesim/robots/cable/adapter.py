@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -17,7 +18,7 @@ from cablesim.robots.cable.reference import make_reference
 from cablesim.robots.cable.settings import SCENARIOS, CablePlant, CableTask, edit_plant, edit_task
 from cablesim.rotations import (
     euler_from_rotation,
-    euler_rate_matrix,
+    euler_rates,
     orientation_error,
     quat_from_rotation,
     rotation_from_euler,
@@ -126,7 +127,7 @@ class CableRobot:
         rot = rotation_from_quat(data.qpos[3:7])
         omega = rot @ data.qvel[3:6]  # MuJoCo gives free-joint angular velocity in the body frame
         eta = euler_from_rotation(rot)
-        eta_dot = np.linalg.solve(euler_rate_matrix(eta), omega)
+        eta_dot = euler_rates(eta, omega)
         position = data.qpos[:3].copy()
         velocity = data.qvel[:3].copy()
         t = float(data.time)
@@ -147,7 +148,7 @@ class CableRobot:
         command = np.asarray(command, dtype=float)
         if command.shape != (N_CABLES,) or not np.all(np.isfinite(command)):
             raise ControllerError(f"cable controller returned an unusable command: {command}")
-        applied = np.clip(command, 0.0, self.umax)
+        applied = np.minimum(np.maximum(command, 0.0), self.umax)
         data.ctrl[:] = applied
         return applied
 
@@ -156,7 +157,7 @@ class CableRobot:
         return {
             "pose": obs.pose,
             "pose_ref": ref,
-            "position_error": np.array([np.linalg.norm(obs.position - ref[:3])]),
+            "position_error": np.array([math.dist(obs.position, ref[:3])]),
             "orientation_error": np.array([orientation_error(obs.rotation,
                                                              rotation_from_euler(ref[3:]))]),
             "tension": data.sensordata[self._sensor_adr],

@@ -15,9 +15,20 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
+from cablesim.lazy import lazy_module
 from cablesim.rotations import body_inertia, euler_rate_matrix, euler_rate_matrix_dot, rotation_from_euler
 
 N_CABLES = 6
+linalg = lazy_module("scipy.linalg")
+
+
+def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b for a small dense system: LAPACK's dgesv without numpy.linalg's
+    per-call overhead (a fifth of the time at 6 x 6); a singular ``a`` is a LinAlgError."""
+    _, _, x, info = linalg.lapack.dgesv(a, b)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"singular system (dgesv info {info})")
+    return x
 
 
 @dataclass(frozen=True)
@@ -56,6 +67,9 @@ class CableRobotDynamics:
 
     def __init__(self, params: CableRobotParameters):
         self.params = params
+        self._attach_t = np.ascontiguousarray(params.attachments.T)
+        self._anchors_t = np.ascontiguousarray(params.anchors.T)
+        self._weight = -params.mass * params.gravity
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
@@ -71,10 +85,15 @@ class CableRobotDynamics:
 
     def structure_matrix(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """J of eq. (2): column i is [l_i; R b_i x l_i]."""
-        vec = self.cable_vectors(position, rot)
-        unit = vec / np.linalg.norm(vec, axis=1, keepdims=True)
-        arm = (rot @ self.params.attachments.T)[None]
-        return np.vstack([unit.T, _cross_columns(arm, unit.T[None])[0]])
+        arm = rot @ self._attach_t  # (3, 6): R b_i
+        vec = self._anchors_t - arm - np.reshape(position, (3, 1))
+        jac = np.empty((6, N_CABLES))
+        unit = jac[:3]
+        np.divide(vec, np.sqrt((vec * vec).sum(axis=0)), out=unit)
+        jac[3] = arm[1] * unit[2] - arm[2] * unit[1]
+        jac[4] = arm[2] * unit[0] - arm[0] * unit[2]
+        jac[5] = arm[0] * unit[1] - arm[1] * unit[0]
+        return jac
 
     def inertia_world(self, rot: np.ndarray) -> np.ndarray:
         return rot @ self.params.inertia_body @ rot.T
@@ -88,13 +107,18 @@ class CableRobotDynamics:
 
     def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """C xd + D of eq. (2): [-m g; w x I_w w]."""
-        i_w = self.inertia_world(rot)
-        gyro = _cross_columns(omega[None, :, None], (i_w @ omega)[None, :, None])[0, :, 0]
-        return np.concatenate([-self.params.mass * self.params.gravity, gyro])
+        h = self.inertia_world(rot) @ omega
+        w = omega
+        out = np.empty(6)
+        out[:3] = self._weight
+        out[3] = w[1] * h[2] - w[2] * h[1]
+        out[4] = w[2] * h[0] - w[0] * h[2]
+        out[5] = w[0] * h[1] - w[1] * h[0]
+        return out
 
     def static_tensions(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """Tensions J^-1 (-D) that hold the platform at rest against gravity."""
-        return np.linalg.solve(self.structure_matrix(position, rot), self.bias(rot, np.zeros(3)))
+        return solve_small(self.structure_matrix(position, rot), self.bias(rot, np.zeros(3)))
 
     def accelerations(self, position, rot, omega, tensions) -> np.ndarray:
         """[c_dd; alpha] from eq. (2)."""
