@@ -70,9 +70,10 @@ _BAD_STATE = np.array([mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWAR
                        mujoco.mjtWarning.mjWARN_BADQACC], dtype=int)
 
 
-def _bad_state_count(data: mujoco.MjData) -> int:
-    """MuJoCo resets a non-finite state itself and only counts a warning: read the counters."""
-    return int(data.warning.number[_BAD_STATE].sum())
+def _bad_state_count(counts: np.ndarray) -> int:
+    """MuJoCo resets a non-finite or huge state itself and only counts a warning: read the
+    counters (``counts`` is the live view ``data.warning.number``)."""
+    return int(counts[_BAD_STATE].sum())
 
 
 def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult, float]:
@@ -98,7 +99,8 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, controlle
     controller.reset(robot.observe(data))
     start = time.perf_counter()
     outcome = RunOutcome(0, 0.0, 0.0)
-    bad_before = _bad_state_count(data)
+    warnings = data.warning.number  # a live view of MuJoCo's warning counters
+    bad_before = _bad_state_count(warnings)
     hook = getattr(robot, "after_physics_step", None)
     step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
     bulk = hook is None and not step_sinks
@@ -119,7 +121,7 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, controlle
                         tick.events.extend(hook(data))
                     for on_step in step_sinks:
                         on_step(data)
-            if _bad_state_count(data) > bad_before or not np.isfinite(data.qvel).all():
+            if _bad_state_count(warnings) > bad_before:
                 raise SimulationDiverged(
                     f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; "
                     "MuJoCo reset it)"

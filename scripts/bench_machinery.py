@@ -1,8 +1,9 @@
 """Speed of the bare machinery, as ratios measured in one run (medians over repeats):
 
 * loop: the stepping loop with a trivial controller (``hold`` on the cable robot, ``zero`` on
-  the brachiation robot) against a bare Python ``mj_step`` loop on the same compiled model
-  over the same simulated time (>= 0.7 is the aim);
+  the brachiation robot) and the trace sink, as ``cablesim run`` drives it, against a bare
+  Python ``mj_step`` loop on the same compiled model over the same simulated time, as a speed
+  ratio (>= 0.7 is the aim);
 * startup: ``cablesim list`` and ``cablesim run --help`` against
   ``python -c "import mujoco, numpy"`` as whole processes (<= 1.3 is the aim).
 
@@ -23,8 +24,9 @@ import mujoco
 
 from cablesim.loop import simulate
 from cablesim.scenarios import prepare
+from cablesim.sinks.trace import TraceSink
 
-LOOP_CASES = (("cable-seed", "hold"), ("brachiation-traverse", "zero"))
+LOOP_CASES = (("cable-seed", "hold"), ("brachiation-sim1", "zero"), ("brachiation-traverse", "zero"))
 STARTUP_CASES = {
     "cablesim list": [sys.executable, "-m", "cablesim.cli", "list"],
     "cablesim run --help": [sys.executable, "-m", "cablesim.cli", "run", "--help"],
@@ -42,9 +44,12 @@ def bare_loop_s(model: mujoco.MjModel, seconds: float) -> float:
 
 
 def cablesim_loop_s(scenario: str, controller: str, seconds: float) -> tuple[float, object]:
+    """The loop as ``cablesim run`` drives it: with the trace sink (kept in memory)."""
     run = prepare(scenario, controller, seconds)
+    sink = TraceSink(None, run.info())
     start = time.perf_counter()
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [])
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
+                       [sink])
     if outcome.error is not None:
         raise outcome.error
     return time.perf_counter() - start, run.model
@@ -64,6 +69,7 @@ def main() -> int:
     args = parser.parse_args()
     results: dict = {"loop": {}, "startup": {}}
     for scenario, controller in LOOP_CASES:
+        cablesim_loop_s(scenario, controller, 0.5)  # warm up: lazy imports, first solves
         ratios, loop_times, bare_times = [], [], []
         for _ in range(args.repeats):  # interleaved: the baseline is rerun beside each case
             loop_t, model = cablesim_loop_s(scenario, controller, args.seconds)

@@ -146,7 +146,7 @@ class CableRobot:
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
         """Requested tensions -> data.ctrl, clamped to [0, umax]: a cable never pushes."""
         command = np.asarray(command, dtype=float)
-        if command.shape != (N_CABLES,) or not np.all(np.isfinite(command)):
+        if command.shape != (N_CABLES,) or not np.isfinite(command).all():
             raise ControllerError(f"cable controller returned an unusable command: {command}")
         applied = np.minimum(np.maximum(command, 0.0), self.umax)
         data.ctrl[:] = applied
@@ -157,7 +157,7 @@ class CableRobot:
         return {
             "pose": obs.pose,
             "pose_ref": ref,
-            "position_error": np.array([math.dist(obs.position, ref[:3])]),
+            "position_error": np.array([math.dist(obs.position.tolist(), ref[:3].tolist())]),
             "orientation_error": np.array([orientation_error(obs.rotation,
                                                              rotation_from_euler(ref[3:]))]),
             "tension": data.sensordata[self._sensor_adr],

@@ -9,6 +9,7 @@ the output ``y = [c; eta]`` (Z-Y-X Euler angles): ``y'' = P + W u``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -67,9 +68,9 @@ class CableRobotDynamics:
 
     def __init__(self, params: CableRobotParameters):
         self.params = params
-        self._attach_t = np.ascontiguousarray(params.attachments.T)
-        self._anchors_t = np.ascontiguousarray(params.anchors.T)
-        self._weight = -params.mass * params.gravity
+        self._anchor_attach = list(zip(params.anchors.tolist(), params.attachments.tolist(),
+                                       strict=True))
+        self._weight = (-params.mass * params.gravity).tolist()
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
@@ -84,16 +85,22 @@ class CableRobotDynamics:
         return np.linalg.norm(self.cable_vectors(position, rot), axis=1)
 
     def structure_matrix(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        """J of eq. (2): column i is [l_i; R b_i x l_i]."""
-        arm = rot @ self._attach_t  # (3, 6): R b_i
-        vec = self._anchors_t - arm - np.reshape(position, (3, 1))
-        jac = np.empty((6, N_CABLES))
-        unit = jac[:3]
-        np.divide(vec, np.sqrt((vec * vec).sum(axis=0)), out=unit)
-        jac[3] = arm[1] * unit[2] - arm[2] * unit[1]
-        jac[4] = arm[2] * unit[0] - arm[0] * unit[2]
-        jac[5] = arm[0] * unit[1] - arm[1] * unit[0]
-        return jac
+        """J of eq. (2): column i is [l_i; R b_i x l_i].
+
+        Written with Python floats: for six cables this is a third of the time of the same
+        arithmetic on small numpy arrays (it runs every tick)."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
+        px, py, pz = position.tolist()
+        cols = []
+        for (ax, ay, az), (bx, by, bz) in self._anchor_attach:
+            wx = r00 * bx + r01 * by + r02 * bz  # R b_i
+            wy = r10 * bx + r11 * by + r12 * bz
+            wz = r20 * bx + r21 * by + r22 * bz
+            vx, vy, vz = ax - wx - px, ay - wy - py, az - wz - pz  # T_i = a_i - R b_i - c
+            inv = 1.0 / math.sqrt(vx * vx + vy * vy + vz * vz)
+            ux, uy, uz = vx * inv, vy * inv, vz * inv
+            cols.append((ux, uy, uz, wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux))
+        return np.array(cols).T
 
     def inertia_world(self, rot: np.ndarray) -> np.ndarray:
         return rot @ self.params.inertia_body @ rot.T
@@ -107,14 +114,10 @@ class CableRobotDynamics:
 
     def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """C xd + D of eq. (2): [-m g; w x I_w w]."""
-        h = self.inertia_world(rot) @ omega
-        w = omega
-        out = np.empty(6)
-        out[:3] = self._weight
-        out[3] = w[1] * h[2] - w[2] * h[1]
-        out[4] = w[2] * h[0] - w[0] * h[2]
-        out[5] = w[0] * h[1] - w[1] * h[0]
-        return out
+        hx, hy, hz = (rot @ (self.params.inertia_body @ (rot.T @ omega))).tolist()  # I_w w
+        wx, wy, wz = omega.tolist()
+        gx, gy, gz = self._weight
+        return np.array([gx, gy, gz, wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx])
 
     def static_tensions(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
         """Tensions J^-1 (-D) that hold the platform at rest against gravity."""
