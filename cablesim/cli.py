@@ -25,22 +25,36 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", help="controller plugin (default: the scenario's)")
     run.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: runs/SCENARIO)")
-    run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a setting: controller.KEY, plant.KEY, task.KEY or run.period")
+    run.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a setting: controller.KEY, plant.KEY, task.KEY or run.period",
+    )
     run.add_argument("--seed", type=int, default=0, help="seed of the plant perturbations")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     viz = run.add_argument_group("rerun (any combination)")
     viz.add_argument("--rerun", metavar="FILE.rrd", help="save a rerun recording")
     viz.add_argument("--rerun-spawn", action="store_true", help="open rerun's native viewer")
-    viz.add_argument("--rerun-connect", metavar="URL",
-                     help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
-    viz.add_argument("--rerun-web", action="store_true",
-                     help="serve the web viewer on localhost and print its address")
+    viz.add_argument(
+        "--rerun-connect",
+        metavar="URL",
+        help="stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy",
+    )
+    viz.add_argument(
+        "--rerun-web", action="store_true", help="serve the web viewer on localhost and print its address"
+    )
     viz.add_argument("--rerun-web-port", type=int, default=9090, help="web viewer port (9090)")
-    viz.add_argument("--rerun-grpc-port", type=int, default=9876,
-                     help="gRPC port of the served or spawned viewer (9876)")
-    viz.add_argument("--no-rerun-prediction", action="store_true",
-                     help="do not draw the controller's predicted path each tick")
+    viz.add_argument(
+        "--rerun-grpc-port", type=int, default=9876, help="gRPC port of the served or spawned viewer (9876)"
+    )
+    viz.add_argument(
+        "--no-rerun-prediction",
+        action="store_true",
+        help="do not draw the controller's predicted path each tick",
+    )
     vid = run.add_argument_group("video (offscreen, MUJOCO_GL=egl with an osmesa fallback)")
     vid.add_argument("--video", metavar="FILE.mp4", help="render an H.264 video")
     vid.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
@@ -48,8 +62,11 @@ def _build_parser() -> argparse.ArgumentParser:
     vid.add_argument("--height", type=int, default=720, help="frame height in pixels (720)")
     vid.add_argument("--camera", help="model camera (default: workspace / track)")
     vid.add_argument("--no-overlay", action="store_true", help="no time and figures on frames")
-    vid.add_argument("--shadows", action="store_true",
-                     help="render shadows and reflections (about 3x slower on a CPU renderer)")
+    vid.add_argument(
+        "--shadows",
+        action="store_true",
+        help="render shadows and reflections (about 3x slower on a CPU renderer)",
+    )
     run.add_argument("--plots", action="store_true", help="write the figures into OUT/figures")
 
     plot = sub.add_parser("plot", help="write the figures of a run folder as PNGs")
@@ -64,8 +81,7 @@ def _cmd_list() -> int:
 
     print("scenarios:")
     for s in all_scenarios().values():
-        print(f"  {s.name:24s} [{s.robot}, {s.duration:g} s, default {s.default_controller}] "
-              f"{s.description}")
+        print(f"  {s.name:24s} [{s.robot}, {s.duration:g} s, default {s.default_controller}] {s.description}")
     print("controllers:")
     for name in sorted(available_controllers()):
         try:
@@ -83,17 +99,30 @@ def _sinks(args, run) -> tuple[list, dict]:
     sinks = []
     from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
 
-    targets = RerunTargets(Path(args.rerun) if args.rerun else None, args.rerun_spawn,
-                           args.rerun_connect, args.rerun_web, args.rerun_web_port,
-                           args.rerun_grpc_port, prediction=not args.no_rerun_prediction)
+    targets = RerunTargets(
+        Path(args.rerun) if args.rerun else None,
+        args.rerun_spawn,
+        args.rerun_connect,
+        args.rerun_web,
+        args.rerun_web_port,
+        args.rerun_grpc_port,
+        prediction=not args.no_rerun_prediction,
+    )
     if targets.any():
         extra["rerun"] = RerunSink(targets, run.info(), announce=lambda m: print(m, flush=True))
         sinks.append(extra["rerun"])
     if args.video:
         from cablesim.sinks.video import VideoSettings, VideoSink
 
-        settings = VideoSettings(Path(args.video), args.fps, args.width, args.height, args.camera,
-                                 overlay=not args.no_overlay, shadows=args.shadows)
+        settings = VideoSettings(
+            Path(args.video),
+            args.fps,
+            args.width,
+            args.height,
+            args.camera,
+            overlay=not args.no_overlay,
+            shadows=args.shadows,
+        )
         video = VideoSink(settings, run.info())
         try:
             choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
@@ -120,8 +149,9 @@ def _cmd_run(args) -> int:
     sinks, extra = _sinks(args, run)
     rerun_sink = extra.get("rerun")
     try:
-        outcome = simulate(run.model, run.data, run.robot, run.controller, run.period,
-                           run.duration, [trace, *sinks])
+        outcome = simulate(
+            run.model, run.data, run.robot, run.controller, run.period, run.duration, [trace, *sinks]
+        )
         _report(args, trace, extra, out, outcome)
         if outcome.error is not None:
             raise outcome.error
@@ -163,13 +193,29 @@ def _cmd_plot(args) -> int:
 
 
 _SUMMARY_KEYS = (
-    "scenario", "controller", "completed", "sim_time_s", "real_time_factor",
-    "position_rms_m", "position_rms_settled_m", "position_max_settled_m", "orientation_rms_rad",
-    "tension_requested_min_N", "tension_requested_max_N", "tension_violation_ticks",
-    "tension_applied_min_N", "tension_applied_max_N",
-    "grasps", "time_to_first_grasp_s", "forward_distance_m", "torque_max_abs_Nm",
-    "joint_limit_excess_max_rad", "energy_J",
-    "controller_time_median_ms", "controller_time_p99_ms", "solver_failures",
+    "scenario",
+    "controller",
+    "completed",
+    "sim_time_s",
+    "real_time_factor",
+    "position_rms_m",
+    "position_rms_settled_m",
+    "position_max_settled_m",
+    "orientation_rms_rad",
+    "tension_requested_min_N",
+    "tension_requested_max_N",
+    "tension_violation_ticks",
+    "tension_applied_min_N",
+    "tension_applied_max_N",
+    "grasps",
+    "time_to_first_grasp_s",
+    "forward_distance_m",
+    "torque_max_abs_Nm",
+    "joint_limit_excess_max_rad",
+    "energy_J",
+    "controller_time_median_ms",
+    "controller_time_p99_ms",
+    "solver_failures",
 )
 
 

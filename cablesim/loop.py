@@ -60,14 +60,15 @@ def steps_per_tick(model: mujoco.MjModel, period: float) -> int:
     n = round(period / model.opt.timestep)
     if n < 1 or abs(n * model.opt.timestep - period) > 1e-9 * max(period, 1.0):
         raise ScenarioError(
-            f"control period {period} s is not a whole multiple of the timestep "
-            f"{model.opt.timestep} s"
+            f"control period {period} s is not a whole multiple of the timestep {model.opt.timestep} s"
         )
     return n
 
 
-_BAD_STATE = np.array([mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                       mujoco.mjtWarning.mjWARN_BADQACC], dtype=int)
+_BAD_STATE = np.array(
+    [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC],
+    dtype=int,
+)
 
 
 def _bad_state_count(counts: np.ndarray) -> int:
@@ -87,8 +88,15 @@ def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult,
     return result, time.perf_counter() - t0
 
 
-def simulate(model: mujoco.MjModel, data: mujoco.MjData, robot: Robot, controller: Controller,
-             period: float, duration: float, sinks: list[Sink]) -> RunOutcome:
+def simulate(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    robot: Robot,
+    controller: Controller,
+    period: float,
+    duration: float,
+    sinks: list[Sink],
+) -> RunOutcome:
     """Run ``duration`` seconds. A CablesimError mid-run stops the loop; the sinks are closed
     with what they have and the error is returned in the outcome (not raised)."""
     n_sub = steps_per_tick(model, period)

@@ -28,8 +28,9 @@ def backend_works(backend: str, timeout_s: float = 60.0) -> tuple[bool, str]:
     if backend == "osmesa":
         env.setdefault("PYOPENGL_PLATFORM", "osmesa")
     try:
-        proc = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                              text=True, timeout=timeout_s)
+        proc = subprocess.run(
+            [sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=timeout_s
+        )
     except subprocess.TimeoutExpired:
         return False, "timed out opening a context"
     lines = (proc.stderr or "").strip().splitlines()
@@ -55,14 +56,17 @@ def choose_gl_backend(announce=print) -> str:
         ok, why = backend_works(backend)
         if ok:
             if backend != requested:
-                announce(f"cablesim: MUJOCO_GL={requested} could not open a GL context "
-                         f"({reasons[-1]}); rendering with {backend}")
+                announce(
+                    f"cablesim: MUJOCO_GL={requested} could not open a GL context "
+                    f"({reasons[-1]}); rendering with {backend}"
+                )
             os.environ["MUJOCO_GL"] = backend
             if backend == "osmesa":
                 os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
             _choice["backend"] = backend
             return backend
         reasons.append(f"{backend}: {why or 'failed'}")
-    _choice["error"] = RenderError("no headless OpenGL context: " + "; ".join(reasons)
-                                   + " (install Mesa's libegl1 or libosmesa6)")
+    _choice["error"] = RenderError(
+        "no headless OpenGL context: " + "; ".join(reasons) + " (install Mesa's libegl1 or libosmesa6)"
+    )
     raise _choice["error"]

@@ -21,9 +21,13 @@ def rotation_from_euler(eta: np.ndarray) -> np.ndarray:
         cr, sr = math.cos(eta[0]), math.sin(eta[0])
         cp, sp = math.cos(eta[1]), math.sin(eta[1])
         cy, sy = math.cos(eta[2]), math.sin(eta[2])
-        return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                         [-sp, cp * sr, cp * cr]])
+        return np.array(
+            [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ]
+        )
     r, p, y = eta[..., 0], eta[..., 1], eta[..., 2]
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
     out = np.empty(eta.shape[:-1] + (3, 3))

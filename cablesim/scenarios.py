@@ -116,5 +116,16 @@ def prepare(
     data = mujoco.MjData(model)
     robot = robot_cls(model, task)
     ctrl = cls(robot_cls.analytic_model(nominal), settings, run.period)
-    return PreparedRun(scenario, model, data, robot, ctrl, controller_name, settings, plant,
-                       run.period, duration or scenario.duration, seed)
+    return PreparedRun(
+        scenario,
+        model,
+        data,
+        robot,
+        ctrl,
+        controller_name,
+        settings,
+        plant,
+        run.period,
+        duration or scenario.duration,
+        seed,
+    )

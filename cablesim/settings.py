@@ -83,9 +83,7 @@ def split_assignments(items: list[str]) -> dict[str, dict[str, str]]:
             raise SettingsError(f"--set expects SECTION.KEY=VALUE, got {item!r}")
         key, value = item.split("=", 1)
         if "." not in key:
-            raise SettingsError(
-                f"--set key {key!r} needs a section: controller.KEY, plant.KEY or task.KEY"
-            )
+            raise SettingsError(f"--set key {key!r} needs a section: controller.KEY, plant.KEY or task.KEY")
         section, name = key.split(".", 1)
         out.setdefault(section.strip(), {})[name.strip()] = value.strip()
     return out

@@ -60,13 +60,21 @@ class CtcTdqpController:
         omega_ref = e_ref @ rate[3:]
         alpha_ref = e_ref @ acc[3:]  # neglects E_dot eta_dot of the reference (zero here)
         lin = acc[:3] + self.kd * (rate[:3] - obs.velocity) + self.kp * (pose[:3] - obs.position)
-        ang = alpha_ref + self.kd * (omega_ref - obs.omega) + self.kp * _rotation_vector(
-            rot_ref @ obs.rotation.T)
+        ang = (
+            alpha_ref
+            + self.kd * (omega_ref - obs.omega)
+            + self.kp * _rotation_vector(rot_ref @ obs.rotation.T)
+        )
         wrench = self.dyn.mass_matrix(obs.rotation) @ np.concatenate([lin, ang]) + self.dyn.bias(
-            obs.rotation, obs.omega)
+            obs.rotation, obs.omega
+        )
         jac = self.dyn.structure_matrix(obs.position, obs.rotation)
         sol = optimize.lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
         residual = float(np.linalg.norm(jac @ sol.x - wrench))
-        return StepResult(command=sol.x, cost=residual,
-                          status=Status.OK if sol.success else Status.FAILED,
-                          detail=str(sol.message), solver_iterations=int(sol.nit))
+        return StepResult(
+            command=sol.x,
+            cost=residual,
+            status=Status.OK if sol.success else Status.FAILED,
+            detail=str(sol.message),
+            solver_iterations=int(sol.nit),
+        )

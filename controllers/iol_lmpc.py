@@ -48,8 +48,10 @@ class IolLmpcSettings:
 
     def __post_init__(self):
         require(1 <= self.horizon <= 200, "horizon must be in [1, 200]")
-        require(self.q > 0 and self.r >= 0 and self.s >= 0 and self.qs > 0,
-                "weights must be q > 0, r >= 0, s >= 0, qs > 0")
+        require(
+            self.q > 0 and self.r >= 0 and self.s >= 0 and self.qs > 0,
+            "weights must be q > 0, r >= 0, s >= 0, qs > 0",
+        )
         require(self.r + self.s > 0, "r + s must be > 0")
         require(self.margin >= 0, "margin must be >= 0")
         require(self.terminal_weight >= 0, "terminal_weight must be >= 0")
@@ -74,9 +76,11 @@ class IolLmpcController:
         self.u_hi = umax - margin
         soft_weight = settings.terminal_weight if settings.terminal == "soft" else 0.0
         self.qp = CondensedLmpc(period, n, settings.q, settings.r, settings.s, soft_weight)
-        self.fallback_qp = (CondensedLmpc(period, n, settings.q, settings.r, settings.s,
-                                          max(settings.terminal_weight, 1.0))
-                            if settings.terminal == "hard" else None)
+        self.fallback_qp = (
+            CondensedLmpc(period, n, settings.q, settings.r, settings.s, max(settings.terminal_weight, 1.0))
+            if settings.terminal == "hard"
+            else None
+        )
         self.problem = self._build(self.qp, hard=settings.terminal == "hard")
         self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
         self.reset(None)
@@ -94,18 +98,29 @@ class IolLmpcController:
             er = ec = np.zeros(0, dtype=int)
             if hard:
                 er, ec = np.meshgrid(np.arange(extra.shape[0]), np.arange(nv), indexing="ij")
-            slots = SlotMatrix(np.concatenate([rows, nv + er.ravel()]),
-                               np.concatenate([rows, ec.ravel()]),
-                               (nv + (extra.shape[0] if hard else 0), nv))
+            slots = SlotMatrix(
+                np.concatenate([rows, nv + er.ravel()]),
+                np.concatenate([rows, ec.ravel()]),
+                (nv + (extra.shape[0] if hard else 0), nv),
+            )
             block_vals = np.ones(nv)
         values = np.concatenate([block_vals, extra.ravel()]) if hard else block_vals
         a_mat = slots.with_values(values)
         m = a_mat.shape[0]
         prob = osqp.OSQP()
-        prob.setup(sp.triu(sp.csc_matrix(qp.hessian), format="csc"), np.zeros(nv), a_mat,
-                   -np.full(m, 1e6), np.full(m, 1e6), eps_abs=self.settings.eps,
-                   eps_rel=self.settings.eps, max_iter=self.settings.max_iter,
-                   warm_starting=True, polishing=False, verbose=False)
+        prob.setup(
+            sp.triu(sp.csc_matrix(qp.hessian), format="csc"),
+            np.zeros(nv),
+            a_mat,
+            -np.full(m, 1e6),
+            np.full(m, 1e6),
+            eps_abs=self.settings.eps,
+            eps_rel=self.settings.eps,
+            max_iter=self.settings.max_iter,
+            warm_starting=True,
+            polishing=False,
+            verbose=False,
+        )
         return {"qp": qp, "osqp": prob, "slots": slots, "extra": extra, "hard": hard, "m": m}
 
     # -- protocol --------------------------------------------------------------------------
@@ -161,8 +176,7 @@ class IolLmpcController:
             solver_iterations=result["iter"],
             solver_time_s=result["solve_time"],
             prediction=self.plan[:, :NY],
-            extra={"v0_norm": float(np.linalg.norm(v[0])),
-                   "osqp_update_time_s": result["update_time"]},
+            extra={"v0_norm": float(np.linalg.norm(v[0])), "osqp_update_time_s": result["update_time"]},
         )
 
     def _solve(self, problem, xi0, xi_ref, v_ref, drift, gain):
@@ -191,6 +205,12 @@ class IolLmpcController:
         res = prob.solve(raise_error=False)
         solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
         cost = float(res.info.obj_val) + qp.constant_term(xi0, xi_ref, v_ref, self.v_prev)
-        return {"solved": solved, "status": res.info.status, "x": res.x, "iter": int(res.info.iter),
-                "cost": cost, "solve_time": float(res.info.solve_time),
-                "update_time": float(res.info.update_time)}
+        return {
+            "solved": solved,
+            "status": res.info.status,
+            "x": res.x,
+            "iter": int(res.info.iter),
+            "cost": cost,
+            "solve_time": float(res.info.solve_time),
+            "update_time": float(res.info.update_time),
+        }

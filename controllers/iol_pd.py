@@ -45,5 +45,6 @@ class IolPdController:
         raw = np.linalg.solve(gain, v - drift)
         u = np.clip(raw, 0.0, self.dyn.params.tension_max)
         clipped = bool(np.any(u != raw))
-        return StepResult(command=u, status=Status.CLIPPED if clipped else Status.OK,
-                          extra={"clipped": float(clipped)})
+        return StepResult(
+            command=u, status=Status.CLIPPED if clipped else Status.OK, extra={"clipped": float(clipped)}
+        )

@@ -31,8 +31,7 @@ def double_integrator(period: float):
 class CondensedLmpc:
     """Matrices of the condensed problem for horizon ``n``."""
 
-    def __init__(self, period: float, n: int, q: float, r: float, s: float,
-                 terminal_weight: float):
+    def __init__(self, period: float, n: int, q: float, r: float, s: float, terminal_weight: float):
         self.n = n
         a, b = double_integrator(period)
         nx = 2 * NY
@@ -41,14 +40,15 @@ class CondensedLmpc:
         gamma = np.zeros((n * nx, n * NY))
         for j in range(n):  # row block j: xi_{j+1}
             for i in range(j + 1):
-                gamma[j * nx:(j + 1) * nx, i * NY:(i + 1) * NY] = np.linalg.matrix_power(a, j - i) @ b
+                gamma[j * nx : (j + 1) * nx, i * NY : (i + 1) * NY] = np.linalg.matrix_power(a, j - i) @ b
         self.gamma = gamma
         qx = np.zeros((nx, nx))
         qx[:NY, :NY] = q * np.eye(NY)  # H' Q H: outputs only
         self.terminal = np.zeros((nx, nx))
         if terminal_weight > 0:
             self.terminal = terminal_weight * linalg.solve_discrete_are(
-                a, b, qx + 1e-9 * np.eye(nx), (s + r) * np.eye(NY))
+                a, b, qx + 1e-9 * np.eye(nx), (s + r) * np.eye(NY)
+            )
         qbar = np.kron(np.eye(n), qx)
         qbar[-nx:, -nx:] += self.terminal
         self.qbar = qbar
@@ -95,7 +95,7 @@ def steady_state_target(a, b, y_sp, u_des=None, qs: float = 1.0):
     grad = np.concatenate([np.zeros(nx), qs * u_des])
     kkt = np.block([[hess, eq.T], [eq, np.zeros((eq.shape[0], eq.shape[0]))]])
     sol = np.linalg.lstsq(kkt, np.concatenate([grad, rhs_eq]), rcond=None)[0]
-    return sol[:nx], sol[nx:nx + nu]
+    return sol[:nx], sol[nx : nx + nu]
 
 
 class SlotMatrix:
@@ -131,8 +131,7 @@ def block_diagonal_slots(n_blocks: int, size: int, extra_rows: np.ndarray | None
     cols = np.concatenate(cc)
     n_rows = n_blocks * size
     if extra_rows is not None:
-        er, ec = np.meshgrid(np.arange(extra_rows.shape[0]), np.arange(extra_rows.shape[1]),
-                             indexing="ij")
+        er, ec = np.meshgrid(np.arange(extra_rows.shape[0]), np.arange(extra_rows.shape[1]), indexing="ij")
         rows = np.concatenate([rows, n_rows + er.ravel()])
         cols = np.concatenate([cols, ec.ravel()])
         n_rows += extra_rows.shape[0]

@@ -39,12 +39,30 @@ from cablesim.settings import require
 from controllers.nmpc_ocp import NX, OcpWeights, build_ocp, solver_options
 
 PRESETS = {
-    "paper": {"horizon": 4, "integrator": "euler", "q": 30.0, "r": 0.15, "q_terminal": 0.0,
-              "q_terminal_velocity": 0.0, "max_iter": 100, "limit_margin": 0.0, "substeps": 1,
-              "hessian": "exact"},
-    "swing": {"horizon": 30, "integrator": "rk4", "q": 0.0, "r": 0.1, "q_terminal": 2000.0,
-              "q_terminal_velocity": 20.0, "max_iter": 100, "limit_margin": 0.15,
-              "substeps": 2, "hessian": "exact"},
+    "paper": {
+        "horizon": 4,
+        "integrator": "euler",
+        "q": 30.0,
+        "r": 0.15,
+        "q_terminal": 0.0,
+        "q_terminal_velocity": 0.0,
+        "max_iter": 100,
+        "limit_margin": 0.0,
+        "substeps": 1,
+        "hessian": "exact",
+    },
+    "swing": {
+        "horizon": 30,
+        "integrator": "rk4",
+        "q": 0.0,
+        "r": 0.1,
+        "q_terminal": 2000.0,
+        "q_terminal_velocity": 20.0,
+        "max_iter": 100,
+        "limit_margin": 0.15,
+        "substeps": 2,
+        "hessian": "exact",
+    },
 }
 
 
@@ -78,17 +96,16 @@ class NmpcSettings:
             value = getattr(self, name)
             require(value is None or value >= 0, f"{name} must be >= 0")
         require(self.soft_weight > 0, "soft_weight must be > 0")
-        require(self.limit_margin is None or 0 <= self.limit_margin < 1.0,
-                "limit_margin must be in [0, 1) rad")
+        require(
+            self.limit_margin is None or 0 <= self.limit_margin < 1.0, "limit_margin must be in [0, 1) rad"
+        )
         require(0.1 <= self.swing_time <= 10, "swing_time must be in [0.1, 10] s")
-        require(0 < self.min_horizon_time <= self.swing_time,
-                "min_horizon_time must be in (0, swing_time]")
+        require(0 < self.min_horizon_time <= self.swing_time, "min_horizon_time must be in (0, swing_time]")
         require(self.max_iter is None or self.max_iter >= 1, "max_iter must be >= 1")
         require(self.retry_after > 0, "retry_after must be > 0")
         require(self.reset_after_failures >= 1, "reset_after_failures must be >= 1")
         require(1e-12 <= self.tol <= 1e-1, "tol must be in [1e-12, 0.1]")
-        require(self.max_solve_time is None or self.max_solve_time > 0,
-                "max_solve_time must be > 0")
+        require(self.max_solve_time is None or self.max_solve_time > 0, "max_solve_time must be > 0")
         require(self.guard_time >= 0, "guard_time must be >= 0")
 
     def resolved(self) -> NmpcSettings:
@@ -126,17 +143,31 @@ class NmpcController:
         self.cfg = settings.resolved()
         self.period = period
         cfg = self.cfg
-        weights = OcpWeights(cfg.q, cfg.r, cfg.q_terminal, cfg.q_terminal_velocity,
-                             time_weighted=cfg.preset == "swing", soft_weight=cfg.soft_weight)
+        weights = OcpWeights(
+            cfg.q,
+            cfg.r,
+            cfg.q_terminal,
+            cfg.q_terminal_velocity,
+            time_weighted=cfg.preset == "swing",
+            soft_weight=cfg.soft_weight,
+        )
         opts = solver_options(cfg.solver, cfg.max_iter, cfg.tol, cfg.max_solve_time)
         self.ocps = {}
         built = {}
         for hand, chain in model.chains.items():
             if chain not in built:
-                built[chain] = build_ocp(chain, cfg.horizon, weights, cfg.integrator,
-                                         cfg.substeps, model.torque_max,
-                                         model.theta_max - cfg.limit_margin,
-                                         cfg.solver, opts, cfg.hessian)
+                built[chain] = build_ocp(
+                    chain,
+                    cfg.horizon,
+                    weights,
+                    cfg.integrator,
+                    cfg.substeps,
+                    model.torque_max,
+                    model.theta_max - cfg.limit_margin,
+                    cfg.solver,
+                    opts,
+                    cfg.hessian,
+                )
             self.ocps[hand] = built[chain]
         if cfg.solver == "fatrop" and cfg.guard_time > 0:
             for ocp in built.values():
@@ -243,6 +274,9 @@ class NmpcController:
             solver_iterations=int(stats.get("iter_count", 0)),
             solver_time_s=float(stats.get("t_wall_total", wall)),
             prediction=hand_path,
-            extra={"horizon_time_s": dt * self.cfg.horizon,
-                   "fallback": float(fallback), "replans": float(self.replans)},
+            extra={
+                "horizon_time_s": dt * self.cfg.horizon,
+                "fallback": float(fallback),
+                "replans": float(self.replans),
+            },
         )

@@ -87,7 +87,7 @@ class Ocp:
         """States (N+1, 6) and inputs (N,) from the stage-ordered decision vector."""
         w = np.asarray(w, dtype=float).ravel()
         stride = NX + 1
-        xs = np.array([w[k * stride:k * stride + NX] for k in range(self.n + 1)])
+        xs = np.array([w[k * stride : k * stride + NX] for k in range(self.n + 1)])
         us = np.array([w[k * stride + NX] for k in range(self.n)])
         return xs, us
 
@@ -107,8 +107,7 @@ class Ocp:
             return sol, self.solver.stats()
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
-            sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan,
-                   "lam_g": np.full(self.lbg.size, np.nan)}
+            sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
         return sol, stats
 
 
@@ -120,18 +119,28 @@ def gauss_newton_hessian(nlp: dict, residuals: ca.SX) -> ca.Function:
     lam_g = ca.SX.sym("lam_g", nlp["g"].shape[0])
     jac = ca.jacobian(residuals, w)
     hess = ca.triu(2 * lam_f * ca.mtimes(jac.T, jac))
-    return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess],
-                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    return ca.Function(
+        "nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]
+    )
 
 
-def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, substeps: int,
-              u_max: float, theta_max: float, solver: str, solver_options: dict,
-              hessian: str = "exact") -> Ocp:
+def build_ocp(
+    chain: LinkChain,
+    n: int,
+    weights: OcpWeights,
+    integrator: str,
+    substeps: int,
+    u_max: float,
+    theta_max: float,
+    solver: str,
+    solver_options: dict,
+    hessian: str = "exact",
+) -> Ocp:
     """The multiple-shooting NLP of eq. (9)-(13) with cost (19) and the soft bounds; its cost
     is a sum of squared residuals, so ``hessian="gauss-newton"`` can replace the exact one."""
     step = step_function(chain, integrator, substeps)
     p = ca.SX.sym("p", NX + 3)
-    x_meas, target, dt = p[:NX], p[NX:NX + 2], p[NX + 2]
+    x_meas, target, dt = p[:NX], p[NX : NX + 2], p[NX + 2]
     w, g, lbw, ubw, lbg, ubg, equality = [], [], [], [], [], [], []
     xs = [ca.SX.sym(f"x{k}", NX) for k in range(n + 1)]
     us = [ca.SX.sym(f"u{k}") for k in range(n)]
@@ -159,14 +168,19 @@ def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, su
             equality += [True] * NX
         penalty, hand = soft(xs[k + 1][:3])
         scale = ca.sqrt(dt) if weights.time_weighted else 1.0
-        residuals += [scale * np.sqrt(weights.q) * (hand - target),
-                      scale * np.sqrt(weights.r) * us[k], penalty]
+        residuals += [
+            scale * np.sqrt(weights.q) * (hand - target),
+            scale * np.sqrt(weights.r) * us[k],
+            penalty,
+        ]
     w.append(xs[n])
     lbw += [-inf] * NX
     ubw += [inf] * NX
     theta_n, rate_n = xs[n][:3], xs[n][3:]
-    residuals += [np.sqrt(weights.q_terminal) * (free_hand_position(chain, theta_n, ca) - target),
-                  np.sqrt(weights.q_terminal_velocity) * _hand_velocity(chain, theta_n, rate_n)]
+    residuals += [
+        np.sqrt(weights.q_terminal) * (free_hand_position(chain, theta_n, ca) - target),
+        np.sqrt(weights.q_terminal_velocity) * _hand_velocity(chain, theta_n, rate_n),
+    ]
     res = ca.vertcat(*residuals)
     cost = ca.sumsqr(res)
     nlp = {"x": ca.vertcat(*w), "p": p, "f": cost, "g": ca.vertcat(*g)}
@@ -177,27 +191,46 @@ def build_ocp(chain: LinkChain, n: int, weights: OcpWeights, integrator: str, su
         opts.setdefault("structure_detection", "auto")
         opts["equality"] = equality
     nlpsol = ca.nlpsol("nmpc", solver, nlp, opts)
-    return Ocp(n, nlp, nlpsol, np.array(lbw, float), np.array(ubw, float), np.array(lbg, float),
-               np.array(ubg, float))
+    return Ocp(
+        n, nlp, nlpsol, np.array(lbw, float), np.array(ubw, float), np.array(lbg, float), np.array(ubg, float)
+    )
 
 
 def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float | None) -> dict:
     """Quiet, bounded options for each supported NLP solver."""
     if solver == "ipopt":
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.max_iter": max_iter, "ipopt.tol": tol, "ipopt.acceptable_tol": 10 * tol,
-                "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-3,
-                "expand": True}
+        opts = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": max_iter,
+            "ipopt.tol": tol,
+            "ipopt.acceptable_tol": 10 * tol,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.mu_init": 1e-3,
+            "expand": True,
+        }
         if max_wall_time is not None:
             opts["ipopt.max_wall_time"] = max_wall_time
         return opts
     if solver == "fatrop":
-        return {"expand": True, "print_time": False,
-                "fatrop": {"print_level": 0, "max_iter": max_iter, "tol": tol}}
+        return {
+            "expand": True,
+            "print_time": False,
+            "fatrop": {"print_level": 0, "max_iter": max_iter, "tol": tol},
+        }
     if solver == "sqpmethod":
-        return {"qpsol": "qrqp", "expand": True, "print_time": False, "print_header": False,
-                "print_iteration": False, "print_status": False, "max_iter": max_iter,
-                "tol_pr": tol, "tol_du": tol, "convexify_strategy": "eigen-clip",
-                "qpsol_options": {"print_iter": False, "print_header": False,
-                                  "error_on_fail": False}}
+        return {
+            "qpsol": "qrqp",
+            "expand": True,
+            "print_time": False,
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "max_iter": max_iter,
+            "tol_pr": tol,
+            "tol_du": tol,
+            "convexify_strategy": "eigen-clip",
+            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+        }
     raise ValueError(f"unknown NLP solver {solver!r}")

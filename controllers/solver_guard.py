@@ -20,8 +20,12 @@ def _serve(solver, fixed: dict, conn) -> None:
             return
         sol = solver(**fixed, **args)
         stats = solver.stats()
-        conn.send(({k: np.asarray(v, dtype=float) for k, v in sol.items()},
-                   {k: stats[k] for k in STATS_KEPT if k in stats}))
+        conn.send(
+            (
+                {k: np.asarray(v, dtype=float) for k, v in sol.items()},
+                {k: stats[k] for k in STATS_KEPT if k in stats},
+            )
+        )
 
 
 class GuardedSolver:

@@ -41,10 +41,15 @@ def closed_loop(scenario: str, solver: str, duration: float, record_every: int =
             """Record the state and the stage length the controller itself used."""
             result = original(obs)
             if len(recorded) < 10_000 and ticks[0] % record_every == 0:
-                recorded.append({"x": np.concatenate([obs.theta, obs.theta_dot]),
-                                 "target": obs.target_relative.copy(),
-                                 "dt": result.extra["horizon_time_s"] / ctrl.cfg.horizon,
-                                 "hand": obs.fixed_hand, "u0": float(result.command[0])})
+                recorded.append(
+                    {
+                        "x": np.concatenate([obs.theta, obs.theta_dot]),
+                        "target": obs.target_relative.copy(),
+                        "dt": result.extra["horizon_time_s"] / ctrl.cfg.horizon,
+                        "hand": obs.fixed_hand,
+                        "u0": float(result.command[0]),
+                    }
+                )
             ticks[0] += 1
             return result
 
@@ -52,16 +57,20 @@ def closed_loop(scenario: str, solver: str, duration: float, record_every: int =
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
     a, m = sink.arrays, sink.metrics
-    return {
-        "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
-        "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
-        "iterations_median": float(np.median(a["solver_iterations"])),
-        "solver_failures": int(m["solver_failures"]),
-        "real_time_factor": outcome.real_time_factor,
-        "grasps": int(m.get("grasps", 0)),
-        "ticks": int(outcome.ticks),
-        "completed": outcome.error is None,
-    }, recorded, run
+    return (
+        {
+            "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
+            "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
+            "iterations_median": float(np.median(a["solver_iterations"])),
+            "solver_failures": int(m["solver_failures"]),
+            "real_time_factor": outcome.real_time_factor,
+            "grasps": int(m.get("grasps", 0)),
+            "ticks": int(outcome.ticks),
+            "completed": outcome.error is None,
+        },
+        recorded,
+        run,
+    )
 
 
 def do_mpc_times(recorded, run):
@@ -92,8 +101,7 @@ def do_mpc_times(recorded, run):
     theta_max = ctrl.model.theta_max - cfg.limit_margin
     hand = free_hand_position(chain, x[:3], ca)
     err = hand - target
-    soft = cfg.soft_weight * (ca.sumsqr(ca.fmax(0, ca.fabs(x[:3]) - theta_max))
-                              + ca.fmax(0, hand[1]) ** 2)
+    soft = cfg.soft_weight * (ca.sumsqr(ca.fmax(0, ca.fabs(x[:3]) - theta_max)) + ca.fmax(0, hand[1]) ** 2)
     scale = dt if cfg.preset == "swing" else 1.0
     velocity = ca.jtimes(hand, x[:3], x[3:])
     mpc = do_mpc.controller.MPC(model)
@@ -102,8 +110,7 @@ def do_mpc_times(recorded, run):
     mpc.settings.store_full_solution = False
     mpc.settings.supress_ipopt_output()
     lterm = scale * (cfg.q * ca.sumsqr(err) + cfg.r * u**2) + soft
-    mterm = (cfg.q + cfg.q_terminal) * ca.sumsqr(err) + soft \
-        + cfg.q_terminal_velocity * ca.sumsqr(velocity)
+    mterm = (cfg.q + cfg.q_terminal) * ca.sumsqr(err) + soft + cfg.q_terminal_velocity * ca.sumsqr(velocity)
     mpc.set_objective(lterm=lterm, mterm=mterm)
     mpc.bounds["lower", "_u", "u"] = -ctrl.model.torque_max
     mpc.bounds["upper", "_u", "u"] = ctrl.model.torque_max
@@ -137,43 +144,50 @@ def main():
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {"machine": f"{platform.processor() or platform.machine()}, "
-                          f"{platform.system()}, Python {platform.python_version()}",
-               "duration_s": args.duration}
+    results = {
+        "machine": f"{platform.processor() or platform.machine()}, "
+        f"{platform.system()}, Python {platform.python_version()}",
+        "duration_s": args.duration,
+    }
     for preset, scenario in CASES.items():
         rows = {}
         for solver in SOLVERS:
             every = (2 if preset == "paper" else 10) if solver == "ipopt" else 0
             start = time.perf_counter()
             stats, recorded, run = closed_loop(scenario, solver, args.duration, record_every=every)
-            print(f"{scenario} / {solver}: {time.perf_counter() - start:.0f} s", file=sys.stderr,
-                  flush=True)
+            print(f"{scenario} / {solver}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
             rows[solver] = stats
             if solver == "ipopt":
                 ipopt_recorded, ipopt_run = recorded, run
         try:
             start = time.perf_counter()
             times, diff = do_mpc_times(ipopt_recorded, ipopt_run)
-            reliable = [rows[s]["tick_median_ms"] for s in SOLVERS
-                        if rows[s]["solver_failures"] <= 0.01 * rows[s]["ticks"]]
+            reliable = [
+                rows[s]["tick_median_ms"]
+                for s in SOLVERS
+                if rows[s]["solver_failures"] <= 0.01 * rows[s]["ticks"]
+            ]
             fastest = min(reliable, default=rows["ipopt"]["tick_median_ms"])
-            print(f"{scenario} / do-mpc: {time.perf_counter() - start:.0f} s", file=sys.stderr,
-                  flush=True)
-            rows["do-mpc"] = {"tick_median_ms": float(np.median(times) * 1e3),
-                              "tick_p99_ms": float(np.percentile(times, 99) * 1e3),
-                              "states": int(times.size),
-                              "median_abs_first_control_diff_Nm": diff,
-                              "ratio_to_ipopt": float(np.median(times) * 1e3
-                                                      / rows["ipopt"]["tick_median_ms"]),
-                              "ratio_to_fastest": float(np.median(times) * 1e3 / fastest)}
+            print(f"{scenario} / do-mpc: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
+            rows["do-mpc"] = {
+                "tick_median_ms": float(np.median(times) * 1e3),
+                "tick_p99_ms": float(np.percentile(times, 99) * 1e3),
+                "states": int(times.size),
+                "median_abs_first_control_diff_Nm": diff,
+                "ratio_to_ipopt": float(np.median(times) * 1e3 / rows["ipopt"]["tick_median_ms"]),
+                "ratio_to_fastest": float(np.median(times) * 1e3 / fastest),
+            }
         except ImportError:
             rows["do-mpc"] = None
         results[preset] = {"scenario": scenario, "rows": rows}
     (out / "bench_brachiation_nmpc.json").write_text(json.dumps(results, indent=2))
-    lines = [f"Machine: {results['machine']}. {args.duration:g} s of each scenario per solver.", "",
-             "| preset (scenario) | solver | tick median (ms) | tick p99 (ms) | iterations (median) "
-             "| failures | real-time factor | grasps |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Machine: {results['machine']}. {args.duration:g} s of each scenario per solver.",
+        "",
+        "| preset (scenario) | solver | tick median (ms) | tick p99 (ms) | iterations (median) "
+        "| failures | real-time factor | grasps |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for preset, res in results.items():
         if not isinstance(res, dict):
             continue
@@ -181,14 +195,18 @@ def main():
             label = f"{preset} ({res['scenario']})"
             if solver == "do-mpc":
                 if r:
-                    lines.append(f"| {label} | do-mpc (default IPOPT), {r['states']} recorded states "
-                                 f"| {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} | | | "
-                                 f"{r['ratio_to_fastest']:.1f}x the fastest reliable solver's tick, "
-                                 f"{r['ratio_to_ipopt']:.1f}x IPOPT's | |")
+                    lines.append(
+                        f"| {label} | do-mpc (default IPOPT), {r['states']} recorded states "
+                        f"| {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} | | | "
+                        f"{r['ratio_to_fastest']:.1f}x the fastest reliable solver's tick, "
+                        f"{r['ratio_to_ipopt']:.1f}x IPOPT's | |"
+                    )
                 continue
-            lines.append(f"| {label} | {solver} | {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} "
-                         f"| {r['iterations_median']:.0f} | {r['solver_failures']} "
-                         f"| {r['real_time_factor']:.2f} | {r['grasps']} |")
+            lines.append(
+                f"| {label} | {solver} | {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} "
+                f"| {r['iterations_median']:.0f} | {r['solver_failures']} "
+                f"| {r['real_time_factor']:.2f} | {r['grasps']} |"
+            )
     (out / "bench_brachiation_nmpc.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -35,9 +35,17 @@ def closed_loop(mapping: str, record_every: int = 0):
         def recording(problem, xi0, xi_ref, v_ref, drift, gain):
             result = original(problem, xi0, xi_ref, v_ref, drift, gain)
             if ticks[0] % record_every == 0:
-                recorded.append({"xi0": xi0, "xi_ref": xi_ref, "v_ref": v_ref,
-                                 "v_prev": ctrl.v_prev.copy(), "drift": drift, "gain": gain,
-                                 "v0_osqp": result["x"][:NY].copy()})
+                recorded.append(
+                    {
+                        "xi0": xi0,
+                        "xi_ref": xi_ref,
+                        "v_ref": v_ref,
+                        "v_prev": ctrl.v_prev.copy(),
+                        "drift": drift,
+                        "gain": gain,
+                        "v0_osqp": result["x"][:NY].copy(),
+                    }
+                )
             ticks[0] += 1
             return result
 
@@ -45,14 +53,18 @@ def closed_loop(mapping: str, record_every: int = 0):
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
     a = sink.arrays
-    return {
-        "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
-        "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
-        "osqp_median_ms": float(np.median(a["solver_time_s"]) * 1e3),
-        "osqp_p99_ms": float(np.percentile(a["solver_time_s"], 99) * 1e3),
-        "osqp_update_median_ms": float(np.median(a["extra_osqp_update_time_s"]) * 1e3),
-        "real_time_factor": outcome.real_time_factor,
-    }, recorded, ctrl
+    return (
+        {
+            "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
+            "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
+            "osqp_median_ms": float(np.median(a["solver_time_s"]) * 1e3),
+            "osqp_p99_ms": float(np.percentile(a["solver_time_s"], 99) * 1e3),
+            "osqp_update_median_ms": float(np.median(a["extra_osqp_update_time_s"]) * 1e3),
+            "real_time_factor": outcome.real_time_factor,
+        },
+        recorded,
+        ctrl,
+    )
 
 
 def cvxpy_times(recorded, ctrl):
@@ -69,8 +81,8 @@ def cvxpy_times(recorded, ctrl):
     hi = cp.Parameter(n * NY)
     cons = []
     for j in range(n):
-        g = blocks[j] @ v[j * NY:(j + 1) * NY]
-        cons += [g >= lo[j * NY:(j + 1) * NY], g <= hi[j * NY:(j + 1) * NY]]
+        g = blocks[j] @ v[j * NY : (j + 1) * NY]
+        cons += [g >= lo[j * NY : (j + 1) * NY], g <= hi[j * NY : (j + 1) * NY]]
     prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(chol.T @ v) + q @ v), cons)
     times = []
     eps = ctrl.settings.eps
@@ -157,8 +169,12 @@ def do_mpc_times(recorded, ctrl):
 
 
 def peer_entry(times, tick_ms, extra=None):
-    entry = {"median_ms": float(np.median(times) * 1e3), "p99_ms": float(np.percentile(times, 99) * 1e3),
-             "qps": int(times.size), "ratio_to_iol_lmpc_tick": float(np.median(times) * 1e3 / tick_ms)}
+    entry = {
+        "median_ms": float(np.median(times) * 1e3),
+        "p99_ms": float(np.percentile(times, 99) * 1e3),
+        "qps": int(times.size),
+        "ratio_to_iol_lmpc_tick": float(np.median(times) * 1e3 / tick_ms),
+    }
     entry.update(extra or {})
     return entry
 
@@ -170,8 +186,10 @@ def main():
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    results = {"machine": f"{platform.processor() or platform.machine()}, "
-                          f"{platform.system()}, Python {platform.python_version()}"}
+    results = {
+        "machine": f"{platform.processor() or platform.machine()}, "
+        f"{platform.system()}, Python {platform.python_version()}"
+    }
     for mapping in ("exact", "box"):
         runs = [closed_loop(mapping)[0] for _ in range(args.repeats)]
         results[mapping] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
@@ -190,7 +208,8 @@ def main():
         r = results[mapping]
         r["overhead_over_osqp"] = r["tick_median_ms"] / r["osqp_median_ms"] - 1.0
         r["overhead_over_osqp_update_and_solve"] = (
-            r["tick_median_ms"] / (r["osqp_median_ms"] + r["osqp_update_median_ms"]) - 1.0)
+            r["tick_median_ms"] / (r["osqp_median_ms"] + r["osqp_update_median_ms"]) - 1.0
+        )
     (out / "bench_cable_lmpc.json").write_text(json.dumps(results, indent=2))
     lines = [
         f"Machine: {results['machine']}. cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
@@ -201,19 +220,25 @@ def main():
     ]
     for mapping in ("exact", "box"):
         r = results[mapping]
-        lines.append(f"| iol-lmpc, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
-                     f"| {r['osqp_median_ms']:.3f} | {r['osqp_update_median_ms']:.3f} "
-                     f"| {100 * r['overhead_over_osqp']:.0f} % / "
-                     f"{100 * r['overhead_over_osqp_update_and_solve']:.0f} % "
-                     f"| {r['real_time_factor']:.1f} |")
-    peers = {"cvxpy_exact": "cvxpy (parametrized, warm-started OSQP)",
-             "do_mpc_exact": "do-mpc (multiple shooting, default IPOPT)"}
+        lines.append(
+            f"| iol-lmpc, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
+            f"| {r['osqp_median_ms']:.3f} | {r['osqp_update_median_ms']:.3f} "
+            f"| {100 * r['overhead_over_osqp']:.0f} % / "
+            f"{100 * r['overhead_over_osqp_update_and_solve']:.0f} % "
+            f"| {r['real_time_factor']:.1f} |"
+        )
+    peers = {
+        "cvxpy_exact": "cvxpy (parametrized, warm-started OSQP)",
+        "do_mpc_exact": "do-mpc (multiple shooting, default IPOPT)",
+    }
     for key, label in peers.items():
         cv = results[key]
         if cv:
-            lines.append(f"| {label}, same recorded exact QPs ({cv['qps']}) "
-                         f"| {cv['median_ms']:.3f} | {cv['p99_ms']:.3f} | | | "
-                         f"{cv['ratio_to_iol_lmpc_tick']:.1f}x the iol-lmpc tick | |")
+            lines.append(
+                f"| {label}, same recorded exact QPs ({cv['qps']}) "
+                f"| {cv['median_ms']:.3f} | {cv['p99_ms']:.3f} | | | "
+                f"{cv['ratio_to_iol_lmpc_tick']:.1f}x the iol-lmpc tick | |"
+            )
     (out / "bench_cable_lmpc.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

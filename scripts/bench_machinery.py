@@ -48,8 +48,7 @@ def cablesim_loop_s(scenario: str, controller: str, seconds: float) -> tuple[flo
     run = prepare(scenario, controller, seconds)
     sink = TraceSink(None, run.info())
     start = time.perf_counter()
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
-                       [sink])
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
     if outcome.error is not None:
         raise outcome.error
     return time.perf_counter() - start, run.model
@@ -101,12 +100,16 @@ def main() -> int:
     (out / "machinery.json").write_text(json.dumps(results, indent=2))
     print(f"{'loop (x bare mj_step speed, aim >= 0.7)':44s} {'ratio':>7s} {'loop s':>8s} {'bare s':>8s}")
     for name, r in results["loop"].items():
-        print(f"  {name:42s} {r['speed_ratio_median']:7.2f} {r['loop_s_median']:8.3f} "
-              f"{r['bare_mj_step_s_median']:8.3f}")
+        print(
+            f"  {name:42s} {r['speed_ratio_median']:7.2f} {r['loop_s_median']:8.3f} "
+            f"{r['bare_mj_step_s_median']:8.3f}"
+        )
     print(f"{'startup (x import mujoco, numpy, aim <= 1.3)':44s} {'ratio':>7s} {'s':>8s} {'base s':>8s}")
     for name, r in results["startup"].items():
-        print(f"  {name:42s} {r['time_ratio_median']:7.2f} {r['seconds_median']:8.3f} "
-              f"{r['import_mujoco_numpy_s_median']:8.3f}")
+        print(
+            f"  {name:42s} {r['time_ratio_median']:7.2f} {r['seconds_median']:8.3f} "
+            f"{r['import_mujoco_numpy_s_median']:8.3f}"
+        )
     return 0
 
 

@@ -90,8 +90,7 @@ def test_zero_torque_swing_loses_energy_to_friction(tmp_path):
     assert metrics["grasps"] == 0 and np.all(trace["ctrl"] == 0.0)
     model = compile_spec(load_spec(load_robot("brachiation").model_path()))
     chain = chain_from_model(model, 1)
-    e = np.array([energy(chain, th, dth) for th, dth in zip(trace["theta"], trace["theta_dot"],
-                                                             strict=True)])
+    e = np.array([energy(chain, th, dth) for th, dth in zip(trace["theta"], trace["theta_dot"], strict=True)])
     assert e[-1] < e[0] - 1e-3
     assert np.max(np.diff(e)) < 1e-4  # friction only takes energy out
 
@@ -109,8 +108,16 @@ def test_steady_state_target_matches_its_closed_form():
 def test_hard_terminal_falls_back_to_the_soft_problem_where_infeasible(tmp_path):
     """A 3-stage horizon cannot reach the reference's terminal state from the start pose: those
     ticks solve the soft problem (status softened, not a failure) and stay inside the bounds."""
-    trace, metrics = run_cli(tmp_path, "cable-seed", "--duration", "0.3", "--set",
-                             "controller.terminal=hard", "--set", "controller.horizon=3")
+    trace, metrics = run_cli(
+        tmp_path,
+        "cable-seed",
+        "--duration",
+        "0.3",
+        "--set",
+        "controller.terminal=hard",
+        "--set",
+        "controller.horizon=3",
+    )
     status = list(trace["status"])
     assert status.count(Status.SOFTENED) > 0
     assert metrics["solver_failures"] == 0 and metrics["tension_violation_ticks"] == 0
@@ -136,8 +143,9 @@ def test_csv_reference_interpolates_and_holds(tmp_path):
 def test_brachiation_plant_perturbation_reaches_the_plant_only():
     from cablesim.scenarios import prepare
 
-    run = prepare("brachiation-sim1", sets=["plant.arm_mass=1.44", "plant.body_mass=3.3",
-                                            "plant.friction=0.1"])
+    run = prepare(
+        "brachiation-sim1", sets=["plant.arm_mass=1.44", "plant.body_mass=3.3", "plant.friction=0.1"]
+    )
     m = run.model
     assert m.body("arm_1").mass[0] == 1.44 and m.body("arm_2").mass[0] == 1.44
     assert m.body("body").mass[0] == 3.3

@@ -107,8 +107,14 @@ def test_hand2_chain_follows_analytic_model():
     theta0, rate0 = swing[0][1], swing[0][2]
     t0 = swing[0][0]
     times = np.array([s[0] for s in swing])
-    sol = solve_ivp(lambda t, q: bd.state_derivative(chain, q, 0.0), (t0, times[-1]),
-                    np.concatenate([theta0, rate0]), t_eval=times, rtol=1e-10, atol=1e-10)
+    sol = solve_ivp(
+        lambda t, q: bd.state_derivative(chain, q, 0.0),
+        (t0, times[-1]),
+        np.concatenate([theta0, rate0]),
+        t_eval=times,
+        rtol=1e-10,
+        atol=1e-10,
+    )
     got = np.array([s[1] for s in swing])
     assert np.max(np.abs(sol.y[:3].T - got)) < 1e-5  # measured 1.6e-7 rad
 

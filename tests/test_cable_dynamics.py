@@ -52,8 +52,9 @@ def test_structure_matrix_matches_actuator_moments(model):
     for data in random_states(model):
         rot = rotation_from_quat(data.qpos[3:7])
         moment = np.zeros((model.nu, model.nv))
-        mujoco.mju_sparse2dense(moment, data.actuator_moment, data.moment_rownnz,
-                                data.moment_rowadr, data.moment_colind)
+        mujoco.mju_sparse2dense(
+            moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+        )
         # generalized force of unit tensions in qvel coordinates = T^T J
         expected = moment.T
         got = frame_map(rot).T @ dyn.structure_matrix(data.qpos[:3], rot)
@@ -117,8 +118,7 @@ def test_static_tensions_hold_platform_still(model):
     rot = rotation_from_quat(data.qpos[3:7])
     u = dyn.static_tensions(start, rot)
     assert np.all(u > 0)
-    np.testing.assert_allclose(dyn.structure_matrix(start, rot) @ u, [0, 0, 98.1, 0, 0, 0],
-                               atol=1e-9)
+    np.testing.assert_allclose(dyn.structure_matrix(start, rot) @ u, [0, 0, 98.1, 0, 0, 0], atol=1e-9)
     data.ctrl[:] = u
     drift = 0.0
     while data.time < 1.0:

@@ -56,16 +56,18 @@ def test_iol_gives_commanded_output_acceleration_in_mujoco(model):
         # apply u as a generalized force so negative tensions are exercised too
         u = tensions(drift, gain, v)
         moment = np.zeros((6, 6))
-        mujoco.mju_sparse2dense(moment, data.actuator_moment, data.moment_rownnz,
-                                data.moment_rowadr, data.moment_colind)
+        mujoco.mju_sparse2dense(
+            moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+        )
         data.qfrc_applied[:] = moment.T @ u
         mujoco.mj_forward(model, data)
         rot = rotation_from_quat(data.qpos[3:7])
         eta = obs.pose[3:]
         eta_dot = obs.pose_rate[3:]
         alpha_w = rot @ data.qacc[3:]  # body-frame angular acceleration -> world
-        eta_dd = np.linalg.solve(euler_rate_matrix(eta),
-                                 alpha_w - euler_rate_matrix_dot(eta, eta_dot) @ eta_dot)
+        eta_dd = np.linalg.solve(
+            euler_rate_matrix(eta), alpha_w - euler_rate_matrix_dot(eta, eta_dot) @ eta_dot
+        )
         y_dd = np.concatenate([data.qacc[:3], eta_dd])
         worst = max(worst, np.max(np.abs(y_dd - v)))
         data.qfrc_applied[:] = 0
@@ -76,8 +78,7 @@ def _affine_at_random_state(seed):
     model = compile_spec(load_spec(CableRobot.model_path()))
     dyn = CableRobotDynamics.from_model(model)
     rng = np.random.default_rng(seed)
-    pose = np.concatenate([rng.uniform([-0.3, -0.3, 0.9], [0.3, 0.3, 2.0]),
-                           rng.uniform(-0.3, 0.3, 3)])
+    pose = np.concatenate([rng.uniform([-0.3, -0.3, 0.9], [0.3, 0.3, 2.0]), rng.uniform(-0.3, 0.3, 3)])
     rate = rng.normal(scale=0.5, size=6)
     drift, gain = output_affine_batch(dyn, pose[None], rate[None])
     return drift, gain, dyn.params.tension_max
@@ -117,8 +118,7 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     """The same QP solved by CasADi's qpOASES (an active-set method): first tensions agree
     to 1e-4 of their size."""
     dyn = CableRobotDynamics.from_model(model)
-    ctrl = IolLmpcController(dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9,
-                                                  max_iter=20000), 0.01)
+    ctrl = IolLmpcController(dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9, max_iter=20000), 0.01)
     obs = _observation(model)
     result = ctrl.step(obs)
     assert result.status == Status.OK and result.detail == "solved"
@@ -134,18 +134,22 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
         rows, lo, hi = exact_rows(drift, gain, ctrl.u_lo, ctrl.u_hi)
         a = np.zeros((30, 30))
         for j in range(5):
-            a[6 * j:6 * j + 6, 6 * j:6 * j + 6] = rows[j]
+            a[6 * j : 6 * j + 6, 6 * j : 6 * j + 6] = rows[j]
     else:
         lo, hi = box_bounds(drift, gain, ctrl.u_lo, ctrl.u_hi)
         a = np.eye(30)
     lo, hi = lo.ravel(), hi.ravel()
-    solver = ca.conic("qp", "qpoases", {"h": ca.DM(qp.hessian).sparsity(),
-                                       "a": ca.DM(a).sparsity()},
-                      {"printLevel": "none", "error_on_fail": True})
+    solver = ca.conic(
+        "qp",
+        "qpoases",
+        {"h": ca.DM(qp.hessian).sparsity(), "a": ca.DM(a).sparsity()},
+        {"printLevel": "none", "error_on_fail": True},
+    )
     sol = solver(h=qp.hessian, g=q, a=a, lba=lo, uba=hi)
     x_ref = np.asarray(sol["x"]).ravel()
-    ctrl2 = IolLmpcController(dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9,
-                                                   max_iter=20000), 0.01)
+    ctrl2 = IolLmpcController(
+        dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9, max_iter=20000), 0.01
+    )
     res = ctrl2.step(obs)
     u_ref = tensions(drift[0], gain[0], x_ref[:6])
     np.testing.assert_allclose(res.command, u_ref, atol=1e-4 * np.max(np.abs(u_ref)))

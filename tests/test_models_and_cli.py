@@ -54,8 +54,9 @@ def test_every_scenario_runs(scenario, tmp_path):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "cablesim.cli", *args], capture_output=True,
-                          text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "cablesim.cli", *args], capture_output=True, text=True, timeout=120
+    )
 
 
 @pytest.mark.parametrize(
@@ -100,8 +101,9 @@ class _Exploding:
 def test_divergence_stops_with_clear_error_and_keeps_trace(tmp_path):
     run = prepare("cable-seed", duration=1.0)
     sink = TraceSink(tmp_path, run.info())
-    outcome = simulate(run.model, run.data, _Exploding(run.robot), run.controller, run.period,
-                       run.duration, [sink])
+    outcome = simulate(
+        run.model, run.data, _Exploding(run.robot), run.controller, run.period, run.duration, [sink]
+    )
     assert isinstance(outcome.error, SimulationDiverged)
     assert "diverged" in str(outcome.error)
     trace = np.load(tmp_path / "trace.npz")
@@ -111,10 +113,36 @@ def test_divergence_stops_with_clear_error_and_keeps_trace(tmp_path):
 
 def test_same_seed_same_trace(tmp_path):
     for sub in ("a", "b"):
-        main(["run", "cable-seed", "--duration", "0.3", "--set", "plant.anchor_noise=0.01",
-              "--seed", "7", "--out", str(tmp_path / sub), "--quiet"])
-    main(["run", "cable-seed", "--duration", "0.3", "--set", "plant.anchor_noise=0.01",
-          "--seed", "8", "--out", str(tmp_path / "c"), "--quiet"])
+        main(
+            [
+                "run",
+                "cable-seed",
+                "--duration",
+                "0.3",
+                "--set",
+                "plant.anchor_noise=0.01",
+                "--seed",
+                "7",
+                "--out",
+                str(tmp_path / sub),
+                "--quiet",
+            ]
+        )
+    main(
+        [
+            "run",
+            "cable-seed",
+            "--duration",
+            "0.3",
+            "--set",
+            "plant.anchor_noise=0.01",
+            "--seed",
+            "8",
+            "--out",
+            str(tmp_path / "c"),
+            "--quiet",
+        ]
+    )
     a, b, c = (np.load(tmp_path / s / "trace.npz") for s in ("a", "b", "c"))
     np.testing.assert_array_equal(a["qpos"], b["qpos"])
     assert np.abs(a["qpos"][-1, :3] - c["qpos"][-1, :3]).max() > 1e-5  # the seed moves the anchors

@@ -62,8 +62,12 @@ def test_gauss_newton_hessian_reaches_the_exact_solution():
     to the exact-Hessian optimum (measured: equal first control to 1e-13, 12 vs 20 iterations)."""
     u = {}
     for hessian in ("exact", "gauss-newton"):
-        _, _, result = first_tick("brachiation-sim1", f"controller.hessian={hessian}",
-                                  "controller.max_iter=500", "controller.tol=1e-9")
+        _, _, result = first_tick(
+            "brachiation-sim1",
+            f"controller.hessian={hessian}",
+            "controller.max_iter=500",
+            "controller.tol=1e-9",
+        )
         assert not result.failed
         u[hessian] = float(result.command[0])
     assert abs(u["gauss-newton"] - u["exact"]) <= 1e-6 * abs(u["exact"])
@@ -147,8 +151,7 @@ def test_projected_impact_leaves_the_new_hand_at_rest():
 def closed_loop(scenario, *sets, duration=None):
     run = prepare(scenario, sets=list(sets), duration=duration)
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
-                       [sink])
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
     assert outcome.error is None, outcome.error
     return sink.metrics, sink.arrays
 
@@ -220,8 +223,7 @@ def test_a_controller_exception_stops_the_run_and_keeps_the_trace():
 
     run.controller.step = failing
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration,
-                       [sink])
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
     assert isinstance(outcome.error, ControllerError) and "ValueError" in str(outcome.error)
     assert sink.arrays["t"].size == 3
 

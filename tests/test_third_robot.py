@@ -23,14 +23,16 @@ def plugin_path(tmp_path):
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: cablesim-test-pendulum\nVersion: 0.1\n")
     (info / "entry_points.txt").write_text(
         "[cablesim.robots]\npendulum = pendulum_plugin:PendulumRobot\n\n"
-        "[cablesim.controllers]\npendulum-hold = pendulum_plugin:PendulumHold\n")
+        "[cablesim.controllers]\npendulum-hold = pendulum_plugin:PendulumHold\n"
+    )
     return os.pathsep.join([str(site), str(TESTS)])
 
 
 def cablesim(plugin_path, *args):
     env = dict(os.environ, PYTHONPATH=plugin_path)
-    return subprocess.run([sys.executable, "-m", "cablesim.cli", *args], capture_output=True,
-                          text=True, timeout=300, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "cablesim.cli", *args], capture_output=True, text=True, timeout=300, env=env
+    )
 
 
 def test_listed(plugin_path):
@@ -41,9 +43,24 @@ def test_listed(plugin_path):
 
 def test_runs_with_rerun_video_and_figures(plugin_path, tmp_path):
     out = tmp_path / "run"
-    proc = cablesim(plugin_path, "run", "pendulum-hold", "--out", str(out), "--rerun",
-                    str(tmp_path / "p.rrd"), "--video", str(tmp_path / "p.mp4"), "--fps", "20",
-                    "--width", "320", "--height", "240", "--plots")
+    proc = cablesim(
+        plugin_path,
+        "run",
+        "pendulum-hold",
+        "--out",
+        str(out),
+        "--rerun",
+        str(tmp_path / "p.rrd"),
+        "--video",
+        str(tmp_path / "p.mp4"),
+        "--fps",
+        "20",
+        "--width",
+        "320",
+        "--height",
+        "240",
+        "--plots",
+    )
     assert proc.returncode == 0, proc.stderr
     trace = np.load(out / "trace.npz")
     metrics = json.loads((out / "metrics.json").read_text())

@@ -51,15 +51,18 @@ def entity_rows(chunks, path: str, column: str):
 def cable_recording(tmp_path_factory):
     out = tmp_path_factory.mktemp("cable_rrd")
     rrd = out / "run.rrd"
-    assert main(["run", "cable-seed", "--duration", "0.5", "--out", str(out), "--rerun", str(rrd),
-                 "--quiet"]) == 0
+    assert (
+        main(["run", "cable-seed", "--duration", "0.5", "--out", str(out), "--rerun", str(rrd), "--quiet"])
+        == 0
+    )
     return rrd, dict(np.load(out / "trace.npz"))
 
 
 def test_rrd_verifies(cable_recording):
     rrd, _ = cable_recording
-    proc = subprocess.run([rerun_executable(), "rrd", "verify", str(rrd)], capture_output=True,
-                          text=True, timeout=120)
+    proc = subprocess.run(
+        [rerun_executable(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 0, proc.stderr
 
 
@@ -81,8 +84,7 @@ def test_rrd_holds_scene_poses_series_and_blueprint(cable_recording):
     np.testing.assert_allclose(times, trace["t"], atol=1e-9)
     for i in range(6):
         _, values = entity_rows(chunks, f"/tension/cable_{i + 1}", "Scalars:scalars")
-        np.testing.assert_allclose(np.array(values).ravel(), trace["tension"][:, i], rtol=0,
-                                   atol=1e-12)
+        np.testing.assert_allclose(np.array(values).ravel(), trace["tension"][:, i], rtol=0, atol=1e-12)
     for path in ("/cost", "/solver/time/controller", "/solver/flags/failed", "/tension/bounds/max"):
         _, values = entity_rows(chunks, path, "Scalars:scalars")
         assert len(values) == n_ticks
@@ -100,8 +102,22 @@ def test_rrd_holds_scene_poses_series_and_blueprint(cable_recording):
 
 def test_brachiation_recording_has_the_moving_bodies(tmp_path):
     rrd = tmp_path / "b.rrd"
-    assert main(["run", "brachiation-traverse", "--duration", "0.2", "--out", str(tmp_path),
-                 "--rerun", str(rrd), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "brachiation-traverse",
+                "--duration",
+                "0.2",
+                "--out",
+                str(tmp_path),
+                "--rerun",
+                str(rrd),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     chunks = rrc.RrdReader(rrd).store().stream().to_chunks()
     for body in ("arm_1", "arm_2", "body"):
         _, rows = entity_rows(chunks, f"/world/{body}", "Transform3D:quaternion")
@@ -117,9 +133,28 @@ def test_brachiation_recording_has_the_moving_bodies(tmp_path):
 
 def test_video_reads_back(tmp_path):
     video = tmp_path / "run.mp4"
-    assert main(["run", "brachiation-traverse", "--duration", "1.0", "--out", str(tmp_path),
-                 "--video", str(video), "--fps", "20", "--width", "320", "--height", "240",
-                 "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "brachiation-traverse",
+                "--duration",
+                "1.0",
+                "--out",
+                str(tmp_path),
+                "--video",
+                str(video),
+                "--fps",
+                "20",
+                "--width",
+                "320",
+                "--height",
+                "240",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     frames = iio.imread(video, index=None)
     assert abs(frames.shape[0] - 20) <= 1
     assert frames.shape[1:] == (240, 320, 3)
@@ -143,22 +178,37 @@ def test_no_gl_context_is_one_error_naming_both_backends(monkeypatch, tmp_path, 
     monkeypatch.setattr(rendering, "backend_works", lambda backend: (False, "no display"))
     with pytest.raises(RenderError, match="egl.*osmesa"):
         rendering.choose_gl_backend()
-    rc = main(["run", "cable-seed", "--duration", "0.2", "--out", str(tmp_path), "--video",
-               str(tmp_path / "x.mp4"), "--quiet"])
+    rc = main(
+        [
+            "run",
+            "cable-seed",
+            "--duration",
+            "0.2",
+            "--out",
+            str(tmp_path),
+            "--video",
+            str(tmp_path / "x.mp4"),
+            "--quiet",
+        ]
+    )
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "egl" in err[0] and "osmesa" in err[0]
     assert (tmp_path / "trace.npz").exists() and (tmp_path / "metrics.json").exists()
 
 
-@pytest.mark.parametrize("scenario, names", [
-    ("cable-seed", ["fig4_pose.png", "fig5_tensions.png"]),
-    ("brachiation-sim1", ["joint_angles.png", "joint_velocities.png", "hand_path.png",
-                          "torque.png", "objective.png"]),
-])
+@pytest.mark.parametrize(
+    "scenario, names",
+    [
+        ("cable-seed", ["fig4_pose.png", "fig5_tensions.png"]),
+        (
+            "brachiation-sim1",
+            ["joint_angles.png", "joint_velocities.png", "hand_path.png", "torque.png", "objective.png"],
+        ),
+    ],
+)
 def test_figures_exist_have_their_size_and_are_not_blank(scenario, names, tmp_path):
-    assert main(["run", scenario, "--duration", "1.0", "--out", str(tmp_path), "--plots",
-                 "--quiet"]) == 0
+    assert main(["run", scenario, "--duration", "1.0", "--out", str(tmp_path), "--plots", "--quiet"]) == 0
     for name in names:
         image = iio.imread(tmp_path / "figures" / name)
         assert image.shape[:2] == (600, 1000)
@@ -199,10 +249,26 @@ def free_port() -> int:
 def test_rerun_web_answers_on_localhost_during_the_run(tmp_path):
     port, grpc_port = free_port(), free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cablesim.cli", "run", "brachiation-traverse", "--duration", "8",
-         "--out", str(tmp_path), "--rerun-web", "--rerun-web-port", str(port),
-         "--rerun-grpc-port", str(grpc_port)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        [
+            sys.executable,
+            "-m",
+            "cablesim.cli",
+            "run",
+            "brachiation-traverse",
+            "--duration",
+            "8",
+            "--out",
+            str(tmp_path),
+            "--rerun-web",
+            "--rerun-web-port",
+            str(port),
+            "--rerun-grpc-port",
+            str(grpc_port),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         line = ""
         deadline = time.time() + 120

@@ -41,8 +41,7 @@ def moving_bodies(model: mujoco.MjModel) -> list[int]:
     moving = np.zeros(model.nbody, dtype=bool)
     for b in range(1, model.nbody):
         parent = model.body_parentid[b]
-        moving[b] = (model.body_jntnum[b] > 0 or model.body_mocapid[b] >= 0
-                     or moving[parent])
+        moving[b] = model.body_jntnum[b] > 0 or model.body_mocapid[b] >= 0 or moving[parent]
     return [b for b in range(model.nbody) if moving[b]]
 
 
@@ -58,21 +57,23 @@ def geom_archetype(model: mujoco.MjModel, geom: int):
     if kind == GEOM.mjGEOM_ELLIPSOID:
         return rr.Ellipsoids3D(half_sizes=[size], colors=[rgba], fill_mode="solid")
     if kind == GEOM.mjGEOM_CAPSULE:  # rerun: from (0, 0, 0) to (0, 0, length)
-        return rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
-                             translations=[[0, 0, -size[1]]], colors=[rgba])
+        return rr.Capsules3D(
+            lengths=[2 * size[1]], radii=[size[0]], translations=[[0, 0, -size[1]]], colors=[rgba]
+        )
     if kind == GEOM.mjGEOM_CYLINDER:
-        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[rgba],
-                              fill_mode="solid")
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[rgba], fill_mode="solid")
     if kind == GEOM.mjGEOM_PLANE:
         half = [size[0] or PLANE_HALF_SIZE, size[1] or PLANE_HALF_SIZE, 1e-3]
-        return rr.Boxes3D(half_sizes=[half], centers=[[0, 0, -1e-3]], colors=[FLOOR_COLOR],
-                          fill_mode="solid")
+        return rr.Boxes3D(half_sizes=[half], centers=[[0, 0, -1e-3]], colors=[FLOOR_COLOR], fill_mode="solid")
     if kind == GEOM.mjGEOM_MESH:
         mesh = model.geom_dataid[geom]
         va, vn = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
         fa, fn = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
-        return rr.Mesh3D(vertex_positions=model.mesh_vert[va:va + vn],
-                         triangle_indices=model.mesh_face[fa:fa + fn], albedo_factor=rgba)
+        return rr.Mesh3D(
+            vertex_positions=model.mesh_vert[va : va + vn],
+            triangle_indices=model.mesh_face[fa : fa + fn],
+            albedo_factor=rgba,
+        )
     return None
 
 
@@ -86,8 +87,11 @@ def log_scene(rec: rr.RecordingStream, model: mujoco.MjModel, data: mujoco.MjDat
         if archetype is None:
             continue
         path = f"/world/{body_name(model, model.geom_bodyid[g])}/{geom_name(model, g)}"
-        rec.log(path, rr.Transform3D(translation=model.geom_pos[g],
-                                     quaternion=xyzw(model.geom_quat[g])), static=True)
+        rec.log(
+            path,
+            rr.Transform3D(translation=model.geom_pos[g], quaternion=xyzw(model.geom_quat[g])),
+            static=True,
+        )
         rec.log(path, archetype, static=True)
     for b in range(model.nbody):
         if b not in moving:
@@ -104,5 +108,5 @@ def tendon_paths(model: mujoco.MjModel, data: mujoco.MjData) -> list[np.ndarray]
     paths = []
     for t in range(model.ntendon):
         adr, num = data.ten_wrapadr[t], data.ten_wrapnum[t]
-        paths.append(data.wrap_xpos[adr:adr + num].reshape(-1, 3).copy())
+        paths.append(data.wrap_xpos[adr : adr + num].reshape(-1, 3).copy())
     return paths

@@ -74,21 +74,25 @@ def blueprint(display: Display) -> rrb.Blueprint:
     """The 3-D view framed on the robot beside stacked time-series panels: the robot's own,
     then the MPC cost, the controller's times and the failure flag (own panel, 0 / 1)."""
     legend = rrb.PlotLegend(corner="RightTop", visible=True)
-    panels = [rrb.TimeSeriesView(origin=p.origin, name=p.name, plot_legend=legend)
-              for p in display.panels]
-    panels += [rrb.TimeSeriesView(origin="/cost", name="MPC cost"),
-               rrb.TimeSeriesView(origin="/solver/time", name="controller time (ms)",
-                                  plot_legend=legend),
-               rrb.TimeSeriesView(origin="/solver/flags", name="failed / fallback (0 / 1)",
-                                  axis_y=rrb.ScalarAxis(range=(-0.1, 1.1)))]
-    view = rrb.Spatial3DView(origin="/world", name="scene",
-                             eye_controls=rrb.EyeControls3D(position=display.eye,
-                                                            look_target=display.look_at,
-                                                            eye_up=(0.0, 0.0, 1.0)))
+    panels = [rrb.TimeSeriesView(origin=p.origin, name=p.name, plot_legend=legend) for p in display.panels]
+    panels += [
+        rrb.TimeSeriesView(origin="/cost", name="MPC cost"),
+        rrb.TimeSeriesView(origin="/solver/time", name="controller time (ms)", plot_legend=legend),
+        rrb.TimeSeriesView(
+            origin="/solver/flags", name="failed / fallback (0 / 1)", axis_y=rrb.ScalarAxis(range=(-0.1, 1.1))
+        ),
+    ]
+    view = rrb.Spatial3DView(
+        origin="/world",
+        name="scene",
+        eye_controls=rrb.EyeControls3D(
+            position=display.eye, look_target=display.look_at, eye_up=(0.0, 0.0, 1.0)
+        ),
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(view, rrb.TextLogView(origin="/events", name="events"), row_shares=[4, 1]),
-            rrb.Vertical(*panels),
+            rrb.Vertical(*panels, row_shares=[2.8] * len(display.panels) + [0.9, 1.0, 0.7]),
             column_shares=[3, 2],
         ),
         collapse_panels=True,
@@ -123,18 +127,33 @@ class RerunSink:
         if exe is None:
             raise SettingsError("--rerun-web needs the 'rerun' executable of rerun-sdk on PATH")
         self.web_process = subprocess.Popen(
-            [exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(t.grpc_port),
-             "--web-viewer-port", str(t.web_port), "--hide-welcome-screen"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+            [
+                exe,
+                "--serve-web",
+                "--bind",
+                "127.0.0.1",
+                "--port",
+                str(t.grpc_port),
+                "--web-viewer-port",
+                str(t.web_port),
+                "--hide-welcome-screen",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
         if _port_open(t.grpc_port) or _port_open(t.web_port):
             self.shutdown()
-            raise SettingsError(f"port {t.grpc_port} or {t.web_port} is in use; choose others with "
-                                "--rerun-grpc-port / --rerun-web-port")
+            raise SettingsError(
+                f"port {t.grpc_port} or {t.web_port} is in use; choose others with "
+                "--rerun-grpc-port / --rerun-web-port"
+            )
         deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:
             if self.web_process.poll() is not None:
-                raise SettingsError(f"the rerun web server exited at once (are ports {t.grpc_port} "
-                                    f"and {t.web_port} free?)")
+                raise SettingsError(
+                    f"the rerun web server exited at once (are ports {t.grpc_port} and {t.web_port} free?)"
+                )
             if _port_open(t.grpc_port) and _port_open(t.web_port):
                 break
             time.sleep(0.1)
@@ -181,8 +200,7 @@ class RerunSink:
         self.batches: dict[str, dict] = {}
         self._series_styles()
         for path, points in robot.static_paths(self.info["duration_s"]).items():
-            self.rec.log(path, rr.LineStrips3D([points], radii=[0.004], colors=[(250, 200, 40)]),
-                         static=True)
+            self.rec.log(path, rr.LineStrips3D([points], radii=[0.004], colors=[(250, 200, 40)]), static=True)
         self._last_status = None
         self._unlogged_events: list[dict] = []
 
@@ -204,8 +222,9 @@ class RerunSink:
 
     def _queue(self, path: str, t: float, archetype, per_row: int | None = None, **fields) -> None:
         """Buffer one tick of ``archetype`` fields (``per_row`` instances each) for a column send."""
-        batch = self.batches.setdefault(path, {"archetype": archetype, "per_row": per_row,
-                                               "t": [], "fields": {k: [] for k in fields}})
+        batch = self.batches.setdefault(
+            path, {"archetype": archetype, "per_row": per_row, "t": [], "fields": {k: [] for k in fields}}
+        )
         batch["t"].append(t)
         for key, value in fields.items():
             batch["fields"][key].append(value)
@@ -214,8 +233,11 @@ class RerunSink:
         for path, rows in self.series.items():
             if rows:
                 times, values = zip(*rows, strict=True)
-                self.rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=times)],
-                                      columns=rr.Scalars.columns(scalars=values))
+                self.rec.send_columns(
+                    path,
+                    indexes=[rr.TimeColumn("sim_time", duration=times)],
+                    columns=rr.Scalars.columns(scalars=values),
+                )
                 rows.clear()
         for path, batch in self.batches.items():
             if not batch["t"]:
@@ -227,8 +249,9 @@ class RerunSink:
             else:
                 fields = {k: np.asarray(v) for k, v in batch["fields"].items()}
                 columns = batch["archetype"].columns(**fields)
-            self.rec.send_columns(path, indexes=[rr.TimeColumn("sim_time", duration=batch["t"])],
-                                  columns=columns)
+            self.rec.send_columns(
+                path, indexes=[rr.TimeColumn("sim_time", duration=batch["t"])], columns=columns
+            )
             batch["t"].clear()
             for values in batch["fields"].values():
                 values.clear()
@@ -241,16 +264,24 @@ class RerunSink:
         self._log_events()
         t = tick.t
         for b, path in self.bodies.items():
-            self._queue(path, t, rr.Transform3D, translation=data.xpos[b].copy(),
-                        quaternion=xyzw(data.xquat[b]))
+            self._queue(
+                path, t, rr.Transform3D, translation=data.xpos[b].copy(), quaternion=xyzw(data.xquat[b])
+            )
         for panel in self.display.panels:
             for s in panel.series:
                 value = s.value if s.value is not None else self._value(tick, s.key, s.index)
                 self._scalar(s.path, t, s.scale * value)
         for marker in self.display.markers:
             point = np.ravel(tick.column(marker.key))[:3].astype(float)
-            self._queue(marker.path, t, rr.Points3D, per_row=1, positions=[point],
-                        radii=[marker.radius], colors=[marker.color])
+            self._queue(
+                marker.path,
+                t,
+                rr.Points3D,
+                per_row=1,
+                positions=[point],
+                radii=[marker.radius],
+                colors=[marker.color],
+            )
             if marker.trail:
                 self._trail(tick, point, f"{marker.path}/trail", marker.color)
         if self.display.tendon_tension is not None:
@@ -258,8 +289,15 @@ class RerunSink:
         r = tick.result
         if self.targets.prediction and r.prediction is not None:
             points = self.robot.prediction_points(tick.observation, r.prediction)
-            self._queue("/world/prediction", t, rr.LineStrips3D, per_row=1, strips=[points],
-                        colors=[self.display.prediction_color], radii=[0.006])
+            self._queue(
+                "/world/prediction",
+                t,
+                rr.LineStrips3D,
+                per_row=1,
+                strips=[points],
+                colors=[self.display.prediction_color],
+                radii=[0.006],
+            )
         if np.isfinite(r.cost):
             self._scalar("/cost", t, r.cost)
         self._scalar("/solver/time/controller", t, tick.wall_s * 1e3)
@@ -270,18 +308,26 @@ class RerunSink:
             self._flush_series()
         if r.status != self._last_status:
             detail = f" ({r.detail})" if r.detail else ""
-            self.rec.log("/events", rr.TextLog(f"t = {t:.3f} s: solver status {r.status}{detail}",
-                                               level="WARN" if r.failed else "INFO"))
+            self.rec.log(
+                "/events",
+                rr.TextLog(
+                    f"t = {t:.3f} s: solver status {r.status}{detail}", level="WARN" if r.failed else "INFO"
+                ),
+            )
             self._last_status = r.status
         self._unlogged_events = tick.events  # complete after this tick's physics interval
 
     def _log_events(self) -> None:
         for event in self._unlogged_events:
-            fields = ", ".join(f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} {v}"
-                               for k, v in event.items() if k not in ("t", "kind"))
+            fields = ", ".join(
+                f"{k} = {v:.3f}" if isinstance(v, float) else f"{k} {v}"
+                for k, v in event.items()
+                if k not in ("t", "kind")
+            )
             self.rec.set_time("sim_time", duration=event["t"])
-            self.rec.log("/events", rr.TextLog(f"t = {event['t']:.3f} s: {event['kind']}, {fields}",
-                                               level="INFO"))
+            self.rec.log(
+                "/events", rr.TextLog(f"t = {event['t']:.3f} s: {event['kind']}, {fields}", level="INFO")
+            )
         self._unlogged_events = []
 
     def _tendons(self, tick: Tick, data) -> None:
@@ -290,8 +336,15 @@ class RerunSink:
         paths = tendon_paths(self.model, data)
         colors = [tension_color(float(v), umax) for v in tension]
         radii = [0.008 if v >= SLACK_N else 0.003 for v in tension]
-        self._queue("/world/cables", tick.t, rr.LineStrips3D, per_row=len(paths),
-                    strips=paths, colors=colors, radii=radii)
+        self._queue(
+            "/world/cables",
+            tick.t,
+            rr.LineStrips3D,
+            per_row=len(paths),
+            strips=paths,
+            colors=colors,
+            radii=radii,
+        )
 
     def _trail(self, tick, point, path, color) -> None:
         trail = self.trails.setdefault(path, [])

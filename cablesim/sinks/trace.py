@@ -94,10 +94,15 @@ class TraceSink:
             for key in events[0][1]:
                 a[f"event_{key}"] = np.array([e[key] for _, e in events])
         a["robot"] = np.array(self.robot.name)
-        run = dict(self.info, completed=outcome.error is None,
-                   error=str(outcome.error) if outcome.error else None, ticks=outcome.ticks,
-                   sim_time_s=outcome.sim_time, wall_time_s=outcome.wall_time,
-                   real_time_factor=outcome.real_time_factor)
+        run = dict(
+            self.info,
+            completed=outcome.error is None,
+            error=str(outcome.error) if outcome.error else None,
+            ticks=outcome.ticks,
+            sim_time_s=outcome.sim_time,
+            wall_time_s=outcome.wall_time,
+            real_time_factor=outcome.real_time_factor,
+        )
         a["run_json"] = np.array(json.dumps(run, default=_json_default))
         self.arrays = a
         self.metrics = metrics_from_trace(a)
@@ -115,7 +120,7 @@ def events_from_trace(trace: Mapping[str, np.ndarray]) -> list[dict]:
     if "event_t" not in trace:
         return []
     n = len(trace["event_t"])
-    return [{k[len("event_"):]: trace[k][i].item() for k in keys} for i in range(n)]
+    return [{k[len("event_") :]: trace[k][i].item() for k in keys} for i in range(n)]
 
 
 def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
@@ -142,5 +147,3 @@ def _json_default(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     raise TypeError(f"not JSON serializable: {type(obj)}")
-
-

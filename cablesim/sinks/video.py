@@ -77,16 +77,20 @@ class VideoSink:
         camera = s.camera or display.video_camera
         names = [model.camera(i).name for i in range(model.ncam)]
         if s.camera is not None and s.camera not in names:
-            raise SettingsError(f"unknown camera '{s.camera}'; this model has: "
-                                f"{', '.join(names) or 'none (free camera only)'}")
+            raise SettingsError(
+                f"unknown camera '{s.camera}'; this model has: "
+                f"{', '.join(names) or 'none (free camera only)'}"
+            )
         self.camera = camera if camera in names else -1
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, s.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, s.height)
         try:
             self.renderer = mujoco.Renderer(model, s.height, s.width)
         except Exception as exc:  # the GL libraries raise their own types
-            raise RenderError(f"could not open an offscreen GL context for the video "
-                              f"({type(exc).__name__}: {exc}); tried MUJOCO_GL=egl, then osmesa") from None
+            raise RenderError(
+                f"could not open an offscreen GL context for the video "
+                f"({type(exc).__name__}: {exc}); tried MUJOCO_GL=egl, then osmesa"
+            ) from None
         if not s.shadows:
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
@@ -96,9 +100,14 @@ class VideoSink:
         if not hasattr(self, "renderer"):
             self.prepare(model, robot.display)
         s.path.parent.mkdir(parents=True, exist_ok=True)
-        self.writer = imageio.get_writer(str(s.path), fps=s.fps, codec="libx264",
-                                         pixelformat="yuv420p", macro_block_size=16,
-                                         ffmpeg_log_level="error")
+        self.writer = imageio.get_writer(
+            str(s.path),
+            fps=s.fps,
+            codec="libx264",
+            pixelformat="yuv420p",
+            macro_block_size=16,
+            ffmpeg_log_level="error",
+        )
         self.n_frames = int(round(n_ticks * period * s.fps))
         self.label = f"{self.info['scenario']} / {self.info['controller']}"
 
@@ -115,9 +124,14 @@ class VideoSink:
                 continue
             pos = np.ravel(tick.column(marker.key))[:3].astype(float)
             rgba = np.array([*marker.color, 255], dtype=np.float32) / 255.0
-            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE,
-                                np.array([max(marker.radius, 0.02), 0.0, 0.0]), pos,
-                                np.eye(3).ravel(), rgba)
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_SPHERE,
+                np.array([max(marker.radius, 0.02), 0.0, 0.0]),
+                pos,
+                np.eye(3).ravel(),
+                rgba,
+            )
             scene.ngeom += 1
 
     def _lines(self, tick: Tick) -> list[str]:

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from cablesim.figures import SIZE_IN, finish, plt
-from cablesim.protocol import Display, Marker, OverlayLine, Panel, Scenario, StepResult, Series
+from cablesim.protocol import Display, Marker, OverlayLine, Panel, Scenario, Series, StepResult
 
 
 @dataclass(frozen=True)
@@ -37,16 +37,32 @@ class PendulumRobot:
     name = "pendulum"
     Plant = PendulumPlant
     Task = PendulumTask
-    trace_schema = {"angle": "hinge angle (rad)", "rate": "its rate (rad/s)",
-                    "tip_xyz": "the bob in the world (m)", "const_torque_limit": "N m"}
+    trace_schema = {
+        "angle": "hinge angle (rad)",
+        "rate": "its rate (rad/s)",
+        "tip_xyz": "the bob in the world (m)",
+        "const_torque_limit": "N m",
+    }
     display = Display(
         panels=(Panel("/pendulum", "angle (rad)", (Series("/pendulum/angle", "angle", "angle", 0),)),),
         markers=(Marker("/world/tip", "tip_xyz", (230, 80, 70), 0.03, trail=True, video=True),),
         overlay=(OverlayLine("angle {:+.3f} rad", "angle", 0),),
-        video_camera="front", eye=(0.0, -2.5, 0.0), look_at=(0.0, 0.0, -0.3),
+        video_camera="front",
+        eye=(0.0, -2.5, 0.0),
+        look_at=(0.0, 0.0, -0.3),
     )
-    scenarios = (Scenario("pendulum-hold", "hold the pendulum where it starts", "pendulum", 1.0,
-                          "pendulum-hold", 0.01, PendulumTask(), PendulumPlant()),)
+    scenarios = (
+        Scenario(
+            "pendulum-hold",
+            "hold the pendulum where it starts",
+            "pendulum",
+            1.0,
+            "pendulum-hold",
+            0.01,
+            PendulumTask(),
+            PendulumPlant(),
+        ),
+    )
 
     @classmethod
     def model_path(cls) -> Path:
@@ -79,8 +95,11 @@ class PendulumRobot:
         return data.ctrl.copy()
 
     def trace_row(self, data, obs) -> dict:
-        return {"angle": np.array([obs.angle]), "rate": np.array([obs.rate]),
-                "tip_xyz": data.site_xpos[self._tip].copy()}
+        return {
+            "angle": np.array([obs.angle]),
+            "rate": np.array([obs.rate]),
+            "tip_xyz": data.site_xpos[self._tip].copy(),
+        }
 
     def constants(self) -> dict:
         return {"const_torque_limit": np.asarray(self.model.actuator_ctrlrange[0, 1])}

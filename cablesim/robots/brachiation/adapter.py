@@ -58,14 +58,23 @@ TRACE_SCHEMA = {
 
 DISPLAY = Display(
     panels=(
-        Panel("/joints", "joint angles (rad)",
-              tuple(Series(f"/joints/theta_{i + 1}", f"theta {i + 1}", "theta", i, c)
-                    for i, c in enumerate(JOINT_COLORS))),
-        Panel("/torque", "shoulder torque (N m)",
-              (Series("/torque/applied", "applied", "ctrl", 0, (230, 80, 70)),
-               Series("/torque/limit_max", "bound", "const_torque_limit", None, (150, 150, 150)),
-               Series("/torque/limit_min", "bound", "const_torque_limit", None, (150, 150, 150),
-                      -1.0))),
+        Panel(
+            "/joints",
+            "joint angles (rad)",
+            tuple(
+                Series(f"/joints/theta_{i + 1}", f"theta {i + 1}", "theta", i, c)
+                for i, c in enumerate(JOINT_COLORS)
+            ),
+        ),
+        Panel(
+            "/torque",
+            "shoulder torque (N m)",
+            (
+                Series("/torque/applied", "applied", "ctrl", 0, (230, 80, 70)),
+                Series("/torque/limit_max", "bound", "const_torque_limit", None, (150, 150, 150)),
+                Series("/torque/limit_min", "bound", "const_torque_limit", None, (150, 150, 150), -1.0),
+            ),
+        ),
     ),
     markers=(
         Marker("/world/target", "target_xyz", (230, 60, 60), 0.03, video=True),
@@ -76,8 +85,8 @@ DISPLAY = Display(
         OverlayLine("grasps {:.0f}", "grasps", 0),
     ),
     video_camera="track",
-    eye=(0.6, -4.5, 1.6),
-    look_at=(0.6, 0.0, 1.6),
+    eye=(0.5, -2.6, 1.75),
+    look_at=(0.5, 0.0, 1.55),
 )
 
 
@@ -251,13 +260,27 @@ class BrachiationRobot:
         if project:
             self.project_impact(data, (hand,) if release is None else (hand, release))
         data.eq_active[self._eq[hand]] = 1
-        self.events.append({"t": float(data.time), "kind": "grasp", "hand": hand,
-                            "x": float(pos[0]), "z": float(data.site_xpos[self._site[hand]][2])})
+        self.events.append(
+            {
+                "t": float(data.time),
+                "kind": "grasp",
+                "hand": hand,
+                "x": float(pos[0]),
+                "z": float(data.site_xpos[self._site[hand]][2]),
+            }
+        )
         if release is not None:
             data.eq_active[self._eq[release]] = 0
             rp = data.site_xpos[self._site[release]]
-            self.events.append({"t": float(data.time), "kind": "release", "hand": release,
-                                "x": float(rp[0]), "z": float(rp[2])})
+            self.events.append(
+                {
+                    "t": float(data.time),
+                    "kind": "release",
+                    "hand": release,
+                    "x": float(rp[0]),
+                    "z": float(rp[2]),
+                }
+            )
             self.phase.grasps += 1
         self.phase.fixed_hand = hand
         self.phase.last_switch = float(data.time)
@@ -301,8 +324,11 @@ class BrachiationRobot:
 
     def constants(self) -> dict[str, np.ndarray]:
         rule = self.task.catch_rule()
-        out = {"const_line_height": self.line_height, "const_torque_limit": self.torque_max,
-               "const_theta_max": self.theta_max}
+        out = {
+            "const_line_height": self.line_height,
+            "const_torque_limit": self.torque_max,
+            "const_theta_max": self.theta_max,
+        }
         for key, value in rule.items():
             out[f"const_{key}"] = np.nan if value is None else value
         return {k: np.asarray(v, dtype=float) for k, v in out.items()}

@@ -42,8 +42,17 @@ class LinkChain:
 
     def mirrored(self) -> LinkChain:
         """The chain with the roles of the two arms exchanged (other hand fixed)."""
-        return replace(self, l1=self.l2, l2=self.l1, r1=self.l2 - self.r2, r2=self.l1 - self.r1,
-                       m1=self.m2, m2=self.m1, i1=self.i2, i2=self.i1)
+        return replace(
+            self,
+            l1=self.l2,
+            l2=self.l1,
+            r1=self.l2 - self.r2,
+            r2=self.l1 - self.r1,
+            m1=self.m2,
+            m2=self.m1,
+            i1=self.i2,
+            i2=self.i1,
+        )
 
 
 def _inertia_about_y(model: mujoco.MjModel, body: str) -> float:
@@ -94,8 +103,7 @@ class BrachiationModel:
             theta_max = float(model.joint("theta2").range[1])
         except KeyError as exc:
             raise ModelError(f"brachiation model lacks an element: {exc}") from exc
-        return cls({1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}, torque_max,
-                   theta_max)
+        return cls({1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}, torque_max, theta_max)
 
 
 def _backend(xp):
@@ -155,8 +163,8 @@ def friction(chain: LinkChain, theta_dot, xp=np):
 
 def acceleration(chain: LinkChain, theta, theta_dot, u, xp=np):
     """theta_dd = D^-1 (P u - Fv - H - G), the lower half of eq. (3)."""
-    rhs_terms = -friction(chain, theta_dot, xp) - coriolis(chain, theta, theta_dot, xp) - gravity(
-        chain, theta, xp
+    rhs_terms = (
+        -friction(chain, theta_dot, xp) - coriolis(chain, theta, theta_dot, xp) - gravity(chain, theta, xp)
     )
     if xp is np:
         rhs = rhs_terms + P_INPUT * u

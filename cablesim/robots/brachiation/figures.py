@@ -48,10 +48,18 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     if np.ptp(free[:, 0]) < 3.0:  # a short path: true proportions
         ax.set_aspect("equal", adjustable="datalim")
     else:  # a long traverse: the height range only
-        ax.set_ylim(min(float(free[:, 1].min()), line_z) - 0.1,
-                    max(float(free[:, 1].max()), line_z) + 0.1)
-    paths.append(finish(fig, ax, metrics, "x along the line (m)", "height z (m)",
-                         "Free hand in the plane (paper 001 Figs. 4, 8)", out / "hand_path.png"))
+        ax.set_ylim(min(float(free[:, 1].min()), line_z) - 0.1, max(float(free[:, 1].max()), line_z) + 0.1)
+    paths.append(
+        finish(
+            fig,
+            ax,
+            metrics,
+            "x along the line (m)",
+            "height z (m)",
+            "Free hand in the plane (paper 001 Figs. 4, 8)",
+            out / "hand_path.png",
+        )
+    )
 
     fig, ax = plt.subplots(figsize=SIZE_IN, constrained_layout=True)
     ax.plot(t, trace["ctrl"][:, 0], lw=1.3, label="applied")
@@ -60,8 +68,9 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
         ax.axhline(limit, color="k", lw=0.8, ls="--", label="bounds")
         ax.axhline(-limit, color="k", lw=0.8, ls="--")
     _mark_grasps(ax, trace)
-    paths.append(finish(fig, ax, metrics, "time (s)", "shoulder torque (N m)", "Control input",
-                         out / "torque.png"))
+    paths.append(
+        finish(fig, ax, metrics, "time (s)", "shoulder torque (N m)", "Control input", out / "torque.png")
+    )
 
     fig, ax = plt.subplots(figsize=SIZE_IN, constrained_layout=True)
     cost = trace["cost"].astype(float)
@@ -69,6 +78,15 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     _mark_grasps(ax, trace)
     if np.all(cost[np.isfinite(cost)] > 0):
         ax.set_yscale("log")
-    paths.append(finish(fig, ax, metrics, "time (s)", "optimal cost",
-                         "NMPC objective (paper 001 Figs. 7, 9)", out / "objective.png"))
+    paths.append(
+        finish(
+            fig,
+            ax,
+            metrics,
+            "time (s)",
+            "optimal cost",
+            "NMPC objective (paper 001 Figs. 7, 9)",
+            out / "objective.png",
+        )
+    )
     return paths

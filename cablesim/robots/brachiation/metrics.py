@@ -8,8 +8,13 @@ import numpy as np
 
 from cablesim.sinks.trace import events_from_trace
 
-RULE_KEYS = ("catch_line_tolerance", "catch_target_radius", "catch_min_advance",
-             "catch_min_interval", "grasp_step")
+RULE_KEYS = (
+    "catch_line_tolerance",
+    "catch_target_radius",
+    "catch_min_advance",
+    "catch_min_interval",
+    "grasp_step",
+)
 
 
 def catch_rule(trace: Mapping[str, np.ndarray]) -> dict:

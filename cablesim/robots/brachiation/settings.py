@@ -44,14 +44,21 @@ class BrachiationTask:
         require(len(self.initial_theta) == 3, "initial_theta needs 3 angles")
         require(self.grasp_step > 0, "grasp_step must be > 0")
         require(self.catch_line_tolerance > 0, "catch_line_tolerance must be > 0")
-        require(self.catch_target_radius is None or self.catch_target_radius > 0,
-                "catch_target_radius must be > 0")
+        require(
+            self.catch_target_radius is None or self.catch_target_radius > 0,
+            "catch_target_radius must be > 0",
+        )
         require(self.catch_min_advance >= 0, "catch_min_advance must be >= 0")
         require(self.catch_min_interval >= 0, "catch_min_interval must be >= 0")
 
     def catch_rule(self) -> dict:
-        keys = ("catch_line_tolerance", "catch_target_radius", "catch_min_advance",
-                "catch_min_interval", "grasp_step")
+        keys = (
+            "catch_line_tolerance",
+            "catch_target_radius",
+            "catch_min_advance",
+            "catch_min_interval",
+            "grasp_step",
+        )
         return {k: asdict(self)[k] for k in keys}
 
 
@@ -74,19 +81,33 @@ SCENARIOS = (
     Scenario(
         "brachiation-sim1",
         "paper 001 section V, simulation 1: theta = (-3pi/4, -pi/2, pi/4), paper NMPC",
-        "brachiation", 20.0, "nmpc", 0.1, BrachiationTask(initial_theta=SIM1_THETA),
-        BrachiationPlant(), controller_overrides={"preset": "paper"},
+        "brachiation",
+        20.0,
+        "nmpc",
+        0.1,
+        BrachiationTask(initial_theta=SIM1_THETA),
+        BrachiationPlant(),
+        controller_overrides={"preset": "paper"},
     ),
     Scenario(
         "brachiation-sim2",
         "paper 001 section V, simulation 2: stretched, theta = (-pi, 0, pi/2), paper NMPC",
-        "brachiation", 20.0, "nmpc", 0.1, BrachiationTask(initial_theta=SIM2_THETA),
-        BrachiationPlant(), controller_overrides={"preset": "paper"},
+        "brachiation",
+        20.0,
+        "nmpc",
+        0.1,
+        BrachiationTask(initial_theta=SIM2_THETA),
+        BrachiationPlant(),
+        controller_overrides={"preset": "paper"},
     ),
     Scenario(
         "brachiation-traverse",
         "continuous brachiation for 60 s from the sim-1 pose, strict catch rule (5 cm)",
-        "brachiation", 60.0, "nmpc", 0.02,
-        BrachiationTask(initial_theta=SIM1_THETA, catch_target_radius=0.05), BrachiationPlant(),
+        "brachiation",
+        60.0,
+        "nmpc",
+        0.02,
+        BrachiationTask(initial_theta=SIM1_THETA, catch_target_radius=0.05),
+        BrachiationPlant(),
     ),
 )

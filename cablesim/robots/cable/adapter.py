@@ -26,8 +26,7 @@ from cablesim.rotations import (
 )
 
 # Six hues that read on rerun's dark and light backgrounds alike.
-CABLE_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90), (230, 80, 70), (170, 120, 220),
-                (40, 190, 200))
+CABLE_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90), (230, 80, 70), (170, 120, 220), (40, 190, 200))
 BOUND_COLOR = (150, 150, 150)
 
 TRACE_SCHEMA = {
@@ -42,16 +41,33 @@ TRACE_SCHEMA = {
 
 DISPLAY = Display(
     panels=(
-        Panel("/tension", "cable tensions (N)",
-              tuple(Series(f"/tension/cable_{i + 1}", f"cable {i + 1}", "tension", i, c)
-                    for i, c in enumerate(CABLE_COLORS))
-              + (Series("/tension/bounds/min", "bound", color=BOUND_COLOR, value=0.0),
-                 Series("/tension/bounds/max", "bound", "const_umax", color=BOUND_COLOR))),
-        Panel("/tracking", "tracking error (mm, mrad)",
-              (Series("/tracking/position_error", "position (mm)", "position_error", 0,
-                      (230, 80, 70), 1e3),
-               Series("/tracking/orientation_error", "orientation (mrad)", "orientation_error", 0,
-                      (70, 140, 230), 1e3))),
+        Panel(
+            "/tension",
+            "cable tensions (N)",
+            tuple(
+                Series(f"/tension/cable_{i + 1}", f"cable {i + 1}", "tension", i, c)
+                for i, c in enumerate(CABLE_COLORS)
+            )
+            + (
+                Series("/tension/bounds/min", "bound", color=BOUND_COLOR, value=0.0),
+                Series("/tension/bounds/max", "bound", "const_umax", color=BOUND_COLOR),
+            ),
+        ),
+        Panel(
+            "/tracking",
+            "tracking error (mm, mrad)",
+            (
+                Series("/tracking/position_error", "position (mm)", "position_error", 0, (230, 80, 70), 1e3),
+                Series(
+                    "/tracking/orientation_error",
+                    "orientation (mrad)",
+                    "orientation_error",
+                    0,
+                    (70, 140, 230),
+                    1e3,
+                ),
+            ),
+        ),
     ),
     markers=(
         Marker("/world/reference/pose", "pose_ref", (250, 200, 40), 0.025, video=True),
@@ -62,8 +78,8 @@ DISPLAY = Display(
         OverlayLine("tensions {:5.1f} .. {:5.1f} N", "tension", reduce="min..max"),
     ),
     video_camera="workspace",
-    eye=(4.2, -4.2, 3.4),
-    look_at=(0.0, 0.0, 1.3),
+    eye=(3.4, -3.6, 3.0),
+    look_at=(0.0, 0.0, 1.2),
     tendon_tension="tension",
     tension_limit="const_umax",
 )
@@ -158,14 +174,12 @@ class CableRobot:
             "pose": obs.pose,
             "pose_ref": ref,
             "position_error": np.array([math.dist(obs.position.tolist(), ref[:3].tolist())]),
-            "orientation_error": np.array([orientation_error(obs.rotation,
-                                                             rotation_from_euler(ref[3:]))]),
+            "orientation_error": np.array([orientation_error(obs.rotation, rotation_from_euler(ref[3:]))]),
             "tension": data.sensordata[self._sensor_adr],
         }
 
     def constants(self) -> dict[str, np.ndarray]:
-        return {"const_umax": self.umax.copy(),
-                "const_settle_time": np.asarray(float(self.task.settle_time))}
+        return {"const_umax": self.umax.copy(), "const_settle_time": np.asarray(float(self.task.settle_time))}
 
     def prediction_points(self, obs: CableObservation, prediction: np.ndarray) -> np.ndarray:
         """The predicted poses' positions."""

@@ -68,8 +68,7 @@ class CableRobotDynamics:
 
     def __init__(self, params: CableRobotParameters):
         self.params = params
-        self._anchor_attach = list(zip(params.anchors.tolist(), params.attachments.tolist(),
-                                       strict=True))
+        self._anchor_attach = list(zip(params.anchors.tolist(), params.attachments.tolist(), strict=True))
         self._weight = (-params.mass * params.gravity).tolist()
 
     @classmethod
@@ -167,6 +166,11 @@ def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.nd
 
 def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Column-wise cross products of (n, 3, k) stacks."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )

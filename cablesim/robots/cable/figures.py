@@ -27,8 +27,7 @@ def cable_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
 
     tension = trace["tension"]
     umax = trace["const_umax"]
-    fig, axes = plt.subplots(2, 3, figsize=SIZE_IN, sharex=True, sharey=True,
-                             constrained_layout=True)
+    fig, axes = plt.subplots(2, 3, figsize=SIZE_IN, sharex=True, sharey=True, constrained_layout=True)
     for i, ax in enumerate(axes.ravel()):
         ax.plot(t, tension[:, i], lw=1.4, label="applied")
         ax.plot(t, trace["command"][:, i], ":", lw=1.0, label="requested")

@@ -45,9 +45,7 @@ class CsvReference:
         except (OSError, ValueError) as exc:
             raise SettingsError(f"reference CSV {path}: {exc}") from None
         if data.shape[1] != 7 or data.shape[0] < 4:
-            raise SettingsError(
-                f"reference CSV {path} needs >= 4 rows of 7 columns (t,x,y,z,roll,pitch,yaw)"
-            )
+            raise SettingsError(f"reference CSV {path} needs >= 4 rows of 7 columns (t,x,y,z,roll,pitch,yaw)")
         if not np.all(np.diff(data[:, 0]) > 0) or not np.all(np.isfinite(data)):
             raise SettingsError(f"reference CSV {path}: times must be finite and increasing")
         self.t_end = data[-1, 0]

@@ -23,8 +23,10 @@ class CablePlant:
 
     def __post_init__(self):
         require(self.mass is None or self.mass > 0, "mass must be > 0")
-        require(self.inertia is None or (len(self.inertia) == 3 and min(self.inertia) > 0),
-                "inertia needs three positive principal moments")
+        require(
+            self.inertia is None or (len(self.inertia) == 3 and min(self.inertia) > 0),
+            "inertia needs three positive principal moments",
+        )
         require(0.0 <= self.anchor_noise <= 0.5, "anchor_noise must be in [0, 0.5] m")
 
 
@@ -67,11 +69,21 @@ SCENARIOS = (
     Scenario(
         "cable-seed",
         "paper 000 section 6: X0 -> sinusoid/cubic reference, umax = 100 N, 5 s",
-        "cable", 5.0, "iol-lmpc", 0.01, CableTask(), CablePlant(),
+        "cable",
+        5.0,
+        "iol-lmpc",
+        0.01,
+        CableTask(),
+        CablePlant(),
     ),
     Scenario(
         "cable-seed-tight",
         "cable-seed with umax = 50 N: the upper tension bound binds near t = 4.5 s",
-        "cable", 5.0, "iol-lmpc", 0.01, CableTask(umax=50.0), CablePlant(),
+        "cable",
+        5.0,
+        "iol-lmpc",
+        0.01,
+        CableTask(umax=50.0),
+        CablePlant(),
     ),
 )
