@@ -140,17 +140,16 @@ class CableRobot:
         mujoco.mj_forward(self.model, data)
 
     def observe(self, data: mujoco.MjData) -> CableObservation:
-        rot = rotation_from_quat(data.qpos[3:7])
-        omega = rot @ data.qvel[3:6]  # MuJoCo gives free-joint angular velocity in the body frame
+        qpos, qvel = data.qpos, data.qvel
+        rot = rotation_from_quat(qpos[3:7])
+        omega = rot @ qvel[3:6]  # MuJoCo gives free-joint angular velocity in the body frame
         eta = euler_from_rotation(rot)
-        eta_dot = euler_rates(eta, omega)
-        position = data.qpos[:3].copy()
-        velocity = data.qvel[:3].copy()
+        position, velocity = qpos[:3].copy(), qvel[:3].copy()
         t = float(data.time)
         return CableObservation(
             t=t,
-            pose=np.concatenate([position, eta]),
-            pose_rate=np.concatenate([velocity, eta_dot]),
+            pose=np.concatenate((position, eta)),
+            pose_rate=np.concatenate((velocity, euler_rates(eta, omega))),
             position=position,
             rotation=rot,
             velocity=velocity,
@@ -164,7 +163,7 @@ class CableRobot:
         command = np.asarray(command, dtype=float)
         if command.shape != (N_CABLES,) or not np.isfinite(command).all():
             raise ControllerError(f"cable controller returned an unusable command: {command}")
-        applied = np.minimum(np.maximum(command, 0.0), self.umax)
+        applied = command.clip(0.0, self.umax)
         data.ctrl[:] = applied
         return applied
 
