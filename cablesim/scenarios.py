@@ -15,15 +15,16 @@ from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
 from cablesim.robots import available_robots, load_robot
-from cablesim.settings import apply_overrides, require, split_assignments
+from cablesim.settings import apply_overrides, setting, split_assignments
 
 
 @dataclass(frozen=True)
 class RunSettings:
-    period: float  # controller period (s), a whole multiple of the model timestep
+    """Loop settings (``--set run.KEY``)."""
 
-    def __post_init__(self):
-        require(0 < self.period <= 1.0, "period must be in (0, 1] s")
+    period: float = setting(
+        0.01, "controller period, a whole multiple of the model timestep", "s", 0.0, 1.0, lo_open=True
+    )
 
 
 @cache

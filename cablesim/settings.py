@@ -1,13 +1,69 @@
-"""Typed ``--set section.key=value`` overrides applied to settings dataclasses."""
+"""Typed ``--set section.key=value`` overrides applied to settings dataclasses.
+
+Each setting is declared with :func:`setting`: its default, meaning, unit and allowed range
+live beside it, ``cablesim settings`` lists them, and :func:`check_ranges` enforces them (every
+number finite, inside its range) whenever a value is set.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
+from collections.abc import Mapping
 from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 from cablesim.errors import SettingsError
+
+
+def setting(
+    default: Any,
+    help: str,
+    unit: str = "",
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> Any:
+    """A settings-dataclass field with its meaning, unit and range (``[lo, hi]``; ``lo_open`` /
+    ``hi_open`` exclude an end). Every number, and every element of a tuple, is checked."""
+    meta = {"help": help, "unit": unit, "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def range_text(meta: Mapping[str, Any]) -> str:
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if lo is None and hi is None:
+        return "finite" if meta else ""
+    left = "(" if meta.get("lo_open") or lo is None else "["
+    right = ")" if meta.get("hi_open") or hi is None else "]"
+    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+def _numbers(value: Any) -> list[float]:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return []
+    if isinstance(value, tuple):
+        return [v for item in value for v in _numbers(item)]
+    return [float(value)] if isinstance(value, int | float) else []
+
+
+def check_ranges(obj: Any, section: str) -> None:
+    """Every numeric field of ``obj`` is finite and inside its declared range."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        for number in _numbers(value):
+            if not math.isfinite(number):
+                raise SettingsError(f"{section}.{f.name}={number} is not finite")
+            lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
+            below = lo is not None and (number <= lo if f.metadata.get("lo_open") else number < lo)
+            above = hi is not None and (number >= hi if f.metadata.get("hi_open") else number > hi)
+            if below or above:
+                unit = f" {f.metadata['unit']}" if f.metadata.get("unit") else ""
+                raise SettingsError(
+                    f"{section}.{f.name}={number:g} is out of range {range_text(f.metadata)}{unit}"
+                )
 
 
 def field_names(obj: Any) -> list[str]:
@@ -42,7 +98,10 @@ def parse_value(text: str, hint: Any, key: str) -> Any:
         if hint is int:
             return int(text)
         if hint is float:
-            return float(text)
+            value = float(text)
+            if not math.isfinite(value):
+                raise SettingsError(f"{key}={text!r} is not a finite number")
+            return value
         if hint is str:
             return text
     except ValueError:
@@ -56,6 +115,7 @@ def apply_overrides(obj: Any, assignments: dict[str, str], section: str) -> Any:
     The dataclass's own ``__post_init__`` validates the ranges of the new values.
     """
     if not assignments:
+        check_ranges(obj, section)
         return obj
     hints = get_type_hints(type(obj))
     names = field_names(obj)
@@ -70,9 +130,11 @@ def apply_overrides(obj: Any, assignments: dict[str, str], section: str) -> Any:
             )
         parsed[key] = parse_value(text, hints[key], f"{section}.{key}")
     try:
-        return dataclasses.replace(obj, **parsed)
+        out = dataclasses.replace(obj, **parsed)
     except (ValueError, TypeError) as exc:
         raise SettingsError(f"{section}: {exc}") from None
+    check_ranges(out, section)
+    return out
 
 
 def split_assignments(items: list[str]) -> dict[str, dict[str, str]]:

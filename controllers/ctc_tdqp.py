@@ -11,7 +11,7 @@ import numpy as np
 from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
-from cablesim.settings import require
+from cablesim.settings import setting
 from controllers.iol_pd import pd_gains
 
 optimize = lazy_module("scipy.optimize")
@@ -19,14 +19,11 @@ optimize = lazy_module("scipy.optimize")
 
 @dataclass(frozen=True)
 class CtcTdqpSettings:
-    natural_frequency: float = 8.0  # rad/s
-    damping_ratio: float = 1.0
-    tension_min: float = 1.0  # N, lower bound of the distribution (keeps cables taut)
-
-    def __post_init__(self):
-        require(self.natural_frequency > 0, "natural_frequency must be > 0")
-        require(self.damping_ratio > 0, "damping_ratio must be > 0")
-        require(self.tension_min >= 0, "tension_min must be >= 0")
+    natural_frequency: float = setting(8.0, "of the pose error dynamics", "rad/s", 0.0, 1e3, lo_open=True)
+    damping_ratio: float = setting(1.0, "of the pose error dynamics", "", 0.0, 100.0, lo_open=True)
+    tension_min: float = setting(
+        1.0, "lower bound of the tension distribution (keeps cables taut)", "N", 0.0, 1e4
+    )
 
 
 def _rotation_vector(rot: np.ndarray) -> np.ndarray:

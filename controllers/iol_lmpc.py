@@ -17,7 +17,7 @@ from cablesim.errors import SolverError
 from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.dynamics import output_affine_batch
-from cablesim.settings import require
+from cablesim.settings import require, setting
 from controllers.constraint_mapping import box_bounds, exact_rows, tensions
 from controllers.lmpc_qp import (
     NY,
@@ -33,30 +33,27 @@ sp = lazy_module("scipy.sparse")
 
 @dataclass(frozen=True)
 class IolLmpcSettings:
-    horizon: int = 25  # N
-    q: float = 100.0  # Q = q I on the outputs (the paper: 1, see README)
-    r: float = 1.0  # R = r I on the input increments
-    s: float = 0.01  # S = s I on the input's distance to its target
-    qs: float = 1.0  # Qs of the steady-state target calculation, eq. (15)
-    mapping: Literal["exact", "box"] = "exact"
-    margin: float = 0.5  # N kept from each tension bound (exact mapping)
-    terminal: Literal["soft", "hard"] = "soft"
-    terminal_weight: float = 1.0  # soft: multiple of the discrete Riccati solution
-    target: Literal["preview", "steady"] = "preview"
-    eps: float = 1e-5  # OSQP eps_abs = eps_rel
-    max_iter: int = 4000
+    horizon: int = setting(25, "N, prediction stages", "", 1, 200)
+    q: float = setting(100.0, "Q = q I on the outputs (the paper: 1, see README)", "", 0.0, 1e8, lo_open=True)
+    r: float = setting(1.0, "R = r I on the input increments", "", 0.0, 1e8)
+    s: float = setting(0.01, "S = s I on the input's distance to its target", "", 0.0, 1e8)
+    qs: float = setting(
+        1.0, "Qs of the steady-state target calculation, eq. (15)", "", 0.0, 1e8, lo_open=True
+    )
+    mapping: Literal["exact", "box"] = setting(
+        "exact", "tension bounds onto v: exact coupled rows or eq. (7)-(9)"
+    )
+    margin: float = setting(0.5, "kept from each tension bound (exact mapping)", "N", 0.0, 1e4)
+    terminal: Literal["soft", "hard"] = setting(
+        "soft", "terminal condition: Riccati weight or the paper's equality"
+    )
+    terminal_weight: float = setting(1.0, "soft: multiple of the discrete Riccati solution", "", 0.0, 1e6)
+    target: Literal["preview", "steady"] = setting("preview", "references along the horizon or eq. (15)")
+    eps: float = setting(1e-5, "OSQP eps_abs = eps_rel", "", 1e-10, 0.1)
+    max_iter: int = setting(4000, "OSQP iterations", "", 10, 10**7)
 
     def __post_init__(self):
-        require(1 <= self.horizon <= 200, "horizon must be in [1, 200]")
-        require(
-            self.q > 0 and self.r >= 0 and self.s >= 0 and self.qs > 0,
-            "weights must be q > 0, r >= 0, s >= 0, qs > 0",
-        )
         require(self.r + self.s > 0, "r + s must be > 0")
-        require(self.margin >= 0, "margin must be >= 0")
-        require(self.terminal_weight >= 0, "terminal_weight must be >= 0")
-        require(1e-10 <= self.eps <= 1e-1, "eps must be in [1e-10, 0.1]")
-        require(self.max_iter >= 10, "max_iter must be >= 10")
 
 
 class IolLmpcController:

@@ -8,17 +8,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from cablesim.protocol import Status, StepResult
-from cablesim.settings import require
+from cablesim.settings import setting
 
 
 @dataclass(frozen=True)
 class IolPdSettings:
-    natural_frequency: float = 8.0  # rad/s of each closed-loop output (Kp = w^2, Kd = 2 zeta w)
-    damping_ratio: float = 1.0
-
-    def __post_init__(self):
-        require(self.natural_frequency > 0, "natural_frequency must be > 0")
-        require(self.damping_ratio > 0, "damping_ratio must be > 0")
+    natural_frequency: float = setting(
+        8.0, "of each closed-loop output (Kp = w^2, Kd = 2 zeta w)", "rad/s", 0.0, 1e3, lo_open=True
+    )
+    damping_ratio: float = setting(1.0, "of each closed-loop output", "", 0.0, 100.0, lo_open=True)
 
 
 def pd_gains(natural_frequency: float, damping_ratio: float) -> tuple[float, float]:

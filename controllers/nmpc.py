@@ -35,7 +35,7 @@ from cablesim.robots.brachiation.dynamics import (
     free_hand_position,
     wrap_angle,
 )
-from cablesim.settings import require
+from cablesim.settings import require, setting
 from controllers.nmpc_ocp import NX, OcpWeights, build_ocp, solver_options
 
 PRESETS = {
@@ -68,45 +68,45 @@ PRESETS = {
 
 @dataclass(frozen=True)
 class NmpcSettings:
-    preset: Literal["swing", "paper"] = "swing"
-    horizon: int | None = None  # N; None: the preset's
-    integrator: Literal["euler", "rk4"] | None = None
-    substeps: int | None = None  # integrator steps per stage
-    q: float | None = None  # Q = q I on the free hand's position error (eq. 19)
-    r: float | None = None  # R on the torque (eq. 19)
-    q_terminal: float | None = None  # on the hand error at stage N
-    q_terminal_velocity: float | None = None  # on the hand velocity at stage N
-    soft_weight: float = 1e4  # on squared violations of the soft joint / line bounds
-    limit_margin: float | None = None  # rad kept from the joint bound theta_max in predictions
-    swing_time: float = 2.5  # s, swing preset: catch planned this long after a grasp
-    min_horizon_time: float = 0.3  # s, swing preset: shortest horizon once the time is up
-    retry_after: float = 0.5  # s past a missed catch before a new swing is planned
-    reset_after_failures: int = 5  # failed solves in a row before a cold start
-    solver: Literal["ipopt", "fatrop", "sqpmethod"] = "ipopt"
-    hessian: Literal["exact", "gauss-newton"] | None = None
-    max_iter: int | None = None
-    tol: float = 1e-6
-    max_solve_time: float | None = None  # s of wall time per solve (None: no cap)
-    guard_time: float = 5.0  # s; fatrop runs in a worker killed after this long (0: off)
+    """None: the preset's value (``PRESETS``)."""
+
+    preset: Literal["swing", "paper"] = setting(
+        "swing", "paper: eq. (18)-(19) as written; swing: whole-swing"
+    )
+    horizon: int | None = setting(None, "N, prediction stages", "", 1, 200)
+    integrator: Literal["euler", "rk4"] | None = setting(None, "prediction model: eq. (18) Euler or RK4")
+    substeps: int | None = setting(None, "integrator steps per stage", "", 1, 20)
+    q: float | None = setting(None, "Q = q I on the free hand's position error (eq. 19)", "1/m^2", 0.0, 1e8)
+    r: float | None = setting(None, "R on the torque (eq. 19)", "1/(N m)^2", 0.0, 1e8)
+    q_terminal: float | None = setting(None, "on the hand error at stage N", "1/m^2", 0.0, 1e8)
+    q_terminal_velocity: float | None = setting(None, "on the hand velocity at stage N", "s^2/m^2", 0.0, 1e8)
+    soft_weight: float = setting(
+        1e4, "on squared violations of the soft joint / line bounds", "", 0.0, 1e12, lo_open=True
+    )
+    limit_margin: float | None = setting(
+        None, "kept from the joint bound theta_max in predictions", "rad", 0.0, 1.0, hi_open=True
+    )
+    swing_time: float = setting(2.5, "swing preset: catch planned this long after a grasp", "s", 0.1, 10.0)
+    min_horizon_time: float = setting(
+        0.3, "swing preset: shortest horizon once the time is up", "s", 0.0, 10.0, lo_open=True
+    )
+    retry_after: float = setting(
+        0.5, "past a missed catch before a new swing is planned", "s", 0.0, 60.0, lo_open=True
+    )
+    reset_after_failures: int = setting(5, "failed solves in a row before a cold start", "", 1, 10000)
+    solver: Literal["ipopt", "fatrop", "sqpmethod"] = setting("ipopt", "NLP solver")
+    hessian: Literal["exact", "gauss-newton"] | None = setting(None, "Hessian of the Lagrangian")
+    max_iter: int | None = setting(None, "solver iterations per solve", "", 1, 100000)
+    tol: float = setting(1e-6, "solver tolerance", "", 1e-12, 0.1)
+    max_solve_time: float | None = setting(
+        None, "wall time per solve; over it, the last plan (none: no cap)", "s", 0.0, 60.0, lo_open=True
+    )
+    guard_time: float = setting(
+        5.0, "fatrop runs in a worker killed after this long (0: off)", "s", 0.0, 600.0
+    )
 
     def __post_init__(self):
-        require(self.horizon is None or 1 <= self.horizon <= 200, "horizon must be in [1, 200]")
-        require(self.substeps is None or 1 <= self.substeps <= 20, "substeps must be in [1, 20]")
-        for name in ("q", "r", "q_terminal", "q_terminal_velocity"):
-            value = getattr(self, name)
-            require(value is None or value >= 0, f"{name} must be >= 0")
-        require(self.soft_weight > 0, "soft_weight must be > 0")
-        require(
-            self.limit_margin is None or 0 <= self.limit_margin < 1.0, "limit_margin must be in [0, 1) rad"
-        )
-        require(0.1 <= self.swing_time <= 10, "swing_time must be in [0.1, 10] s")
-        require(0 < self.min_horizon_time <= self.swing_time, "min_horizon_time must be in (0, swing_time]")
-        require(self.max_iter is None or self.max_iter >= 1, "max_iter must be >= 1")
-        require(self.retry_after > 0, "retry_after must be > 0")
-        require(self.reset_after_failures >= 1, "reset_after_failures must be >= 1")
-        require(1e-12 <= self.tol <= 1e-1, "tol must be in [1e-12, 0.1]")
-        require(self.max_solve_time is None or self.max_solve_time > 0, "max_solve_time must be > 0")
-        require(self.guard_time >= 0, "guard_time must be >= 0")
+        require(self.min_horizon_time <= self.swing_time, "min_horizon_time must be <= swing_time")
 
     def resolved(self) -> NmpcSettings:
         """The settings with every None filled from the preset."""

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from cablesim.protocol import Scenario
-from cablesim.settings import require
+from cablesim.settings import require, setting
 
 THETA_JOINTS = ("theta1", "theta2", "theta3")
 
@@ -18,38 +18,51 @@ THETA_JOINTS = ("theta1", "theta2", "theta3")
 class BrachiationPlant:
     """Perturbations of the simulated plant; the controller's model stays nominal."""
 
-    arm_mass: float | None = None  # kg, each arm
-    body_mass: float | None = None  # kg
-    friction: float | None = None  # N m s/rad, every viscous friction coefficient
-
-    def __post_init__(self):
-        require(self.arm_mass is None or self.arm_mass > 0, "arm_mass must be > 0")
-        require(self.body_mass is None or self.body_mass > 0, "body_mass must be > 0")
-        require(self.friction is None or self.friction >= 0, "friction must be >= 0")
+    arm_mass: float | None = setting(
+        None, "mass of each arm of the plant (none: the MJCF's 1.2 kg)", "kg", 1e-3, 100.0
+    )
+    body_mass: float | None = setting(
+        None, "body mass of the plant (none: the MJCF's 3 kg)", "kg", 1e-3, 100.0
+    )
+    friction: float | None = setting(
+        None,
+        "every viscous friction coefficient Fv of the plant (none: the MJCF's 0.05)",
+        "N m s/rad",
+        0.0,
+        10.0,
+    )
 
 
 @dataclass(frozen=True)
 class BrachiationTask:
     """Initial pose, target and catch rule of a brachiation run."""
 
-    initial_theta: tuple[float, ...] = (-3 * np.pi / 4, -np.pi / 2, np.pi / 4)
-    grasp_step: float = 0.7  # m, target grasp point ahead of the fixed hand along the line
-    catch_line_tolerance: float = 0.02  # m, free hand at most this far from the line
-    catch_target_radius: float | None = None  # m, and this close to the target point (None: off)
-    catch_min_advance: float = 0.3  # m, free hand at least this far ahead of the fixed hand
-    catch_min_interval: float = 0.5  # s since the last switch
-    max_grasps: int = 1000  # stop switching after this many grasps
+    initial_theta: tuple[float, ...] = setting(
+        (-3 * np.pi / 4, -np.pi / 2, np.pi / 4),
+        "initial theta1..3 (hand 1 grasping)",
+        "rad",
+        -2 * np.pi,
+        2 * np.pi,
+    )
+    grasp_step: float = setting(
+        0.7, "target grasp point ahead of the fixed hand along the line", "m", 0.0, 1.0, lo_open=True
+    )
+    catch_line_tolerance: float = setting(
+        0.02, "catch rule: free hand at most this far from the line", "m", 0.0, 0.5, lo_open=True
+    )
+    catch_target_radius: float | None = setting(
+        None, "catch rule: and this close to the target point (none: off)", "m", 0.0, 1.0, lo_open=True
+    )
+    catch_min_advance: float = setting(
+        0.3, "catch rule: free hand at least this far ahead of the fixed hand", "m", 0.0, 1.0
+    )
+    catch_min_interval: float = setting(
+        0.5, "catch rule: at least this long since the last switch", "s", 0.0, 60.0
+    )
+    max_grasps: int = setting(1000, "stop switching after this many grasps", "", 0, 100000)
 
     def __post_init__(self):
         require(len(self.initial_theta) == 3, "initial_theta needs 3 angles")
-        require(self.grasp_step > 0, "grasp_step must be > 0")
-        require(self.catch_line_tolerance > 0, "catch_line_tolerance must be > 0")
-        require(
-            self.catch_target_radius is None or self.catch_target_radius > 0,
-            "catch_target_radius must be > 0",
-        )
-        require(self.catch_min_advance >= 0, "catch_min_advance must be >= 0")
-        require(self.catch_min_interval >= 0, "catch_min_interval must be >= 0")
 
     def catch_rule(self) -> dict:
         keys = (

@@ -10,39 +10,49 @@ import numpy as np
 
 from cablesim.protocol import Scenario
 from cablesim.robots.cable.dynamics import N_CABLES
-from cablesim.settings import require
+from cablesim.settings import require, setting
 
 
 @dataclass(frozen=True)
 class CablePlant:
     """Perturbations of the simulated plant; the controller's model stays nominal."""
 
-    mass: float | None = None  # kg; None keeps the MJCF value
-    inertia: tuple[float, ...] | None = None  # principal moments (kg m^2)
-    anchor_noise: float = 0.0  # std of a seeded random offset of each anchor, per axis (m)
+    mass: float | None = setting(None, "platform mass of the plant (none: the MJCF's 10 kg)", "kg", 1e-3, 1e3)
+    inertia: tuple[float, ...] | None = setting(
+        None, "principal moments of inertia of the plant (none: the MJCF's)", "kg m^2", 0.0, 1e3, lo_open=True
+    )
+    anchor_noise: float = setting(
+        0.0, "std of a seeded random offset of each anchor, per axis", "m", 0.0, 0.5
+    )
 
     def __post_init__(self):
-        require(self.mass is None or self.mass > 0, "mass must be > 0")
-        require(
-            self.inertia is None or (len(self.inertia) == 3 and min(self.inertia) > 0),
-            "inertia needs three positive principal moments",
-        )
-        require(0.0 <= self.anchor_noise <= 0.5, "anchor_noise must be in [0, 0.5] m")
+        require(self.inertia is None or len(self.inertia) == 3, "inertia needs three principal moments")
 
 
 @dataclass(frozen=True)
 class CableTask:
     """Initial pose and reference of a cable-robot run."""
 
-    initial_pose: tuple[float, ...] = (-0.1, -0.1, 1.5, 0.002, 0.001, -0.001)
-    reference: str = "paper"  # "paper" or a CSV path (t, x, y, z, roll, pitch, yaw)
-    settle_time: float = 1.5  # s; metrics "settled" from here on
-    umax: float | None = None  # tension limit of every cable (N); None keeps the MJCF ctrlrange
+    initial_pose: tuple[float, ...] = setting(
+        (-0.1, -0.1, 1.5, 0.002, 0.001, -0.001),
+        "initial pose x, y, z, roll, pitch, yaw",
+        "m, rad",
+        -10.0,
+        10.0,
+    )
+    reference: str = setting("paper", "'paper' (paper 000 section 6) or a CSV file (README, 'Reference CSV')")
+    settle_time: float = setting(1.5, "the 'settled' metrics count from this time on", "s", 0.0, 3600.0)
+    umax: float | None = setting(
+        None,
+        "tension limit of every cable, plant and controller (none: the MJCF's 100 N)",
+        "N",
+        0.0,
+        1e5,
+        lo_open=True,
+    )
 
     def __post_init__(self):
         require(len(self.initial_pose) == 6, "initial_pose needs 6 numbers")
-        require(self.umax is None or self.umax > 0, "umax must be > 0")
-        require(self.settle_time >= 0, "settle_time must be >= 0")
 
 
 def edit_plant(spec: mujoco.MjSpec, plant: CablePlant, rng: np.random.Generator) -> None:
