@@ -1,19 +1,54 @@
-"""``cablesim`` command line: list, run, plot."""
+"""``cablesim`` command line: list, run, plot, settings.
+
+Exit statuses (README, "Exit statuses"): 0 done; 1 the run failed midway (its trace is kept);
+2 bad input or an output that cannot be written (nothing ran); 3 health ``failed``, or
+``degraded`` with ``--strict``; 128 + N stopped by signal N (130 SIGINT, 143 SIGTERM).
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
 from pathlib import Path
 
-from cablesim.errors import CablesimError, RenderError
+from cablesim import interrupt
+from cablesim.errors import CablesimError, RenderError, RunInterrupted, SettingsError
 from cablesim.rendering import choose_gl_backend
+
+EXIT_RUN_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_UNHEALTHY = 3
+VIDEO_DEFAULTS = {"fps": 30.0, "width": 1280, "height": 720}
+RERUN_DEFAULTS = {"rerun_web_port": 9090, "rerun_grpc_port": 9876}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), exit status 2."""
+
+    def error(self, message: str):
+        sys.stderr.write(f"cablesim: error: {message}\n")
+        sys.exit(EXIT_BAD_INPUT)
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _seed(text: str) -> int:
+    value = int(text)
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"{text} is not in [0, 2^32)")
+    return value
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="cablesim",
         description="Simulate a 6-cable robot and a brachiation robot in MuJoCo under MPC.",
     )
@@ -23,7 +58,7 @@ def _build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario headless and write its trace and metrics")
     run.add_argument("scenario")
     run.add_argument("--controller", help="controller plugin (default: the scenario's)")
-    run.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    run.add_argument("--duration", type=_finite, help="simulated seconds (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: runs/SCENARIO)")
     run.add_argument(
         "--set",
@@ -31,10 +66,16 @@ def _build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a setting: controller.KEY, plant.KEY, task.KEY or run.period",
+        help="override a setting (see `cablesim settings SCENARIO`)",
     )
-    run.add_argument("--seed", type=int, default=0, help="seed of the plant perturbations")
+    run.add_argument("--seed", type=_seed, default=0, help="seed of the random plant perturbations")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace --out even with a failed run, or when it holds other files",
+    )
+    run.add_argument("--strict", action="store_true", help="exit 3 unless the run's health is ok")
     viz = run.add_argument_group("rerun (any combination)")
     viz.add_argument("--rerun", metavar="FILE.rrd", help="save a rerun recording")
     viz.add_argument("--rerun-spawn", action="store_true", help="open rerun's native viewer")
@@ -46,10 +87,8 @@ def _build_parser() -> argparse.ArgumentParser:
     viz.add_argument(
         "--rerun-web", action="store_true", help="serve the web viewer on localhost and print its address"
     )
-    viz.add_argument("--rerun-web-port", type=int, default=9090, help="web viewer port (9090)")
-    viz.add_argument(
-        "--rerun-grpc-port", type=int, default=9876, help="gRPC port of the served or spawned viewer (9876)"
-    )
+    viz.add_argument("--rerun-web-port", type=int, help="web viewer port (9090)")
+    viz.add_argument("--rerun-grpc-port", type=int, help="gRPC port of the served or spawned viewer (9876)")
     viz.add_argument(
         "--no-rerun-prediction",
         action="store_true",
@@ -57,10 +96,10 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     vid = run.add_argument_group("video (offscreen, MUJOCO_GL=egl with an osmesa fallback)")
     vid.add_argument("--video", metavar="FILE.mp4", help="render an H.264 video")
-    vid.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
-    vid.add_argument("--width", type=int, default=1280, help="frame width in pixels (1280)")
-    vid.add_argument("--height", type=int, default=720, help="frame height in pixels (720)")
-    vid.add_argument("--camera", help="model camera (default: workspace / track)")
+    vid.add_argument("--fps", type=_finite, help="frames per second (30)")
+    vid.add_argument("--width", type=int, help="frame width in pixels (1280)")
+    vid.add_argument("--height", type=int, help="frame height in pixels (720)")
+    vid.add_argument("--camera", help="model camera (default: the robot's)")
     vid.add_argument("--no-overlay", action="store_true", help="no time and figures on frames")
     vid.add_argument(
         "--shadows",
@@ -72,6 +111,10 @@ def _build_parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="write the figures of a run folder as PNGs")
     plot.add_argument("run_dir", help="a folder with trace.npz and metrics.json")
     plot.add_argument("--out", default=None, help="figure folder (default: RUN_DIR/figures)")
+
+    settings = sub.add_parser("settings", help="list every --set key of a scenario's run")
+    settings.add_argument("scenario")
+    settings.add_argument("--controller", help="controller plugin (default: the scenario's)")
     return parser
 
 
@@ -92,7 +135,52 @@ def _cmd_list() -> int:
     return 0
 
 
-def _sinks(args, run) -> tuple[list, dict]:
+def _cmd_settings(args) -> int:
+    from cablesim.scenarios import resolve
+    from cablesim.settings import describe
+
+    r = resolve(args.scenario, args.controller)
+    print(f"scenario {r.scenario.name}, robot {r.scenario.robot}, controller {r.controller_name}")
+    print(f"{'key':32s} {'value':>20s}  {'unit':10s} {'allowed':28s} meaning")
+    for section, obj in r.sections().items():
+        for row in describe(obj, section):
+            cells = (
+                f"{row['key']:32s}",
+                f"{row['value']:>20s} ",
+                f"{row['unit']:10s}",
+                f"{row['allowed']:28s}",
+            )
+            print(" ".join(cells), row["meaning"])
+    return 0
+
+
+def _check_options(args) -> None:
+    """Options that would do nothing are refused (before anything runs)."""
+    if not args.video:
+        given = [
+            f"--{n.replace('_', '-')}"
+            for n in ("fps", "width", "height", "camera")
+            if getattr(args, n) is not None
+        ]
+        given += [flag for flag, on in (("--no-overlay", args.no_overlay), ("--shadows", args.shadows)) if on]
+        if given:
+            raise SettingsError(f"{given[0]} only applies to a video: add --video FILE.mp4")
+    for key, default in VIDEO_DEFAULTS.items():
+        if getattr(args, key) is None:
+            setattr(args, key, default)
+    if args.rerun_web_port is not None and not args.rerun_web:
+        raise SettingsError("--rerun-web-port only applies with --rerun-web")
+    if args.rerun_grpc_port is not None and not (args.rerun_web or args.rerun_spawn):
+        raise SettingsError("--rerun-grpc-port only applies with --rerun-web or --rerun-spawn")
+    any_rerun = args.rerun or args.rerun_spawn or args.rerun_connect or args.rerun_web
+    if args.no_rerun_prediction and not any_rerun:
+        raise SettingsError("--no-rerun-prediction only applies with a rerun target (--rerun, ...)")
+    for key, default in RERUN_DEFAULTS.items():
+        if getattr(args, key) is None:
+            setattr(args, key, default)
+
+
+def _sinks(args, run, folder) -> tuple[list, dict]:
     """The run's sinks beyond the trace: rerun, video, progress. A video that cannot open a GL
     context is dropped and its error kept (``extra["video_error"]``): the run still goes on."""
     extra: dict = {}
@@ -100,7 +188,7 @@ def _sinks(args, run) -> tuple[list, dict]:
     from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
 
     targets = RerunTargets(
-        Path(args.rerun) if args.rerun else None,
+        folder.place(Path(args.rerun)) if args.rerun else None,
         args.rerun_spawn,
         args.rerun_connect,
         args.rerun_web,
@@ -115,7 +203,7 @@ def _sinks(args, run) -> tuple[list, dict]:
         from cablesim.sinks.video import VideoSettings, VideoSink
 
         settings = VideoSettings(
-            Path(args.video),
+            folder.place(Path(args.video)),
             args.fps,
             args.width,
             args.height,
@@ -140,92 +228,118 @@ def _sinks(args, run) -> tuple[list, dict]:
 
 def _cmd_run(args) -> int:
     from cablesim.loop import simulate
+    from cablesim.outputs import RunFolder, check_file
     from cablesim.scenarios import prepare
     from cablesim.sinks.trace import TraceSink
 
-    run = prepare(args.scenario, args.controller, args.duration, args.sets, args.seed)
+    _check_options(args)
     out = Path(args.out) if args.out else Path("runs") / args.scenario
-    trace = TraceSink(out, run.info())
-    sinks, extra = _sinks(args, run)
+    for flag, path in (("--video", args.video), ("--rerun", args.rerun)):
+        if path:
+            check_file(Path(path), flag)
+    run = prepare(args.scenario, args.controller, args.duration, args.sets, args.seed)
+    folder = RunFolder(out, force=args.force)  # checked (and staged) before the run
+    trace = TraceSink(folder.staging, run.info())
+    sinks, extra = _sinks(args, run, folder)
     rerun_sink = extra.get("rerun")
     try:
-        outcome = simulate(
-            run.model, run.data, run.robot, run.controller, run.period, run.duration, [trace, *sinks]
-        )
-        _report(args, trace, extra, out, outcome)
-        if outcome.error is not None:
-            raise outcome.error
-        if "video_error" in extra:
-            raise RenderError(f"{extra['video_error']} (the trace and metrics were written)")
-        if rerun_sink is not None and rerun_sink.web_url and sys.stdout.isatty():
-            print(f"serving the recording at {rerun_sink.web_url}; Ctrl+C to stop", flush=True)
-            while rerun_sink.web_process.poll() is None:
-                time.sleep(0.5)
+        with interrupt.handle_signals():
+            outcome = simulate(
+                run.model, run.data, run.robot, run.controller, run.period, run.duration, [trace, *sinks]
+            )
+            figures = _figures(args, folder.staging, outcome)
+            health = trace.metrics["health"]["status"]
+            where = folder.commit(good=outcome.error is None and health != "failed")
+            _report(args, trace.metrics, extra, where, figures)
+            if isinstance(outcome.error, RunInterrupted):
+                raise outcome.error
+            if outcome.error is not None:
+                print(
+                    f"cablesim: error: {outcome.error} (the trace and metrics are in {where})",
+                    file=sys.stderr,
+                )
+                return EXIT_RUN_FAILED
+            if "video_error" in extra:
+                raise RenderError(f"{extra['video_error']} (the trace and metrics were written)")
+            if rerun_sink is not None and rerun_sink.web_url and sys.stdout.isatty():
+                print(f"serving the recording at {rerun_sink.web_url}; Ctrl+C to stop", flush=True)
+                while rerun_sink.web_process.poll() is None and interrupt.requested() is None:
+                    time.sleep(0.2)
     finally:
+        if folder.staging.exists():
+            folder.discard()
         if rerun_sink is not None:
             rerun_sink.shutdown()
+    if health == "failed" or (args.strict and health != "ok"):
+        print(
+            f"cablesim: run health {health}: {'; '.join(trace.metrics['health']['reasons'])}", file=sys.stderr
+        )
+        return EXIT_UNHEALTHY
     return 0
 
 
-def _report(args, trace, extra, out: Path, outcome) -> None:
-    if not args.quiet:
-        _print_summary(trace.metrics, out)
-        if "video" in extra:
-            video = extra["video"]
-            fps = video.frames / video.render_s if video.render_s > 0 else float("nan")
-            print(f"  {'video':28s} {args.video} ({video.frames} frames, {fps:.1f} rendered/s)")
-        if args.rerun:
-            print(f"  {'rerun recording':28s} {args.rerun}")
-    if args.plots and outcome.ticks >= 2:
-        from cablesim.figures import write_figures
+def _figures(args, folder: Path, outcome) -> list[Path]:
+    if not args.plots:
+        return []
+    if outcome.ticks < 2:
+        print(
+            f"cablesim: warning: no figures: the run has {outcome.ticks} tick(s), fewer than two",
+            file=sys.stderr,
+        )
+        return []
+    from cablesim.figures import write_figures
 
-        paths = write_figures(out)
-        if not args.quiet:
-            print(f"  {'figures':28s} {', '.join(str(p) for p in paths)}")
+    return write_figures(folder)
+
+
+def _report(args, metrics: dict, extra, where: Path, figures: list[Path]) -> None:
+    if args.quiet:
+        return
+    _print_summary(metrics, where)
+    if "video" in extra:
+        video = extra["video"]
+        fps = video.frames / video.render_s if video.render_s > 0 else float("nan")
+        print(f"  {'video':28s} {args.video} ({video.frames} frames, {fps:.1f} rendered/s)")
+    if args.rerun:
+        print(f"  {'rerun recording':28s} {args.rerun}")
+    if figures:
+        print(f"  {'figures':28s} {', '.join(str(where / 'figures' / p.name) for p in figures)}")
 
 
 def _cmd_plot(args) -> int:
     from cablesim.figures import write_figures
+    from cablesim.outputs import check_dir
 
+    if args.out is not None:
+        check_dir(Path(args.out), "--out")
     for path in write_figures(args.run_dir, args.out):
         print(path)
     return 0
 
 
-_SUMMARY_KEYS = (
-    "scenario",
-    "controller",
-    "completed",
-    "sim_time_s",
-    "real_time_factor",
-    "position_rms_m",
-    "position_rms_settled_m",
-    "position_max_settled_m",
-    "orientation_rms_rad",
-    "tension_requested_min_N",
-    "tension_requested_max_N",
-    "tension_violation_ticks",
-    "tension_applied_min_N",
-    "tension_applied_max_N",
-    "grasps",
-    "time_to_first_grasp_s",
-    "forward_distance_m",
-    "torque_max_abs_Nm",
-    "joint_limit_excess_max_rad",
-    "energy_J",
-    "controller_time_median_ms",
-    "controller_time_p99_ms",
-    "solver_failures",
-)
+SUMMARY_KEYS = (
+    "scenario", "controller", "completed", "sim_time_s", "real_time_factor",
+    "position_rms_m", "position_rms_settled_m", "position_max_settled_m", "orientation_rms_rad",
+    "tension_requested_min_N", "tension_requested_max_N", "tension_violation_ticks",
+    "tension_applied_min_N", "tension_applied_max_N",
+    "grasps", "time_to_first_grasp_s", "forward_distance_m", "torque_max_abs_Nm",
+    "joint_limit_excess_max_rad", "hand_above_line_max_m", "energy_J",
+    "controller_time_median_ms", "controller_time_p99_ms", "solver_failures",
+)  # fmt: skip
 
 
-def _print_summary(metrics: dict, out: Path) -> None:
-    for key in _SUMMARY_KEYS:
+def _print_summary(metrics: dict, where: Path) -> None:
+    if metrics.get("error"):
+        print(f"  {'stopped':28s} {metrics['error']}")
+    for key in SUMMARY_KEYS:
         if key in metrics:
             value = metrics[key]
             text = f"{value:.6g}" if isinstance(value, float) else str(value)
             print(f"  {key:28s} {text}")
-    print(f"  {'written':28s} {out / 'trace.npz'}, {out / 'metrics.json'}")
+    health = metrics["health"]
+    reasons = f" ({'; '.join(health['reasons'])})" if health["reasons"] else ""
+    print(f"  {'health':28s} {health['status']}{reasons}")
+    print(f"  {'written':28s} {where / 'trace.npz'}, {where / 'metrics.json'}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -240,22 +354,25 @@ def main(argv: list[str] | None = None) -> int:
         import mujoco
 
         mujoco.set_mju_user_warning(lambda msg: None)  # the loop turns bad states into errors
-        if args.command == "list":
-            return _cmd_list()
-        if args.command == "run":
-            return _cmd_run(args)
-        if args.command == "plot":
-            return _cmd_plot(args)
-    except CablesimError as exc:
+        commands = {
+            "list": lambda: _cmd_list(),
+            "run": lambda: _cmd_run(args),
+            "plot": lambda: _cmd_plot(args),
+            "settings": lambda: _cmd_settings(args),
+        }
+        return commands[args.command]()
+    except RunInterrupted as exc:
+        print(f"cablesim: {exc} (trace and metrics written)", file=sys.stderr)
+        return 128 + exc.signum
+    except CablesimError as exc:  # found before the run: unknown names, bad models
         print(f"cablesim: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except BrokenPipeError:  # e.g. `cablesim list | head`
         sys.stdout = open(os.devnull, "w")
         return 0
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # a second Ctrl+C, or one outside a run
         print("cablesim: interrupted", file=sys.stderr)
         return 130
-    return 1
 
 
 if __name__ == "__main__":

@@ -31,3 +31,15 @@ class SimulationDiverged(CablesimError):
 
 class RenderError(CablesimError):
     """No OpenGL context could be opened for offscreen rendering."""
+
+
+class RunInterrupted(CablesimError):
+    """SIGINT or SIGTERM stopped the run; ``signum`` gives the exit status 128 + signum."""
+
+    def __init__(self, message: str, signum: int):
+        super().__init__(message)
+        self.signum = signum
+
+
+class OutputError(CablesimError):
+    """An output path cannot be created or written."""

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from cablesim import interrupt
 from cablesim.errors import CablesimError, ControllerError, ScenarioError, SimulationDiverged
 from cablesim.protocol import Controller, Robot, Sink, StepResult
 
@@ -135,6 +136,7 @@ def simulate(
                     "MuJoCo reset it)"
                 )
             outcome.ticks = k + 1
+            interrupt.check(data.time)  # SIGINT / SIGTERM: stop after this tick
     except CablesimError as exc:
         outcome.error = exc
     outcome.wall_time = time.perf_counter() - start

@@ -161,7 +161,8 @@ class Robot(Protocol):
     between ``MjData`` and its controllers, its trace columns, its metrics and its display.
     A robot that needs a hook after every physics step (a grasp supervisor) defines
     ``after_physics_step(data) -> list[dict]`` returning the events of that step; one that
-    does not leaves it out, and the loop steps the physics in bulk.
+    does not leaves it out, and the loop steps the physics in bulk. ``health(metrics)`` is
+    optional too (see below).
     """
 
     name: ClassVar[str]
@@ -203,6 +204,9 @@ class Robot(Protocol):
 
     @classmethod
     def figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]: ...
+
+    # Optional: ``health(metrics) -> list[(level, reason)]``, level "degraded" or "failed": the
+    # robot's own criteria of a run gone wrong, read from its metrics (README, "Run health").
 
 
 class Sink(Protocol):

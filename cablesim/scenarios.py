@@ -75,28 +75,37 @@ class PreparedRun:
         }
 
 
-def prepare(
-    name: str,
-    controller: str | None = None,
-    duration: float | None = None,
-    sets: list[str] | None = None,
-    seed: int = 0,
-) -> PreparedRun:
-    """Validate everything and build the plant, robot adapter and controller of a run."""
+@dataclass(frozen=True)
+class ResolvedSettings:
+    """Every settings section of a run, overrides applied and validated (nothing built yet)."""
+
+    scenario: Scenario
+    robot_cls: type
+    controller_cls: type
+    controller_name: str
+    controller: Any
+    plant: Any
+    task: Any
+    run: RunSettings
+
+    def sections(self) -> dict[str, Any]:
+        return {"controller": self.controller, "plant": self.plant, "task": self.task, "run": self.run}
+
+
+def resolve(name: str, controller: str | None = None, sets: list[str] | None = None) -> ResolvedSettings:
+    """The scenario's settings with ``--set`` overrides; the scenario's controller overrides
+    apply only to its own default controller."""
     scenario = get_scenario(name)
-    if duration is not None and not (0 < duration <= 3600):
-        raise SettingsError("--duration must be in (0, 3600] s")
     groups = split_assignments(sets or [])
-    unknown = set(groups) - {"controller", "plant", "task", "run"}
+    unknown = set(groups) - set(SECTIONS)
     if unknown:
         raise SettingsError(
-            f"unknown --set section '{sorted(unknown)[0]}'; choose one of: controller, plant, task, run"
+            f"unknown --set section '{sorted(unknown)[0]}'; choose one of: {', '.join(SECTIONS)}"
         )
     robot_cls = load_robot(scenario.robot)
     task = apply_overrides(scenario.task, groups.get("task", {}), "task")
     plant = apply_overrides(scenario.plant, groups.get("plant", {}), "plant")
     run = apply_overrides(RunSettings(scenario.period), groups.get("run", {}), "run")
-
     controller_name = controller or scenario.default_controller
     cls = load_controller_class(controller_name)
     if getattr(cls, "robot", None) != scenario.robot:
@@ -107,26 +116,40 @@ def prepare(
     overrides = dict(scenario.controller_overrides) if controller_name == scenario.default_controller else {}
     overrides.update(groups.get("controller", {}))
     settings = apply_overrides(cls.Settings(), overrides, "controller")
+    return ResolvedSettings(scenario, robot_cls, cls, controller_name, settings, plant, task, run)
 
+
+SECTIONS = ("controller", "plant", "task", "run")
+MAX_DURATION_S = 3600.0
+
+
+def prepare(
+    name: str,
+    controller: str | None = None,
+    duration: float | None = None,
+    sets: list[str] | None = None,
+    seed: int = 0,
+) -> PreparedRun:
+    """Validate everything and build the plant, robot adapter and controller of a run."""
+    if duration is not None and not (0 < duration <= MAX_DURATION_S):
+        raise SettingsError(f"--duration must be in (0, {MAX_DURATION_S:g}] s")
+    if not 0 <= seed < 2**32:
+        raise SettingsError(f"--seed must be in [0, 2^32), got {seed}")
+    r = resolve(name, controller, sets)
+    period = r.run.period
+    duration = r.scenario.duration if duration is None else duration
+    if duration < period * (1 - 1e-9):
+        raise SettingsError(f"--duration {duration:g} s is shorter than one control period ({period:g} s)")
+    robot_cls = r.robot_cls
     nominal_spec = load_spec(robot_cls.model_path())
-    robot_cls.edit_spec(nominal_spec, task, None, np.random.default_rng(seed))
+    robot_cls.edit_spec(nominal_spec, r.task, None, np.random.default_rng(seed))
     nominal = compile_spec(nominal_spec)
     spec = load_spec(robot_cls.model_path())
-    robot_cls.edit_spec(spec, task, plant, np.random.default_rng(seed))
+    robot_cls.edit_spec(spec, r.task, r.plant, np.random.default_rng(seed))
     model = compile_spec(spec)
     data = mujoco.MjData(model)
-    robot = robot_cls(model, task)
-    ctrl = cls(robot_cls.analytic_model(nominal), settings, run.period)
+    robot = robot_cls(model, r.task)
+    ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
     return PreparedRun(
-        scenario,
-        model,
-        data,
-        robot,
-        ctrl,
-        controller_name,
-        settings,
-        plant,
-        run.period,
-        duration or scenario.duration,
-        seed,
+        r.scenario, model, data, robot, ctrl, r.controller_name, r.controller, r.plant, period, duration, seed
     )

@@ -35,10 +35,54 @@ def setting(
 def range_text(meta: Mapping[str, Any]) -> str:
     lo, hi = meta.get("lo"), meta.get("hi")
     if lo is None and hi is None:
-        return "finite" if meta else ""
+        return ""
     left = "(" if meta.get("lo_open") or lo is None else "["
     right = ")" if meta.get("hi_open") or hi is None else "]"
     return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+
+
+def allowed_text(hint: Any, meta: Mapping[str, Any]) -> str:
+    """The values a setting of type ``hint`` accepts, for ``cablesim settings``."""
+    origin = get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in get_args(hint) if a is not type(None)]
+        return f"{allowed_text(options[0], meta)} or none"
+    if origin is Literal:
+        return "|".join(get_args(hint))
+    if origin is tuple:
+        return f"list, each {range_text(meta) or 'finite'}"
+    if hint is bool:
+        return "true|false"
+    if hint is str:
+        return "text"
+    text = range_text(meta) if meta.get("lo") is not None or meta.get("hi") is not None else "finite"
+    return f"integer {text}" if hint is int else text
+
+
+def describe(obj: Any, section: str) -> list[dict[str, str]]:
+    """One row per field: key, current value, unit, allowed values, meaning."""
+    hints = get_type_hints(type(obj))
+    rows = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if value is None:
+            text = "none"
+        elif isinstance(value, tuple):
+            text = ",".join(f"{v:.6g}" for v in value)
+        elif isinstance(value, float):
+            text = f"{value:.6g}"
+        else:
+            text = str(value)
+        rows.append(
+            {
+                "key": f"{section}.{f.name}",
+                "value": text,
+                "unit": f.metadata.get("unit", ""),
+                "allowed": allowed_text(hints[f.name], f.metadata),
+                "meaning": f.metadata.get("help", ""),
+            }
+        )
+    return rows
 
 
 def _numbers(value: Any) -> list[float]:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cablesim.interrupt import solver_section
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
 from controllers.solver_guard import GuardedSolver
@@ -103,7 +104,8 @@ class Ocp:
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         if self.guard is None:
-            sol = self.solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+            with solver_section():  # SIGINT / SIGTERM abort the solve and stop the run
+                sol = self.solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
             return sol, self.solver.stats()
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed

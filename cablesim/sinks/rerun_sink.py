@@ -26,6 +26,7 @@ import rerun.blueprint as rrb
 
 from cablesim.errors import SettingsError
 from cablesim.loop import RunOutcome, Tick
+from cablesim.outputs import temporary_name
 from cablesim.protocol import Display
 from cablesim.sinks.rerun_scene import body_name, log_scene, tendon_paths, xyzw
 
@@ -170,7 +171,8 @@ class RerunSink:
         sinks = []
         if t.save is not None:
             t.save.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(t.save)))
+            self.partial = temporary_name(t.save)  # renamed to t.save once complete
+            sinks.append(rr.FileSink(str(self.partial)))
         if t.connect:
             sinks.append(rr.GrpcSink(t.connect))
         if t.spawn:
@@ -359,3 +361,6 @@ class RerunSink:
         if outcome.error is not None:
             self.rec.log("/events", rr.TextLog(f"run stopped: {outcome.error}", level="ERROR"))
         self.rec.flush()
+        if self.targets.save is not None:
+            self.rec.disconnect()  # closes the file
+            self.partial.replace(self.targets.save)

@@ -15,6 +15,7 @@ disagree; ``cablesim.sinks.trace.metrics_from_trace(np.load("trace.npz"))`` reco
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -111,7 +112,7 @@ class TraceSink:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(self.out_dir / "trace.npz", **a)
         with open(self.out_dir / "metrics.json", "w") as fh:
-            json.dump(self.metrics, fh, indent=2, default=_json_default)
+            json.dump(self.metrics, fh, indent=2, default=_json_default, allow_nan=False)
 
 
 def events_from_trace(trace: Mapping[str, np.ndarray]) -> list[dict]:
@@ -136,9 +137,56 @@ def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
     own = trace.get("solver_own_time_s")
     if own is not None and own.size and np.any(np.isfinite(own)):
         out["solver_own_time_median_ms"] = float(np.nanmedian(own) * 1e3)
+    robot = load_robot(str(trace["robot"]))
     if "t" in trace and trace["t"].size:
-        out.update(load_robot(str(trace["robot"])).metrics(trace))
+        out.update(robot.metrics(trace))
+    out, nonfinite = _strict(out)
+    out["health"] = run_health(out, getattr(robot, "health", None))
+    if nonfinite:
+        out["nonfinite_as_null"] = nonfinite
     return out
+
+
+def run_health(metrics: dict, robot_health=None) -> dict:
+    """``ok``, ``degraded`` or ``failed``, with the reasons (README, "Run health"): the loop's
+    criteria (0 ticks, an error or interrupt, solver failures, non-finite figures) and the
+    robot's own."""
+    reasons: list[tuple[str, str]] = []
+    ticks = metrics.get("ticks", 0)
+    if metrics.get("error"):
+        reasons.append(("failed", metrics["error"]))
+    if ticks == 0:
+        reasons.append(("failed", "0 ticks ran"))
+    failures = metrics.get("solver_failures", 0)
+    if ticks and failures:
+        level = "failed" if failures > FAILED_FRACTION * ticks else "degraded"
+        reasons.append((level, f"{failures} of {ticks} ticks had a failed solve or a fallback"))
+    if robot_health is not None:
+        reasons.extend(robot_health(metrics))
+    levels = {level for level, _ in reasons}
+    status = "failed" if "failed" in levels else "degraded" if levels else "ok"
+    return {"status": status, "reasons": [f"{level}: {why}" for level, why in reasons]}
+
+
+FAILED_FRACTION = 0.25  # solver failures on more than this share of the ticks: "failed"
+
+
+def _strict(value, path: str = ""):
+    """``value`` with every non-finite float replaced by None (strict JSON), and the paths."""
+    if isinstance(value, dict):
+        out, bad = {}, []
+        for k, v in value.items():
+            out[k], sub = _strict(v, f"{path}.{k}" if path else str(k))
+            bad.extend(sub)
+        return out, bad
+    if isinstance(value, list | tuple):
+        items = [_strict(v, f"{path}[{i}]") for i, v in enumerate(value)]
+        return [v for v, _ in items], [p for _, sub in items for p in sub]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None, [path]
+    return value, []
 
 
 def _json_default(obj):

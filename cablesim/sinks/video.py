@@ -21,6 +21,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from cablesim.errors import RenderError, SettingsError
 from cablesim.loop import RunOutcome, Tick
+from cablesim.outputs import temporary_name
 from cablesim.protocol import Display, OverlayLine
 
 
@@ -100,8 +101,9 @@ class VideoSink:
         if not hasattr(self, "renderer"):
             self.prepare(model, robot.display)
         s.path.parent.mkdir(parents=True, exist_ok=True)
+        self.partial = temporary_name(s.path)  # renamed to s.path once complete
         self.writer = imageio.get_writer(
-            str(s.path),
+            str(self.partial),
             fps=s.fps,
             codec="libx264",
             pixelformat="yuv420p",
@@ -157,5 +159,6 @@ class VideoSink:
     def close(self, outcome: RunOutcome) -> None:
         if hasattr(self, "writer"):
             self.writer.close()
+            self.partial.replace(self.settings.path)
         if hasattr(self, "renderer"):
             self.renderer.close()

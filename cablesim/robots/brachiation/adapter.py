@@ -29,6 +29,8 @@ from cablesim.robots.brachiation.settings import (
     edit_plant,
 )
 
+ABOVE_LINE_DEGRADED_M = 0.05  # run health: a hand this far above the line is "degraded"
+ABOVE_LINE_FAILED_M = 0.25  # and this far "failed"
 JOINT_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90))
 
 TRACE_SCHEMA = {
@@ -347,6 +349,21 @@ class BrachiationRobot:
         from cablesim.robots.brachiation.metrics import brachiation_metrics
 
         return brachiation_metrics(trace)
+
+    @classmethod
+    def health(cls, metrics: dict) -> list[tuple[str, str]]:
+        """A hand above the line (the line would stop it: the model is left) by over 5 cm
+        (degraded) or 25 cm (failed); the theta2 stop passed by over 1 mrad (degraded)."""
+        out = []
+        above = metrics.get("hand_above_line_max_m", 0.0)
+        if above > ABOVE_LINE_FAILED_M:
+            out.append(("failed", f"a hand rose {above:.3g} m above the line"))
+        elif above > ABOVE_LINE_DEGRADED_M:
+            out.append(("degraded", f"a hand rose {above * 1e2:.3g} cm above the line"))
+        if metrics.get("joint_limit_excess_max_rad", 0.0) > 1e-3:
+            excess = metrics["joint_limit_excess_max_rad"]
+            out.append(("degraded", f"theta2 passed its stop by {excess:.3g} rad"))
+        return out
 
     @classmethod
     def figures(cls, trace, metrics: dict, out: Path) -> list[Path]:

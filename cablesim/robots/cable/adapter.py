@@ -28,6 +28,8 @@ from cablesim.rotations import (
 # Six hues that read on rerun's dark and light backgrounds alike.
 CABLE_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90), (230, 80, 70), (170, 120, 220), (40, 190, 200))
 BOUND_COLOR = (150, 150, 150)
+SETTLED_ERROR_DEGRADED_M = 0.01  # run health: settled position error over this is "degraded"
+SETTLED_ERROR_FAILED_M = 1.0  # and over this "failed"
 
 TRACE_SCHEMA = {
     "pose": "platform pose [x, y, z, roll, pitch, yaw] (m, rad), Z-Y-X Euler angles",
@@ -210,6 +212,26 @@ class CableRobot:
             "tension_applied_max_N": float(trace["ctrl"].max()),
             "umax_N": float(umax.max()),
         }
+
+    @classmethod
+    def health(cls, metrics: dict) -> list[tuple[str, str]]:
+        """Tension requests outside the bounds (clamped by the plant); a settled position error
+        over 1 cm (degraded) or 1 m (failed)."""
+        out = []
+        if metrics.get("tension_violation_ticks"):
+            out.append(
+                (
+                    "degraded",
+                    f"{metrics['tension_violation_ticks']} ticks requested tensions "
+                    "outside [0, umax] (clamped)",
+                )
+            )
+        worst = metrics.get("position_max_settled_m")
+        if worst is not None and worst > SETTLED_ERROR_FAILED_M:
+            out.append(("failed", f"settled position error up to {worst:.3g} m"))
+        elif worst is not None and worst > SETTLED_ERROR_DEGRADED_M:
+            out.append(("degraded", f"settled position error up to {worst * 1e3:.3g} mm"))
+        return out
 
     @classmethod
     def figures(cls, trace, metrics: dict, out: Path) -> list[Path]:

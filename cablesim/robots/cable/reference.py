@@ -32,22 +32,63 @@ class PaperReference:
         return np.array([0.2 * s, 0.4 * s, 1.0 + 0.2 * t * t - 0.03 * t**3, 0.0, 0.0, 0.0])
 
 
-class CsvReference:
-    """A reference read from a CSV with columns t, x, y, z, roll, pitch, yaw (SI units).
+COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
+MIN_ROWS = 4
 
-    Interpolated by a C2 cubic spline; held at its last sample after its end.
+
+def read_reference_csv(path: str | Path) -> np.ndarray:
+    """Rows of t, x, y, z, roll, pitch, yaw (s, m, rad) from a CSV file.
+
+    Lines starting with ``#`` and blank lines are skipped; a first line of column names (``t,x,
+    y,z,roll,pitch,yaw``, in that order) is accepted. Every value must be finite, the times
+    strictly increasing, and there must be at least four rows. Errors name the row and column.
+    """
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SettingsError(f"reference CSV {path}: cannot read it ({exc})") from None
+    rows = []
+    for number, line in enumerate(lines, start=1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        cells = [c.strip() for c in text.split(",")]
+        if not rows and [c.lower() for c in cells] == list(COLUMNS):
+            continue  # the header line
+        if len(cells) != len(COLUMNS):
+            raise SettingsError(
+                f"reference CSV {path} line {number}: {len(cells)} values, expected 7 ({','.join(COLUMNS)})"
+            )
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            raise SettingsError(
+                f"reference CSV {path} line {number}: not a number in {text!r} (a header "
+                f"line must read {','.join(COLUMNS)})"
+            ) from None
+        for name, value in zip(COLUMNS, values, strict=True):
+            if not np.isfinite(value):
+                raise SettingsError(f"reference CSV {path} line {number}: {name} is {value}, not finite")
+        if rows and values[0] <= rows[-1][0]:
+            raise SettingsError(
+                f"reference CSV {path} line {number}: time {values[0]:g} s does not "
+                f"increase (previous {rows[-1][0]:g} s)"
+            )
+        rows.append(values)
+    if len(rows) < MIN_ROWS:
+        raise SettingsError(f"reference CSV {path} has {len(rows)} data rows; it needs at least {MIN_ROWS}")
+    return np.array(rows)
+
+
+class CsvReference:
+    """A reference read from a CSV with columns t, x, y, z, roll, pitch, yaw (SI units), see
+    :func:`read_reference_csv`. Interpolated by a C2 cubic spline; held at its end values
+    (and at rest) outside its time span.
     """
 
     def __init__(self, path: str | Path):
-        path = Path(path)
-        try:
-            data = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
-        except (OSError, ValueError) as exc:
-            raise SettingsError(f"reference CSV {path}: {exc}") from None
-        if data.shape[1] != 7 or data.shape[0] < 4:
-            raise SettingsError(f"reference CSV {path} needs >= 4 rows of 7 columns (t,x,y,z,roll,pitch,yaw)")
-        if not np.all(np.diff(data[:, 0]) > 0) or not np.all(np.isfinite(data)):
-            raise SettingsError(f"reference CSV {path}: times must be finite and increasing")
+        data = read_reference_csv(path)
         self.t_end = data[-1, 0]
         self.t_start = data[0, 0]
         from scipy.interpolate import CubicSpline  # heavy: imported only when a CSV is used

@@ -1,0 +1,74 @@
+"""Stopping a run cleanly on SIGINT or SIGTERM.
+
+While :func:`handle_signals` is active, the first signal only records itself: the loop stops
+after the tick in progress (:func:`check`), and the run keeps its trace. A signal that arrives
+inside a native solver call marked with :func:`solver_section` interrupts the solve as well
+(CasADi turns the KeyboardInterrupt into an aborted solve), so no solver can swallow it. A
+second signal raises KeyboardInterrupt at once.
+"""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from cablesim.errors import RunInterrupted
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class _State:
+    signum: int | None = None
+    in_solver: bool = False
+
+
+_state = _State()
+
+
+def _handler(signum, frame) -> None:
+    if _state.signum is not None:
+        raise KeyboardInterrupt
+    _state.signum = signum
+    if _state.in_solver:
+        raise KeyboardInterrupt
+
+
+@contextmanager
+def handle_signals() -> Iterator[None]:
+    """Record SIGINT / SIGTERM instead of dying on them (restored on exit)."""
+    previous = {s: signal.signal(s, _handler) for s in SIGNALS}
+    _state.signum = None
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def requested() -> int | None:
+    """The signal that asked the run to stop, if any."""
+    return _state.signum
+
+
+def check(t: float) -> None:
+    """Raise RunInterrupted if a stop was requested (called between ticks)."""
+    if _state.signum is not None:
+        name = signal.Signals(_state.signum).name
+        raise RunInterrupted(f"interrupted at t = {t:.3f} s by {name}", _state.signum)
+
+
+@contextmanager
+def solver_section(t: float = float("nan")) -> Iterator[None]:
+    """Mark a native solver call: a stop request interrupts it (RunInterrupted)."""
+    _state.in_solver = True
+    try:
+        if _state.signum is not None:
+            check(t)
+        yield
+    except KeyboardInterrupt:
+        if _state.signum is None:
+            raise
+        check(t)
+    finally:
+        _state.in_solver = False
