@@ -252,7 +252,8 @@ def _cmd_run(args) -> int:
             where = folder.commit(good=outcome.error is None and health != "failed")
             _report(args, trace.metrics, extra, where, figures)
             if isinstance(outcome.error, RunInterrupted):
-                raise outcome.error
+                print(f"cablesim: {outcome.error} (the trace and metrics are in {where})", file=sys.stderr)
+                return 128 + outcome.error.signum
             if outcome.error is not None:
                 print(
                     f"cablesim: error: {outcome.error} (the trace and metrics are in {where})",

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 
 import matplotlib
@@ -22,12 +23,25 @@ __all__ = ["SIZE_IN", "finish", "plt", "save", "title", "write_figures"]
 
 
 def load_run(run_dir: str | Path) -> tuple[dict, dict]:
+    """The trace and metrics of a run folder; ScenarioError with one line on any bad input."""
     run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise ScenarioError(f"{run_dir} is not a folder (give a run folder with trace.npz and metrics.json)")
+    for name in ("trace.npz", "metrics.json"):
+        if not (run_dir / name).is_file():
+            raise ScenarioError(f"{run_dir} holds no run: {name} is missing")
     try:
-        trace = dict(np.load(run_dir / "trace.npz"))
+        with np.load(run_dir / "trace.npz") as npz:
+            trace = {k: npz[k] for k in npz.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        what = type(exc).__name__
+        raise ScenarioError(f"{run_dir / 'trace.npz'} is not a readable trace ({what})") from None
+    try:
         metrics = json.loads((run_dir / "metrics.json").read_text())
-    except FileNotFoundError as exc:
-        raise ScenarioError(f"{run_dir} holds no run (trace.npz and metrics.json): {exc}") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ScenarioError(f"{run_dir / 'metrics.json'} is not valid JSON ({exc})") from None
+    if "t" not in trace or not isinstance(metrics, dict):
+        raise ScenarioError(f"{run_dir} does not hold a cablesim trace and metrics")
     return trace, metrics
 
 

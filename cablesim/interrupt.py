@@ -3,13 +3,15 @@
 While :func:`handle_signals` is active, the first signal only records itself: the loop stops
 after the tick in progress (:func:`check`), and the run keeps its trace. A signal that arrives
 inside a native solver call marked with :func:`solver_section` interrupts the solve as well
-(CasADi turns the KeyboardInterrupt into an aborted solve), so no solver can swallow it. A
-second signal raises KeyboardInterrupt at once.
+(CasADi turns the KeyboardInterrupt into an aborted solve; its own warning about it is not
+shown), so no solver can swallow it. A second signal raises KeyboardInterrupt at once.
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -21,6 +23,7 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 class _State:
     signum: int | None = None
     in_solver: bool = False
+    saved_stderr: int | None = None  # fd 2 while an interrupted solver's own warning is hidden
 
 
 _state = _State()
@@ -31,7 +34,23 @@ def _handler(signum, frame) -> None:
         raise KeyboardInterrupt
     _state.signum = signum
     if _state.in_solver:
+        _hide_native_stderr()  # CasADi reports the aborted solve on stderr; the CLI says it once
         raise KeyboardInterrupt
+
+
+def _hide_native_stderr() -> None:
+    sys.stderr.flush()
+    _state.saved_stderr = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 2)
+    os.close(devnull)
+
+
+def _restore_native_stderr() -> None:
+    if _state.saved_stderr is not None:
+        os.dup2(_state.saved_stderr, 2)
+        os.close(_state.saved_stderr)
+        _state.saved_stderr = None
 
 
 @contextmanager
@@ -72,3 +91,4 @@ def solver_section(t: float = float("nan")) -> Iterator[None]:
         check(t)
     finally:
         _state.in_solver = False
+        _restore_native_stderr()
