@@ -59,8 +59,8 @@ def closed_loop(scenario: str, solver: str, duration: float, record_every: int =
     a, m = sink.arrays, sink.metrics
     return (
         {
-            "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
-            "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
+            "tick_median_ms": float(np.median(a["controller_wall_time_s"]) * 1e3),
+            "tick_p99_ms": float(np.percentile(a["controller_wall_time_s"], 99) * 1e3),
             "iterations_median": float(np.median(a["solver_iterations"])),
             "solver_failures": int(m["solver_failures"]),
             "real_time_factor": outcome.real_time_factor,

@@ -55,10 +55,10 @@ def closed_loop(mapping: str, record_every: int = 0):
     a = sink.arrays
     return (
         {
-            "tick_median_ms": float(np.median(a["solve_time_s"]) * 1e3),
-            "tick_p99_ms": float(np.percentile(a["solve_time_s"], 99) * 1e3),
-            "osqp_median_ms": float(np.median(a["solver_time_s"]) * 1e3),
-            "osqp_p99_ms": float(np.percentile(a["solver_time_s"], 99) * 1e3),
+            "tick_median_ms": float(np.median(a["controller_wall_time_s"]) * 1e3),
+            "tick_p99_ms": float(np.percentile(a["controller_wall_time_s"], 99) * 1e3),
+            "osqp_median_ms": float(np.median(a["solver_own_time_s"]) * 1e3),
+            "osqp_p99_ms": float(np.percentile(a["solver_own_time_s"], 99) * 1e3),
             "osqp_update_median_ms": float(np.median(a["extra_osqp_update_time_s"]) * 1e3),
             "real_time_factor": outcome.real_time_factor,
         },
