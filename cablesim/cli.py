@@ -16,7 +16,6 @@ from pathlib import Path
 
 from cablesim import interrupt
 from cablesim.errors import CablesimError, RenderError, RunInterrupted, SettingsError
-from cablesim.rendering import choose_gl_backend
 
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -213,6 +212,8 @@ def _sinks(args, run, folder) -> tuple[list, dict]:
         )
         video = VideoSink(settings, run.info())
         try:
+            from cablesim.rendering import choose_gl_backend
+
             choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
             video.prepare(run.model, run.robot.display)
             extra["video"] = video
@@ -346,8 +347,10 @@ def _print_summary(metrics: dict, where: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
     try:
-        os.environ.setdefault("MUJOCO_GL", "egl")
         if getattr(args, "video", None):  # MuJoCo reads MUJOCO_GL on its first import
+            from cablesim.rendering import choose_gl_backend
+
+            os.environ.setdefault("MUJOCO_GL", "egl")
             try:
                 choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
             except RenderError:

@@ -112,37 +112,9 @@ def test_divergence_stops_with_clear_error_and_keeps_trace(tmp_path):
 
 
 def test_same_seed_same_trace(tmp_path):
-    for sub in ("a", "b"):
-        main(
-            [
-                "run",
-                "cable-seed",
-                "--duration",
-                "0.3",
-                "--set",
-                "plant.anchor_noise=0.01",
-                "--seed",
-                "7",
-                "--out",
-                str(tmp_path / sub),
-                "--quiet",
-            ]
-        )
-    main(
-        [
-            "run",
-            "cable-seed",
-            "--duration",
-            "0.3",
-            "--set",
-            "plant.anchor_noise=0.01",
-            "--seed",
-            "8",
-            "--out",
-            str(tmp_path / "c"),
-            "--quiet",
-        ]
-    )
+    for sub, seed in (("a", "7"), ("b", "7"), ("c", "8")):
+        args = ["run", "cable-seed", "--duration", "0.3", "--set", "plant.anchor_noise=0.01"]
+        main([*args, "--seed", seed, "--out", str(tmp_path / sub), "--quiet"])
     a, b, c = (np.load(tmp_path / s / "trace.npz") for s in ("a", "b", "c"))
     np.testing.assert_array_equal(a["qpos"], b["qpos"])
     assert np.abs(a["qpos"][-1, :3] - c["qpos"][-1, :3]).max() > 1e-5  # the seed moves the anchors

@@ -16,17 +16,17 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
-from cablesim.lazy import lazy_module
 from cablesim.rotations import body_inertia, euler_rate_matrix, euler_rate_matrix_dot, rotation_from_euler
 
 N_CABLES = 6
-linalg = lazy_module("scipy.linalg")
 
 
 def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x with a x = b for a small dense system: LAPACK's dgesv without numpy.linalg's
     per-call overhead (a fifth of the time at 6 x 6); a singular ``a`` is a LinAlgError."""
-    _, _, x, info = linalg.lapack.dgesv(a, b)
+    from scipy.linalg.lapack import dgesv  # imported on first use (startup time)
+
+    _, _, x, info = dgesv(a, b)
     if info != 0:
         raise np.linalg.LinAlgError(f"singular system (dgesv info {info})")
     return x
