@@ -5,6 +5,7 @@ import dataclasses
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -269,3 +270,59 @@ def test_csv_error_from_the_cli_is_one_line(tmp_path):
     proc = cablesim("run", "cable-seed", "--set", f"task.reference={path}", "--out", str(tmp_path / "r"))
     assert proc.returncode == 2 and "0 data rows" in one_line(proc)
     assert os.path.exists(path)
+
+
+def port_open(port: int) -> bool:
+    try:
+        socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+        return True
+    except OSError:
+        return False
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_sigterm_stops_the_rerun_web_server_with_the_run(tmp_path):
+    web, grpc = free_port(), free_port()
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cablesim.cli",
+            "run",
+            "cable-seed",
+            "--duration",
+            "600",
+            "--out",
+            str(tmp_path / "run"),
+            "--quiet",
+            "--rerun-web",
+            "--rerun-web-port",
+            str(web),
+            "--rerun-grpc-port",
+            str(grpc),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.time() + 60
+        while not (port_open(web) and port_open(grpc)) and time.time() < deadline:
+            time.sleep(0.2)
+        assert port_open(web) and port_open(grpc)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err
+    deadline = time.time() + 10
+    while (port_open(web) or port_open(grpc)) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not port_open(web) and not port_open(grpc)
+    assert (tmp_path / "run" / "trace.npz").exists()
