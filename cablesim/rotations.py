@@ -89,13 +89,29 @@ def rotation_from_quat(quat: np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)
 
 
-def orientation_error(rot: np.ndarray, rot_ref: np.ndarray) -> np.ndarray | float:
-    """Angle (rad) of the rotation taking ``rot_ref`` to ``rot``; stacks give one per pair."""
-    if np.ndim(rot) == 2:
-        c = (float((rot_ref * rot).sum()) - 1.0) / 2.0  # trace(rot_ref^T rot)
-        return math.acos(min(1.0, max(-1.0, c)))
-    c = (np.einsum("...ij,...ij->...", rot_ref, rot) - 1.0) / 2.0
-    return np.arccos(np.clip(c, -1.0, 1.0))
+def quat_from_euler(eta) -> tuple[float, float, float, float]:
+    """w-x-y-z quaternion of R(eta) = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(eta[0] / 2), math.sin(eta[0] / 2)
+    cp, sp = math.cos(eta[1] / 2), math.sin(eta[1] / 2)
+    cy, sy = math.cos(eta[2] / 2), math.sin(eta[2] / 2)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
+def orientation_error(quat, quat_ref) -> float:
+    """Angle (rad) of the rotation taking ``quat_ref`` to ``quat`` (both w-x-y-z), in the
+    well-conditioned form 2 atan2(|v|, |w|) of the relative quaternion."""
+    w1, x1, y1, z1 = quat_ref
+    w2, x2, y2, z2 = (float(q) for q in quat)
+    w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2  # conj(quat_ref) * quat
+    x = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
+    y = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2
+    z = w1 * z2 - x1 * y2 + y1 * x2 - z1 * w2
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
 
 
 def body_inertia(model: mujoco.MjModel, body: str | int) -> np.ndarray:

@@ -136,3 +136,32 @@ def test_negative_command_is_never_a_push(model):
     mujoco.mj_forward(model, data)
     assert np.all(data.actuator_force >= 0)
     assert np.all(data.sensordata >= 0)
+
+
+def test_rotation_helpers_agree_with_their_matrix_forms():
+    """The scalar fast paths against the matrix definitions and MuJoCo's own conversion."""
+    from cablesim.rotations import (
+        euler_rate_matrix,
+        euler_rates,
+        orientation_error,
+        quat_from_euler,
+        quat_from_rotation,
+        rotation_from_euler,
+    )
+
+    rng = np.random.default_rng(5)
+    etas = rng.uniform(-1.2, 1.2, (50, 3))
+    batch = rotation_from_euler(etas)
+    for eta, rot in zip(etas, batch, strict=True):
+        np.testing.assert_allclose(rotation_from_euler(eta), rot, atol=1e-15)
+        q = quat_from_rotation(rot)
+        assert abs(abs(q @ np.array(quat_from_euler(eta))) - 1.0) < 1e-12
+        omega = rng.normal(size=3)
+        np.testing.assert_allclose(
+            euler_rates(eta, omega), np.linalg.solve(euler_rate_matrix(eta), omega), atol=1e-12
+        )
+        other = rng.uniform(-1.2, 1.2, 3)
+        angle = np.arccos(np.clip((np.trace(rotation_from_euler(other).T @ rot) - 1) / 2, -1, 1))
+        assert abs(orientation_error(q, quat_from_euler(other)) - angle) < 1e-7
+    small = quat_from_euler([1e-9, 0.0, 0.0])
+    assert abs(orientation_error(np.array([1.0, 0, 0, 0]), small) - 1e-9) < 1e-15  # well conditioned

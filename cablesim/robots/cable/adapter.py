@@ -20,6 +20,7 @@ from cablesim.rotations import (
     euler_from_rotation,
     euler_rates,
     orientation_error,
+    quat_from_euler,
     quat_from_rotation,
     rotation_from_euler,
     rotation_from_quat,
@@ -175,7 +176,7 @@ class CableRobot:
             "pose": obs.pose,
             "pose_ref": ref,
             "position_error": np.array([math.dist(obs.position.tolist(), ref[:3].tolist())]),
-            "orientation_error": np.array([orientation_error(obs.rotation, rotation_from_euler(ref[3:]))]),
+            "orientation_error": np.array([orientation_error(data.qpos[3:7], quat_from_euler(ref[3:]))]),
             "tension": data.sensordata[self._sensor_adr],
         }
 
