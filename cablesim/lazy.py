@@ -1,23 +1,24 @@
-"""Modules imported on first use (the standard library's LazyLoader recipe), so that
-``cablesim list`` and ``--help`` do not pay for scipy, OSQP or CasADi."""
+"""Modules imported on first use, so that ``cablesim list`` and ``--help`` do not pay for
+scipy, OSQP or CasADi (nor even look them up)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
+import importlib
 from types import ModuleType
 
 
-def lazy_module(name: str) -> ModuleType:
-    """The module ``name``, loaded when one of its attributes is first read."""
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.find_spec(name)
-    if spec is None:
-        raise ModuleNotFoundError(f"No module named '{name}'")
-    loader = importlib.util.LazyLoader(spec.loader)
-    spec.loader = loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    loader.exec_module(module)
-    return module
+class LazyModule:
+    """Stands for the module ``name``; imports it when one of its attributes is first read."""
+
+    def __init__(self, name: str):
+        self._name = name
+        self._module: ModuleType | None = None
+
+    def __getattr__(self, attr: str):
+        if self._module is None:
+            self._module = importlib.import_module(self._name)
+        return getattr(self._module, attr)
+
+
+def lazy_module(name: str) -> LazyModule:
+    return LazyModule(name)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import cache
 from importlib.metadata import entry_points
 
 from cablesim.errors import ControllerError
@@ -9,8 +10,9 @@ from cablesim.errors import ControllerError
 GROUP = "cablesim.controllers"
 
 
+@cache
 def available_controllers() -> dict[str, object]:
-    """Name -> entry point, for every installed controller plugin."""
+    """Name -> entry point, for every installed controller plugin (read once per process)."""
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 

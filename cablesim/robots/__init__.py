@@ -14,8 +14,9 @@ from cablesim.errors import ScenarioError
 GROUP = "cablesim.robots"
 
 
+@cache
 def available_robots() -> dict[str, object]:
-    """Name -> entry point, for every installed robot plugin."""
+    """Name -> entry point, for every installed robot plugin (read once per process)."""
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 
 
