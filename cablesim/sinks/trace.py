@@ -42,6 +42,9 @@ LOOP_SCHEMA = {
 }
 
 
+INTEGER_COLUMNS = {"eq_active": np.int8, "solver_iterations": np.int64, "solver_failed": bool}
+
+
 class TraceSink:
     """Collects the trace in memory; writes it (also after a failure) when the run closes."""
 
@@ -50,44 +53,56 @@ class TraceSink:
         self.info = info
         self.arrays: dict[str, np.ndarray] = {}
         self.metrics: dict = {}
+        self.columns: dict[str, np.ndarray] | None = None
 
     def open(self, model, data, robot, n_ticks, period):
         self.robot = robot
-        self.rows: dict[str, list] = {}
+        self.n_ticks = n_ticks
+        self.columns: dict[str, np.ndarray] | None = None  # preallocated on the first tick
+        self.text: dict[str, list[str]] = {"status": [], "status_detail": []}
+        self.ticks = 0
         self.event_lists: list[tuple[int, list[dict]]] = []
 
-    def _add(self, key, value):
-        rows = self.rows.get(key)
-        if rows is None:
-            rows = self.rows[key] = []
-        rows.append(value)
+    def _allocate(self, values: dict) -> None:
+        """One array of n_ticks rows per numeric column, shaped by the first tick's values."""
+        self.columns = {}
+        for key, value in values.items():
+            dtype = INTEGER_COLUMNS.get(key, float)
+            self.columns[key] = np.zeros((self.n_ticks, *np.shape(value)), dtype=dtype)
 
     def on_tick(self, tick: Tick, data) -> None:
         r = tick.result
-        add = self._add
-        add("t", tick.t)
-        add("qpos", data.qpos.copy())
-        add("qvel", data.qvel.copy())
-        add("command", np.array(r.command, dtype=float, ndmin=1))
-        add("ctrl", tick.applied.copy())
-        add("eq_active", data.eq_active.copy())
-        add("controller_wall_time_s", tick.wall_s)
-        add("solver_own_time_s", r.solver_time_s)
-        add("solver_iterations", r.solver_iterations)
-        add("solver_failed", r.failed)
-        add("status", str(r.status))
-        add("status_detail", r.detail)
-        add("cost", r.cost)
-        for key, value in tick.robot_row.items():
-            add(key, np.array(value, dtype=float))
+        values = {
+            "t": tick.t,
+            "qpos": data.qpos,
+            "qvel": data.qvel,
+            "command": r.command,
+            "ctrl": tick.applied,
+            "eq_active": data.eq_active,
+            "controller_wall_time_s": tick.wall_s,
+            "solver_own_time_s": r.solver_time_s,
+            "solver_iterations": r.solver_iterations,
+            "solver_failed": r.failed,
+            "cost": r.cost,
+            **tick.robot_row,
+        }
         for key, value in r.extra.items():
-            add(f"extra_{key}", value)
-        self.event_lists.append((tick.index, tick.events))  # complete once the tick has run
+            values[f"extra_{key}"] = value
+        if self.columns is None:
+            self._allocate(values)
+        k = tick.index
+        columns = self.columns
+        for key, value in values.items():
+            columns[key][k] = value
+        self.text["status"].append(str(r.status))
+        self.text["status_detail"].append(r.detail)
+        self.ticks = k + 1
+        self.event_lists.append((k, tick.events))  # complete once the tick has run
 
     def close(self, outcome: RunOutcome) -> None:
-        a = {k: np.array(v) for k, v in self.rows.items()}
-        if "eq_active" in a:
-            a["eq_active"] = a["eq_active"].astype(np.int8)
+        a = {k: v[: self.ticks] for k, v in (self.columns or {}).items()}
+        a.update({k: np.array(v, dtype=str) for k, v in self.text.items()})
+        a.setdefault("t", np.zeros(0))
         a.update(self.robot.constants())
         events = [(k, e) for k, evs in self.event_lists for e in evs]
         if events:
