@@ -4,8 +4,9 @@
   the brachiation robot) and the trace sink, as ``cablesim run`` drives it, against a bare
   Python ``mj_step`` loop on the same compiled model over the same simulated time, as a speed
   ratio (>= 0.7 is the aim);
-* startup: ``cablesim list`` and ``cablesim run --help`` against
-  ``python -c "import mujoco, numpy"`` as whole processes (<= 1.3 is the aim).
+* startup: ``cablesim list`` and ``cablesim run --help`` (the installed console script)
+  against ``python -c "import mujoco, numpy"`` as whole processes (<= 1.3 is the aim). An
+  editable install (``pip install -e``) adds its import hook's ~12 ms.
 
 Writes ``OUT/machinery.json`` and prints a table.
 """
@@ -27,10 +28,9 @@ from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
 
 LOOP_CASES = (("cable-seed", "hold"), ("brachiation-sim1", "zero"), ("brachiation-traverse", "zero"))
-STARTUP_CASES = {
-    "cablesim list": [sys.executable, "-m", "cablesim.cli", "list"],
-    "cablesim run --help": [sys.executable, "-m", "cablesim.cli", "run", "--help"],
-}
+SCRIPT = Path(sys.executable).parent / "cablesim"  # the console script pip installed
+CLI = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "cablesim.cli"]
+STARTUP_CASES = {"cablesim list": [*CLI, "list"], "cablesim run --help": [*CLI, "run", "--help"]}
 BASELINE = [sys.executable, "-c", "import mujoco, numpy"]
 
 
