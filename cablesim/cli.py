@@ -49,7 +49,8 @@ def _seed(text: str) -> int:
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="cablesim",
-        description="Simulate a 6-cable robot and a brachiation robot in MuJoCo under MPC.",
+        description="Simulate tendon-actuated and constraint-switched robots in MuJoCo under MPC "
+        "(`cablesim list` names the installed scenarios and controllers).",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="name the scenarios and controllers")

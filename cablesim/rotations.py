@@ -1,6 +1,6 @@
 """Rotations and rigid-body helpers shared by the robots, their controllers and the tests.
 
-Orientation of the cable robot: Z-Y-X Euler angles (roll, pitch, yaw), ``R = Rz(yaw) Ry(pitch)
+Orientation as Z-Y-X Euler angles (roll, pitch, yaw), ``R = Rz(yaw) Ry(pitch)
 Rx(roll)``; the pose vector is ``[x, y, z, roll, pitch, yaw]`` and ``omega_world = E(eta)
 eta_dot``. The Euler functions take one angle triple (3,) or a stack (n, 3).
 MuJoCo quaternions are w-x-y-z.

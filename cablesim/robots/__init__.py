@@ -1,7 +1,7 @@
 """Robot plugins, found through the ``cablesim.robots`` entry-point group.
 
-Each robot is a package of its own (``cable``, ``brachiation`` here); nothing outside a robot's
-package names it.
+Each robot is a package of its own, in this folder or in another distribution; nothing
+outside a robot's package names it.
 """
 
 from __future__ import annotations
