@@ -66,16 +66,15 @@ def steps_per_tick(model: mujoco.MjModel, period: float) -> int:
     return n
 
 
-_BAD_STATE = np.array(
-    [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC],
-    dtype=int,
-)
+_W = mujoco.mjtWarning
+_BAD_STATE = slice(int(_W.mjWARN_BADQPOS), int(_W.mjWARN_BADQACC) + 1)  # BADQPOS, BADQVEL, BADQACC
+assert int(_W.mjWARN_BADQVEL) == int(_W.mjWARN_BADQPOS) + 1
 
 
 def _bad_state_count(counts: np.ndarray) -> int:
     """MuJoCo resets a non-finite or huge state itself and only counts a warning: read the
     counters (``counts`` is the live view ``data.warning.number``)."""
-    return int(counts[_BAD_STATE].sum())
+    return sum(counts[_BAD_STATE].tolist())
 
 
 def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult, float]:

@@ -89,6 +89,27 @@ def rotation_from_quat(quat: np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)
 
 
+def free_joint_pose(qpos: np.ndarray, qvel: np.ndarray):
+    """Pose [x, y, z, roll, pitch, yaw], its rate, R and the world angular velocity of a free
+    joint (MuJoCo: position, w-x-y-z quaternion; linear velocity, body-frame angular velocity),
+    in scalar arithmetic (it runs every tick). Returns arrays (6,), (6,), (3, 3), (3,)."""
+    x, y, z, qw, qx, qy, qz = qpos.tolist()
+    vx, vy, vz, bx, by, bz = qvel.tolist()
+    r00, r01, r02 = 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)
+    r10, r11, r12 = 2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)
+    r20, r21, r22 = 2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)
+    wx = r00 * bx + r01 * by + r02 * bz  # omega_world = R omega_body
+    wy = r10 * bx + r11 * by + r12 * bz
+    wz = r20 * bx + r21 * by + r22 * bz
+    roll, pitch, yaw = math.atan2(r21, r22), -math.asin(min(1.0, max(-1.0, r20))), math.atan2(r10, r00)
+    cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    roll_dot = (cy * wx + sy * wy) / cp  # eta_dot = E(eta)^-1 omega_world, closed form
+    pose = np.array([x, y, z, roll, pitch, yaw])
+    rate = np.array([vx, vy, vz, roll_dot, -sy * wx + cy * wy, wz + sp * roll_dot])
+    rot = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
+    return pose, rate, rot, np.array([wx, wy, wz])
+
+
 def quat_from_euler(eta) -> tuple[float, float, float, float]:
     """w-x-y-z quaternion of R(eta) = Rz(yaw) Ry(pitch) Rx(roll)."""
     cr, sr = math.cos(eta[0] / 2), math.sin(eta[0] / 2)

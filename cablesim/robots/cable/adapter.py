@@ -17,13 +17,11 @@ from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
 from cablesim.robots.cable.reference import make_reference
 from cablesim.robots.cable.settings import SCENARIOS, CablePlant, CableTask, edit_plant, edit_task
 from cablesim.rotations import (
-    euler_from_rotation,
-    euler_rates,
+    free_joint_pose,
     orientation_error,
     quat_from_euler,
     quat_from_rotation,
     rotation_from_euler,
-    rotation_from_quat,
 )
 
 # Six hues that read on rerun's dark and light backgrounds alike.
@@ -132,7 +130,10 @@ class CableRobot:
         self.task = task
         self.reference = make_reference(task.reference)
         self.umax = CableRobotDynamics.from_model(model).params.tension_max
-        self._sensor_adr = [model.sensor(f"tension_{i + 1}").adr[0] for i in range(N_CABLES)]
+        self._umax = self.umax.tolist()
+        adr = [model.sensor(f"tension_{i + 1}").adr[0] for i in range(N_CABLES)]
+        contiguous = adr == list(range(adr[0], adr[0] + N_CABLES))
+        self._tension = slice(adr[0], adr[0] + N_CABLES) if contiguous else adr
 
     def reset(self, data: mujoco.MjData) -> None:
         mujoco.mj_resetData(self.model, data)
@@ -143,19 +144,15 @@ class CableRobot:
         mujoco.mj_forward(self.model, data)
 
     def observe(self, data: mujoco.MjData) -> CableObservation:
-        qpos, qvel = data.qpos, data.qvel
-        rot = rotation_from_quat(qpos[3:7])
-        omega = rot @ qvel[3:6]  # MuJoCo gives free-joint angular velocity in the body frame
-        eta = euler_from_rotation(rot)
-        position, velocity = qpos[:3].copy(), qvel[:3].copy()
+        pose, rate, rot, omega = free_joint_pose(data.qpos, data.qvel)
         t = float(data.time)
         return CableObservation(
             t=t,
-            pose=np.concatenate((position, eta)),
-            pose_rate=np.concatenate((velocity, euler_rates(eta, omega))),
-            position=position,
+            pose=pose,
+            pose_rate=rate,
+            position=pose[:3],
             rotation=rot,
-            velocity=velocity,
+            velocity=rate[:3],
             omega=omega,
             reference=self.reference,
             pose_ref=self.reference.pose_at(t),
@@ -163,21 +160,21 @@ class CableRobot:
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
         """Requested tensions -> data.ctrl, clamped to [0, umax]: a cable never pushes."""
-        command = np.asarray(command, dtype=float)
-        if command.shape != (N_CABLES,) or not np.isfinite(command).all():
+        values = np.asarray(command, dtype=float).ravel().tolist()
+        if np.shape(command) != (N_CABLES,) or not all(map(math.isfinite, values)):
             raise ControllerError(f"cable controller returned an unusable command: {command}")
-        applied = command.clip(0.0, self.umax)
+        applied = [min(max(v, 0.0), hi) for v, hi in zip(values, self._umax, strict=True)]
         data.ctrl[:] = applied
-        return applied
+        return np.array(applied)
 
     def trace_row(self, data: mujoco.MjData, obs: CableObservation) -> dict:
         ref = obs.pose_ref
         return {
             "pose": obs.pose,
             "pose_ref": ref,
-            "position_error": np.array([math.dist(obs.position.tolist(), ref[:3].tolist())]),
-            "orientation_error": np.array([orientation_error(data.qpos[3:7], quat_from_euler(ref[3:]))]),
-            "tension": data.sensordata[self._sensor_adr],
+            "position_error": math.dist(obs.position.tolist(), ref[:3].tolist()),
+            "orientation_error": orientation_error(data.qpos[3:7], quat_from_euler(ref[3:])),
+            "tension": data.sensordata[self._tension].copy(),
         }
 
     def constants(self) -> dict[str, np.ndarray]:
@@ -196,7 +193,7 @@ class CableRobot:
         t = trace["t"]
         if t.size == 0:
             return {}
-        pos_err = trace["position_error"][:, 0]
+        pos_err = trace["position_error"]
         settled = t >= float(trace["const_settle_time"])
         cmd = trace["command"]
         umax = trace["const_umax"]
@@ -205,7 +202,7 @@ class CableRobot:
             "position_rms_m": _rms(pos_err),
             "position_rms_settled_m": _rms(pos_err[settled]) if settled.any() else None,
             "position_max_settled_m": float(pos_err[settled].max()) if settled.any() else None,
-            "orientation_rms_rad": _rms(trace["orientation_error"][:, 0]),
+            "orientation_rms_rad": _rms(trace["orientation_error"]),
             "tension_requested_min_N": float(cmd.min()),
             "tension_requested_max_N": float(cmd.max()),
             "tension_violation_ticks": int(violations.sum()),

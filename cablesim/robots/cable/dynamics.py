@@ -70,6 +70,7 @@ class CableRobotDynamics:
         self.params = params
         self._anchor_attach = list(zip(params.anchors.tolist(), params.attachments.tolist(), strict=True))
         self._weight = (-params.mass * params.gravity).tolist()
+        self._inertia_body = np.ascontiguousarray(params.inertia_body)
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
@@ -113,7 +114,7 @@ class CableRobotDynamics:
 
     def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """C xd + D of eq. (2): [-m g; w x I_w w]."""
-        hx, hy, hz = (rot @ (self.params.inertia_body @ (rot.T @ omega))).tolist()  # I_w w
+        hx, hy, hz = (rot @ (self._inertia_body @ (rot.T @ omega))).tolist()  # I_w w = R I_b R^T w
         wx, wy, wz = omega.tolist()
         gx, gy, gz = self._weight
         return np.array([gx, gy, gz, wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx])
