@@ -46,6 +46,13 @@ def _seed(text: str) -> int:
     return value
 
 
+def _port(text: str) -> int:
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{text} is not a port in [1, 65535]")
+    return value
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="cablesim",
@@ -87,8 +94,8 @@ def _build_parser() -> argparse.ArgumentParser:
     viz.add_argument(
         "--rerun-web", action="store_true", help="serve the web viewer on localhost and print its address"
     )
-    viz.add_argument("--rerun-web-port", type=int, help="web viewer port (9090)")
-    viz.add_argument("--rerun-grpc-port", type=int, help="gRPC port of the served or spawned viewer (9876)")
+    viz.add_argument("--rerun-web-port", type=_port, help="web viewer port (9090)")
+    viz.add_argument("--rerun-grpc-port", type=_port, help="gRPC port of the served or spawned viewer (9876)")
     viz.add_argument(
         "--no-rerun-prediction",
         action="store_true",

@@ -49,6 +49,8 @@ def one_line(proc) -> str:
         (["run", "cable-seed", "--camera", "top"], "--video"),
         (["run", "cable-seed", "--width", "640"], "--video"),
         (["run", "cable-seed", "--rerun-web-port", "9999"], "--rerun-web"),
+        (["run", "cable-seed", "--rerun-web", "--rerun-web-port", "70000"], "port"),
+        (["run", "cable-seed", "--video", "v.mp4", "--fps", "inf"], "--fps"),
         (["run", "cable-seed", "--out", "/proc/cablesim-test/run"], "cannot be written"),
         (["run", "cable-seed", "--video", "/proc/cablesim-test.mp4"], "cannot be written"),
         (["run", "cable-seed", "--rerun", "/proc/cablesim-test.rrd"], "cannot be written"),
@@ -326,3 +328,12 @@ def test_sigterm_stops_the_rerun_web_server_with_the_run(tmp_path):
         time.sleep(0.2)
     assert not port_open(web) and not port_open(grpc)
     assert (tmp_path / "run" / "trace.npz").exists()
+
+
+def test_plots_on_a_one_tick_run_say_so(tmp_path):
+    proc = cablesim(
+        "run", "cable-seed", "--duration", "0.01", "--plots", "--out", str(tmp_path / "r"), "--quiet"
+    )
+    assert proc.returncode == 0
+    assert "no figures" in one_line(proc)
+    assert np.load(tmp_path / "r" / "trace.npz")["t"].size == 1
