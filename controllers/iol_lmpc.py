@@ -179,7 +179,7 @@ class IolLmpcController:
     def _solve(self, problem, xi0, xi_ref, v_ref, drift, gain):
         qp = problem["qp"]
         n = self.settings.horizon
-        q = qp.linear_term(xi0, xi_ref, v_ref, self.v_prev)
+        q, constant = qp.objective_terms(xi0, xi_ref, v_ref, self.v_prev)
         if self.settings.mapping == "exact":
             rows, lo, hi = exact_rows(drift, gain, self.u_lo, self.u_hi)
             values = rows.reshape(-1)
@@ -201,7 +201,7 @@ class IolLmpcController:
             prob.warm_start(x=shifted)
         res = prob.solve(raise_error=False)
         solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
-        cost = float(res.info.obj_val) + qp.constant_term(xi0, xi_ref, v_ref, self.v_prev)
+        cost = float(res.info.obj_val) + constant
         return {
             "solved": solved,
             "status": res.info.status,

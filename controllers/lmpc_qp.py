@@ -53,6 +53,7 @@ class CondensedLmpc:
         qbar[-nx:, -nx:] += self.terminal
         self.qbar = qbar
         self.sbar = s * np.eye(n * NY)
+        self._qx, self._s, self._r = qx, s, r
         diff = np.eye(n * NY) - np.eye(n * NY, k=-NY)
         self.diff = diff
         self.rbar = r * np.eye(n * NY)
@@ -65,17 +66,16 @@ class CondensedLmpc:
         self._lv = -2.0 * self.sbar
         self._lp = -2.0 * (diff.T @ self.rbar)[:, :NY]
 
-    def linear_term(self, xi0, xi_ref, v_ref, v_prev):
-        """q of 0.5 V'HV + q'V; xi_ref (n, 12) for j = 1..N, v_ref (n, 6)."""
+    def objective_terms(self, xi0, xi_ref, v_ref, v_prev) -> tuple[np.ndarray, float]:
+        """q of 0.5 V'HV + q'V, and the constant rest of eq. (11) (OSQP's objective leaves it
+        out); xi_ref (n, 12) for j = 1..N, v_ref (n, 6). Qbar is block diagonal (Q on the
+        outputs, the terminal block last) and S, R are multiples of the identity."""
         err0 = self.phi @ xi0 - xi_ref.ravel()
-        return self._lx @ err0 + self._lv @ v_ref.ravel() + self._lp @ v_prev
-
-    def constant_term(self, xi0, xi_ref, v_ref, v_prev) -> float:
-        """The part of eq. (11) that does not depend on V (OSQP's objective leaves it out)."""
-        err0 = self.phi @ xi0 - xi_ref.ravel()
-        vr = v_ref.ravel()
-        first = self.rbar[:NY, :NY]
-        return float(err0 @ self.qbar @ err0 + vr @ self.sbar @ vr + v_prev @ first @ v_prev)
+        q = self._lx @ err0 + self._lv @ v_ref.ravel() + self._lp @ v_prev
+        err = err0.reshape(self.n, 2 * NY)
+        constant = float(np.sum((err @ self._qx) * err)) + float(err[-1] @ self.terminal @ err[-1])
+        constant += self._s * float(v_ref.ravel() @ v_ref.ravel()) + self._r * float(v_prev @ v_prev)
+        return q, constant
 
     def predict(self, xi0, v):
         return (self.phi @ xi0 + self.gamma @ v.ravel()).reshape(self.n, 2 * NY)

@@ -87,7 +87,7 @@ def cvxpy_times(recorded, ctrl):
     times = []
     eps = ctrl.settings.eps
     for rec in recorded:
-        qv = ctrl.qp.linear_term(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
+        qv, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
         rows, l_val, h_val = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
         q.value = qv
         for j in range(n):

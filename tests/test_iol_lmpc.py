@@ -129,7 +129,7 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     poses, rates = ctrl._horizon_states(xi0)
     drift, gain = output_affine_batch(dyn, poses, rates)
     qp = ctrl.qp
-    q = qp.linear_term(xi0, xi_ref, v_ref, ctrl.v_prev)
+    q, _ = qp.objective_terms(xi0, xi_ref, v_ref, ctrl.v_prev)
     if mapping == "exact":
         rows, lo, hi = exact_rows(drift, gain, ctrl.u_lo, ctrl.u_hi)
         a = np.zeros((30, 30))
@@ -213,3 +213,20 @@ def test_baselines_track_inside_the_bounds(tmp_path, controller):
     m = _run(tmp_path, "cable-seed", "--controller", controller)
     assert m["tension_violation_ticks"] == 0
     assert m["position_rms_settled_m"] < 1e-3
+
+
+def test_reported_cost_is_the_whole_objective_of_eq_11():
+    """OSQP's objective plus the constant term equals eq. (11) evaluated from its definition."""
+    from controllers.lmpc_qp import CondensedLmpc
+
+    qp = CondensedLmpc(0.01, 25, 100.0, 1.0, 0.01, 1.0)
+    rng = np.random.default_rng(0)
+    xi0, xi_ref = rng.normal(size=12), rng.normal(size=(25, 12))
+    v_ref, v_prev, v = rng.normal(size=(25, 6)), rng.normal(size=6), rng.normal(size=150)
+    err = qp.phi @ xi0 + qp.gamma @ v - xi_ref.ravel()
+    steps = qp.diff @ v - np.concatenate([v_prev, np.zeros(144)])
+    direct = (
+        err @ qp.qbar @ err + (v - v_ref.ravel()) @ qp.sbar @ (v - v_ref.ravel()) + steps @ qp.rbar @ steps
+    )
+    q, constant = qp.objective_terms(xi0, xi_ref, v_ref, v_prev)
+    assert 0.5 * v @ qp.hessian @ v + q @ v + constant == pytest.approx(direct, rel=1e-12)

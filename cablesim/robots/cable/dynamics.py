@@ -71,6 +71,7 @@ class CableRobotDynamics:
         self._anchor_attach = list(zip(params.anchors.tolist(), params.attachments.tolist(), strict=True))
         self._weight = (-params.mass * params.gravity).tolist()
         self._inertia_body = np.ascontiguousarray(params.inertia_body)
+        self._inertia_body_inv = np.linalg.inv(params.inertia_body)
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
@@ -138,7 +139,10 @@ class CableRobotDynamics:
 
 
 def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.ndarray):
-    """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, 6)."""
+    """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, 6).
+
+    With I_w^-1 = R I_b^-1 R^T, the angular rows are eta_dd = E^-1 (I_w^-1 (moments u - w x I_w w)
+    - E_dot eta_dot); E^-1 in closed form (Z-Y-X angles, pitch != +-pi/2)."""
     p = dyn.params
     n = poses.shape[0]
     eta, eta_dot = poses[:, 3:], rates[:, 3:]
@@ -151,18 +155,28 @@ def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.nd
     unit = vec / np.sqrt((vec * vec).sum(axis=1, keepdims=True))
     moment = _cross_columns(arm, unit)
     rot_t = np.transpose(rot, (0, 2, 1))
-    i_w_inv = rot @ np.linalg.inv(p.inertia_body) @ rot_t
-    i_w = rot @ p.inertia_body @ rot_t
-    e_inv = np.linalg.inv(e)
-    gyro = _cross_columns(omega[:, :, None], i_w @ omega[:, :, None])
+    body_omega = (rot_t @ omega[:, :, None])[:, :, 0]  # I_w w = R I_b R^T w, in the body frame
+    gyro = _cross_columns(omega[:, :, None], rot @ (dyn._inertia_body @ body_omega[:, :, None]))
+    e_inv = _euler_rate_matrix_inverse(eta)
+    e_inv_i_w_inv = e_inv @ rot @ dyn._inertia_body_inv @ rot_t
     drift = np.empty((n, 6))
     drift[:, :3] = p.gravity
-    ang = -(i_w_inv @ gyro)[:, :, 0] - (e_dot @ eta_dot[:, :, None])[:, :, 0]
-    drift[:, 3:] = (e_inv @ ang[:, :, None])[:, :, 0]
+    drift[:, 3:] = -(e_inv_i_w_inv @ gyro)[:, :, 0] - (e_inv @ (e_dot @ eta_dot[:, :, None]))[:, :, 0]
     w = np.empty((n, 6, 6))
     w[:, :3, :] = unit / p.mass
-    w[:, 3:, :] = e_inv @ i_w_inv @ moment
+    w[:, 3:, :] = e_inv_i_w_inv @ moment
     return drift, w
+
+
+def _euler_rate_matrix_inverse(eta: np.ndarray) -> np.ndarray:
+    """E(eta)^-1 for a stack of Z-Y-X angles (n, 3) -> (n, 3, 3), closed form."""
+    cp, sp = np.cos(eta[:, 1]), np.sin(eta[:, 1])
+    cy, sy = np.cos(eta[:, 2]), np.sin(eta[:, 2])
+    out = np.zeros((eta.shape[0], 3, 3))
+    out[:, 0, 0], out[:, 0, 1] = cy / cp, sy / cp
+    out[:, 1, 0], out[:, 1, 1] = -sy, cy
+    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = cy * sp / cp, sy * sp / cp, 1.0
+    return out
 
 
 def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
