@@ -10,7 +10,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from cablesim.errors import ControllerError, ScenarioError, SettingsError
+from cablesim.errors import CablesimError, ControllerError, ScenarioError, SettingsError
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
@@ -149,7 +149,14 @@ def prepare(
     model = compile_spec(spec)
     data = mujoco.MjData(model)
     robot = robot_cls(model, r.task)
-    ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
+    try:
+        ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
+    except CablesimError:
+        raise
+    except Exception as exc:  # a plugin's own bug: one line, not a traceback
+        raise ControllerError(
+            f"controller '{r.controller_name}' failed to start: {type(exc).__name__}: {exc}"
+        ) from exc
     return PreparedRun(
         r.scenario, model, data, robot, ctrl, r.controller_name, r.controller, r.plant, period, duration, seed
     )

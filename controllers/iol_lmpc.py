@@ -51,6 +51,15 @@ class IolLmpcSettings:
     target: Literal["preview", "steady"] = setting("preview", "references along the horizon or eq. (15)")
     eps: float = setting(1e-5, "OSQP eps_abs = eps_rel", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "OSQP iterations", "", 10, 10**7)
+    offset_free: bool = setting(True, "estimate a constant output-acceleration disturbance and cancel it")
+    observer_gain: float = setting(
+        0.3,
+        "offset-free: share of each tick's acceleration residual taken into the estimate (Luenberger gain)",
+        "",
+        0.0,
+        1.0,
+        lo_open=True,
+    )
 
     def __post_init__(self):
         require(self.r + self.s > 0, "r + s must be > 0")
@@ -125,6 +134,8 @@ class IolLmpcController:
         self.plan = None  # predicted [y; y_dot] for j = 1..N from the last solve
         self.v_plan = None
         self.v_prev = np.zeros(NY)
+        self.d_hat = np.zeros(NY)  # estimated disturbance on y'' (offset-free)
+        self.last_rate: np.ndarray | None = None  # y_dot at the previous tick
 
     def _targets(self, obs):
         n, dt = self.settings.horizon, self.period
@@ -149,6 +160,9 @@ class IolLmpcController:
         xi_ref, v_ref = self._targets(obs)
         poses, rates = self._horizon_states(xi0)
         drift, gain = output_affine_batch(self.dyn, poses, rates)
+        if self.settings.offset_free:
+            self._update_disturbance(obs.pose_rate)
+            drift = drift + self.d_hat  # u = W^-1 (v - P - d_hat): the bounds use the estimate
         result = self._solve(self.problem, xi0, xi_ref, v_ref, drift, gain)
         status = Status.OK
         if not result["solved"] and self.fallback is not None:
@@ -173,8 +187,22 @@ class IolLmpcController:
             solver_iterations=result["iter"],
             solver_time_s=result["solve_time"],
             prediction=self.plan[:, :NY],
-            extra={"v0_norm": float(np.linalg.norm(v[0])), "osqp_update_time_s": result["update_time"]},
+            extra={
+                "disturbance_norm": float(np.linalg.norm(self.d_hat)),
+                "v0_norm": float(np.linalg.norm(v[0])),
+                "osqp_update_time_s": result["update_time"],
+            },
         )
+
+    def _update_disturbance(self, rate: np.ndarray) -> None:
+        """Luenberger observer of a constant disturbance d on y'' = P + W u + d: with
+        u = W^-1 (v - P - d_hat) the plant gives y'' = v + d - d_hat, so the residual of the
+        measured acceleration over the last tick, r = (y_dot_k - y_dot_k-1) / T - v_k-1, is
+        d - d_hat; d_hat <- d_hat + L r, L = observer_gain (error decays as (1 - L)^k)."""
+        if self.last_rate is not None and self.v_plan is not None:
+            residual = (rate - self.last_rate) / self.period - self.v_prev
+            self.d_hat = self.d_hat + self.settings.observer_gain * residual
+        self.last_rate = np.array(rate, dtype=float)
 
     def _solve(self, problem, xi0, xi_ref, v_ref, drift, gain):
         qp = problem["qp"]

@@ -1,5 +1,6 @@
-"""``iol-pd`` baseline: input-output linearization with a PD outer loop (paper 000 §4),
-v = y_ref'' + Kd (y_ref' - y') + Kp (y_ref - y), u = W^-1 (v - P) clipped to [0, umax]."""
+"""``iol-pd`` baseline: input-output linearization with a PID outer loop (paper 000 §4),
+v = y_ref'' + Kd (y_ref' - y') + Kp (y_ref - y) + Ki int (y_ref - y) dt, u = W^-1 (v - P) clipped
+to [0, umax]. The integral removes the offset a constant model mismatch leaves."""
 
 from __future__ import annotations
 
@@ -17,11 +18,36 @@ class IolPdSettings:
         8.0, "of each closed-loop output (Kp = w^2, Kd = 2 zeta w)", "rad/s", 0.0, 1e3, lo_open=True
     )
     damping_ratio: float = setting(1.0, "of each closed-loop output", "", 0.0, 100.0, lo_open=True)
+    ki: float = setting(
+        512.0,
+        "integral gain (0: PD); with ki > 0, Kp = 3 w^2 and Kd = 3 w, so ki = w^3 puts a triple pole at -w",
+        "1/s^3",
+        0.0,
+        1e6,
+    )
+    integral_band: float = setting(
+        0.1,
+        "an error component is integrated only while smaller than this (anti-windup)",
+        "m, rad",
+        0.0,
+        10.0,
+        lo_open=True,
+    )
 
 
 def pd_gains(natural_frequency: float, damping_ratio: float) -> tuple[float, float]:
     """(Kp, Kd) of a critically shaped second-order error: Kp = w^2, Kd = 2 zeta w."""
     return natural_frequency**2, 2.0 * damping_ratio * natural_frequency
+
+
+def loop_gains(settings) -> tuple[float, float, float]:
+    """(Kp, Kd, Ki): the PD of :func:`pd_gains` with ki = 0; with ki > 0 a PID whose error
+    dynamics s^3 + Kd s^2 + Kp s + Ki have a triple pole at -w when ki = w^3 (Kp = 3 w^2,
+    Kd = 3 w; zeta is not used)."""
+    w = settings.natural_frequency
+    if settings.ki == 0:
+        return (*pd_gains(w, settings.damping_ratio), 0.0)
+    return 3 * w**2, 3 * w, settings.ki
 
 
 class IolPdController:
@@ -31,14 +57,19 @@ class IolPdController:
     def __init__(self, model, settings: IolPdSettings, period: float):
         self.dyn = model
         self.period = period
-        self.kp, self.kd = pd_gains(settings.natural_frequency, settings.damping_ratio)
+        self.kp, self.kd, self.ki = loop_gains(settings)
+        self.integral_band = settings.integral_band
+        self.integral = np.zeros(6)
 
     def reset(self, observation) -> None:
-        pass
+        self.integral = np.zeros(6)
 
     def step(self, obs) -> StepResult:
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
-        v = acc + self.kd * (rate - obs.pose_rate) + self.kp * (pose - obs.pose)
+        error = pose - obs.pose
+        near = np.abs(error) < self.integral_band  # conditional integration: no windup
+        self.integral = self.integral + np.where(near, error, 0.0) * self.period
+        v = acc + self.kd * (rate - obs.pose_rate) + self.kp * error + self.ki * self.integral
         drift, gain = self.dyn.output_affine(obs.pose, obs.pose_rate)
         raw = np.linalg.solve(gain, v - drift)
         u = np.clip(raw, 0.0, self.dyn.params.tension_max)
