@@ -201,10 +201,22 @@ def test_tight_bounds_stay_inside_with_exact_mapping(tmp_path):
 
 
 @pytest.mark.slow
-def test_mass_mismatch_stays_stable(tmp_path):
-    m = _run(tmp_path, "cable-seed", "--set", "plant.mass=12")
-    assert m["completed"]
-    assert m["position_max_settled_m"] < 0.05
+@pytest.mark.parametrize(
+    "sets",
+    [
+        ["plant.mass=12"],
+        ["plant.mass=8"],
+        ["plant.mass=12", "plant.inertia=0.546,0.546,1.079", "plant.anchor_noise=0.005"],
+    ],
+)
+def test_offset_free_under_mismatch_settles_within_a_millimetre(tmp_path, sets):
+    args = [a for s in sets for a in ("--set", s)]
+    m = _run(tmp_path, "cable-seed", *args)
+    assert m["position_rms_settled_m"] < 1e-3
+    assert m["tension_violation_ticks"] == 0
+    without = _run(tmp_path, "cable-seed", *args, "--set", "controller.offset_free=false")
+    if "plant.mass=12" in sets:  # the offset that the observer removes
+        assert without["position_rms_settled_m"] > 0.02
 
 
 @pytest.mark.slow
@@ -213,6 +225,8 @@ def test_baselines_track_inside_the_bounds(tmp_path, controller):
     m = _run(tmp_path, "cable-seed", "--controller", controller)
     assert m["tension_violation_ticks"] == 0
     assert m["position_rms_settled_m"] < 1e-3
+    heavy = _run(tmp_path, "cable-seed", "--controller", controller, "--set", "plant.mass=12")
+    assert heavy["position_rms_settled_m"] < 1e-3  # the integral removes the mass offset
 
 
 def test_reported_cost_is_the_whole_objective_of_eq_11():
@@ -230,3 +244,20 @@ def test_reported_cost_is_the_whole_objective_of_eq_11():
     )
     q, constant = qp.objective_terms(xi0, xi_ref, v_ref, v_prev)
     assert 0.5 * v @ qp.hessian @ v + q @ v + constant == pytest.approx(direct, rel=1e-12)
+
+
+def test_disturbance_observer_converges_to_a_constant_disturbance(model):
+    """Against the closed form: with y'' = v + d - d_hat, d_hat_k = d (1 - (1 - L)^k)."""
+    dyn = CableRobotDynamics.from_model(model)
+    settings = IolLmpcSettings(observer_gain=0.3)
+    ctrl = IolLmpcController(dyn, settings, 0.01)
+    d = np.array([0.4, -1.2, 2.0, 0.05, -0.02, 0.3])
+    v = np.array([0.1, 0.0, -0.3, 0.0, 0.01, 0.0])
+    ctrl.v_plan, ctrl.v_prev = np.zeros((25, 6)), v
+    rate = np.zeros(6)
+    ctrl._update_disturbance(rate)  # the first call only records the rate
+    for k in range(1, 40):
+        rate = rate + 0.01 * (v + d - ctrl.d_hat)  # one tick of the disturbed chain
+        ctrl._update_disturbance(rate)
+        np.testing.assert_allclose(ctrl.d_hat, d * (1 - 0.7**k), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ctrl.d_hat, d, rtol=1e-5)
