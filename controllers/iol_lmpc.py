@@ -14,7 +14,6 @@ from typing import Literal
 import numpy as np
 
 from cablesim.errors import SolverError
-from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.settings import require, setting
@@ -26,9 +25,7 @@ from controllers.lmpc_qp import (
     block_diagonal_slots,
     steady_state_target,
 )
-
-osqp = lazy_module("osqp")
-sp = lazy_module("scipy.sparse")
+from controllers.qp_seam import QpOptions, QpSolver
 
 
 @dataclass(frozen=True)
@@ -49,8 +46,9 @@ class IolLmpcSettings:
     )
     terminal_weight: float = setting(1.0, "soft: multiple of the discrete Riccati solution", "", 0.0, 1e6)
     target: Literal["preview", "steady"] = setting("preview", "references along the horizon or eq. (15)")
-    eps: float = setting(1e-5, "OSQP eps_abs = eps_rel", "", 1e-10, 0.1)
-    max_iter: int = setting(4000, "OSQP iterations", "", 10, 10**7)
+    eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
+    max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
+    qp_solver: Literal["osqp", "daqp"] = setting("osqp", "QP backend (controllers/qp_seam.py)")
     offset_free: bool = setting(True, "estimate a constant output-acceleration disturbance and cancel it")
     observer_gain: float = setting(
         0.3,
@@ -113,21 +111,13 @@ class IolLmpcController:
         values = np.concatenate([block_vals, extra.ravel()]) if hard else block_vals
         a_mat = slots.with_values(values)
         m = a_mat.shape[0]
-        prob = osqp.OSQP()
-        prob.setup(
-            sp.triu(sp.csc_matrix(qp.hessian), format="csc"),
-            np.zeros(nv),
+        solver = QpSolver(
+            self.settings.qp_solver,
+            qp.hessian,
             a_mat,
-            -np.full(m, 1e6),
-            np.full(m, 1e6),
-            eps_abs=self.settings.eps,
-            eps_rel=self.settings.eps,
-            max_iter=self.settings.max_iter,
-            warm_starting=True,
-            polishing=False,
-            verbose=False,
+            QpOptions(eps=self.settings.eps, max_iter=self.settings.max_iter),
         )
-        return {"qp": qp, "osqp": prob, "slots": slots, "extra": extra, "hard": hard, "m": m}
+        return {"qp": qp, "solver": solver, "slots": slots, "extra": extra, "hard": hard, "m": m}
 
     # -- protocol --------------------------------------------------------------------------
     def reset(self, observation) -> None:
@@ -163,6 +153,14 @@ class IolLmpcController:
         if self.settings.offset_free:
             self._update_disturbance(obs.pose_rate)
             drift = drift + self.d_hat  # u = W^-1 (v - P - d_hat): the bounds use the estimate
+        self.last_qp = {
+            "xi0": xi0,
+            "xi_ref": xi_ref,
+            "v_ref": v_ref,
+            "v_prev": self.v_prev.copy(),
+            "drift": drift,
+            "gain": gain,
+        }  # this tick's QP data, for benchmarks
         result = self._solve(self.problem, xi0, xi_ref, v_ref, drift, gain)
         status = Status.OK
         if not result["solved"] and self.fallback is not None:
@@ -175,6 +173,7 @@ class IolLmpcController:
             status = Status.FALLBACK
         else:
             v = result["x"].reshape(-1, NY)
+        self.last_qp["v0"] = v[0].copy()
         u = tensions(drift[0], gain[0], v[0])
         self.v_plan = v
         self.v_prev = v[0]
@@ -190,7 +189,7 @@ class IolLmpcController:
             extra={
                 "disturbance_norm": float(np.linalg.norm(self.d_hat)),
                 "v0_norm": float(np.linalg.norm(v[0])),
-                "osqp_update_time_s": result["update_time"],
+                "qp_update_time_s": result["update_time"],
             },
         )
 
@@ -219,23 +218,18 @@ class IolLmpcController:
             target = xi_ref[-1] - qp.a_pow_n @ xi0
             values = np.concatenate([values, problem["extra"].ravel()])
             lo, hi = np.concatenate([lo, target]), np.concatenate([hi, target])
-        prob = problem["osqp"]
-        if self.settings.mapping == "exact":
-            prob.update(q=q, l=lo, u=hi, Ax=problem["slots"].csc_values(values))
-        else:
-            prob.update(q=q, l=lo, u=hi)
+        solver = problem["solver"]
+        a_values = problem["slots"].csc_values(values) if self.settings.mapping == "exact" else None
+        solver.update(q=q, l=lo, u=hi, a_values=a_values)
         if self.v_plan is not None:
-            shifted = np.vstack([self.v_plan[1:], self.v_plan[-1:]]).ravel()
-            prob.warm_start(x=shifted)
-        res = prob.solve(raise_error=False)
-        solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
-        cost = float(res.info.obj_val) + constant
+            solver.warm_start(np.vstack([self.v_plan[1:], self.v_plan[-1:]]).ravel())
+        res = solver.solve()
         return {
-            "solved": solved,
-            "status": res.info.status,
+            "solved": res.solved,
+            "status": res.detail,
             "x": res.x,
-            "iter": int(res.info.iter),
-            "cost": cost,
-            "solve_time": float(res.info.solve_time),
-            "update_time": float(res.info.update_time),
+            "iter": res.iterations,
+            "cost": res.objective + constant,
+            "solve_time": res.solve_time_s,
+            "update_time": res.update_time_s,
         }

@@ -22,49 +22,79 @@ from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
 from controllers.constraint_mapping import exact_rows
 from controllers.lmpc_qp import NY
+from controllers.qp_seam import BACKENDS, QpOptions, QpSolver
 
 
-def closed_loop(mapping: str, record_every: int = 0):
-    run = prepare("cable-seed", sets=[f"controller.mapping={mapping}"])
-    ctrl = run.controller
-    recorded = []
-    if record_every:
-        original = ctrl._solve
-        ticks = [0]
+class Recording:
+    """Wraps a controller (its public step only) and keeps every k-th tick's QP data."""
 
-        def recording(problem, xi0, xi_ref, v_ref, drift, gain):
-            result = original(problem, xi0, xi_ref, v_ref, drift, gain)
-            if ticks[0] % record_every == 0:
-                recorded.append(
-                    {
-                        "xi0": xi0,
-                        "xi_ref": xi_ref,
-                        "v_ref": v_ref,
-                        "v_prev": ctrl.v_prev.copy(),
-                        "drift": drift,
-                        "gain": gain,
-                        "v0_osqp": result["x"][:NY].copy(),
-                    }
-                )
-            ticks[0] += 1
-            return result
+    def __init__(self, inner, every: int):
+        self.inner, self.every, self.recorded, self.ticks = inner, every, [], 0
+        self.robot, self.Settings = inner.robot, inner.Settings
 
-        ctrl._solve = recording
+    def reset(self, observation):
+        self.inner.reset(observation)
+
+    def step(self, observation):
+        result = self.inner.step(observation)
+        if self.every and self.ticks % self.every == 0:
+            self.recorded.append(dict(self.inner.last_qp))
+        self.ticks += 1
+        return result
+
+
+def closed_loop(mapping: str, record_every: int = 0, qp_solver: str = "osqp"):
+    run = prepare("cable-seed", sets=[f"controller.mapping={mapping}", f"controller.qp_solver={qp_solver}"])
+    ctrl = Recording(run.controller, record_every)
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
+    recorded, ctrl = ctrl.recorded, ctrl.inner
     a = sink.arrays
     return (
         {
             "tick_median_ms": float(np.median(a["controller_wall_time_s"]) * 1e3),
             "tick_p99_ms": float(np.percentile(a["controller_wall_time_s"], 99) * 1e3),
-            "osqp_median_ms": float(np.median(a["solver_own_time_s"]) * 1e3),
-            "osqp_p99_ms": float(np.percentile(a["solver_own_time_s"], 99) * 1e3),
-            "osqp_update_median_ms": float(np.median(a["extra_osqp_update_time_s"]) * 1e3),
+            "qp_median_ms": float(np.median(a["solver_own_time_s"]) * 1e3),
+            "qp_p99_ms": float(np.percentile(a["solver_own_time_s"], 99) * 1e3),
+            "qp_update_median_ms": float(np.median(a["extra_qp_update_time_s"]) * 1e3),
             "real_time_factor": outcome.real_time_factor,
         },
         recorded,
         ctrl,
     )
+
+
+def recorded_qp(rec, ctrl):
+    """(H, q, A pattern, A values, l, u) of a recorded tick, built as iol-lmpc builds it."""
+    q, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
+    rows, lo, hi = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
+    slots = ctrl.problem["slots"]
+    return q, slots, slots.csc_values(rows.reshape(-1)), lo.ravel(), hi.ravel()
+
+
+def backend_agreement(recorded, ctrl):
+    """Every backend through the seam on the recorded QPs against a tightly solved OSQP."""
+    diffs = {}
+    reference = QpSolver(
+        "osqp", ctrl.qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=1e-9, max_iter=100000)
+    )
+    firsts = []
+    for rec in recorded:
+        q, _, values, lo, hi = recorded_qp(rec, ctrl)
+        reference.update(q=q, l=lo, u=hi, a_values=values)
+        firsts.append(reference.solve().x[:NY])
+    for backend in BACKENDS:
+        solver = QpSolver(
+            backend, ctrl.qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=1e-9, max_iter=100000)
+        )
+        worst = 0.0
+        for rec, ref in zip(recorded, firsts, strict=True):
+            q, _, values, lo, hi = recorded_qp(rec, ctrl)
+            solver.update(q=q, l=lo, u=hi, a_values=values)
+            x = solver.solve().x[:NY]
+            worst = max(worst, float(np.max(np.abs(x - ref)) / max(1.0, np.max(np.abs(ref)))))
+        diffs[backend] = worst
+    return {"qps": len(recorded), "max_rel_first_input_diff": diffs}
 
 
 def cvxpy_times(recorded, ctrl):
@@ -164,7 +194,7 @@ def do_mpc_times(recorded, ctrl):
         t0 = time.perf_counter()
         v0 = np.asarray(mpc.make_step(rec["xi0"])).ravel()
         times.append(time.perf_counter() - t0)
-        diffs.append(np.max(np.abs(v0 - rec["v0_osqp"])) / max(1.0, np.max(np.abs(rec["v0_osqp"]))))
+        diffs.append(np.max(np.abs(v0 - rec["v0"])) / max(1.0, np.max(np.abs(rec["v0"]))))
     return np.array(times[1:]), float(np.max(diffs))
 
 
@@ -190,11 +220,13 @@ def main():
         "machine": f"{platform.processor() or platform.machine()}, "
         f"{platform.system()}, Python {platform.python_version()}"
     }
-    for mapping in ("exact", "box"):
-        runs = [closed_loop(mapping)[0] for _ in range(args.repeats)]
-        results[mapping] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+    cases = [(solver, mapping) for solver in ("osqp", "daqp") for mapping in ("exact", "box")]
+    for solver, mapping in cases:
+        runs = [closed_loop(mapping, qp_solver=solver)[0] for _ in range(args.repeats)]
+        results[f"{solver}/{mapping}"] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
     stats, recorded, ctrl = closed_loop("exact", record_every=5)
-    tick_ms = results["exact"]["tick_median_ms"]
+    tick_ms = results["osqp/exact"]["tick_median_ms"]
+    results["backend_agreement"] = backend_agreement(recorded, ctrl)
     try:
         results["cvxpy_exact"] = peer_entry(cvxpy_times(recorded, ctrl), tick_ms)
     except ImportError:
@@ -204,27 +236,27 @@ def main():
         results["do_mpc_exact"] = peer_entry(times, tick_ms, {"max_rel_first_input_diff": diff})
     except ImportError:
         results["do_mpc_exact"] = None
-    for mapping in ("exact", "box"):
-        r = results[mapping]
-        r["overhead_over_osqp"] = r["tick_median_ms"] / r["osqp_median_ms"] - 1.0
-        r["overhead_over_osqp_update_and_solve"] = (
-            r["tick_median_ms"] / (r["osqp_median_ms"] + r["osqp_update_median_ms"]) - 1.0
+    for key in (f"{s}/{m}" for s, m in cases):
+        r = results[key]
+        r["overhead_over_qp"] = r["tick_median_ms"] / r["qp_median_ms"] - 1.0
+        r["overhead_over_qp_update_and_solve"] = (
+            r["tick_median_ms"] / (r["qp_median_ms"] + r["qp_update_median_ms"]) - 1.0
         )
     (out / "bench_cable_lmpc.json").write_text(json.dumps(results, indent=2))
     lines = [
         f"Machine: {results['machine']}. cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
         "",
-        "| | tick median (ms) | tick p99 (ms) | OSQP solve median (ms) | OSQP update median (ms) "
-        "| overhead over OSQP solve / update + solve | real-time factor |",
+        "| | tick median (ms) | tick p99 (ms) | QP solve median (ms) | QP update median (ms) "
+        "| overhead over QP solve / update + solve | real-time factor |",
         "|---|---|---|---|---|---|---|",
     ]
-    for mapping in ("exact", "box"):
-        r = results[mapping]
+    for solver, mapping in cases:
+        r = results[f"{solver}/{mapping}"]
         lines.append(
-            f"| iol-lmpc, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
-            f"| {r['osqp_median_ms']:.3f} | {r['osqp_update_median_ms']:.3f} "
-            f"| {100 * r['overhead_over_osqp']:.0f} % / "
-            f"{100 * r['overhead_over_osqp_update_and_solve']:.0f} % "
+            f"| iol-lmpc, {solver}, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
+            f"| {r['qp_median_ms']:.3f} | {r['qp_update_median_ms']:.3f} "
+            f"| {100 * r['overhead_over_qp']:.0f} % / "
+            f"{100 * r['overhead_over_qp_update_and_solve']:.0f} % "
             f"| {r['real_time_factor']:.1f} |"
         )
     peers = {
@@ -239,6 +271,12 @@ def main():
                 f"| {cv['median_ms']:.3f} | {cv['p99_ms']:.3f} | | | "
                 f"{cv['ratio_to_iol_lmpc_tick']:.1f}x the iol-lmpc tick | |"
             )
+    agree = results["backend_agreement"]
+    lines += [
+        "",
+        f"Backends on the same {agree['qps']} recorded exact QPs, first input against OSQP at "
+        f"eps = 1e-9: " + ", ".join(f"{k} {v:.1e}" for k, v in agree["max_rel_first_input_diff"].items()),
+    ]
     (out / "bench_cable_lmpc.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

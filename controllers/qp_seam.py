@@ -1,0 +1,209 @@
+"""A QP-solver seam for MPC: a QP of fixed sparsity is built once, its vectors and constraint
+values updated each tick, and solved; every backend returns the same normalized result.
+
+    minimize 0.5 x' H x + q' x   subject to   l <= A x <= u
+
+``H`` is constant. ``A`` keeps the sparsity pattern it was built with: values are updated in
+the pattern's CSC order (:meth:`QpSolver.update`), and values of another length (a different
+sparsity) are refused with a :class:`QpSeamError`.
+
+Backends (``controller.qp_solver``): ``osqp`` (ADMM on the sparse KKT system; an update of A
+refactors it) and ``daqp`` (a dual active-set method on the dense problem, warm-started from the
+last active set: no sparse refactorization, which suits small dense MPC QPs).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
+
+osqp = lazy_module("osqp")
+sp = lazy_module("scipy.sparse")
+daqp = lazy_module("daqp")
+
+BIG = 1e6  # |bound| used for "no bound" at setup
+
+
+class QpSeamError(SolverError):
+    """A QP update that does not fit the problem as built (e.g. a different sparsity)."""
+
+
+class QpStatus(StrEnum):
+    SOLVED = "solved"
+    INACCURATE = "inaccurate"  # solved to a looser tolerance
+    INFEASIBLE = "infeasible"
+    MAX_ITER = "max_iter"
+    FAILED = "failed"
+
+
+@dataclass
+class QpResult:
+    status: QpStatus
+    detail: str  # the backend's own words
+    iterations: int
+    solve_time_s: float  # the backend's own solve time
+    update_time_s: float  # its time to take the new data (OSQP: the KKT refactorization)
+    x: np.ndarray | None
+    y: np.ndarray | None  # constraint multipliers
+    objective: float  # 0.5 x'Hx + q'x
+
+    @property
+    def solved(self) -> bool:
+        return self.status == QpStatus.SOLVED
+
+
+@dataclass(frozen=True)
+class QpOptions:
+    eps: float = 1e-5
+    max_iter: int = 4000
+
+
+class QpSolver:
+    """The seam: ``QpSolver(backend, H, A_pattern, options)``; ``update``, ``warm_start``,
+    ``solve``. ``A_pattern`` is a scipy CSC matrix whose pattern is kept for good."""
+
+    def __init__(self, backend: str, hessian: np.ndarray, a_pattern, options: QpOptions = QpOptions()):
+        if backend not in BACKENDS:
+            raise QpSeamError(f"unknown QP solver '{backend}'; choose one of: {', '.join(BACKENDS)}")
+        self.name = backend
+        a = sp.csc_matrix(a_pattern)
+        a.sort_indices()
+        self.shape = a.shape
+        self.nnz = a.nnz
+        self.impl = BACKENDS[backend](np.asarray(hessian, dtype=float), a, options)
+        self.q = np.zeros(a.shape[1])
+        self.l = -np.full(a.shape[0], BIG)
+        self.u = np.full(a.shape[0], BIG)
+
+    def update(self, q=None, l=None, u=None, a_values=None) -> None:  # noqa: E741 (the QP's l)
+        """New vectors, and new values of A in its pattern's CSC order."""
+        if a_values is not None and np.shape(a_values) != (self.nnz,):
+            raise QpSeamError(
+                f"A has {self.nnz} stored values in its fixed pattern; {np.size(a_values)} given "
+                "would change the sparsity"
+            )
+        for name, value, size in (("q", q, self.shape[1]), ("l", l, self.shape[0]), ("u", u, self.shape[0])):
+            if value is not None and np.shape(value) != (size,):
+                raise QpSeamError(f"{name} needs {size} values, got {np.size(value)}")
+        self.q = self.q if q is None else np.asarray(q, dtype=float)
+        self.l = self.l if l is None else np.asarray(l, dtype=float)
+        self.u = self.u if u is None else np.asarray(u, dtype=float)
+        self.impl.update(self.q, self.l, self.u, None if a_values is None else np.asarray(a_values, float))
+
+    def warm_start(self, x: np.ndarray) -> None:
+        self.impl.warm_start(np.asarray(x, dtype=float))
+
+    def solve(self) -> QpResult:
+        return self.impl.solve()
+
+
+class _Osqp:
+    STATUS = {
+        "OSQP_SOLVED": QpStatus.SOLVED,
+        "OSQP_SOLVED_INACCURATE": QpStatus.INACCURATE,
+        "OSQP_PRIMAL_INFEASIBLE": QpStatus.INFEASIBLE,
+        "OSQP_PRIMAL_INFEASIBLE_INACCURATE": QpStatus.INFEASIBLE,
+        "OSQP_DUAL_INFEASIBLE": QpStatus.INFEASIBLE,
+        "OSQP_DUAL_INFEASIBLE_INACCURATE": QpStatus.INFEASIBLE,
+        "OSQP_MAX_ITER_REACHED": QpStatus.MAX_ITER,
+    }
+
+    def __init__(self, hessian, a, options: QpOptions):
+        m, n = a.shape
+        self.prob = osqp.OSQP()
+        self.prob.setup(
+            sp.triu(sp.csc_matrix(hessian), format="csc"),
+            np.zeros(n),
+            a,
+            -np.full(m, BIG),
+            np.full(m, BIG),
+            eps_abs=options.eps,
+            eps_rel=options.eps,
+            max_iter=options.max_iter,
+            warm_starting=True,
+            polishing=False,
+            verbose=False,
+        )
+        self.hessian = hessian
+
+    def update(self, q, l, u, a_values) -> None:  # noqa: E741
+        if a_values is None:
+            self.prob.update(q=q, l=l, u=u)
+        else:
+            self.prob.update(q=q, l=l, u=u, Ax=a_values)
+
+    def warm_start(self, x) -> None:
+        self.prob.warm_start(x=x)
+
+    def solve(self) -> QpResult:
+        res = self.prob.solve(raise_error=False)
+        name = osqp.SolverStatus(res.info.status_val).name
+        status = self.STATUS.get(name, QpStatus.FAILED)
+        good = status in (QpStatus.SOLVED, QpStatus.INACCURATE)
+        return QpResult(
+            status,
+            res.info.status,
+            int(res.info.iter),
+            float(res.info.solve_time),
+            float(res.info.update_time),
+            res.x if good else None,
+            res.y if good else None,
+            float(res.info.obj_val),
+        )
+
+
+class _Daqp:
+    """Dense problem for DAQP; A's values are scattered into a dense matrix in place."""
+
+    EXIT = {1: QpStatus.SOLVED, 2: QpStatus.SOLVED, -1: QpStatus.INFEASIBLE, -4: QpStatus.MAX_ITER}
+
+    def __init__(self, hessian, a, options: QpOptions):
+        self.hessian = np.ascontiguousarray(hessian)
+        self.dense = np.ascontiguousarray(a.toarray())
+        rows = a.indices
+        cols = np.repeat(np.arange(a.shape[1]), np.diff(a.indptr))
+        self.flat = rows * a.shape[1] + cols  # CSC slot -> dense flat index
+        self.options = options
+        self.sense = np.zeros(a.shape[0], dtype=np.int32)
+        self.q = self.l = self.u = None
+
+    def update(self, q, l, u, a_values) -> None:  # noqa: E741
+        self.q, self.l, self.u = q, l, u
+        if a_values is not None:
+            self.dense.ravel()[self.flat] = a_values
+
+    def warm_start(self, x) -> None:
+        """DAQP warm-starts from the previous active set, kept in ``sense``."""
+
+    def solve(self) -> QpResult:
+        start = time.perf_counter()
+        x, fval, exitflag, info = daqp.solve(
+            self.hessian, self.q, self.dense, self.u, self.l, self.sense, iter_limit=self.options.max_iter
+        )
+        wall = time.perf_counter() - start
+        status = self.EXIT.get(int(exitflag), QpStatus.FAILED)
+        lam = np.asarray(info.get("lam", np.zeros(self.dense.shape[0])), dtype=float)
+        if status == QpStatus.SOLVED:
+            self.sense = np.where(lam != 0.0, 1, 0).astype(np.int32)  # active set -> next warm start
+        else:
+            self.sense = np.zeros_like(self.sense)
+        own = wall  # DAQP sets up and solves in one call: its wall time is the solve time
+        return QpResult(
+            status,
+            f"exitflag {int(exitflag)}",
+            int(info.get("iterations", 0)),
+            own,
+            0.0,
+            np.asarray(x, dtype=float) if status == QpStatus.SOLVED else None,
+            lam if status == QpStatus.SOLVED else None,
+            float(fval),
+        )
+
+
+BACKENDS = {"osqp": _Osqp, "daqp": _Daqp}

@@ -1,0 +1,84 @@
+"""The QP-solver seam: every backend gives OSQP's answer on the controller's own QPs, and the
+fixed sparsity is enforced."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from cablesim.loop import simulate
+from cablesim.scenarios import prepare
+from controllers.constraint_mapping import exact_rows
+from controllers.qp_seam import BACKENDS, QpOptions, QpSeamError, QpSolver, QpStatus
+
+TIGHT = QpOptions(eps=1e-9, max_iter=100000)
+
+
+class Recording:
+    def __init__(self, inner):
+        self.inner, self.robot, self.Settings, self.recorded = inner, inner.robot, inner.Settings, []
+
+    def reset(self, observation):
+        self.inner.reset(observation)
+
+    def step(self, observation):
+        result = self.inner.step(observation)
+        self.recorded.append(dict(self.inner.last_qp))
+        return result
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    run = prepare("cable-seed", duration=0.3)
+    ctrl = Recording(run.controller)
+    simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [])
+    return ctrl.inner, ctrl.recorded[::3]
+
+
+def qp_data(ctrl, rec):
+    q, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
+    rows, lo, hi = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
+    return q, ctrl.problem["slots"].csc_values(rows.reshape(-1)), lo.ravel(), hi.ravel()
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend):
+    ctrl, recs = recorded
+    pattern = ctrl.problem["slots"].matrix
+    reference = QpSolver("osqp", ctrl.qp.hessian, pattern, TIGHT)
+    solver = QpSolver(backend, ctrl.qp.hessian, pattern, TIGHT)
+    for rec in recs:
+        q, values, lo, hi = qp_data(ctrl, rec)
+        for s in (reference, solver):
+            s.update(q=q, l=lo, u=hi, a_values=values)
+        want, got = reference.solve(), solver.solve()
+        assert want.status == got.status == QpStatus.SOLVED
+        scale = max(1.0, np.max(np.abs(want.x[:6])))
+        assert np.max(np.abs(got.x[:6] - want.x[:6])) / scale < 1e-6
+        assert got.objective == pytest.approx(want.objective, rel=1e-6, abs=1e-6)
+        # the constraints hold at the backend's answer
+        a = pattern.copy()
+        a.data = values
+        ax = a @ got.x
+        assert np.all(ax >= lo - 1e-6) and np.all(ax <= hi + 1e-6)
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+def test_an_update_that_changes_the_sparsity_is_refused(backend):
+    pattern = sp.csc_matrix(np.array([[1.0, 0.0], [1.0, 1.0]]))
+    solver = QpSolver(backend, np.eye(2), pattern)
+    # A = [[1, 0], [2, 1]] (CSC order: column 0 holds 1, 2; column 1 holds 1)
+    q, lo, hi = np.array([2.0, -2.0]), np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+    solver.update(q=q, l=lo, u=hi, a_values=np.array([1.0, 2.0, 1.0]))
+    result = solver.solve()
+    assert result.solved
+    # closed form: the bound x1 >= -1 binds, then x2 minimizes 0.5 x2^2 - 2 x2 inside [1, 3]
+    np.testing.assert_allclose(result.x, [-1.0, 2.0], atol=1e-4)
+    with pytest.raises(QpSeamError, match="sparsity"):
+        solver.update(a_values=np.ones(4))
+    with pytest.raises(QpSeamError, match="q needs 2"):
+        solver.update(q=np.ones(3))
+
+
+def test_unknown_backend_is_a_clear_error():
+    with pytest.raises(QpSeamError, match="osqp"):
+        QpSolver("nope", np.eye(2), sp.eye(2, format="csc"))
