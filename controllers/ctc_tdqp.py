@@ -13,30 +13,13 @@ from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.settings import setting
-from controllers.iol_pd import loop_gains
+from controllers.iol_pd import ErrorIntegral, PidSettings, loop_gains
 
 optimize = lazy_module("scipy.optimize")
 
 
 @dataclass(frozen=True)
-class CtcTdqpSettings:
-    natural_frequency: float = setting(8.0, "of the pose error dynamics", "rad/s", 0.0, 1e3, lo_open=True)
-    damping_ratio: float = setting(1.0, "of the pose error dynamics", "", 0.0, 100.0, lo_open=True)
-    ki: float = setting(
-        512.0,
-        "integral gain (0: PD); with ki > 0, Kp = 3 w^2 and Kd = 3 w, so ki = w^3 puts a triple pole at -w",
-        "1/s^3",
-        0.0,
-        1e6,
-    )
-    integral_band: float = setting(
-        0.1,
-        "an error component is integrated only while smaller than this (anti-windup)",
-        "m, rad",
-        0.0,
-        10.0,
-        lo_open=True,
-    )
+class CtcTdqpSettings(PidSettings):
     tension_min: float = setting(
         1.0, "lower bound of the tension distribution (keeps cables taut)", "N", 0.0, 1e4
     )
@@ -60,13 +43,12 @@ class CtcTdqpController:
         self.dyn = model
         self.period = period
         self.kp, self.kd, self.ki = loop_gains(settings)
-        self.integral_band = settings.integral_band
-        self.integral = np.zeros(6)
+        self.integral = ErrorIntegral(6, settings.integral_band, period)
         umax = model.params.tension_max
         self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
 
     def reset(self, observation) -> None:
-        self.integral = np.zeros(6)
+        self.integral.reset()
 
     def step(self, obs) -> StepResult:
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
@@ -75,14 +57,9 @@ class CtcTdqpController:
         omega_ref = e_ref @ rate[3:]
         alpha_ref = e_ref @ acc[3:]  # neglects E_dot eta_dot of the reference (zero here)
         error = np.concatenate([pose[:3] - obs.position, _rotation_vector(rot_ref @ obs.rotation.T)])
-        near = np.abs(error) < self.integral_band  # conditional integration: no windup
-        self.integral = self.integral + np.where(near, error, 0.0) * self.period
-        lin = (
-            acc[:3] + self.kd * (rate[:3] - obs.velocity) + self.kp * error[:3] + self.ki * self.integral[:3]
-        )
-        ang = (
-            alpha_ref + self.kd * (omega_ref - obs.omega) + self.kp * error[3:] + self.ki * self.integral[3:]
-        )
+        integral = self.integral.add(error)
+        lin = acc[:3] + self.kd * (rate[:3] - obs.velocity) + self.kp * error[:3] + self.ki * integral[:3]
+        ang = alpha_ref + self.kd * (omega_ref - obs.omega) + self.kp * error[3:] + self.ki * integral[3:]
         wrench = self.dyn.mass_matrix(obs.rotation) @ np.concatenate([lin, ang]) + self.dyn.bias(
             obs.rotation, obs.omega
         )

@@ -13,11 +13,13 @@ from cablesim.settings import setting
 
 
 @dataclass(frozen=True)
-class IolPdSettings:
+class PidSettings:
+    """The outer loop of both cable baselines (iol-pd, ctc-tdqp)."""
+
     natural_frequency: float = setting(
-        8.0, "of each closed-loop output (Kp = w^2, Kd = 2 zeta w)", "rad/s", 0.0, 1e3, lo_open=True
+        8.0, "w of each closed-loop error (PD: Kp = w^2, Kd = 2 zeta w)", "rad/s", 0.0, 1e3, lo_open=True
     )
-    damping_ratio: float = setting(1.0, "of each closed-loop output", "", 0.0, 100.0, lo_open=True)
+    damping_ratio: float = setting(1.0, "zeta of each closed-loop error (PD)", "", 0.0, 100.0, lo_open=True)
     ki: float = setting(
         512.0,
         "integral gain (0: PD); with ki > 0, Kp = 3 w^2 and Kd = 3 w, so ki = w^3 puts a triple pole at -w",
@@ -35,6 +37,11 @@ class IolPdSettings:
     )
 
 
+@dataclass(frozen=True)
+class IolPdSettings(PidSettings):
+    pass
+
+
 def pd_gains(natural_frequency: float, damping_ratio: float) -> tuple[float, float]:
     """(Kp, Kd) of a critically shaped second-order error: Kp = w^2, Kd = 2 zeta w."""
     return natural_frequency**2, 2.0 * damping_ratio * natural_frequency
@@ -50,6 +57,22 @@ def loop_gains(settings) -> tuple[float, float, float]:
     return 3 * w**2, 3 * w, settings.ki
 
 
+class ErrorIntegral:
+    """The integral of an error, each component integrated only while it is inside the band
+    (conditional integration: the start-up error does not wind it up)."""
+
+    def __init__(self, size: int, band: float, period: float):
+        self.band, self.period = band, period
+        self.value = np.zeros(size)
+
+    def reset(self) -> None:
+        self.value = np.zeros_like(self.value)
+
+    def add(self, error: np.ndarray) -> np.ndarray:
+        self.value = self.value + np.where(np.abs(error) < self.band, error, 0.0) * self.period
+        return self.value
+
+
 class IolPdController:
     robot = "cable"
     Settings = IolPdSettings
@@ -58,18 +81,16 @@ class IolPdController:
         self.dyn = model
         self.period = period
         self.kp, self.kd, self.ki = loop_gains(settings)
-        self.integral_band = settings.integral_band
-        self.integral = np.zeros(6)
+        self.integral = ErrorIntegral(6, settings.integral_band, period)
 
     def reset(self, observation) -> None:
-        self.integral = np.zeros(6)
+        self.integral.reset()
 
     def step(self, obs) -> StepResult:
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         error = pose - obs.pose
-        near = np.abs(error) < self.integral_band  # conditional integration: no windup
-        self.integral = self.integral + np.where(near, error, 0.0) * self.period
-        v = acc + self.kd * (rate - obs.pose_rate) + self.kp * error + self.ki * self.integral
+        integral = self.integral.add(error)
+        v = acc + self.kd * (rate - obs.pose_rate) + self.kp * error + self.ki * integral
         drift, gain = self.dyn.output_affine(obs.pose, obs.pose_rate)
         raw = np.linalg.solve(gain, v - drift)
         u = np.clip(raw, 0.0, self.dyn.params.tension_max)

@@ -5,13 +5,13 @@ import dataclasses
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
 
 import numpy as np
 import pytest
+from net_helpers import free_port, port_open
 
 from cablesim.errors import SettingsError
 from cablesim.loop import simulate
@@ -272,20 +272,6 @@ def test_csv_error_from_the_cli_is_one_line(tmp_path):
     proc = cablesim("run", "cable-seed", "--set", f"task.reference={path}", "--out", str(tmp_path / "r"))
     assert proc.returncode == 2 and "0 data rows" in one_line(proc)
     assert os.path.exists(path)
-
-
-def port_open(port: int) -> bool:
-    try:
-        socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-        return True
-    except OSError:
-        return False
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.mark.slow

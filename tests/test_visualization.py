@@ -4,7 +4,6 @@ import io
 import json
 import re
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -16,6 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 import rerun.chunk as rrc
+from net_helpers import free_port, port_open
 
 from cablesim import rendering
 from cablesim.cli import main
@@ -239,12 +239,6 @@ def test_progress_bar_shows_time_rate_and_eta():
     assert ProgressSink.wanted(io.StringIO()) is False
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.mark.slow
 def test_rerun_web_answers_on_localhost_during_the_run(tmp_path):
     port, grpc_port = free_port(), free_port()
@@ -284,5 +278,4 @@ def test_rerun_web_answers_on_localhost_during_the_run(tmp_path):
         proc.wait(timeout=300)
     assert proc.returncode == 0
     assert json.loads((tmp_path / "metrics.json").read_text())["completed"]
-    with pytest.raises(OSError):  # the web server went with the run
-        socket.create_connection(("127.0.0.1", port), timeout=1).close()
+    assert not port_open(port)  # the web server went with the run
