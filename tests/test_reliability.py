@@ -323,3 +323,50 @@ def test_plots_on_a_one_tick_run_say_so(tmp_path):
     assert proc.returncode == 0
     assert "no figures" in one_line(proc)
     assert np.load(tmp_path / "r" / "trace.npz")["t"].size == 1
+
+
+def processes_mentioning(text: str) -> list[int]:
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                    if text.encode() in fh.read():
+                        found.append(int(entry))
+            except OSError:
+                continue
+    return found
+
+
+@pytest.mark.slow
+def test_sigterm_takes_the_solver_workers_with_the_run(tmp_path):
+    """fatrop runs in forked guard workers; none outlives a SIGTERM'd run."""
+    out = tmp_path / "fatrop-run"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cablesim.cli",
+            "run",
+            "brachiation-traverse",
+            "--set",
+            "controller.solver=fatrop",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 60
+    while len(processes_mentioning(str(out))) < 2 and time.time() < deadline:  # parent + worker
+        time.sleep(0.2)
+    assert len(processes_mentioning(str(out))) >= 2
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 143
+    deadline = time.time() + 10
+    while processes_mentioning(str(out)) and time.time() < deadline:
+        time.sleep(0.2)
+    assert processes_mentioning(str(out)) == []
