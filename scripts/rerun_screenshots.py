@@ -3,13 +3,19 @@ person sees (framing, colours, panels).
 
 Records ``cable-seed`` (5 s) and ``brachiation-sim1`` (5 s) with ``--rerun``, then runs
 ``rerun --screenshot-to`` on each under a virtual X server (``xvfb-run``) with Mesa's software
-Vulkan driver. Needs Debian's ``xvfb``, ``xauth`` and ``mesa-vulkan-drivers``. Writes
-``OUT/<scenario>.rrd`` and ``OUT/<scenario>.png``.
+Vulkan driver, in rerun's dark and light themes. Needs Debian's ``xvfb``, ``xauth`` and
+``mesa-vulkan-drivers``. Writes ``OUT/<scenario>.rrd`` and ``OUT/<scenario>-<theme>.png``.
+
+The viewer keeps its theme in its own settings file (``$XDG_DATA_HOME/rerun/app.ron``); the
+script gives the viewer a private settings folder under OUT, lets a first run write the file,
+and sets the theme in it, so a user's own settings are never touched.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import shutil
 import subprocess
 import sys
@@ -33,8 +39,9 @@ def main() -> int:
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    settings = (out / "viewer-settings").resolve()
     for scenario, duration in RUNS:
-        rrd, png = out / f"{scenario}.rrd", out / f"{scenario}.png"
+        rrd = out / f"{scenario}.rrd"
         subprocess.run(
             [
                 sys.executable,
@@ -52,26 +59,43 @@ def main() -> int:
             ],
             check=True,
         )
-        subprocess.run(
-            [
-                "xvfb-run",
-                "-a",
-                "-s",
-                f"-screen 0 {args.size}x24",
-                "rerun",
-                "--screenshot-to",
-                str(png),
-                "--window-size",
-                args.size,
-                str(rrd),
-            ],
-            check=True,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            timeout=300,
-        )
-        print(png)
+        for theme in ("dark", "light"):
+            png = out / f"{scenario}-{theme}.png"
+            screenshot(rrd, png, args.size, settings, theme)
+            print(png)
     return 0
+
+
+def screenshot(rrd: Path, png: Path, size: str, settings: Path, theme: str) -> None:
+    app = settings / "rerun" / "app.ron"
+    if not app.exists():  # the viewer writes its settings file when it quits
+        view(rrd, png, size, settings)
+    text = re.sub(r"theme_preference:\w+", f"theme_preference:{theme.title()}", app.read_text())
+    app.write_text(re.sub(r"fallback_theme:\w+", f"fallback_theme:{theme.title()}", text))
+    view(rrd, png, size, settings)
+
+
+def view(rrd: Path, png: Path, size: str, settings: Path) -> None:
+    env = dict(os.environ, XDG_DATA_HOME=str(settings))
+    subprocess.run(
+        [
+            "xvfb-run",
+            "-a",
+            "-s",
+            f"-screen 0 {size}x24",
+            "rerun",
+            "--screenshot-to",
+            str(png),
+            "--window-size",
+            size,
+            str(rrd),
+        ],
+        check=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        timeout=300,
+        env=env,
+    )
 
 
 if __name__ == "__main__":
