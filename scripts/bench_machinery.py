@@ -27,7 +27,12 @@ from cablesim.loop import simulate
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
 
-LOOP_CASES = (("cable-seed", "hold"), ("brachiation-sim1", "zero"), ("brachiation-traverse", "zero"))
+LOOP_CASES = (  # scenario, controller, with the trace sink
+    ("cable-seed", "hold", True),
+    ("cable-seed", "hold", False),
+    ("brachiation-sim1", "zero", True),
+    ("brachiation-traverse", "zero", True),
+)
 SCRIPT = Path(sys.executable).parent / "cablesim"  # the console script pip installed
 CLI = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "cablesim.cli"]
 STARTUP_CASES = {"cablesim list": [*CLI, "list"], "cablesim run --help": [*CLI, "run", "--help"]}
@@ -43,12 +48,14 @@ def bare_loop_s(model: mujoco.MjModel, seconds: float) -> float:
     return time.perf_counter() - start
 
 
-def cablesim_loop_s(scenario: str, controller: str, seconds: float) -> tuple[float, object]:
-    """The loop as ``cablesim run`` drives it: with the trace sink (kept in memory)."""
+def cablesim_loop_s(
+    scenario: str, controller: str, seconds: float, trace: bool = True
+) -> tuple[float, object]:
+    """The loop as ``cablesim run`` drives it: with the trace sink (kept in memory), or alone."""
     run = prepare(scenario, controller, seconds)
-    sink = TraceSink(None, run.info())
+    sinks = [TraceSink(None, run.info())] if trace else []
     start = time.perf_counter()
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, sinks)
     if outcome.error is not None:
         raise outcome.error
     return time.perf_counter() - start, run.model
@@ -67,16 +74,16 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per loop run")
     args = parser.parse_args()
     results: dict = {"loop": {}, "startup": {}}
-    for scenario, controller in LOOP_CASES:
+    for scenario, controller, trace in LOOP_CASES:
         cablesim_loop_s(scenario, controller, 0.5)  # warm up: lazy imports, first solves
         ratios, loop_times, bare_times = [], [], []
         for _ in range(args.repeats):  # interleaved: the baseline is rerun beside each case
-            loop_t, model = cablesim_loop_s(scenario, controller, args.seconds)
+            loop_t, model = cablesim_loop_s(scenario, controller, args.seconds, trace)
             bare_t = bare_loop_s(model, args.seconds)
             loop_times.append(loop_t)
             bare_times.append(bare_t)
             ratios.append(bare_t / loop_t)
-        results["loop"][f"{scenario} / {controller}"] = {
+        results["loop"][f"{scenario} / {controller}{'' if trace else ' (no sinks)'}"] = {
             "loop_s_median": statistics.median(loop_times),
             "bare_mj_step_s_median": statistics.median(bare_times),
             "speed_ratio_median": statistics.median(ratios),

@@ -130,7 +130,6 @@ class CableRobot:
         self.task = task
         self.reference = make_reference(task.reference)
         self.umax = CableRobotDynamics.from_model(model).params.tension_max
-        self._umax = self.umax.tolist()
         adr = [model.sensor(f"tension_{i + 1}").adr[0] for i in range(N_CABLES)]
         contiguous = adr == list(range(adr[0], adr[0] + N_CABLES))
         self._tension = slice(adr[0], adr[0] + N_CABLES) if contiguous else adr
@@ -160,12 +159,11 @@ class CableRobot:
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
         """Requested tensions -> data.ctrl, clamped to [0, umax]: a cable never pushes."""
-        values = np.asarray(command, dtype=float).ravel().tolist()
-        if np.shape(command) != (N_CABLES,) or not all(map(math.isfinite, values)):
+        command = np.asarray(command, dtype=float)
+        if command.shape != (N_CABLES,) or not math.isfinite(command.sum()):  # a NaN or inf anywhere
             raise ControllerError(f"cable controller returned an unusable command: {command}")
-        applied = [min(max(v, 0.0), hi) for v, hi in zip(values, self._umax, strict=True)]
-        data.ctrl[:] = applied
-        return np.array(applied)
+        np.clip(command, 0.0, self.umax, out=data.ctrl)
+        return data.ctrl.copy()
 
     def trace_row(self, data: mujoco.MjData, obs: CableObservation) -> dict:
         ref = obs.pose_ref

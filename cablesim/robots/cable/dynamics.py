@@ -71,6 +71,7 @@ class CableRobotDynamics:
         self._anchor_attach = list(zip(params.anchors.tolist(), params.attachments.tolist(), strict=True))
         self._weight = (-params.mass * params.gravity).tolist()
         self._inertia_body = np.ascontiguousarray(params.inertia_body)
+        self._inertia_rows = params.inertia_body.tolist()
         self._inertia_body_inv = np.linalg.inv(params.inertia_body)
 
     @classmethod
@@ -115,8 +116,20 @@ class CableRobotDynamics:
 
     def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """C xd + D of eq. (2): [-m g; w x I_w w]."""
-        hx, hy, hz = (rot @ (self._inertia_body @ (rot.T @ omega))).tolist()  # I_w w = R I_b R^T w
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
         wx, wy, wz = omega.tolist()
+        bx = r00 * wx + r10 * wy + r20 * wz  # R^T w: body frame
+        by = r01 * wx + r11 * wy + r21 * wz
+        bz = r02 * wx + r12 * wy + r22 * wz
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._inertia_rows
+        lx, ly, lz = (
+            i00 * bx + i01 * by + i02 * bz,
+            i10 * bx + i11 * by + i12 * bz,
+            i20 * bx + i21 * by + i22 * bz,
+        )
+        hx = r00 * lx + r01 * ly + r02 * lz  # I_w w = R I_b R^T w, in Python floats (every tick)
+        hy = r10 * lx + r11 * ly + r12 * lz
+        hz = r20 * lx + r21 * ly + r22 * lz
         gx, gy, gz = self._weight
         return np.array([gx, gy, gz, wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx])
 
