@@ -117,7 +117,8 @@ def simulate(
             obs = robot.observe(data)
             result, wall = _step_controller(controller, obs, data.time)
             applied = robot.apply(data, result.command)
-            tick = Tick(k, float(data.time), obs, result, applied, wall, robot.trace_row(data, obs))
+            row = robot.trace_row(data, obs) if sinks else {}  # nobody records: no trace row
+            tick = Tick(k, float(data.time), obs, result, applied, wall, row)
             for sink in sinks:
                 sink.on_tick(tick, data)
             if bulk:

@@ -162,8 +162,9 @@ class CableRobot:
         command = np.asarray(command, dtype=float)
         if command.shape != (N_CABLES,) or not math.isfinite(command.sum()):  # a NaN or inf anywhere
             raise ControllerError(f"cable controller returned an unusable command: {command}")
-        np.clip(command, 0.0, self.umax, out=data.ctrl)
-        return data.ctrl.copy()
+        ctrl = data.ctrl
+        np.minimum(np.maximum(command, 0.0, out=ctrl), self.umax, out=ctrl)  # ufuncs: no np.clip wrapper
+        return ctrl.copy()
 
     def trace_row(self, data: mujoco.MjData, obs: CableObservation) -> dict:
         ref = obs.pose_ref
