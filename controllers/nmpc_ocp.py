@@ -199,11 +199,14 @@ def build_ocp(
 
 
 def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float | None) -> dict:
-    """Quiet, bounded options for each supported NLP solver."""
+    """Quiet, bounded options for each supported NLP solver. A NaN in an evaluation (a diverged
+    iterate) fails the solve, which the controller counts and reports in its status; CasADi's own
+    warning about it is not printed."""
+    quiet = {"print_time": False, "show_eval_warnings": False}
     if solver == "ipopt":
         opts = {
+            **quiet,
             "ipopt.print_level": 0,
-            "print_time": False,
             "ipopt.sb": "yes",
             "ipopt.max_iter": max_iter,
             "ipopt.tol": tol,
@@ -217,15 +220,15 @@ def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float 
         return opts
     if solver == "fatrop":
         return {
+            **quiet,
             "expand": True,
-            "print_time": False,
             "fatrop": {"print_level": 0, "max_iter": max_iter, "tol": tol},
         }
     if solver == "sqpmethod":
         return {
+            **quiet,
             "qpsol": "qrqp",
             "expand": True,
-            "print_time": False,
             "print_header": False,
             "print_iteration": False,
             "print_status": False,
