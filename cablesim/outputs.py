@@ -44,7 +44,7 @@ def check_file(path: Path, what: str) -> Path:
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} {path} is a folder, not a file")
-    check_dir(path.parent if str(path.parent) else Path("."), f"the folder of {what}")
+    check_dir(path.parent, f"the folder of {what}")
     return path
 
 
@@ -80,7 +80,7 @@ class RunFolder:
                 f"--out {self.out} holds files that are not a cablesim run; choose another "
                 "folder or pass --force to replace it"
             )
-        check_dir(self.out.parent if str(self.out.parent) else Path("."), "the folder of --out")
+        check_dir(self.out.parent, "the folder of --out")
         self.staging = check_dir(self.out.with_name(f".{self.out.name}.partial-{os.getpid()}"), "--out")
 
     def place(self, path: Path) -> Path:

@@ -37,18 +37,16 @@ def rotation_from_euler(eta: np.ndarray) -> np.ndarray:
     return out
 
 
-def euler_from_rotation(rot: np.ndarray) -> np.ndarray:
-    pitch = -math.asin(min(1.0, max(-1.0, rot[2, 0])))
-    return np.array([math.atan2(rot[2, 1], rot[2, 2]), pitch, math.atan2(rot[1, 0], rot[0, 0])])
-
-
 def euler_rates(eta: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """eta_dot = E(eta)^-1 omega_world in closed form (singular at pitch = +-pi/2)."""
+    return np.array(_euler_rates(eta, float(omega[0]), float(omega[1]), float(omega[2])))
+
+
+def _euler_rates(eta, wx: float, wy: float, wz: float) -> tuple[float, float, float]:
     cp, sp = math.cos(eta[1]), math.sin(eta[1])
     cy, sy = math.cos(eta[2]), math.sin(eta[2])
-    wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
     roll_dot = (cy * wx + sy * wy) / cp
-    return np.array([roll_dot, -sy * wx + cy * wy, wz + sp * roll_dot])
+    return roll_dot, -sy * wx + cy * wy, wz + sp * roll_dot
 
 
 def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
@@ -61,6 +59,18 @@ def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
     e[..., 1, 0], e[..., 1, 1] = cp * sy, cy
     e[..., 2, 0], e[..., 2, 2] = -sp, 1.0
     return e
+
+
+def euler_rate_matrix_inverse(eta: np.ndarray) -> np.ndarray:
+    """E(eta)^-1 in closed form for a stack of angles (n, 3) -> (n, 3, 3); the scalar form is
+    :func:`euler_rates`."""
+    cp, sp = np.cos(eta[:, 1]), np.sin(eta[:, 1])
+    cy, sy = np.cos(eta[:, 2]), np.sin(eta[:, 2])
+    out = np.zeros((eta.shape[0], 3, 3))
+    out[:, 0, 0], out[:, 0, 1] = cy / cp, sy / cp
+    out[:, 1, 0], out[:, 1, 1] = -sy, cy
+    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = cy * sp / cp, sy * sp / cp, 1.0
+    return out
 
 
 def euler_rate_matrix_dot(eta: np.ndarray, eta_dot: np.ndarray) -> np.ndarray:
@@ -102,10 +112,9 @@ def free_joint_pose(qpos: np.ndarray, qvel: np.ndarray):
     wy = r10 * bx + r11 * by + r12 * bz
     wz = r20 * bx + r21 * by + r22 * bz
     roll, pitch, yaw = math.atan2(r21, r22), -math.asin(min(1.0, max(-1.0, r20))), math.atan2(r10, r00)
-    cp, sp, cy, sy = math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    roll_dot = (cy * wx + sy * wy) / cp  # eta_dot = E(eta)^-1 omega_world, closed form
+    eta = (roll, pitch, yaw)
     pose = np.array([x, y, z, roll, pitch, yaw])
-    rate = np.array([vx, vy, vz, roll_dot, -sy * wx + cy * wy, wz + sp * roll_dot])
+    rate = np.array([vx, vy, vz, *_euler_rates(eta, wx, wy, wz)])
     rot = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
     return pose, rate, rot, np.array([wx, wy, wz])
 

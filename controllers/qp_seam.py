@@ -130,7 +130,6 @@ class _Osqp:
             polishing=False,
             verbose=False,
         )
-        self.hessian = hessian
 
     def update(self, q, l, u, a_values) -> None:  # noqa: E741
         if a_values is None:

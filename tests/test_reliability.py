@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 import pytest
-from net_helpers import free_port, port_open
+from net_helpers import free_port, port_open, web_run
 
 from cablesim.errors import SettingsError
 from cablesim.loop import simulate
@@ -277,28 +277,7 @@ def test_csv_error_from_the_cli_is_one_line(tmp_path):
 @pytest.mark.slow
 def test_sigterm_stops_the_rerun_web_server_with_the_run(tmp_path):
     web, grpc = free_port(), free_port()
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "cablesim.cli",
-            "run",
-            "cable-seed",
-            "--duration",
-            "600",
-            "--out",
-            str(tmp_path / "run"),
-            "--quiet",
-            "--rerun-web",
-            "--rerun-web-port",
-            str(web),
-            "--rerun-grpc-port",
-            str(grpc),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = web_run("cable-seed", "600", tmp_path / "run", web, grpc, "--quiet", stderr=subprocess.PIPE)
     try:
         deadline = time.time() + 60
         while not (port_open(web) and port_open(grpc)) and time.time() < deadline:

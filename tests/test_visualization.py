@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 import rerun.chunk as rrc
-from net_helpers import free_port, port_open
+from net_helpers import free_port, port_open, web_run
 
 from cablesim import rendering
 from cablesim.cli import main
@@ -242,27 +242,7 @@ def test_progress_bar_shows_time_rate_and_eta():
 @pytest.mark.slow
 def test_rerun_web_answers_on_localhost_during_the_run(tmp_path):
     port, grpc_port = free_port(), free_port()
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "cablesim.cli",
-            "run",
-            "brachiation-traverse",
-            "--duration",
-            "8",
-            "--out",
-            str(tmp_path),
-            "--rerun-web",
-            "--rerun-web-port",
-            str(port),
-            "--rerun-grpc-port",
-            str(grpc_port),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    proc = web_run("brachiation-traverse", "8", tmp_path, port, grpc_port, stderr=subprocess.STDOUT)
     try:
         line = ""
         deadline = time.time() + 120

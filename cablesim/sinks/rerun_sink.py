@@ -100,7 +100,8 @@ def blueprint(display: Display) -> rrb.Blueprint:
     )
 
 
-def _port_open(port: int) -> bool:
+def port_open(port: int) -> bool:
+    """Whether something listens on 127.0.0.1:port."""
     try:
         socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
         return True
@@ -143,7 +144,7 @@ class RerunSink:
             stderr=subprocess.DEVNULL,
             start_new_session=True,
         )
-        if _port_open(t.grpc_port) or _port_open(t.web_port):
+        if port_open(t.grpc_port) or port_open(t.web_port):
             self.shutdown()
             raise SettingsError(
                 f"port {t.grpc_port} or {t.web_port} is in use; choose others with "
@@ -155,7 +156,7 @@ class RerunSink:
                 raise SettingsError(
                     f"the rerun web server exited at once (are ports {t.grpc_port} and {t.web_port} free?)"
                 )
-            if _port_open(t.grpc_port) and _port_open(t.web_port):
+            if port_open(t.grpc_port) and port_open(t.web_port):
                 break
             time.sleep(0.1)
         else:

@@ -6,20 +6,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from cablesim.robots.brachiation.settings import CATCH_RULE_KEYS
 from cablesim.sinks.trace import events_from_trace
-
-RULE_KEYS = (
-    "catch_line_tolerance",
-    "catch_target_radius",
-    "catch_min_advance",
-    "catch_min_interval",
-    "grasp_step",
-)
 
 
 def catch_rule(trace: Mapping[str, np.ndarray]) -> dict:
     rule = {}
-    for key in RULE_KEYS:
+    for key in CATCH_RULE_KEYS:
         value = float(trace[f"const_{key}"])
         rule[key] = None if np.isnan(value) else value
     return rule

@@ -3,7 +3,7 @@ and its scenarios (paper 001, section V)."""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -12,6 +12,13 @@ from cablesim.protocol import Scenario
 from cablesim.settings import require, setting
 
 THETA_JOINTS = ("theta1", "theta2", "theta3")
+CATCH_RULE_KEYS = (
+    "catch_line_tolerance",
+    "catch_target_radius",
+    "catch_min_advance",
+    "catch_min_interval",
+    "grasp_step",
+)
 
 
 @dataclass(frozen=True)
@@ -65,14 +72,7 @@ class BrachiationTask:
         require(len(self.initial_theta) == 3, "initial_theta needs 3 angles")
 
     def catch_rule(self) -> dict:
-        keys = (
-            "catch_line_tolerance",
-            "catch_target_radius",
-            "catch_min_advance",
-            "catch_min_interval",
-            "grasp_step",
-        )
-        return {k: asdict(self)[k] for k in keys}
+        return {k: getattr(self, k) for k in CATCH_RULE_KEYS}
 
 
 def edit_plant(spec: mujoco.MjSpec, plant: BrachiationPlant) -> None:

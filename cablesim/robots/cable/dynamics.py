@@ -16,7 +16,13 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
-from cablesim.rotations import body_inertia, euler_rate_matrix, euler_rate_matrix_dot, rotation_from_euler
+from cablesim.rotations import (
+    body_inertia,
+    euler_rate_matrix,
+    euler_rate_matrix_dot,
+    euler_rate_matrix_inverse,
+    rotation_from_euler,
+)
 
 N_CABLES = 6
 
@@ -170,7 +176,7 @@ def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.nd
     rot_t = np.transpose(rot, (0, 2, 1))
     body_omega = (rot_t @ omega[:, :, None])[:, :, 0]  # I_w w = R I_b R^T w, in the body frame
     gyro = _cross_columns(omega[:, :, None], rot @ (dyn._inertia_body @ body_omega[:, :, None]))
-    e_inv = _euler_rate_matrix_inverse(eta)
+    e_inv = euler_rate_matrix_inverse(eta)
     e_inv_i_w_inv = e_inv @ rot @ dyn._inertia_body_inv @ rot_t
     drift = np.empty((n, 6))
     drift[:, :3] = p.gravity
@@ -179,17 +185,6 @@ def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.nd
     w[:, :3, :] = unit / p.mass
     w[:, 3:, :] = e_inv_i_w_inv @ moment
     return drift, w
-
-
-def _euler_rate_matrix_inverse(eta: np.ndarray) -> np.ndarray:
-    """E(eta)^-1 for a stack of Z-Y-X angles (n, 3) -> (n, 3, 3), closed form."""
-    cp, sp = np.cos(eta[:, 1]), np.sin(eta[:, 1])
-    cy, sy = np.cos(eta[:, 2]), np.sin(eta[:, 2])
-    out = np.zeros((eta.shape[0], 3, 3))
-    out[:, 0, 0], out[:, 0, 1] = cy / cp, sy / cp
-    out[:, 1, 0], out[:, 1, 1] = -sy, cy
-    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = cy * sp / cp, sy * sp / cp, 1.0
-    return out
 
 
 def _cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
