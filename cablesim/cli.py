@@ -1,4 +1,4 @@
-"""``cablesim`` command line: list, run, plot, settings.
+"""``cablesim`` command line: list, run, plot, settings, workspace, train-fk.
 
 Exit statuses (README, "Exit statuses"): 0 done; 1 the run failed midway (its trace is kept);
 2 bad input or an output that cannot be written (nothing ran); 3 health ``failed``, or
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from cablesim import interrupt
-from cablesim.errors import CablesimError, RenderError, RunInterrupted, SettingsError
+from cablesim.errors import CablesimError, RenderError, RunInterrupted, ScenarioError, SettingsError
 
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -122,7 +122,70 @@ def _build_parser() -> argparse.ArgumentParser:
     settings = sub.add_parser("settings", help="list every --set key of a scenario's run")
     settings.add_argument("scenario")
     settings.add_argument("--controller", help="controller plugin (default: the scenario's)")
+
+    ws = sub.add_parser(
+        "workspace",
+        help="wrench-feasible workspace of a cable robot: where tensions in [0, umax] hold the platform",
+    )
+    ws.add_argument(
+        "scenario", nargs="?", help="a scenario of a robot with the analysis (default: the first)"
+    )
+    ws.add_argument(
+        "--orientation",
+        type=_floats(3),
+        default=(0.0, 0.0, 0.0),
+        metavar="R,P,Y",
+        help="fixed platform orientation, Z-Y-X Euler angles in rad (default: level)",
+    )
+    ws.add_argument(
+        "--wrench",
+        type=_floats(6),
+        default=(0.0,) * 6,
+        metavar="FX,FY,FZ,MX,MY,MZ",
+        help="extra external wrench on the platform besides gravity (N, N m)",
+    )
+    ws.add_argument("--resolution", type=int, default=40, metavar="M", help="M x M x M grid cells (40)")
+    ws.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a task setting (e.g. task.umax=50)",
+    )
+    ws.add_argument("--rerun", metavar="FILE.rrd", help="also save the feasible cells as a rerun recording")
+    ws.add_argument("--out", required=True, help="output folder (workspace.json and figures)")
+
+    fk = sub.add_parser("train-fk", help="train the forward-kinematics network of a scenario's task")
+    fk.add_argument("scenario", nargs="?", help="a scenario of a robot with FK training (default: the first)")
+    fk.add_argument("--samples", type=int, help="training poses (task.fk_samples)")
+    fk.add_argument("--layers", help="hidden layer sizes, e.g. 64,64 (task.fk_layers)")
+    fk.add_argument("--seed", type=_seed, help="seed of the poses and the weights (task.fk_seed)")
+    fk.add_argument("--iterations", type=int, help="L-BFGS iterations (task.fk_iterations)")
+    fk.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a task setting (the workspace box: task.fk_span, task.fk_margin, ...)",
+    )
+    fk.add_argument("--retrain", action="store_true", help="train even when the cache holds the network")
+    fk.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
+
+
+def _floats(n: int):
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {n} comma-separated numbers") from None
+        if len(values) != n or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {n} comma-separated finite numbers")
+        return values
+
+    return parse
 
 
 def _cmd_list() -> int:
@@ -316,6 +379,140 @@ def _report(args, metrics: dict, extra, where: Path, figures: list[Path]) -> Non
         print(f"  {'figures':28s} {', '.join(str(where / 'figures' / p.name) for p in figures)}")
 
 
+def _analysis_scenario(name: str | None, hook: str, what: str):
+    """The scenario named (or the first one whose robot offers ``hook``) and its robot class."""
+    from cablesim.robots import load_robot
+    from cablesim.scenarios import all_scenarios, get_scenario
+
+    if name is None:
+        offering = [s for s in all_scenarios().values() if hasattr(load_robot(s.robot), hook)]
+        if not offering:
+            raise ScenarioError(f"no installed robot offers {what}")
+        scenario = offering[0]
+    else:
+        scenario = get_scenario(name)
+    robot_cls = load_robot(scenario.robot)
+    if not hasattr(robot_cls, hook):
+        raise ScenarioError(f"the {scenario.robot} robot of scenario '{scenario.name}' has no {what}")
+    return scenario, robot_cls
+
+
+def _task_model(scenario, robot_cls, sets: list[str]):
+    """The scenario's task with ``--set task.KEY=...`` and the model it compiles to."""
+    import numpy as np
+
+    from cablesim.model_files import compile_spec, load_spec
+    from cablesim.settings import apply_overrides, split_assignments
+
+    groups = split_assignments(sets)
+    other = sorted(set(groups) - {"task"})
+    if other:
+        raise SettingsError(f"only task.KEY settings apply here, not {other[0]}.KEY")
+    task = apply_overrides(scenario.task, groups.get("task", {}), "task")
+    spec = load_spec(robot_cls.model_path())
+    robot_cls.edit_spec(spec, task, None, np.random.default_rng(0))
+    return task, compile_spec(spec)
+
+
+def _cmd_workspace(args) -> int:
+    from cablesim.outputs import check_dir, check_file
+
+    scenario, robot_cls = _analysis_scenario(
+        args.scenario, "wrench_workspace", "wrench-feasible workspace analysis"
+    )
+    if not 2 <= args.resolution:
+        raise SettingsError(f"--resolution must be at least 2, got {args.resolution}")
+    task, model = _task_model(scenario, robot_cls, args.sets)
+    out = Path(args.out)
+    check_dir(out, "--out")
+    if args.rerun:
+        check_file(Path(args.rerun), "--rerun")
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    summary = robot_cls.wrench_workspace(
+        model,
+        task,
+        scenario.duration,
+        args.orientation,
+        args.wrench,
+        args.resolution,
+        out,
+        Path(args.rerun) if args.rerun else None,
+    )
+    ref = summary["reference"]
+    n = args.resolution
+    print(f"  {'scenario':28s} {scenario.name}")
+    print(f"  {'grid':28s} {n} x {n} x {n} cells ({time.perf_counter() - start:.2f} s)")
+    print(f"  {'feasible volume':28s} {summary['volume_m3']:.4f} m^3 ({summary['feasible_cells']} cells)")
+    if ref["inside"]:
+        where = f"inside (smallest margin {ref['min_margin_N']:.2f} N at t = {ref['min_margin_t_s']:.2f} s)"
+    else:
+        spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in ref["outside_intervals_s"])
+        where = f"leaves it at t = {ref['first_exit_t_s']:.2f} s (outside {spans})"
+    print(f"  {'reference':28s} {where}")
+    print(f"  {'written':28s} {out / 'workspace.json'}, {', '.join(summary['figures'])}")
+    if args.rerun:
+        print(f"  {'rerun recording':28s} {args.rerun}")
+    return 0
+
+
+def _cmd_train_fk(args) -> int:
+    scenario, robot_cls = _analysis_scenario(args.scenario, "train_forward_kinematics", "FK network")
+    sets = list(args.sets)
+    for key, value in (
+        ("fk_samples", args.samples),
+        ("fk_layers", args.layers),
+        ("fk_seed", args.seed),
+        ("fk_iterations", args.iterations),
+    ):
+        if value is not None:
+            sets.append(f"task.{key}={value}")
+    task, model = _task_model(scenario, robot_cls, sets)
+    bar = None if args.quiet else _TrainingBar()
+    start = time.perf_counter()
+    result = robot_cls.train_forward_kinematics(model, task, bar, args.retrain)
+    if bar is not None:
+        bar.close()
+    print(
+        f"  {'network':28s} {result['cache_file']} ({'cached' if result['cache_hit'] else 'trained'}, "
+        f"{time.perf_counter() - start:.1f} s)"
+    )
+    print(f"  {'held-out poses':28s} {result['held_out_poses']}")
+    print(
+        f"  {'position RMS / max':28s} {result['position_rms_m'] * 1e3:.3f} / "
+        f"{result['position_max_m'] * 1e3:.3f} mm"
+    )
+    print(
+        f"  {'orientation RMS / max':28s} {math.degrees(result['orientation_rms_rad']):.4f} / "
+        f"{math.degrees(result['orientation_max_rad']):.4f} deg"
+    )
+    return 0
+
+
+class _TrainingBar:
+    """Training progress on stderr: iterations done, loss, ETA."""
+
+    def __init__(self):
+        self.start = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, done: int, total: int, loss: float) -> None:
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed * (total - done) / done if done else float("inf")
+        width = 28
+        filled = int(width * done / total)
+        sys.stderr.write(
+            f"\r[{'#' * filled}{'-' * (width - filled)}] {done}/{total} iterations  "
+            f"loss {loss:.3e}  ETA {eta:6.1f} s "
+        )
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+
+
 def _cmd_plot(args) -> int:
     from cablesim.figures import write_figures
     from cablesim.outputs import check_dir
@@ -371,6 +568,8 @@ def main(argv: list[str] | None = None) -> int:
             "run": lambda: _cmd_run(args),
             "plot": lambda: _cmd_plot(args),
             "settings": lambda: _cmd_settings(args),
+            "workspace": lambda: _cmd_workspace(args),
+            "train-fk": lambda: _cmd_train_fk(args),
         }
         return commands[args.command]()
     except RunInterrupted as exc:

@@ -163,6 +163,11 @@ class Robot(Protocol):
     ``after_physics_step(data) -> list[dict]`` returning the events of that step; one that
     does not leaves it out, and the loop steps the physics in bulk. ``health(metrics)`` is
     optional too (see below).
+
+    Constructor: ``Robot(model, task, plant=None, nominal=None, rng=None)``: ``model`` is the
+    plant's compiled model, ``nominal`` the one the controller knows (the task's edits without
+    the plant's perturbations: what a real robot's estimator would know), ``rng`` the run's
+    seeded generator for the robot's sensor faults.
     """
 
     name: ClassVar[str]

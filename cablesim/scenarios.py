@@ -148,7 +148,8 @@ def prepare(
     robot_cls.edit_spec(spec, r.task, r.plant, np.random.default_rng(seed))
     model = compile_spec(spec)
     data = mujoco.MjData(model)
-    robot = robot_cls(model, r.task)
+    sensor_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])  # apart from the spec's
+    robot = robot_cls(model, r.task, r.plant, nominal, sensor_rng)
     try:
         ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
     except CablesimError:

@@ -104,5 +104,13 @@
     <actuatorfrc name="tension_4" actuator="tension_4"/>
     <actuatorfrc name="tension_5" actuator="tension_5"/>
     <actuatorfrc name="tension_6" actuator="tension_6"/>
+    <!-- Cable lengths as the winch encoders measure them (m); their faults (noise, bias,
+         resolution) are plant settings, applied by the robot adapter. -->
+    <tendonpos name="length_1" tendon="cable_1"/>
+    <tendonpos name="length_2" tendon="cable_2"/>
+    <tendonpos name="length_3" tendon="cable_3"/>
+    <tendonpos name="length_4" tendon="cable_4"/>
+    <tendonpos name="length_5" tendon="cable_5"/>
+    <tendonpos name="length_6" tendon="cable_6"/>
   </sensor>
 </mujoco>

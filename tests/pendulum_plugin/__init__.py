@@ -77,7 +77,7 @@ class PendulumRobot:
     def analytic_model(cls, model):
         return {"mgl": float(model.body("rod").mass[0] * 9.81 * 0.5)}
 
-    def __init__(self, model, task):
+    def __init__(self, model, task, plant=None, nominal=None, rng=None):
         self.model, self.task = model, task
         self._tip = model.site("tip").id
 

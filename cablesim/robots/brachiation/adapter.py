@@ -138,7 +138,7 @@ class BrachiationRobot:
     def analytic_model(cls, model: mujoco.MjModel) -> BrachiationModel:
         return BrachiationModel.from_model(model)
 
-    def __init__(self, model: mujoco.MjModel, task: BrachiationTask):
+    def __init__(self, model: mujoco.MjModel, task: BrachiationTask, plant=None, nominal=None, rng=None):
         self.model = model
         self.task = task
         self.chains = {1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}

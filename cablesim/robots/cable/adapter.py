@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -12,11 +12,14 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
+from cablesim.estimation.faults import SensorFaults
 from cablesim.protocol import Display, Marker, OverlayLine, Panel, Series
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
 from cablesim.robots.cable.reference import make_reference
+from cablesim.robots.cable.sensing import Estimate, LengthSensing
 from cablesim.robots.cable.settings import SCENARIOS, CablePlant, CableTask, edit_plant, edit_task
 from cablesim.rotations import (
+    euler_rate_matrix,
     free_joint_pose,
     orientation_error,
     quat_from_euler,
@@ -31,11 +34,21 @@ SETTLED_ERROR_DEGRADED_M = 0.01  # run health: settled position error over this 
 SETTLED_ERROR_FAILED_M = 1.0  # and over this "failed"
 
 TRACE_SCHEMA = {
-    "pose": "platform pose [x, y, z, roll, pitch, yaw] (m, rad), Z-Y-X Euler angles",
+    "pose": "true platform pose [x, y, z, roll, pitch, yaw] (m, rad), Z-Y-X Euler angles",
     "pose_ref": "reference pose at the tick (m, rad)",
     "position_error": "|position - reference position| (m)",
     "orientation_error": "angle of the rotation from the reference orientation (rad)",
     "tension": "cable tensions from the tendon force sensors (N)",
+    "lengths": "cable lengths as measured: the tendon length sensors with the plant's faults (m)",
+    "pose_estimate": "with task.sensing=lengths: the filter's pose, what the controller sees (m, rad)",
+    "fk_pose": "with task.sensing=lengths: the forward kinematics' pose of the measured lengths",
+    "fk_error": "fk_pose minus the true pose (m, rad)",
+    "estimate_error": "pose_estimate minus the true pose (m, rad)",
+    "fk_iterations": "Newton iterations of the tick's forward kinematics (0: the network alone)",
+    "fk_ok": "the forward kinematics found a pose that fits the lengths (else the filter predicted)",
+    "fk_time_s": "wall time of the tick's forward kinematics (s)",
+    "fk_error_norm": "position part of fk_error, its length (m)",
+    "estimate_error_norm": "position part of estimate_error, its length (m)",
     "const_umax": "upper tension bound of each cable (N), the motors' ctrlrange",
     "const_settle_time": "settled metrics count from this time on (s)",
 }
@@ -85,6 +98,32 @@ DISPLAY = Display(
     tension_limit="const_umax",
 )
 
+SENSING_DISPLAY = replace(
+    DISPLAY,
+    panels=DISPLAY.panels
+    + (
+        Panel(
+            "/estimation",
+            "estimate - truth (mm)",
+            (
+                Series(
+                    "/estimation/fk_position", "FK position (mm)", "fk_error_norm", 0, (245, 140, 40), 1e3
+                ),
+                Series(
+                    "/estimation/filter_position",
+                    "filter position (mm)",
+                    "estimate_error_norm",
+                    0,
+                    (60, 180, 90),
+                    1e3,
+                ),
+            ),
+        ),
+    ),
+    markers=DISPLAY.markers
+    + (Marker("/world/estimate/pose", "pose_estimate", (60, 180, 90), 0.02, video=True),),
+)
+
 
 @dataclass
 class CableObservation:
@@ -99,6 +138,10 @@ class CableObservation:
     omega: np.ndarray  # angular velocity, world frame
     reference: object  # has .sample(times) -> (pose, rate, acc), for a preview
     pose_ref: np.ndarray  # the reference pose at t (sampled once, read by the trace too)
+    true_pose: np.ndarray  # MuJoCo's pose (equal to ``pose`` with task.sensing=state)
+    true_quat: np.ndarray
+    lengths: np.ndarray  # the measured cable lengths
+    estimate: Estimate | None = None  # the sensing chain's tick, with task.sensing=lengths
 
 
 class CableRobot:
@@ -125,14 +168,31 @@ class CableRobot:
     def analytic_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
         return CableRobotDynamics.from_model(model)
 
-    def __init__(self, model: mujoco.MjModel, task: CableTask):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        task: CableTask,
+        plant: CablePlant | None = None,
+        nominal: mujoco.MjModel | None = None,
+        rng: np.random.Generator | None = None,
+    ):
         self.model = model
         self.task = task
+        self.plant = plant or CablePlant()
         self.reference = make_reference(task.reference)
         self.umax = CableRobotDynamics.from_model(model).params.tension_max
-        adr = [model.sensor(f"tension_{i + 1}").adr[0] for i in range(N_CABLES)]
-        contiguous = adr == list(range(adr[0], adr[0] + N_CABLES))
-        self._tension = slice(adr[0], adr[0] + N_CABLES) if contiguous else adr
+        self._tension = _sensor_slice(model, "tension")
+        self._length = _sensor_slice(model, "length")
+        p = self.plant
+        self._length_faults = SensorFaults(
+            N_CABLES, p.length_noise, p.length_bias, p.encoder_resolution, rng or np.random.default_rng(0)
+        )
+        self.sensing = None
+        self.display = DISPLAY
+        if task.sensing == "lengths":
+            self.sensing = LengthSensing(nominal if nominal is not None else model, task, self._length_faults)
+            self.display = SENSING_DISPLAY
+        self._reset_pending = True
 
     def reset(self, data: mujoco.MjData) -> None:
         mujoco.mj_resetData(self.model, data)
@@ -141,10 +201,31 @@ class CableRobot:
         data.qpos[3:7] = quat_from_rotation(rotation_from_euler(pose[3:]))
         data.qvel[:] = 0.0
         mujoco.mj_forward(self.model, data)
+        self._reset_pending = True
 
     def observe(self, data: mujoco.MjData) -> CableObservation:
-        pose, rate, rot, omega = free_joint_pose(data.qpos, data.qvel)
+        true_pose, true_rate, rot, omega = free_joint_pose(data.qpos, data.qvel)
         t = float(data.time)
+        # mj_step computes the sensors before it integrates: bring the position-stage sensors
+        # (the lengths) to the state at t. The next mj_step recomputes them anyway.
+        mujoco.mj_fwdPosition(self.model, data)
+        mujoco.mj_sensorPos(self.model, data)
+        true_lengths = data.sensordata[self._length].copy()
+        pose, rate, estimate = true_pose, true_rate, None
+        if self.sensing is not None:
+            if self._reset_pending:
+                estimate = self.sensing.reset(
+                    true_lengths, t, np.asarray(self.task.initial_pose, dtype=float)
+                )
+            else:
+                estimate = self.sensing.step(true_lengths, t)
+            pose, rate = estimate.pose, estimate.rate
+            rot = rotation_from_euler(pose[3:])
+            omega = euler_rate_matrix(pose[3:]) @ rate[3:]
+            lengths = estimate.lengths
+        else:
+            lengths = self._length_faults.apply(true_lengths)
+        self._reset_pending = False
         return CableObservation(
             t=t,
             pose=pose,
@@ -155,6 +236,10 @@ class CableRobot:
             omega=omega,
             reference=self.reference,
             pose_ref=self.reference.pose_at(t),
+            true_pose=true_pose,
+            true_quat=data.qpos[3:7].copy(),
+            lengths=lengths,
+            estimate=estimate,
         )
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
@@ -164,17 +249,38 @@ class CableRobot:
             raise ControllerError(f"cable controller returned an unusable command: {command}")
         ctrl = data.ctrl
         np.minimum(np.maximum(command, 0.0, out=ctrl), self.umax, out=ctrl)  # ufuncs: no np.clip wrapper
-        return ctrl.copy()
+        applied = ctrl.copy()
+        if self.sensing is not None:
+            self.sensing.applied(applied)
+        return applied
 
     def trace_row(self, data: mujoco.MjData, obs: CableObservation) -> dict:
         ref = obs.pose_ref
-        return {
-            "pose": obs.pose,
+        truth = obs.true_pose
+        row = {
+            "pose": truth,
             "pose_ref": ref,
-            "position_error": math.dist(obs.position.tolist(), ref[:3].tolist()),
-            "orientation_error": orientation_error(data.qpos[3:7], quat_from_euler(ref[3:])),
+            "position_error": math.dist(truth[:3].tolist(), ref[:3].tolist()),
+            "orientation_error": orientation_error(obs.true_quat, quat_from_euler(ref[3:])),
             "tension": data.sensordata[self._tension].copy(),
+            "lengths": obs.lengths,
         }
+        est = obs.estimate
+        if est is not None:
+            fk_error = pose_difference(est.fk.pose, truth)
+            estimate_error = pose_difference(est.pose, truth)
+            row.update(
+                pose_estimate=est.pose,
+                fk_pose=est.fk.pose,
+                fk_error=fk_error,
+                estimate_error=estimate_error,
+                fk_error_norm=math.hypot(*fk_error[:3].tolist()),
+                estimate_error_norm=math.hypot(*estimate_error[:3].tolist()),
+                fk_iterations=est.fk.iterations,
+                fk_ok=est.fk.ok,
+                fk_time_s=est.fk_time_s,
+            )
+        return row
 
     def constants(self) -> dict[str, np.ndarray]:
         return {"const_umax": self.umax.copy(), "const_settle_time": np.asarray(float(self.task.settle_time))}
@@ -184,8 +290,7 @@ class CableRobot:
         return np.asarray(prediction, dtype=float)[:, :3]
 
     def static_paths(self, duration: float) -> dict[str, np.ndarray]:
-        pose, _, _ = self.reference.sample(np.linspace(0.0, duration, 400))
-        return {"/world/reference/path": pose[:, :3]}
+        return {"/world/reference/path": reference_positions(self.reference, duration)}
 
     @classmethod
     def metrics(cls, trace: Mapping[str, np.ndarray]) -> dict:
@@ -208,6 +313,7 @@ class CableRobot:
             "tension_applied_min_N": float(trace["ctrl"].min()),
             "tension_applied_max_N": float(trace["ctrl"].max()),
             "umax_N": float(umax.max()),
+            **_sensing_metrics(trace),
         }
 
     @classmethod
@@ -223,6 +329,8 @@ class CableRobot:
                     "outside [0, umax] (clamped)",
                 )
             )
+        if metrics.get("fk_failures"):
+            out.append(("degraded", f"{metrics['fk_failures']} ticks found no pose that fits the lengths"))
         worst = metrics.get("position_max_settled_m")
         if worst is not None and worst > SETTLED_ERROR_FAILED_M:
             out.append(("failed", f"settled position error up to {worst:.3g} m"))
@@ -231,10 +339,81 @@ class CableRobot:
         return out
 
     @classmethod
+    def wrench_workspace(
+        cls, model, task: CableTask, duration: float, orientation, wrench, resolution: int, out: Path, rerun
+    ) -> dict:
+        """``cablesim workspace``: workspace.json, its figures and an optional rerun recording
+        (see :mod:`cablesim.robots.cable.workspace`); returns the summary."""
+        from cablesim.robots.cable import workspace as ws
+
+        grid, meta = ws.compute(model, orientation, wrench, resolution)
+        reference = ws.reference_check(model, task, duration, wrench)
+        summary = ws.write(out, grid, meta, reference, resolution)
+        path = reference_positions(make_reference(task.reference), duration)
+        summary["figures"] = [str(p) for p in ws.figures(out, grid, path)]
+        if rerun is not None:
+            ws.write_rerun(rerun, grid, path)
+        return summary
+
+    @classmethod
+    def train_forward_kinematics(cls, model, task: CableTask, progress, retrain: bool) -> dict:
+        """``cablesim train-fk``: train (or read from the cache) the FK network of the task's
+        workspace; returns its cache file, whether it was cached, and its held-out accuracy."""
+        from cablesim.robots.cable import fk_network
+
+        _, hit, accuracy = fk_network.load_or_train(model, task, progress=progress, retrain=retrain)
+        return {
+            "cache_file": str(fk_network.cache_file(model, fk_network.training_settings(task))),
+            "cache_hit": hit,
+            **accuracy,
+        }
+
+    @classmethod
     def figures(cls, trace, metrics: dict, out: Path) -> list[Path]:
         from cablesim.robots.cable.figures import cable_figures
 
         return cable_figures(trace, metrics, out)
+
+
+def reference_positions(reference, duration: float) -> np.ndarray:
+    """The reference's positions over [0, duration], 400 samples (n, 3)."""
+    pose, _, _ = reference.sample(np.linspace(0.0, duration, 400))
+    return pose[:, :3]
+
+
+def _sensing_metrics(trace: Mapping[str, np.ndarray]) -> dict:
+    """FK and filter error (estimate minus truth), RMS and max, with task.sensing=lengths."""
+    if "fk_error" not in trace:
+        return {}
+    out = {}
+    for name, key in (("fk", "fk_error"), ("estimate", "estimate_error")):
+        err = trace[key]
+        position = np.linalg.norm(err[:, :3], axis=1)
+        angle = np.linalg.norm(err[:, 3:], axis=1)
+        out[f"{name}_position_rms_m"] = _rms(position)
+        out[f"{name}_position_max_m"] = float(position.max())
+        out[f"{name}_orientation_rms_rad"] = _rms(angle)
+        out[f"{name}_orientation_max_rad"] = float(angle.max())
+    fk_time = trace["fk_time_s"]
+    out["fk_failures"] = int(np.count_nonzero(~trace["fk_ok"].astype(bool)))
+    out["fk_iterations_mean"] = float(trace["fk_iterations"].mean())
+    out["fk_iterations_max"] = int(trace["fk_iterations"].max())
+    out["fk_time_median_ms"] = float(np.median(fk_time) * 1e3)
+    out["fk_time_p99_ms"] = float(np.percentile(fk_time, 99) * 1e3)
+    return out
+
+
+def _sensor_slice(model: mujoco.MjModel, prefix: str):
+    """The sensordata slice of the six sensors ``PREFIX_1`` .. ``PREFIX_6``."""
+    adr = [model.sensor(f"{prefix}_{i + 1}").adr[0] for i in range(N_CABLES)]
+    return slice(adr[0], adr[0] + N_CABLES) if adr == list(range(adr[0], adr[0] + N_CABLES)) else adr
+
+
+def pose_difference(pose: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """pose - truth, the angles wrapped to (-pi, pi]."""
+    d = np.asarray(pose, dtype=float) - truth
+    d[3:] = -((-d[3:] + math.pi) % (2 * math.pi) - math.pi)
+    return d
 
 
 def _rms(x: np.ndarray) -> float:

@@ -4,6 +4,7 @@ scenarios (paper 000, section 6)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -24,9 +25,17 @@ class CablePlant:
     anchor_noise: float = setting(
         0.0, "std of a seeded random offset of each anchor, per axis", "m", 0.0, 0.5
     )
+    length_noise: float = setting(0.0, "std of the white noise on each measured cable length", "m", 0.0, 0.1)
+    length_bias: tuple[float, ...] = setting(
+        (0.0,), "bias of the measured cable lengths: one for all, or six", "m", -0.5, 0.5
+    )
+    encoder_resolution: float = setting(
+        0.0, "quantization step of the measured cable lengths (0: none)", "m", 0.0, 0.1
+    )
 
     def __post_init__(self):
         require(self.inertia is None or len(self.inertia) == 3, "inertia needs three principal moments")
+        require(len(self.length_bias) in (1, N_CABLES), f"length_bias needs one value or {N_CABLES}")
 
 
 @dataclass(frozen=True)
@@ -51,8 +60,39 @@ class CableTask:
         lo_open=True,
     )
 
+    sensing: Literal["state", "lengths"] = setting(
+        "state", "what the controller sees: MuJoCo's true state, or the estimate from the cable lengths"
+    )
+    fk: Literal["newton", "network", "network+newton"] = setting(
+        "newton", "forward kinematics of the measured lengths (with sensing=lengths)"
+    )
+    fk_samples: int = setting(20000, "FK network: training poses", "", 50, 10_000_000)
+    fk_layers: tuple[int, ...] = setting((64, 64), "FK network: hidden layer sizes", "", 1, 4096)
+    fk_seed: int = setting(0, "FK network: seed of the training poses and weights", "", 0, 2**32 - 1)
+    fk_iterations: int = setting(1500, "FK network: L-BFGS iterations", "", 1, 100_000)
+    fk_span: float = setting(
+        5.0, "FK network: the reference over [0, span] bounds its training workspace", "s", 0.0, 3600.0
+    )
+    fk_margin: float = setting(0.1, "FK network: workspace margin around the reference", "m", 0.0, 5.0)
+    fk_angle_margin: float = setting(
+        0.05, "FK network: orientation margin around the reference", "rad", 0.0, 1.0
+    )
+    estimator_position_noise: float = setting(
+        2e-4, "Kalman filter: std of the FK position it fuses", "m", 0.0, 1.0, lo_open=True
+    )
+    estimator_angle_noise: float = setting(
+        5e-4, "Kalman filter: std of the FK angles it fuses", "rad", 0.0, 1.0, lo_open=True
+    )
+    estimator_accel_noise: float = setting(
+        2.0, "Kalman filter: std of the unmodelled linear acceleration", "m/s^2", 0.0, 1e4, lo_open=True
+    )
+    estimator_angular_accel_noise: float = setting(
+        5.0, "Kalman filter: std of the unmodelled angular acceleration", "rad/s^2", 0.0, 1e4, lo_open=True
+    )
+
     def __post_init__(self):
         require(len(self.initial_pose) == 6, "initial_pose needs 6 numbers")
+        require(len(self.fk_layers) >= 1, "fk_layers needs at least one layer size")
 
 
 def edit_plant(spec: mujoco.MjSpec, plant: CablePlant, rng: np.random.Generator) -> None:

@@ -1,0 +1,101 @@
+"""Wrench-feasible workspace of a cable-driven parallel robot (the analysis CASPR calls WFW).
+
+A platform position is wrench feasible, at a fixed orientation, when tensions
+``0 <= u <= umax`` balance the static wrench: ``J(x) u = w`` with ``J`` the structure matrix
+(paper 000 eq. 2) and ``w = -(D + w_ext)`` the wrench the cables must supply against gravity
+and an extra wrench. For as many cables as degrees of freedom ``J`` is square and ``u = J^-1 w``
+is the only candidate, so the test is one batched linear solve over the whole grid. The margin
+of a point is ``min_i min(u_i, umax_i - u_i)`` (N): how far its tensions are from the bounds,
+negative outside. :func:`lp_feasible` is the independent check: a linear program (scipy's HiGHS)
+that asks for any ``u`` in the box with ``J u = w``, for any number of cables.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.errors import SettingsError
+
+SINGULAR_COND = 1e10  # a structure matrix this ill-conditioned holds no wrench
+
+
+@dataclass
+class Workspace:
+    axes: tuple[np.ndarray, np.ndarray, np.ndarray]  # cell centres along x, y, z (m)
+    cell_volume: float  # m^3
+    tensions: np.ndarray  # (nx, ny, nz, n_cables), NaN where J is singular
+    margin: np.ndarray  # (nx, ny, nz), N; -inf where J is singular
+    feasible: np.ndarray  # (nx, ny, nz) bool
+
+    @property
+    def volume(self) -> float:
+        return float(self.feasible.sum() * self.cell_volume)
+
+    def points(self) -> np.ndarray:
+        """(nx, ny, nz, 3) cell centres."""
+        return np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
+
+
+def cell_axes(low: np.ndarray, high: np.ndarray, resolution: int) -> tuple[np.ndarray, ...]:
+    """``resolution`` cell centres per axis of the box [low, high]."""
+    if resolution < 2:
+        raise SettingsError(f"--resolution must be at least 2, got {resolution}")
+    return tuple(low[i] + (np.arange(resolution) + 0.5) * (high[i] - low[i]) / resolution for i in range(3))
+
+
+def static_tensions(
+    structure: Callable[[np.ndarray], np.ndarray], points: np.ndarray, wrench: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Tensions (n, m) solving ``J u = wrench`` at each of the (n, 3) points, NaN where ``J`` is
+    singular; and the (n,) singular mask. ``structure(points)`` gives the (n, 6, m) matrices."""
+    jac = structure(points)
+    n, dof, m = jac.shape
+    if m != dof:
+        raise SettingsError(
+            f"the closed-form workspace needs as many cables as degrees of freedom ({m} vs {dof}); "
+            "use lp_feasible"
+        )
+    singular = np.linalg.cond(jac) > SINGULAR_COND
+    safe = jac.copy()
+    safe[singular] = np.eye(dof)
+    u = np.linalg.solve(safe, np.broadcast_to(wrench, (n, dof))[..., None])[..., 0]
+    u[singular] = np.nan
+    return u, singular
+
+
+def tension_margin(u: np.ndarray, umax: np.ndarray) -> np.ndarray:
+    """min over cables of min(u_i, umax_i - u_i), -inf for a NaN row."""
+    margin = np.minimum(u, umax - u).min(axis=1)
+    return np.where(np.isnan(margin), -np.inf, margin)
+
+
+def wrench_feasible_workspace(
+    structure: Callable[[np.ndarray], np.ndarray],
+    wrench: np.ndarray,
+    umax: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    resolution: int,
+) -> Workspace:
+    """The grid of ``resolution``^3 cells over [low, high], each tested at its centre."""
+    axes = cell_axes(np.asarray(low, float), np.asarray(high, float), resolution)
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    u, _ = static_tensions(structure, grid, wrench)
+    margin = tension_margin(u, umax)
+    shape = (resolution,) * 3
+    cell = float(np.prod((np.asarray(high, float) - np.asarray(low, float)) / resolution))
+    return Workspace(axes, cell, u.reshape(*shape, -1), margin.reshape(shape), margin.reshape(shape) >= 0)
+
+
+def lp_feasible(jac: np.ndarray, wrench: np.ndarray, umax: np.ndarray) -> bool:
+    """Is there a ``u`` with ``0 <= u <= umax`` and ``J u = wrench``? (HiGHS, zero objective)."""
+    from scipy.optimize import linprog
+
+    m = jac.shape[1]
+    result = linprog(
+        np.zeros(m), A_eq=jac, b_eq=wrench, bounds=list(zip(np.zeros(m), umax, strict=True)), method="highs"
+    )
+    return result.status == 0

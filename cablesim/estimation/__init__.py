@@ -1,0 +1,1 @@
+"""What a real robot measures and infers: sensor faults and state filters (robot-agnostic)."""

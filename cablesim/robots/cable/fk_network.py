@@ -1,0 +1,211 @@
+"""Neural-network forward kinematics (paper 000 section 6, its ref. [24]): an MLP maps the six
+cable lengths to the pose.
+
+Trained offline on an inverse-kinematics dataset the package makes itself: poses drawn
+uniformly from the task's workspace box (:func:`training_box`), their lengths by
+:func:`cable_lengths_batch`. The network is scikit-learn's ``MLPRegressor`` (tanh, L-BFGS) on
+standardized lengths; it learns the residual of a linear least-squares fit of the pose, which
+leaves it only the curvature of the map. The trained weights are cached as plain arrays
+(``.npz``, no pickle) keyed by the compiled model's hash and the training settings, and
+evaluated here with numpy (a few 6 x 64 products: microseconds, against sklearn's ~0.1 ms
+per call of input checks).
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import mujoco
+import numpy as np
+
+from cablesim.cache import cache_key, cache_path, model_hash, save_arrays
+from cablesim.errors import SettingsError
+from cablesim.robots.cable.dynamics import CableRobotParameters
+from cablesim.robots.cable.kinematics import cable_lengths_batch
+from cablesim.robots.cable.reference import make_reference
+
+FORMAT_VERSION = 1
+CHUNK_ITERATIONS = 25  # L-BFGS iterations between two progress reports
+HELD_OUT = 2000
+
+
+@dataclass(frozen=True)
+class FkTraining:
+    """What shapes a trained network (part of its cache key)."""
+
+    samples: int
+    layers: tuple[int, ...]
+    seed: int
+    iterations: int
+    box_low: tuple[float, ...]
+    box_high: tuple[float, ...]
+
+
+def training_box(task) -> tuple[np.ndarray, np.ndarray]:
+    """The task's workspace: the reference's poses over ``task.fk_span`` seconds and the initial
+    pose, widened by ``task.fk_margin`` (m) and ``task.fk_angle_margin`` (rad)."""
+    poses, _, _ = make_reference(task.reference).sample(np.linspace(0.0, task.fk_span, 2001))
+    poses = np.vstack([poses, np.asarray(task.initial_pose)[None]])
+    margin = np.array([task.fk_margin] * 3 + [task.fk_angle_margin] * 3)
+    return poses.min(axis=0) - margin, poses.max(axis=0) + margin
+
+
+def training_settings(task) -> FkTraining:
+    low, high = training_box(task)
+    return FkTraining(
+        task.fk_samples,
+        tuple(task.fk_layers),
+        task.fk_seed,
+        task.fk_iterations,
+        tuple(np.round(low, 9).tolist()),
+        tuple(np.round(high, 9).tolist()),
+    )
+
+
+def sample_poses(training: FkTraining, n: int, rng: np.random.Generator) -> np.ndarray:
+    low, high = np.array(training.box_low), np.array(training.box_high)
+    return low + (high - low) * rng.random((n, 6))
+
+
+class NetworkFk:
+    """The trained network: lengths -> pose, evaluated with numpy."""
+
+    def __init__(self, arrays: dict[str, np.ndarray]):
+        self.arrays = arrays
+        self.length_mean = arrays["length_mean"]
+        self.length_std = arrays["length_std"]
+        self.linear = arrays["linear"]  # (7, 6): standardized lengths and 1 -> pose
+        self.residual_std = arrays["residual_std"]
+        n_layers = int(arrays["n_layers"])
+        self.weights = [arrays[f"w{i}"] for i in range(n_layers)]
+        self.biases = [arrays[f"b{i}"] for i in range(n_layers)]
+        self.length_low = arrays["length_low"]
+        self.length_high = arrays["length_high"]
+
+    def predict(self, lengths: np.ndarray) -> np.ndarray:
+        """Poses (n, 6) of lengths (n, 6), or one pose of one set of six lengths."""
+        lengths = np.asarray(lengths, dtype=float)
+        single = lengths.ndim == 1
+        x = (np.atleast_2d(lengths) - self.length_mean) / self.length_std
+        pose = x @ self.linear[:6] + self.linear[6]
+        h = x
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            h = h @ w + b
+            if i < last:
+                h = np.tanh(h)
+        pose = pose + h * self.residual_std
+        return pose[0] if single else pose
+
+    def inside(self, lengths: np.ndarray) -> bool:
+        """Lengths within the range seen in training (beyond it the network extrapolates)."""
+        return bool(np.all(lengths >= self.length_low) and np.all(lengths <= self.length_high))
+
+
+def train(
+    params: CableRobotParameters,
+    training: FkTraining,
+    progress: Callable[[int, int, float], None] | None = None,
+) -> tuple[NetworkFk, dict]:
+    """Fit the network on ``training.samples`` poses; report (done, total, loss) as it goes.
+    Returns the network and its accuracy on :data:`HELD_OUT` held-out poses."""
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.neural_network import MLPRegressor
+
+    if training.samples < 50:
+        raise SettingsError(f"FK training needs at least 50 samples, got {training.samples}")
+    if not training.layers or min(training.layers) < 1:
+        raise SettingsError(f"FK network layers must be positive sizes, got {training.layers}")
+    rng = np.random.default_rng(training.seed)
+    poses = sample_poses(training, training.samples, rng)
+    lengths = cable_lengths_batch(params, poses)
+    mean, std = lengths.mean(axis=0), lengths.std(axis=0)
+    x = (lengths - mean) / std
+    design = np.hstack([x, np.ones((len(x), 1))])
+    linear, *_ = np.linalg.lstsq(design, poses, rcond=None)
+    residual = poses - design @ linear
+    residual_std = residual.std(axis=0)
+    net = MLPRegressor(
+        hidden_layer_sizes=training.layers,
+        activation="tanh",
+        solver="lbfgs",
+        max_iter=CHUNK_ITERATIONS,
+        tol=0.0,
+        warm_start=True,
+        random_state=training.seed,
+    )
+    done = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        while done < training.iterations:
+            net.max_iter = min(CHUNK_ITERATIONS, training.iterations - done)
+            net.fit(x, residual / residual_std)
+            done += net.max_iter
+            if progress is not None:
+                progress(done, training.iterations, float(net.loss_))
+    arrays = {
+        "format": np.array(FORMAT_VERSION),
+        "length_mean": mean,
+        "length_std": std,
+        "linear": linear,
+        "residual_std": residual_std,
+        "n_layers": np.array(len(net.coefs_)),
+        "length_low": lengths.min(axis=0),
+        "length_high": lengths.max(axis=0),
+    }
+    for i, (w, b) in enumerate(zip(net.coefs_, net.intercepts_, strict=True)):
+        arrays[f"w{i}"], arrays[f"b{i}"] = w, b
+    network = NetworkFk(arrays)
+    return network, accuracy(network, params, training)
+
+
+def accuracy(network: NetworkFk, params: CableRobotParameters, training: FkTraining) -> dict:
+    """Position and orientation RMS and max error on :data:`HELD_OUT` poses the training never
+    saw (drawn from another seed's stream)."""
+    rng = np.random.default_rng([training.seed, 1])
+    poses = sample_poses(training, HELD_OUT, rng)
+    error = network.predict(cable_lengths_batch(params, poses)) - poses
+    position = np.linalg.norm(error[:, :3], axis=1)
+    angle = np.linalg.norm(error[:, 3:], axis=1)
+    return {
+        "held_out_poses": HELD_OUT,
+        "position_rms_m": float(np.sqrt(np.mean(position**2))),
+        "position_max_m": float(position.max()),
+        "orientation_rms_rad": float(np.sqrt(np.mean(angle**2))),
+        "orientation_max_rad": float(angle.max()),
+    }
+
+
+def cache_file(model: mujoco.MjModel, training: FkTraining):
+    key = cache_key("fk-network", FORMAT_VERSION, model_hash(model), asdict(training))
+    return cache_path("fk-network", key, ".npz")
+
+
+def load_or_train(
+    model: mujoco.MjModel,
+    task,
+    announce: Callable[[str], None] = lambda m: print(m, file=sys.stderr),
+    progress: Callable[[int, int, float], None] | None = None,
+    retrain: bool = False,
+) -> tuple[NetworkFk, bool, dict]:
+    """The cached network of this model and task, training it once when missing.
+    Returns (network, cache_hit, accuracy)."""
+    params = CableRobotParameters.from_model(model)
+    training = training_settings(task)
+    path = cache_file(model, training)
+    if path.exists() and not retrain:
+        with np.load(path) as f:
+            arrays = {k: f[k] for k in f.files}
+        if int(arrays.get("format", -1)) == FORMAT_VERSION:
+            network = NetworkFk(arrays)
+            return network, True, accuracy(network, params, training)
+    announce(
+        f"cablesim: training the FK network once ({training.samples} poses, layers "
+        f"{','.join(map(str, training.layers))}); cached in {path}"
+    )
+    network, acc = train(params, training, progress)
+    save_arrays(path, network.arrays)
+    return network, False, acc

@@ -1,0 +1,155 @@
+"""Cable kinematics: inverse (pose -> cable lengths, batched) and forward by Newton's method.
+
+Inverse kinematics, paper 000 section 2: ``L_i = |a_i - R(eta) b_i - c|``. Its derivative is
+the structure matrix of eq. (2): ``dL/dt = -J^T [c_dot; omega]``, so with Z-Y-X Euler angles
+(``omega = E(eta) eta_dot``) the Jacobian of the lengths in the pose is ``-J^T diag(I, E)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.robots.cable.dynamics import CableRobotParameters, solve_small
+from cablesim.rotations import rotation_from_euler
+
+PITCH_LIMIT = 1.5  # rad: a pose beyond it is refused (Z-Y-X angles are singular at pi/2)
+
+
+def cable_lengths_batch(params: CableRobotParameters, poses: np.ndarray) -> np.ndarray:
+    """Lengths (n, 6) of poses (n, 6) = [x, y, z, roll, pitch, yaw]."""
+    poses = np.atleast_2d(poses)
+    rot = rotation_from_euler(poses[:, 3:])
+    arm = np.einsum("nij,kj->nki", rot, params.attachments)  # R b_i, (n, 6, 3)
+    vec = params.anchors[None] - arm - poses[:, None, :3]
+    return np.sqrt(np.einsum("nki,nki->nk", vec, vec))
+
+
+@dataclass
+class FkResult:
+    """A forward-kinematics answer: ``ok`` is False when no pose fits the lengths."""
+
+    pose: np.ndarray
+    iterations: int
+    residual_m: float  # largest |L_i(pose) - L_i measured|
+    ok: bool
+    reason: str = ""
+
+
+class NewtonFk:
+    """Damped Newton (Levenberg-Marquardt) on the six length equations ``L(x) = L_measured``.
+
+    Newton's step while it reduces the residual, Levenberg-Marquardt's damped step when it
+    does not. Warm-started from the last pose it returned or the caller's prediction.
+    Converged when the largest length residual is below ``tol_m`` (1e-12 m: exact lengths give
+    the pose to about 1e-12 m); a pose whose residual stays above ``fit_m`` after ``max_iterations`` is refused (``ok`` False).
+    """
+
+    def __init__(
+        self,
+        params: CableRobotParameters,
+        max_iterations: int = 30,
+        tol_m: float = 1e-12,
+        fit_m: float = 1e-6,
+    ):
+        self.params = params
+        self.pairs = list(zip(params.anchors.tolist(), params.attachments.tolist(), strict=True))
+        self.max_iterations = max_iterations
+        self.tol_m = tol_m
+        self.fit_m = fit_m
+        self.last: np.ndarray | None = None
+
+    def reset(self, pose: np.ndarray) -> None:
+        self.last = np.array(pose, dtype=float)
+
+    def residual_and_jacobian(self, pose: np.ndarray, measured: list[float]):
+        """r = L(pose) - measured and dr/dpose, in Python floats (it runs every tick)."""
+        px, py, pz, roll, pitch, yaw = pose.tolist()
+        cr, sr, cp, sp, cy, sy = (
+            math.cos(roll),
+            math.sin(roll),
+            math.cos(pitch),
+            math.sin(pitch),
+            math.cos(yaw),
+            math.sin(yaw),
+        )
+        r00, r01, r02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+        r10, r11, r12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+        r20, r21, r22 = -sp, cp * sr, cp * cr
+        # E(eta): omega = E eta_dot for Z-Y-X angles (columns: roll, pitch, yaw rates).
+        e00, e01, e02 = cy * cp, -sy, 0.0
+        e10, e11, e12 = sy * cp, cy, 0.0
+        e20, e21, e22 = -sp, 0.0, 1.0
+        residual, rows = [], []
+        for ((ax, ay, az), (bx, by, bz)), target in zip(self.pairs, measured, strict=True):
+            wx = r00 * bx + r01 * by + r02 * bz
+            wy = r10 * bx + r11 * by + r12 * bz
+            wz = r20 * bx + r21 * by + r22 * bz
+            vx, vy, vz = ax - wx - px, ay - wy - py, az - wz - pz
+            length = math.sqrt(vx * vx + vy * vy + vz * vz)
+            ux, uy, uz = vx / length, vy / length, vz / length
+            mx, my, mz = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux  # R b_i x l_i
+            residual.append(length - target)
+            rows.append(
+                (
+                    -ux,
+                    -uy,
+                    -uz,
+                    -(mx * e00 + my * e10 + mz * e20),
+                    -(mx * e01 + my * e11 + mz * e21),
+                    -(mx * e02 + my * e12 + mz * e22),
+                )
+            )
+        return np.array(residual), np.array(rows)
+
+    def solve(self, measured: np.ndarray, guess: np.ndarray | None = None) -> FkResult:
+        """The pose whose cable lengths are ``measured``, from ``guess`` (default: the last)."""
+        start = guess if guess is not None else self.last
+        if start is None:
+            raise ValueError("NewtonFk needs a first guess (reset it with the initial pose)")
+        target = np.asarray(measured, dtype=float).tolist()
+        if not all(math.isfinite(v) and v > 0 for v in target):
+            return FkResult(
+                np.array(start, dtype=float), 0, math.inf, False, "lengths not finite and positive"
+            )
+        pose = np.array(start, dtype=float)
+        r, jac = self.residual_and_jacobian(pose, target)
+        cost = float(r @ r)
+        damping = 0.0
+        iterations = 0
+        while iterations < self.max_iterations and float(np.abs(r).max()) > self.tol_m:
+            iterations += 1
+            try:
+                if damping == 0.0:  # Newton's step on the square system
+                    step = solve_small(jac, -r)
+                else:  # Levenberg-Marquardt's, after a step that did not reduce |r|
+                    jt = jac.T
+                    normal = jt @ jac
+                    normal[np.diag_indices(6)] += damping * (1.0 + normal.diagonal())
+                    step = solve_small(normal, -(jt @ r))
+            except np.linalg.LinAlgError:
+                damping = max(10 * damping, 1e-6)
+                continue
+            trial = pose + step
+            r_trial, jac_trial = self.residual_and_jacobian(trial, target)
+            cost_trial = float(r_trial @ r_trial)
+            if math.isfinite(cost_trial) and cost_trial < cost:
+                pose, r, jac, cost = trial, r_trial, jac_trial, cost_trial
+                damping = 0.0 if damping <= 1e-6 else damping / 10
+            else:
+                damping = max(10 * damping, 1e-6)
+                if damping > 1e8:
+                    break
+        residual = float(np.abs(r).max())
+        if residual > self.fit_m:
+            return FkResult(
+                pose, iterations, residual, False, f"no pose fits the lengths (residual {residual:.3g} m)"
+            )
+        if abs(pose[4]) > PITCH_LIMIT:
+            return FkResult(
+                pose, iterations, residual, False, f"pitch {pose[4]:.3g} rad is beyond +-{PITCH_LIMIT}"
+            )
+        self.last = pose
+        return FkResult(pose, iterations, residual, True)

@@ -1,0 +1,121 @@
+"""The cable robot as it is really run (paper 000 section 6): measured cable lengths -> forward
+kinematics -> Kalman filter -> the pose and twist the controller sees.
+
+Per tick: the filter propagates its estimate over the last period with the acceleration the
+controller's model gives for the tensions applied (``y'' = P + W u``, section 4), the lengths
+are measured (with the plant's faults), the forward kinematics turns them into a pose
+(``task.fk``: ``newton`` warm-started from the filter's prediction, ``network``, or
+``network+newton``) and the filter fuses it. A pose the FK refuses is skipped: the filter
+then only predicts.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from cablesim.estimation.faults import SensorFaults
+from cablesim.estimation.kalman import DoubleIntegratorKalman
+from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
+from cablesim.robots.cable.kinematics import FkResult, NewtonFk, cable_lengths_batch
+
+INITIAL_RATE_STD = 0.05  # m/s and rad/s: the platform starts at rest, give or take
+NETWORK_FIT_M = 0.01  # a network pose whose lengths miss the measured ones by more is refused
+
+
+@dataclass
+class Estimate:
+    """One tick of the sensing chain."""
+
+    pose: np.ndarray  # the filter's pose
+    rate: np.ndarray  # and its rate
+    lengths: np.ndarray  # measured (with the plant's faults)
+    fk: FkResult
+    fk_time_s: float
+
+
+class LengthSensing:
+    """Measured lengths -> FK -> filter. ``nominal`` is the model the controller knows."""
+
+    def __init__(
+        self,
+        nominal: mujoco.MjModel,
+        task,
+        faults: SensorFaults,
+        announce: Callable[[str], None] | None = None,
+    ):
+        self.dyn = CableRobotDynamics.from_model(nominal)
+        self.method = task.fk
+        self.faults = faults
+        self.newton = NewtonFk(self.dyn.params) if "newton" in task.fk else None
+        self.network = None
+        self.network_cache_hit = None
+        self.network_accuracy: dict = {}
+        if "network" in task.fk:
+            from cablesim.robots.cable.fk_network import load_or_train
+
+            kwargs = {"announce": announce} if announce is not None else {}
+            self.network, self.network_cache_hit, self.network_accuracy = load_or_train(
+                nominal, task, **kwargs
+            )
+        position, angle = task.estimator_position_noise, task.estimator_angle_noise
+        self.filter = DoubleIntegratorKalman(
+            accel_std=np.array([task.estimator_accel_noise] * 3 + [task.estimator_angular_accel_noise] * 3),
+            meas_std=np.array([position] * 3 + [angle] * 3),
+            initial_std=np.array([10 * position] * 3 + [10 * angle] * 3),
+            rate_std=np.full(6, INITIAL_RATE_STD),
+        )
+        self.t_last: float | None = None
+        self.last_tensions = np.zeros(N_CABLES)
+
+    def forward_kinematics(self, lengths: np.ndarray, guess: np.ndarray) -> FkResult:
+        if self.network is None:
+            return self.newton.solve(lengths, guess)
+        pose = self.network.predict(lengths)
+        if self.newton is not None:
+            return self.newton.solve(lengths, pose)
+        if not self.network.inside(lengths):
+            return FkResult(pose, 0, math.nan, False, "lengths outside the network's training range")
+        miss = float(np.abs(self._lengths(pose) - lengths).max())
+        if miss > NETWORK_FIT_M:
+            return FkResult(pose, 0, miss, False, f"network pose misses the lengths by {miss:.3g} m")
+        return FkResult(pose, 0, miss, True)
+
+    def _lengths(self, pose: np.ndarray) -> np.ndarray:
+        return cable_lengths_batch(self.dyn.params, pose)[0]
+
+    def reset(self, true_lengths: np.ndarray, t: float, initial_pose: np.ndarray) -> Estimate:
+        """Start from the first measurement; the platform is assumed at rest."""
+        lengths = self.faults.apply(true_lengths)
+        if self.newton is not None:
+            self.newton.reset(initial_pose)
+        start = time.perf_counter()
+        fk = self.forward_kinematics(lengths, np.asarray(initial_pose, dtype=float))
+        fk_time = time.perf_counter() - start
+        self.filter.reset(fk.pose if fk.ok else np.asarray(initial_pose, dtype=float))
+        self.t_last = t
+        self.last_tensions = np.zeros(N_CABLES)
+        return Estimate(self.filter.position.copy(), self.filter.rate.copy(), lengths, fk, fk_time)
+
+    def applied(self, tensions: np.ndarray) -> None:
+        """The tensions applied over the coming period (the filter's known input)."""
+        self.last_tensions = np.array(tensions, dtype=float)
+
+    def step(self, true_lengths: np.ndarray, t: float) -> Estimate:
+        dt = t - self.t_last
+        if dt > 0:
+            drift, gain = self.dyn.output_affine(self.filter.position, self.filter.rate)
+            self.filter.predict(drift + gain @ self.last_tensions, dt)
+        self.t_last = t
+        lengths = self.faults.apply(true_lengths)
+        start = time.perf_counter()
+        fk = self.forward_kinematics(lengths, self.filter.position)
+        fk_time = time.perf_counter() - start
+        if fk.ok:
+            self.filter.update(fk.pose)
+        return Estimate(self.filter.position.copy(), self.filter.rate.copy(), lengths, fk, fk_time)
