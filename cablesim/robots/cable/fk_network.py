@@ -4,8 +4,9 @@ cable lengths to the pose.
 Trained offline on an inverse-kinematics dataset the package makes itself: poses drawn
 uniformly from the task's workspace box (:func:`training_box`), their lengths by
 :func:`cable_lengths_batch`. The network is scikit-learn's ``MLPRegressor`` (tanh, L-BFGS) on
-standardized lengths; it learns the residual of a linear least-squares fit of the pose, which
-leaves it only the curvature of the map. The trained weights are cached as plain arrays
+standardized lengths; it learns the residual of a cubic least-squares fit of the pose (every
+monomial of the six standardized lengths up to degree 3, 84 terms), which takes the bulk of the
+map (to about 3 mm) and leaves the network its finer curvature. The trained weights are cached as plain arrays
 (``.npz``, no pickle) keyed by the compiled model's hash and the training settings, and
 evaluated here with numpy (a few 6 x 64 products: microseconds, against sklearn's ~0.1 ms
 per call of input checks).
@@ -13,6 +14,7 @@ per call of input checks).
 
 from __future__ import annotations
 
+import itertools
 import sys
 import warnings
 from collections.abc import Callable
@@ -28,8 +30,24 @@ from cablesim.robots.cable.kinematics import cable_lengths_batch
 from cablesim.robots.cable.reference import make_reference
 
 FORMAT_VERSION = 1
-CHUNK_ITERATIONS = 25  # L-BFGS iterations between two progress reports
+CHUNK_ITERATIONS = 50  # L-BFGS iterations between two progress reports
 HELD_OUT = 2000
+FIT_DEGREE = 3
+# Monomials as index triples into [1, x_0 .. x_5]: (0, 0, 0) is 1, (0, 0, i + 1) is x_i, ...
+_TERMS = np.array(
+    [(0, 0, 0)]
+    + [
+        (0,) * (3 - d) + tuple(i + 1 for i in c)
+        for d in range(1, FIT_DEGREE + 1)
+        for c in itertools.combinations_with_replacement(range(6), d)
+    ]
+).T
+
+
+def monomials(x: np.ndarray) -> np.ndarray:
+    """(n, 6) -> (n, 84): 1 and every product of up to three of the six inputs."""
+    ext = np.hstack([np.ones((x.shape[0], 1)), x])
+    return ext[:, _TERMS[0]] * ext[:, _TERMS[1]] * ext[:, _TERMS[2]]
 
 
 @dataclass(frozen=True)
@@ -77,28 +95,41 @@ class NetworkFk:
         self.arrays = arrays
         self.length_mean = arrays["length_mean"]
         self.length_std = arrays["length_std"]
-        self.linear = arrays["linear"]  # (7, 6): standardized lengths and 1 -> pose
+        self.fit = arrays["fit"]  # (84, 6): monomials of the standardized lengths -> pose
         self.residual_std = arrays["residual_std"]
         n_layers = int(arrays["n_layers"])
         self.weights = [arrays[f"w{i}"] for i in range(n_layers)]
         self.biases = [arrays[f"b{i}"] for i in range(n_layers)]
         self.length_low = arrays["length_low"]
         self.length_high = arrays["length_high"]
+        self._ext = np.ones(7)
+        self._hidden = list(zip(self.weights[:-1], self.biases[:-1], strict=True))
+        self._out_w = self.weights[-1] * self.residual_std  # the output layer, rescaled once
+        self._out_b = self.biases[-1] * self.residual_std
 
     def predict(self, lengths: np.ndarray) -> np.ndarray:
         """Poses (n, 6) of lengths (n, 6), or one pose of one set of six lengths."""
         lengths = np.asarray(lengths, dtype=float)
-        single = lengths.ndim == 1
-        x = (np.atleast_2d(lengths) - self.length_mean) / self.length_std
-        pose = x @ self.linear[:6] + self.linear[6]
+        if lengths.ndim == 1:
+            return self.predict_one(lengths)
+        x = (lengths - self.length_mean) / self.length_std
         h = x
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = h @ w + b
-            if i < last:
-                h = np.tanh(h)
-        pose = pose + h * self.residual_std
-        return pose[0] if single else pose
+        for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
+            h = np.tanh(h @ w + b)
+        return monomials(x) @ self.fit + (h @ self.weights[-1] + self.biases[-1]) * self.residual_std
+
+    def predict_one(self, lengths: np.ndarray) -> np.ndarray:
+        """:meth:`predict` of one set of lengths, with as few numpy calls as it takes (every tick)."""
+        ext = self._ext
+        ext[1:] = lengths
+        ext[1:] -= self.length_mean
+        ext[1:] /= self.length_std
+        x = ext[1:]
+        h = x
+        for w, b in self._hidden:
+            h = np.tanh(h @ w + b)
+        terms = ext[_TERMS[0]] * ext[_TERMS[1]] * ext[_TERMS[2]]
+        return terms @ self.fit + h @ self._out_w + self._out_b
 
     def inside(self, lengths: np.ndarray) -> bool:
         """Lengths within the range seen in training (beyond it the network extrapolates)."""
@@ -124,9 +155,9 @@ def train(
     lengths = cable_lengths_batch(params, poses)
     mean, std = lengths.mean(axis=0), lengths.std(axis=0)
     x = (lengths - mean) / std
-    design = np.hstack([x, np.ones((len(x), 1))])
-    linear, *_ = np.linalg.lstsq(design, poses, rcond=None)
-    residual = poses - design @ linear
+    design = monomials(x)
+    fit, *_ = np.linalg.lstsq(design, poses, rcond=None)
+    residual = poses - design @ fit
     residual_std = residual.std(axis=0)
     net = MLPRegressor(
         hidden_layer_sizes=training.layers,
@@ -150,7 +181,7 @@ def train(
         "format": np.array(FORMAT_VERSION),
         "length_mean": mean,
         "length_std": std,
-        "linear": linear,
+        "fit": fit,
         "residual_std": residual_std,
         "n_layers": np.array(len(net.coefs_)),
         "length_low": lengths.min(axis=0),

@@ -12,9 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cablesim.robots.cable.dynamics import CableRobotParameters, solve_small
+from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.rotations import rotation_from_euler
 
+CHORD_ITERATIONS = 8
+CHORD_CONTRACTION = 0.1  # a chord step must shrink the residual at least tenfold
 PITCH_LIMIT = 1.5  # rad: a pose beyond it is refused (Z-Y-X angles are singular at pi/2)
 
 
@@ -25,6 +27,11 @@ def cable_lengths_batch(params: CableRobotParameters, poses: np.ndarray) -> np.n
     arm = np.einsum("nij,kj->nki", rot, params.attachments)  # R b_i, (n, 6, 3)
     vec = params.anchors[None] - arm - poses[:, None, :3]
     return np.sqrt(np.einsum("nki,nki->nk", vec, vec))
+
+
+def _solve(a: np.ndarray, b: list[float]) -> list[float]:
+    """a^-1 b as floats (numpy's LAPACK solve; a LinAlgError when ``a`` is singular)."""
+    return np.linalg.solve(a, b).tolist()
 
 
 @dataclass
@@ -41,10 +48,11 @@ class FkResult:
 class NewtonFk:
     """Damped Newton (Levenberg-Marquardt) on the six length equations ``L(x) = L_measured``.
 
-    Newton's step while it reduces the residual, Levenberg-Marquardt's damped step when it
-    does not. Warm-started from the last pose it returned or the caller's prediction.
+    First the chord iteration (:meth:`_chord`); when it stops contracting, Newton's step while
+    it reduces the residual, Levenberg-Marquardt's damped step when it does not. Warm-started from the last pose it returned or the caller's prediction.
     Converged when the largest length residual is below ``tol_m`` (1e-12 m: exact lengths give
-    the pose to about 1e-12 m); a pose whose residual stays above ``fit_m`` after ``max_iterations`` is refused (``ok`` False).
+    the pose to about 1e-12 m); a pose whose residual stays above ``fit_m`` after
+    ``max_iterations`` is refused (``ok`` False).
     """
 
     def __init__(
@@ -64,9 +72,57 @@ class NewtonFk:
     def reset(self, pose: np.ndarray) -> None:
         self.last = np.array(pose, dtype=float)
 
-    def residual_and_jacobian(self, pose: np.ndarray, measured: list[float]):
-        """r = L(pose) - measured and dr/dpose, in Python floats (it runs every tick)."""
-        px, py, pz, roll, pitch, yaw = pose.tolist()
+    def residual(self, pose: list[float], measured: list[float]) -> list[float]:
+        """r = L(pose) - measured, in Python floats."""
+        px, py, pz, roll, pitch, yaw = pose
+        cr, sr, cp, sp, cy, sy = (
+            math.cos(roll),
+            math.sin(roll),
+            math.cos(pitch),
+            math.sin(pitch),
+            math.cos(yaw),
+            math.sin(yaw),
+        )
+        r00, r01, r02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+        r10, r11, r12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+        r20, r21, r22 = -sp, cp * sr, cp * cr
+        out = []
+        for ((ax, ay, az), (bx, by, bz)), target in zip(self.pairs, measured, strict=True):
+            vx = ax - r00 * bx - r01 * by - r02 * bz - px
+            vy = ay - r10 * bx - r11 * by - r12 * bz - py
+            vz = az - r20 * bx - r21 * by - r22 * bz - pz
+            out.append(math.sqrt(vx * vx + vy * vy + vz * vz) - target)
+        return out
+
+    def _chord(self, pose: list[float], r: list[float], jac, target: list[float]):
+        """Newton's chord iteration: the Jacobian at the guess, inverted once, for every step.
+        Converges linearly at a rate of about |guess error| / (platform size), so a guess to a
+        millimetre takes about three cheap steps. Returns (pose, r, iterations), or None when
+        it stops contracting (the damped Newton loop then takes over)."""
+        try:
+            inverse = np.linalg.inv(np.array(jac)).tolist()
+        except np.linalg.LinAlgError:
+            return None
+        size = max(map(abs, r))
+        for iterations in range(1, CHORD_ITERATIONS + 1):
+            r0, r1, r2, r3, r4, r5 = r
+            trial = [
+                p - (a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3 + a4 * r4 + a5 * r5)
+                for p, (a0, a1, a2, a3, a4, a5) in zip(pose, inverse, strict=True)
+            ]
+            r_trial = self.residual(trial, target)
+            trial_size = max(map(abs, r_trial))
+            if not trial_size < CHORD_CONTRACTION * size:
+                return None
+            pose, r, size = trial, r_trial, trial_size
+            if size <= self.tol_m:
+                return pose, r, iterations
+        return None
+
+    def residual_and_jacobian(self, pose: list[float], measured: list[float]):
+        """r = L(pose) - measured and the rows of dr/dpose, as Python floats: for six cables
+        plain float arithmetic is several times faster than numpy's per-call overhead."""
+        px, py, pz, roll, pitch, yaw = pose
         cr, sr, cp, sp, cy, sy = (
             math.cos(roll),
             math.sin(roll),
@@ -102,7 +158,7 @@ class NewtonFk:
                     -(mx * e02 + my * e12 + mz * e22),
                 )
             )
-        return np.array(residual), np.array(rows)
+        return residual, rows
 
     def solve(self, measured: np.ndarray, guess: np.ndarray | None = None) -> FkResult:
         """The pose whose cable lengths are ``measured``, from ``guess`` (default: the last)."""
@@ -114,27 +170,32 @@ class NewtonFk:
             return FkResult(
                 np.array(start, dtype=float), 0, math.inf, False, "lengths not finite and positive"
             )
-        pose = np.array(start, dtype=float)
+        pose = np.asarray(start, dtype=float).tolist()
         r, jac = self.residual_and_jacobian(pose, target)
-        cost = float(r @ r)
+        if max(map(abs, r)) > self.tol_m:
+            fast = self._chord(pose, r, jac, target)
+            if fast is not None:
+                pose, r, iterations = fast
+                return self._result(np.array(pose), iterations, max(map(abs, r)))
+        cost = math.fsum(v * v for v in r)
         damping = 0.0
         iterations = 0
-        while iterations < self.max_iterations and float(np.abs(r).max()) > self.tol_m:
+        while iterations < self.max_iterations and max(map(abs, r)) > self.tol_m:
             iterations += 1
+            a = np.array(jac)
             try:
                 if damping == 0.0:  # Newton's step on the square system
-                    step = solve_small(jac, -r)
+                    step = _solve(a, r)
                 else:  # Levenberg-Marquardt's, after a step that did not reduce |r|
-                    jt = jac.T
-                    normal = jt @ jac
+                    normal = a.T @ a
                     normal[np.diag_indices(6)] += damping * (1.0 + normal.diagonal())
-                    step = solve_small(normal, -(jt @ r))
+                    step = _solve(normal, (a.T @ np.array(r)).tolist())
             except np.linalg.LinAlgError:
                 damping = max(10 * damping, 1e-6)
                 continue
-            trial = pose + step
+            trial = [p - d for p, d in zip(pose, step, strict=True)]
             r_trial, jac_trial = self.residual_and_jacobian(trial, target)
-            cost_trial = float(r_trial @ r_trial)
+            cost_trial = math.fsum(v * v for v in r_trial)
             if math.isfinite(cost_trial) and cost_trial < cost:
                 pose, r, jac, cost = trial, r_trial, jac_trial, cost_trial
                 damping = 0.0 if damping <= 1e-6 else damping / 10
@@ -142,7 +203,9 @@ class NewtonFk:
                 damping = max(10 * damping, 1e-6)
                 if damping > 1e8:
                     break
-        residual = float(np.abs(r).max())
+        return self._result(np.array(pose), iterations, max(map(abs, r)))
+
+    def _result(self, pose: np.ndarray, iterations: int, residual: float) -> FkResult:
         if residual > self.fit_m:
             return FkResult(
                 pose, iterations, residual, False, f"no pose fits the lengths (residual {residual:.3g} m)"

@@ -22,7 +22,7 @@ import numpy as np
 from cablesim.estimation.faults import SensorFaults
 from cablesim.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
-from cablesim.robots.cable.kinematics import FkResult, NewtonFk, cable_lengths_batch
+from cablesim.robots.cable.kinematics import FkResult, NewtonFk
 
 INITIAL_RATE_STD = 0.05  # m/s and rad/s: the platform starts at rest, give or take
 NETWORK_FIT_M = 0.01  # a network pose whose lengths miss the measured ones by more is refused
@@ -52,7 +52,8 @@ class LengthSensing:
         self.dyn = CableRobotDynamics.from_model(nominal)
         self.method = task.fk
         self.faults = faults
-        self.newton = NewtonFk(self.dyn.params) if "newton" in task.fk else None
+        self.newton = NewtonFk(self.dyn.params)  # the solver, or the fit check of a network pose
+        self.refine = "newton" in task.fk
         self.network = None
         self.network_cache_hit = None
         self.network_accuracy: dict = {}
@@ -76,24 +77,21 @@ class LengthSensing:
     def forward_kinematics(self, lengths: np.ndarray, guess: np.ndarray) -> FkResult:
         if self.network is None:
             return self.newton.solve(lengths, guess)
-        pose = self.network.predict(lengths)
-        if self.newton is not None:
+        pose = self.network.predict_one(lengths)
+        if self.refine:
             return self.newton.solve(lengths, pose)
         if not self.network.inside(lengths):
             return FkResult(pose, 0, math.nan, False, "lengths outside the network's training range")
-        miss = float(np.abs(self._lengths(pose) - lengths).max())
+        residual, _ = self.newton.residual_and_jacobian(pose.tolist(), lengths.tolist())
+        miss = max(map(abs, residual))
         if miss > NETWORK_FIT_M:
             return FkResult(pose, 0, miss, False, f"network pose misses the lengths by {miss:.3g} m")
         return FkResult(pose, 0, miss, True)
 
-    def _lengths(self, pose: np.ndarray) -> np.ndarray:
-        return cable_lengths_batch(self.dyn.params, pose)[0]
-
     def reset(self, true_lengths: np.ndarray, t: float, initial_pose: np.ndarray) -> Estimate:
         """Start from the first measurement; the platform is assumed at rest."""
         lengths = self.faults.apply(true_lengths)
-        if self.newton is not None:
-            self.newton.reset(initial_pose)
+        self.newton.reset(initial_pose)
         start = time.perf_counter()
         fk = self.forward_kinematics(lengths, np.asarray(initial_pose, dtype=float))
         fk_time = time.perf_counter() - start

@@ -69,13 +69,13 @@ class CableTask:
     fk_samples: int = setting(20000, "FK network: training poses", "", 50, 10_000_000)
     fk_layers: tuple[int, ...] = setting((64, 64), "FK network: hidden layer sizes", "", 1, 4096)
     fk_seed: int = setting(0, "FK network: seed of the training poses and weights", "", 0, 2**32 - 1)
-    fk_iterations: int = setting(1500, "FK network: L-BFGS iterations", "", 1, 100_000)
+    fk_iterations: int = setting(800, "FK network: L-BFGS iterations", "", 1, 100_000)
     fk_span: float = setting(
         5.0, "FK network: the reference over [0, span] bounds its training workspace", "s", 0.0, 3600.0
     )
-    fk_margin: float = setting(0.1, "FK network: workspace margin around the reference", "m", 0.0, 5.0)
+    fk_margin: float = setting(0.05, "FK network: workspace margin around the reference", "m", 0.0, 5.0)
     fk_angle_margin: float = setting(
-        0.05, "FK network: orientation margin around the reference", "rad", 0.0, 1.0
+        0.02, "FK network: orientation margin around the reference", "rad", 0.0, 1.0
     )
     estimator_position_noise: float = setting(
         2e-4, "Kalman filter: std of the FK position it fuses", "m", 0.0, 1.0, lo_open=True
