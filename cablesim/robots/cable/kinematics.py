@@ -16,6 +16,7 @@ from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.rotations import rotation_from_euler
 
 CHORD_ITERATIONS = 8
+CHORD_REFRESH_STEPS = 4  # more chord steps than this: the next call gets a fresh Jacobian
 CHORD_CONTRACTION = 0.1  # a chord step must shrink the residual at least tenfold
 PITCH_LIMIT = 1.5  # rad: a pose beyond it is refused (Z-Y-X angles are singular at pi/2)
 
@@ -48,8 +49,9 @@ class FkResult:
 class NewtonFk:
     """Damped Newton (Levenberg-Marquardt) on the six length equations ``L(x) = L_measured``.
 
-    First the chord iteration (:meth:`_chord`); when it stops contracting, Newton's step while
-    it reduces the residual, Levenberg-Marquardt's damped step when it does not. Warm-started from the last pose it returned or the caller's prediction.
+    First the chord iteration (:meth:`_chord`); when it stops contracting even with a fresh
+    Jacobian, Newton's step while it reduces the residual, Levenberg-Marquardt's damped step
+    when it does not. Warm-started from the last pose it returned or the caller's prediction.
     Converged when the largest length residual is below ``tol_m`` (1e-12 m: exact lengths give
     the pose to about 1e-12 m); a pose whose residual stays above ``fit_m`` after
     ``max_iterations`` is refused (``ok`` False).
@@ -68,9 +70,11 @@ class NewtonFk:
         self.tol_m = tol_m
         self.fit_m = fit_m
         self.last: np.ndarray | None = None
+        self._inverse: list | None = None  # the chord iteration's inverted Jacobian, kept across calls
 
     def reset(self, pose: np.ndarray) -> None:
         self.last = np.array(pose, dtype=float)
+        self._inverse = None
 
     def residual(self, pose: list[float], measured: list[float]) -> list[float]:
         """r = L(pose) - measured, in Python floats."""
@@ -94,17 +98,21 @@ class NewtonFk:
             out.append(math.sqrt(vx * vx + vy * vy + vz * vz) - target)
         return out
 
-    def _chord(self, pose: list[float], r: list[float], jac, target: list[float]):
-        """Newton's chord iteration: the Jacobian at the guess, inverted once, for every step.
-        Converges linearly at a rate of about |guess error| / (platform size), so a guess to a
-        millimetre takes about three cheap steps. Returns (pose, r, iterations), or None when
-        it stops contracting (the damped Newton loop then takes over)."""
+    def _inverse_jacobian(self, pose: list[float], target: list[float]) -> list | None:
+        _, jac = self.residual_and_jacobian(pose, target)
         try:
-            inverse = np.linalg.inv(np.array(jac)).tolist()
+            return np.linalg.inv(np.array(jac)).tolist()
         except np.linalg.LinAlgError:
             return None
+
+    def _chord(self, pose: list[float], r: list[float], inverse: list, target: list[float]):
+        """Newton's chord iteration: one inverted Jacobian for every step. It converges linearly
+        at a rate of about (distance from where the Jacobian was taken) / (platform size), so a
+        Jacobian from the last tick's pose and a guess to a millimetre take three or four steps
+        of one length evaluation each. Returns (pose, r, steps), or None when a step fails to
+        shrink the residual tenfold."""
         size = max(map(abs, r))
-        for iterations in range(1, CHORD_ITERATIONS + 1):
+        for steps in range(1, CHORD_ITERATIONS + 1):
             r0, r1, r2, r3, r4, r5 = r
             trial = [
                 p - (a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3 + a4 * r4 + a5 * r5)
@@ -116,7 +124,7 @@ class NewtonFk:
                 return None
             pose, r, size = trial, r_trial, trial_size
             if size <= self.tol_m:
-                return pose, r, iterations
+                return pose, r, steps
         return None
 
     def residual_and_jacobian(self, pose: list[float], measured: list[float]):
@@ -171,12 +179,23 @@ class NewtonFk:
                 np.array(start, dtype=float), 0, math.inf, False, "lengths not finite and positive"
             )
         pose = np.asarray(start, dtype=float).tolist()
-        r, jac = self.residual_and_jacobian(pose, target)
-        if max(map(abs, r)) > self.tol_m:
-            fast = self._chord(pose, r, jac, target)
+        r = self.residual(pose, target)
+        if max(map(abs, r)) <= self.tol_m:
+            return self._result(np.array(pose), 0, max(map(abs, r)))
+        # The chord iteration with the last tick's inverted Jacobian, then with a fresh one.
+        fresh = False
+        for _ in range(2):
+            if self._inverse is None:
+                self._inverse, fresh = self._inverse_jacobian(pose, target), True
+            fast = self._chord(pose, r, self._inverse, target) if self._inverse is not None else None
             if fast is not None:
-                pose, r, iterations = fast
-                return self._result(np.array(pose), iterations, max(map(abs, r)))
+                if fast[2] > CHORD_REFRESH_STEPS and not fresh:  # contracting slowly: a new Jacobian
+                    self._inverse = self._inverse_jacobian(fast[0], target)
+                return self._result(np.array(fast[0]), fast[2], max(map(abs, fast[1])))
+            self._inverse = None
+            if fresh:
+                break
+        r, jac = self.residual_and_jacobian(pose, target)
         cost = math.fsum(v * v for v in r)
         damping = 0.0
         iterations = 0
