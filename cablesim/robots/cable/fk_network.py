@@ -29,7 +29,7 @@ from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.kinematics import cable_lengths_batch
 from cablesim.robots.cable.reference import make_reference
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # bump when the training or the stored arrays change
 CHUNK_ITERATIONS = 50  # L-BFGS iterations between two progress reports
 HELD_OUT = 2000
 FIT_DEGREE = 3
@@ -211,7 +211,7 @@ def accuracy(network: NetworkFk, params: CableRobotParameters, training: FkTrain
 
 
 def cache_file(model: mujoco.MjModel, training: FkTraining):
-    key = cache_key("fk-network", FORMAT_VERSION, model_hash(model), asdict(training))
+    key = cache_key("fk-network", FORMAT_VERSION, CHUNK_ITERATIONS, model_hash(model), asdict(training))
     return cache_path("fk-network", key, ".npz")
 
 
