@@ -30,7 +30,10 @@ from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
 
 METHODS = ("newton", "network", "network+newton")
-NOISE_LEVELS = (1e-4, 3e-4, 1e-3, 2e-3, 3e-3, 5e-3, 1e-2)
+NOISE_LEVELS = (1e-4, 3e-4, 1e-3, 1.5e-3, 2e-3, 3e-3, 5e-3, 1e-2)
+# The FK's pose error per metre of length noise (measured: 1.4 m/m in position, 3.4 rad/m in
+# angle); the "tuned" rows give the filter these measurement noises.
+FK_GAIN_POSITION, FK_GAIN_ANGLE = 1.4, 3.4
 DEGRADED_M = 5e-3
 
 
@@ -55,6 +58,7 @@ def closed_loop(sets: list[str], seed: int = 0) -> dict:
     out = {k: m[k] for k in keys if k in m}
     out["real_time_factor"] = outcome.real_time_factor
     out["completed"] = outcome.error is None
+    out["error"] = str(outcome.error) if outcome.error else None
     return out
 
 
@@ -119,16 +123,24 @@ def markdown(r: dict) -> str:
         )
     lines += [
         "",
-        "| length noise (mm) | settled RMS (mm) | violations | filter RMS (mm) | FK failures |",
-        "|---|---|---|---|---|",
+        "| length noise (mm) | filter | settled RMS (mm) | violations | FK RMS (mm) | filter RMS (mm) "
+        "| FK failures |",
+        "|---|---|---|---|---|---|---|",
     ]
-    for level, x in r["noise"].items():
+    for (level, filt), x in ((k.split("/"), v) for k, v in r["noise"].items()):
+        settled = x["position_rms_settled_m"]
+        settled = f"{settled * 1e3:.3f}" if x["completed"] else f"run failed: {x['error']}"
         lines.append(
-            f"| {float(level) * 1e3:g} | {x['position_rms_settled_m'] * 1e3:.3f} | "
-            f"{x['tension_violation_ticks']} "
-            f"| {x['estimate_position_rms_m'] * 1e3:.3f} | {x['fk_failures']} |"
+            f"| {float(level) * 1e3:g} | {filt} | {settled} | {x['tension_violation_ticks']} "
+            f"| {x['fk_position_rms_m'] * 1e3:.3f} | {x['estimate_position_rms_m'] * 1e3:.3f} "
+            f"| {x['fk_failures']} |"
         )
-    lines += ["", f"Tracking degrades past 5 mm at: {r['degrades_past_5mm']}.", ""]
+    lines += [
+        "",
+        f"Tracking degrades past 5 mm at: {r['degrades_past_5mm']['default']} with the filter's defaults, "
+        f"{r['degrades_past_5mm']['tuned']} with its measurement noise set to the FK's.",
+        "",
+    ]
     w = r["workspace"]
     lines.append(
         "Workspace (level, gravity only): "
@@ -168,13 +180,21 @@ def main() -> None:
         result["methods"][method] = median_of(
             [closed_loop([*noisy, f"task.fk={method}"]) for _ in range(args.repeats)]
         )
-    degrades = None
-    for level in NOISE_LEVELS:
-        x = closed_loop(["task.sensing=lengths", "task.fk=network+newton", f"plant.length_noise={level}"])
-        result["noise"][f"{level:g}"] = x
-        if degrades is None and (x["position_rms_settled_m"] > DEGRADED_M or not x["completed"]):
-            degrades = f"{level * 1e3:g} mm of length noise"
-    result["degrades_past_5mm"] = degrades or f"none up to {NOISE_LEVELS[-1] * 1e3:g} mm"
+    result["degrades_past_5mm"] = {}
+    for filt in ("default", "tuned"):
+        degrades = None
+        for level in NOISE_LEVELS:
+            sets = ["task.sensing=lengths", "task.fk=network+newton", f"plant.length_noise={level}"]
+            if filt == "tuned":
+                sets += [
+                    f"task.estimator_position_noise={FK_GAIN_POSITION * level}",
+                    f"task.estimator_angle_noise={FK_GAIN_ANGLE * level}",
+                ]
+            x = closed_loop(sets)
+            result["noise"][f"{level:g}/{filt}"] = x
+            if degrades is None and (not x["completed"] or x["position_rms_settled_m"] > DEGRADED_M):
+                degrades = f"{level * 1e3:g} mm of length noise"
+        result["degrades_past_5mm"][filt] = degrades or f"none up to {NOISE_LEVELS[-1] * 1e3:g} mm"
     result["workspace"] = workspace_figures()
     (out / "bench_cable_sensing.json").write_text(json.dumps(result, indent=2))
     (out / "bench_cable_sensing.md").write_text(markdown(result))
