@@ -156,6 +156,53 @@ def _build_parser() -> argparse.ArgumentParser:
     ws.add_argument("--rerun", metavar="FILE.rrd", help="also save the feasible cells as a rerun recording")
     ws.add_argument("--out", required=True, help="output folder (workspace.json and figures)")
 
+    sw = sub.add_parser(
+        "sweep", help="run a scenario over a grid of settings and seeds; one table row per run"
+    )
+    sw.add_argument("scenario")
+    sw.add_argument("--controller", help="controller plugin (default: the scenario's)")
+    sw.add_argument(
+        "--duration", type=_finite, help="simulated seconds of each run (default: the scenario's)"
+    )
+    sw.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=SPEC",
+        required=True,
+        help="a list 8,10,12; a range LOW:HIGH:COUNT or log:LOW:HIGH:COUNT; a draw "
+        "uniform:LOW:HIGH or loguniform:LOW:HIGH (with --samples)",
+    )
+    sw.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a fixed setting of every run",
+    )
+    sw.add_argument("--samples", type=int, help="random draws of the uniform / loguniform keys")
+    sw.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per case (1)")
+    _backend_options(sw)
+    sw.add_argument("--keep-traces", action="store_true", help="keep each run's trace in OUT/traces/RUN_ID")
+    sw.add_argument("--out", required=True, help="output folder; rerunning the same command resumes it")
+
+    rb = sub.add_parser("robustness", help="score controllers on a fixed battery of disturbances")
+    rb.add_argument("scenario")
+    rb.add_argument(
+        "--controller",
+        dest="controllers",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="a controller to score (repeatable; default: the robot's set)",
+    )
+    rb.add_argument("--duration", type=_finite, help="simulated seconds of each run (default: the robot's)")
+    rb.add_argument("--seeds", type=int, default=2, help="seeds per case (2)")
+    rb.add_argument("--categories", help="comma-separated subset of the battery's categories")
+    _backend_options(rb)
+    rb.add_argument("--out", required=True, help="output folder; rerunning the same command resumes it")
+
     fk = sub.add_parser("train-fk", help="train the forward-kinematics network of a scenario's task")
     fk.add_argument("scenario", nargs="?", help="a scenario of a robot with FK training (default: the first)")
     fk.add_argument("--samples", type=int, help="training poses (task.fk_samples)")
@@ -173,6 +220,19 @@ def _build_parser() -> argparse.ArgumentParser:
     fk.add_argument("--retrain", action="store_true", help="train even when the cache holds the network")
     fk.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
+
+
+def _backend_options(parser) -> None:
+    parser.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (the CPU count)"
+    )
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local process pool, or Ray tasks (pip install 'cablesim[ray]')",
+    )
+    parser.add_argument("--address", help="with --backend ray: a running cluster, e.g. 127.0.0.1:6379")
 
 
 def _floats(n: int):
@@ -456,6 +516,60 @@ def _cmd_workspace(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from cablesim.outputs import check_dir
+    from cablesim.sweeps.specs import parse_vary
+    from cablesim.sweeps.sweep import SweepPlan, run_sweep
+
+    check_dir(Path(args.out), "--out")
+    plan = SweepPlan(
+        args.scenario, args.controller, args.duration, tuple(args.sets),
+        [parse_vary(v) for v in args.vary], args.seeds, args.samples, args.keep_traces,
+    )  # fmt: skip
+    out = Path(args.out)
+    summary, rows = run_sweep(plan, out, args.backend, args.workers, args.address)
+    figures = _sweep_figures(out, plan.scenario, rows, summary["varied"])
+    _print_sweep(summary, out, figures)
+    return 0
+
+
+def _sweep_figures(out: Path, scenario: str, rows: list[dict], varied: list[str]) -> list[Path]:
+    from cablesim.robots import load_robot
+    from cablesim.scenarios import get_scenario
+    from cablesim.sweeps.figures import summary_figures
+
+    robot = load_robot(get_scenario(scenario).robot)
+    return summary_figures(rows, varied, list(getattr(robot, "summary_metrics", ())), out)
+
+
+def _print_sweep(summary: dict, out: Path, figures: list[Path]) -> None:
+    eff = summary["parallel_efficiency"]
+    print(f"  {'runs':28s} {summary['runs']} ({summary['ran_now']} now, {summary['failed']} failed)")
+    print(f"  {'backend':28s} {summary['backend']}, {summary['workers']} workers")
+    print(f"  {'wall time':28s} {summary['wall_s']:.1f} s (the runs' own: {summary['run_wall_sum_s']:.1f} s)")
+    if eff is not None:
+        print(f"  {'parallel efficiency':28s} {eff * 100:.0f} %")
+    print(f"  {'written':28s} {', '.join(summary['tables'])}, {out / 'sweep.json'}")
+    if figures:
+        print(f"  {'figures':28s} {', '.join(str(p) for p in figures)}")
+
+
+def _cmd_robustness(args) -> int:
+    from cablesim.outputs import check_dir
+    from cablesim.sweeps.robustness import run_battery
+
+    check_dir(Path(args.out), "--out")
+    categories = [c.strip() for c in args.categories.split(",")] if args.categories else None
+    result = run_battery(
+        args.scenario, args.controllers, Path(args.out), args.seeds, args.duration, categories,
+        args.backend, args.workers, args.address,
+    )  # fmt: skip
+    print((Path(args.out) / "robustness.md").read_text(), end="")
+    print(f"  {'written':28s} {Path(args.out) / 'robustness.json'}, {Path(args.out) / 'robustness.md'}, "
+          f"{result['figure']}")  # fmt: skip
+    return 0
+
+
 def _cmd_train_fk(args) -> int:
     scenario, robot_cls = _analysis_scenario(args.scenario, "train_forward_kinematics", "FK network")
     sets = list(args.sets)
@@ -569,6 +683,8 @@ def main(argv: list[str] | None = None) -> int:
             "plot": lambda: _cmd_plot(args),
             "settings": lambda: _cmd_settings(args),
             "workspace": lambda: _cmd_workspace(args),
+            "sweep": lambda: _cmd_sweep(args),
+            "robustness": lambda: _cmd_robustness(args),
             "train-fk": lambda: _cmd_train_fk(args),
         }
         return commands[args.command]()

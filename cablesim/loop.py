@@ -110,21 +110,32 @@ def simulate(
     warnings = data.warning.number  # a live view of MuJoCo's warning counters
     bad_before = _bad_state_count(warnings)
     hook = getattr(robot, "after_physics_step", None)
+    tick_events = getattr(robot, "tick_events", None)
     step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
-    bulk = hook is None and not step_sinks
+    driver = getattr(robot, "disturbances", None)  # plant delay and pushes (cablesim.disturbances)
+    bulk = hook is None and not step_sinks and driver is None
     try:
         for k in range(n_ticks):
             obs = robot.observe(data)
             result, wall = _step_controller(controller, obs, data.time)
             applied = robot.apply(data, result.command)
+            if driver is not None:
+                driver.commanded(data, float(data.time))
+                driver.before_step(data)
             row = robot.trace_row(data, obs) if sinks else {}  # nobody records: no trace row
+            if driver is not None and sinks:
+                row.update(driver.row(data))
             tick = Tick(k, float(data.time), obs, result, applied, wall, row)
+            if tick_events is not None:
+                tick.events.extend(tick_events())
             for sink in sinks:
                 sink.on_tick(tick, data)
             if bulk:
                 mujoco.mj_step(model, data, n_sub)
             else:
-                for _ in range(n_sub):
+                for i in range(n_sub):
+                    if driver is not None and i > 0:
+                        driver.before_step(data)
                     mujoco.mj_step(model, data)
                     if hook is not None:
                         tick.events.extend(hook(data))

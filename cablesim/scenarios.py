@@ -10,6 +10,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from cablesim.disturbances import DisturbanceDriver
 from cablesim.errors import CablesimError, ControllerError, ScenarioError, SettingsError
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Controller, Robot, Scenario
@@ -148,8 +149,11 @@ def prepare(
     robot_cls.edit_spec(spec, r.task, r.plant, np.random.default_rng(seed))
     model = compile_spec(spec)
     data = mujoco.MjData(model)
-    sensor_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])  # apart from the spec's
-    robot = robot_cls(model, r.task, r.plant, nominal, sensor_rng)
+    sensor_seed, disturbance_seed = np.random.SeedSequence(seed).spawn(2)  # apart from the spec's stream
+    robot = robot_cls(model, r.task, r.plant, nominal, np.random.default_rng(sensor_seed))
+    robot.disturbances = DisturbanceDriver.create(
+        model, robot, duration, np.random.default_rng(disturbance_seed)
+    )
     try:
         ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
     except CablesimError:

@@ -13,6 +13,7 @@ from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.settings import setting
+from controllers.cable_failure import any_failed, hold_what_it_can
 from controllers.iol_pd import ErrorIntegral, PidSettings, loop_gains
 
 optimize = lazy_module("scipy.optimize")
@@ -51,6 +52,8 @@ class CtcTdqpController:
         self.integral.reset()
 
     def step(self, obs) -> StepResult:
+        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
+            return hold_what_it_can(self.dyn, obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         rot_ref = rotation_from_euler(pose[3:])
         e_ref = euler_rate_matrix(pose[3:])

@@ -17,6 +17,7 @@ from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.settings import require, setting
+from controllers.cable_failure import any_failed, hold_what_it_can
 from controllers.constraint_mapping import box_bounds, exact_rows, tensions
 from controllers.lmpc_qp import (
     NY,
@@ -146,6 +147,8 @@ class IolLmpcController:
         return states[:, :NY], states[:, NY:]
 
     def step(self, obs) -> StepResult:
+        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
+            return hold_what_it_can(self.dyn, obs)
         xi0 = np.concatenate([obs.pose, obs.pose_rate])
         xi_ref, v_ref = self._targets(obs)
         poses, rates = self._horizon_states(xi0)

@@ -21,6 +21,8 @@ can hang after a diverging iterate, so it runs in a worker process that is kille
 
 from __future__ import annotations
 
+import functools
+import json
 import time
 from dataclasses import dataclass, replace
 from typing import Literal
@@ -131,6 +133,18 @@ def catch_pose(chain: LinkChain, target: np.ndarray, theta_now: np.ndarray) -> n
     return nearest
 
 
+@functools.lru_cache(maxsize=16)
+def _built_ocp(chain, n, weights, integrator, substeps, u_max, theta_max, solver, opts_json, hessian, guard):
+    """The OCP of these settings, built once per process (a sweep's worker reuses it from run to
+    run; the NLP solver keeps no state between calls, every guess is passed in)."""
+    ocp = build_ocp(
+        chain, n, weights, integrator, substeps, u_max, theta_max, solver, json.loads(opts_json), hessian
+    )
+    if guard > 0:
+        ocp.guard_with(guard)
+    return ocp
+
+
 class NmpcController:
     robot = "brachiation"
     Settings = NmpcSettings
@@ -152,26 +166,23 @@ class NmpcController:
             soft_weight=cfg.soft_weight,
         )
         opts = solver_options(cfg.solver, cfg.max_iter, cfg.tol, cfg.max_solve_time)
-        self.ocps = {}
-        built = {}
-        for hand, chain in model.chains.items():
-            if chain not in built:
-                built[chain] = build_ocp(
-                    chain,
-                    cfg.horizon,
-                    weights,
-                    cfg.integrator,
-                    cfg.substeps,
-                    model.torque_max,
-                    model.theta_max - cfg.limit_margin,
-                    cfg.solver,
-                    opts,
-                    cfg.hessian,
-                )
-            self.ocps[hand] = built[chain]
-        if cfg.solver == "fatrop" and cfg.guard_time > 0:
-            for ocp in built.values():
-                ocp.guard_with(cfg.guard_time)
+        guard = cfg.guard_time if cfg.solver == "fatrop" and cfg.guard_time > 0 else 0.0
+        self.ocps = {
+            hand: _built_ocp(
+                chain,
+                cfg.horizon,
+                weights,
+                cfg.integrator,
+                cfg.substeps,
+                model.torque_max,
+                model.theta_max - cfg.limit_margin,
+                cfg.solver,
+                json.dumps(opts, sort_keys=True),
+                cfg.hessian,
+                guard,
+            )
+            for hand, chain in model.chains.items()
+        }
         self.reset(None)
 
     def reset(self, observation) -> None:

@@ -67,8 +67,14 @@ class TraceSink:
         """One array of n_ticks rows per numeric column, shaped by the first tick's values."""
         self.columns = {}
         for key, value in values.items():
-            dtype = INTEGER_COLUMNS.get(key, float)
-            self.columns[key] = np.zeros((self.n_ticks, *np.shape(value)), dtype=dtype)
+            self._add_column(key, value)
+
+    def _add_column(self, key: str, value) -> None:
+        """A column that appears mid-run (a controller's fallback figure): NaN (0 for integer
+        columns) on the ticks before it."""
+        dtype = INTEGER_COLUMNS.get(key, float)
+        fill = np.nan if dtype is float else 0
+        self.columns[key] = np.full((self.n_ticks, *np.shape(value)), fill, dtype=dtype)
 
     def on_tick(self, tick: Tick, data) -> None:
         r = tick.result
@@ -93,6 +99,8 @@ class TraceSink:
         k = tick.index
         columns = self.columns
         for key, value in values.items():
+            if key not in columns:
+                self._add_column(key, value)
             columns[key][k] = value
         self.text["status"].append(str(r.status))
         self.text["status_detail"].append(r.detail)

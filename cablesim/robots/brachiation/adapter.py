@@ -124,6 +124,23 @@ class BrachiationRobot:
     display = DISPLAY
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
+    robustness = {  # cablesim robustness: the battery's levels (cablesim/sweeps/robustness.py)
+        "controllers": ("nmpc",),
+        "duration": 12.0,
+        "model_parameters": {"plant.arm_mass": 1.2, "plant.body_mass": 3.0, "plant.friction": 0.05},
+        "sensor_noise": (1e-3, 3e-3, 1e-2),
+        "push_force": (1.0, 3.0, 10.0),
+        "push_duration": 0.1,
+        "push_interval": 2.0,
+    }
+    push_body, push_axes = "body", (0, 2)  # plant.push_* pulses: the body, in the robot's plane
+    summary_metrics = (  # what a sweep's summary figures show
+        "grasps",
+        "forward_distance_m",
+        "hand_above_line_max_m",
+        "joint_limit_excess_max_rad",
+        "controller_time_median_ms",
+    )
 
     @classmethod
     def model_path(cls) -> Path:
@@ -139,6 +156,8 @@ class BrachiationRobot:
         return BrachiationModel.from_model(model)
 
     def __init__(self, model: mujoco.MjModel, task: BrachiationTask, plant=None, nominal=None, rng=None):
+        self.plant = plant or BrachiationPlant()
+        self._rng = rng or np.random.default_rng(0)
         self.model = model
         self.task = task
         self.chains = {1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}
@@ -190,6 +209,10 @@ class BrachiationRobot:
 
     def observe(self, data: mujoco.MjData) -> BrachiationObservation:
         theta, theta_dot = self.theta(data)
+        noise = self.plant.sensor_noise
+        if noise > 0:  # plant.sensor_noise: on the joint angles and rates the controller sees
+            theta = theta + self._rng.normal(0.0, noise, 3)
+            theta_dot = theta_dot + self._rng.normal(0.0, noise, 3)
         fixed = self.hand_position(data, self.phase.fixed_hand)
         target = self.target(data)
         return BrachiationObservation(
@@ -308,11 +331,12 @@ class BrachiationRobot:
     # -- trace, display and metrics --------------------------------------------------------
     def trace_row(self, data: mujoco.MjData, obs: BrachiationObservation) -> dict:
         rel = obs.free_hand_position - obs.fixed_hand_position
-        model_rel = free_hand_position(self.chain(), obs.theta)
+        theta, theta_dot = self.theta(data) if self.plant.sensor_noise > 0 else (obs.theta, obs.theta_dot)
+        model_rel = free_hand_position(self.chain(), theta)
         free = obs.free_hand_position
         return {
-            "theta": obs.theta,
-            "theta_dot": obs.theta_dot,
+            "theta": theta,
+            "theta_dot": theta_dot,
             "fixed_hand": np.array([obs.fixed_hand]),
             "grasps": np.array([obs.grasps]),
             "hand_1": self.hand_position(data, 1),
@@ -349,6 +373,15 @@ class BrachiationRobot:
         from cablesim.robots.brachiation.metrics import brachiation_metrics
 
         return brachiation_metrics(trace)
+
+    @staticmethod
+    def robustness_success(row: dict) -> bool:
+        """at least one strict forward grasp per 4 s of the run and the free hand never more
+        than 5 cm above the line."""
+        grasps, above, sim = row.get("grasps"), row.get("hand_above_line_max_m"), row.get("sim_time_s")
+        if grasps is None or above is None or not sim:
+            return False
+        return grasps >= int(sim // 4.0) and above <= 0.05
 
     @classmethod
     def health(cls, metrics: dict) -> list[tuple[str, str]]:

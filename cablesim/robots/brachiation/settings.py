@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
 from cablesim.settings import require, setting
 
@@ -22,7 +23,7 @@ CATCH_RULE_KEYS = (
 
 
 @dataclass(frozen=True)
-class BrachiationPlant:
+class BrachiationPlant(PlantDisturbances):
     """Perturbations of the simulated plant; the controller's model stays nominal."""
 
     arm_mass: float | None = setting(

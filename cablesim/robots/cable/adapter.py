@@ -142,6 +142,7 @@ class CableObservation:
     true_quat: np.ndarray
     lengths: np.ndarray  # the measured cable lengths
     estimate: Estimate | None = None  # the sensing chain's tick, with task.sensing=lengths
+    failed_cables: np.ndarray | None = None  # cables detected slack (bool per cable)
 
 
 class CableRobot:
@@ -153,6 +154,24 @@ class CableRobot:
     display = DISPLAY
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
+    robustness = {  # cablesim robustness: the battery's levels (cablesim/sweeps/robustness.py)
+        "controllers": ("iol-lmpc", "iol-pd", "ctc-tdqp"),
+        "duration": 5.0,
+        "model_parameters": {"plant.mass": 10.0, "plant.inertia": (0.42, 0.42, 0.83)},
+        "sensor_noise": (1e-4, 3e-4, 1e-3),
+        "push_force": (10.0, 30.0, 60.0),
+        "push_duration": 0.1,
+        "push_interval": 1.0,
+        "extra": {f"snapped cable: cable {i} at 2 s": (f"plant.cable_failure={i}@2",) for i in (1, 3, 5)},
+    }
+    push_body, push_axes = "platform", (0, 1, 2)  # plant.push_* pulses: the platform, any direction
+    summary_metrics = (  # what a sweep's summary figures show
+        "position_rms_settled_m",
+        "position_max_settled_m",
+        "orientation_rms_rad",
+        "tension_violation_ticks",
+        "controller_time_median_ms",
+    )
 
     @classmethod
     def model_path(cls) -> Path:
@@ -192,6 +211,10 @@ class CableRobot:
         if task.sensing == "lengths":
             self.sensing = LengthSensing(nominal if nominal is not None else model, task, self._length_faults)
             self.display = SENSING_DISPLAY
+        self._rng = rng or np.random.default_rng(0)
+        self._failure = self.plant.failure()
+        self._gain = model.actuator_gainprm[:, 0].copy()
+        self._events: list[dict] = []
         self._reset_pending = True
 
     def reset(self, data: mujoco.MjData) -> None:
@@ -200,7 +223,11 @@ class CableRobot:
         data.qpos[:3] = pose[:3]
         data.qpos[3:7] = quat_from_rotation(rotation_from_euler(pose[3:]))
         data.qvel[:] = 0.0
+        self.model.actuator_gainprm[:, 0] = self._gain
         mujoco.mj_forward(self.model, data)
+        self.failed = np.zeros(N_CABLES, dtype=bool)  # detected slack cables (latched)
+        self._failed_in_plant = False
+        self._last_ctrl = np.zeros(N_CABLES)
         self._reset_pending = True
 
     def observe(self, data: mujoco.MjData) -> CableObservation:
@@ -225,6 +252,13 @@ class CableRobot:
             lengths = estimate.lengths
         else:
             lengths = self._length_faults.apply(true_lengths)
+        noise = self.plant.sensor_noise
+        if noise > 0:  # plant.sensor_noise: on the pose and its rate the controller sees
+            pose = pose + self._rng.normal(0.0, noise, 6)
+            rate = rate + self._rng.normal(0.0, noise, 6)
+            rot = rotation_from_euler(pose[3:])
+            omega = euler_rate_matrix(pose[3:]) @ rate[3:]
+        self._detect_failures(data)
         self._reset_pending = False
         return CableObservation(
             t=t,
@@ -240,7 +274,14 @@ class CableRobot:
             true_quat=data.qpos[3:7].copy(),
             lengths=lengths,
             estimate=estimate,
+            failed_cables=self.failed.copy(),
         )
+
+    def _detect_failures(self, data: mujoco.MjData) -> None:
+        """A cable whose winch pulled (ctrl >= 1 N) but whose tension sensor reads nothing has
+        gone slack: latched in ``failed`` and given to the controller in the observation."""
+        slack = (self._last_ctrl >= 1.0) & (np.abs(data.sensordata[self._tension]) < 1e-9)
+        self.failed |= slack
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
         """Requested tensions -> data.ctrl, clamped to [0, umax]: a cable never pushes."""
@@ -250,9 +291,20 @@ class CableRobot:
         ctrl = data.ctrl
         np.minimum(np.maximum(command, 0.0, out=ctrl), self.umax, out=ctrl)  # ufuncs: no np.clip wrapper
         applied = ctrl.copy()
+        if self._failure is not None and not self._failed_in_plant and data.time >= self._failure[1] - 1e-9:
+            cable = self._failure[0]
+            self.model.actuator_gainprm[cable, 0] = 0.0  # plant.cable_failure: its motor pulls no more
+            self._failed_in_plant = True
+            self._events.append({"t": float(data.time), "kind": "cable_failure", "cable": cable + 1})
+        self._last_ctrl = applied
         if self.sensing is not None:
             self.sensing.applied(applied)
         return applied
+
+    def tick_events(self) -> list[dict]:
+        """Events of the tick (a cable failure), taken once."""
+        events, self._events = self._events, []
+        return events
 
     def trace_row(self, data: mujoco.MjData, obs: CableObservation) -> dict:
         ref = obs.pose_ref
@@ -313,13 +365,23 @@ class CableRobot:
             "tension_applied_min_N": float(trace["ctrl"].min()),
             "tension_applied_max_N": float(trace["ctrl"].max()),
             "umax_N": float(umax.max()),
+            "cable_failures": int(np.count_nonzero(trace["event_kind"] == "cable_failure"))
+            if "event_kind" in trace
+            else 0,
             **_sensing_metrics(trace),
         }
+
+    @staticmethod
+    def robustness_success(row: dict) -> bool:
+        """settled position RMS <= 5 mm and no tension request outside [0, umax]."""
+        settled = row.get("position_rms_settled_m")
+        return settled is not None and settled <= 5e-3 and row.get("tension_violation_ticks") == 0
 
     @classmethod
     def health(cls, metrics: dict) -> list[tuple[str, str]]:
         """Tension requests outside the bounds (clamped by the plant); a settled position error
-        over 1 cm (degraded) or 1 m (failed)."""
+        over 1 cm (degraded) or 1 m (failed); a cable failure (degraded, and the error after
+        it counts as degraded only: five cables cannot hold six degrees of freedom)."""
         out = []
         if metrics.get("tension_violation_ticks"):
             out.append(
@@ -329,10 +391,14 @@ class CableRobot:
                     "outside [0, umax] (clamped)",
                 )
             )
+        if metrics.get("cable_failures"):
+            out.append(("degraded", f"{metrics['cable_failures']} cable(s) failed during the run"))
         if metrics.get("fk_failures"):
             out.append(("degraded", f"{metrics['fk_failures']} ticks found no pose that fits the lengths"))
         worst = metrics.get("position_max_settled_m")
-        if worst is not None and worst > SETTLED_ERROR_FAILED_M:
+        if worst is not None and worst > SETTLED_ERROR_DEGRADED_M and metrics.get("cable_failures"):
+            out.append(("degraded", f"settled position error up to {worst:.3g} m after the cable failure"))
+        elif worst is not None and worst > SETTLED_ERROR_FAILED_M:
             out.append(("failed", f"settled position error up to {worst:.3g} m"))
         elif worst is not None and worst > SETTLED_ERROR_DEGRADED_M:
             out.append(("degraded", f"settled position error up to {worst * 1e3:.3g} mm"))

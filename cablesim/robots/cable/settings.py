@@ -9,13 +9,14 @@ from typing import Literal
 import mujoco
 import numpy as np
 
+from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
 from cablesim.robots.cable.dynamics import N_CABLES
 from cablesim.settings import require, setting
 
 
 @dataclass(frozen=True)
-class CablePlant:
+class CablePlant(PlantDisturbances):
     """Perturbations of the simulated plant; the controller's model stays nominal."""
 
     mass: float | None = setting(None, "platform mass of the plant (none: the MJCF's 10 kg)", "kg", 1e-3, 1e3)
@@ -32,10 +33,27 @@ class CablePlant:
     encoder_resolution: float = setting(
         0.0, "quantization step of the measured cable lengths (0: none)", "m", 0.0, 0.1
     )
+    cable_failure: str = setting("", "I@T: cable I (1-6) goes slack at time T s (empty: none)")
 
     def __post_init__(self):
         require(self.inertia is None or len(self.inertia) == 3, "inertia needs three principal moments")
         require(len(self.length_bias) in (1, N_CABLES), f"length_bias needs one value or {N_CABLES}")
+        self.failure()  # validates
+
+    def failure(self) -> tuple[int, float] | None:
+        """(cable index from 0, time) of ``cable_failure``, or None."""
+        if not self.cable_failure:
+            return None
+        cable, sep, when = self.cable_failure.partition("@")
+        try:
+            index, t = int(cable), float(when)
+        except ValueError:
+            index, t = 0, float("nan")
+        require(
+            sep == "@" and 1 <= index <= N_CABLES and t >= 0,
+            f"cable_failure={self.cable_failure!r} is not I@T with I in 1..{N_CABLES}, T >= 0 s",
+        )
+        return index - 1, t
 
 
 @dataclass(frozen=True)

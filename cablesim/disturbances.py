@@ -1,0 +1,143 @@
+"""Plant disturbances every robot's ``Plant`` settings share (``--set plant.KEY``), seeded by
+``--seed``, and the driver that applies them in the loop:
+
+* ``sensor_noise``: white noise of this standard deviation on every coordinate and rate the
+  controller observes, in SI units (m, rad, m/s, rad/s); each robot says what it perturbs
+  (README, "Plant disturbances"). The trace keeps the true state.
+* ``delay``: the loop delay. A command reaches the actuators ``delay`` seconds after its tick
+  (a whole number of physics steps); until the first one arrives, the first is held. For the
+  loop this equals a measurement delay of the same length; the trace's state stays the true
+  state at the tick.
+* ``push_force``, ``push_duration``, ``push_interval``: force pulses of this magnitude, in a
+  random direction (the robot's ``push_axes``), on the robot's main body (``push_body``) at
+  its centre of mass, lasting ``push_duration``; the gaps between pulse starts are uniform in
+  [0.5, 1.5] ``push_interval``. Applied as the generalized force of that body force
+  (``mj_applyFT`` into ``qfrc_applied``, what ``xfrc_applied`` would add), so the trace's
+  ``qfrc_applied`` shows it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from cablesim.errors import SettingsError
+from cablesim.settings import setting
+
+
+@dataclass(frozen=True)
+class PlantDisturbances:
+    sensor_noise: float = setting(
+        0.0, "std of white noise on every observed coordinate and rate (SI units)", "m, rad, /s", 0.0, 10.0
+    )
+    delay: float = setting(0.0, "loop delay from a tick's command to the actuators", "s", 0.0, 1.0)
+    push_force: float = setting(0.0, "magnitude of random force pulses on the main body", "N", 0.0, 1e4)
+    push_duration: float = setting(0.1, "duration of each force pulse", "s", 0.0, 10.0, lo_open=True)
+    push_interval: float = setting(
+        1.0, "mean time between pulse starts (gaps uniform in [0.5, 1.5] of it)", "s", 0.0, 1e3, lo_open=True
+    )
+
+
+@dataclass
+class Pulse:
+    start: float
+    end: float
+    force: np.ndarray  # world frame, N
+
+
+def pulse_schedule(plant, axes: tuple[int, ...], duration: float, rng: np.random.Generator) -> list[Pulse]:
+    pulses = []
+    t = plant.push_interval * rng.uniform(0.5, 1.5)
+    while t < duration:
+        direction = np.zeros(3)
+        direction[list(axes)] = rng.normal(size=len(axes))
+        direction /= np.linalg.norm(direction)
+        pulses.append(Pulse(t, t + plant.push_duration, plant.push_force * direction))
+        t += plant.push_interval * rng.uniform(0.5, 1.5)
+    return pulses
+
+
+class DisturbanceDriver:
+    """Applies the delay and the pushes around each physics step; None when neither is set."""
+
+    @classmethod
+    def create(cls, model, robot, duration: float, rng: np.random.Generator):
+        plant = getattr(robot, "plant", None)
+        if not isinstance(plant, PlantDisturbances):
+            return None
+        if plant.delay <= 0 and plant.push_force <= 0:
+            return None
+        return cls(model, robot, plant, duration, rng)
+
+    def __init__(self, model, robot, plant: PlantDisturbances, duration: float, rng: np.random.Generator):
+        self.model = model
+        dt = model.opt.timestep
+        steps = round(plant.delay / dt)
+        if abs(steps * dt - plant.delay) > 1e-9:
+            raise SettingsError(
+                f"plant.delay={plant.delay:g} s is not a whole number of {dt:g} s physics steps"
+            )
+        self.delay = steps * dt
+        self.queue: list[tuple[float, np.ndarray]] = []  # (time due, ctrl)
+        self.in_effect: np.ndarray | None = None
+        self.pulses: list[Pulse] = []
+        if plant.push_force > 0:
+            body = getattr(robot, "push_body", None)
+            if body is None:
+                raise SettingsError(f"the {robot.name} robot names no body to push (push_body)")
+            self.body = model.body(body).id
+            self.pulses = pulse_schedule(plant, tuple(getattr(robot, "push_axes", (0, 1, 2))), duration, rng)
+        self._force = np.zeros(3)
+        self._zero = np.zeros(3)
+        self.pushing = False
+
+    def commanded(self, data: mujoco.MjData, t: float) -> None:
+        """The robot has just written its command into ``data.ctrl``: delay it."""
+        if self.delay <= 0:
+            return
+        ctrl = data.ctrl.copy()
+        if self.in_effect is None:
+            self.in_effect = ctrl.copy()
+        self.queue.append((t + self.delay, ctrl))
+        data.ctrl[:] = self.in_effect
+
+    def before_step(self, data: mujoco.MjData) -> None:
+        t = data.time + 1e-9 * self.model.opt.timestep
+        if self.delay > 0:
+            while self.queue and self.queue[0][0] <= t:
+                self.in_effect = self.queue.pop(0)[1]
+            data.ctrl[:] = self.in_effect
+        if self.pulses:
+            force = next((p.force for p in self.pulses if p.start <= t < p.end), None)
+            if force is not None or self.pushing:
+                data.qfrc_applied[:] = 0.0
+                if force is not None:
+                    mujoco.mj_applyFT(
+                        self.model,
+                        data,
+                        force,
+                        self._zero,
+                        data.xipos[self.body],
+                        self.body,
+                        data.qfrc_applied,
+                    )
+                self.pushing = force is not None
+                self._force = self._zero if force is None else force
+
+    def row(self, data: mujoco.MjData) -> dict:
+        out = {}
+        if self.delay > 0:
+            out["ctrl_in_effect"] = data.ctrl.copy()
+        if self.pulses:
+            out["push_force"] = np.array(self._force, dtype=float)
+            out["qfrc_applied"] = data.qfrc_applied.copy()
+        return out
+
+
+def add_noise(values: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
+    """``values`` plus white noise of ``std`` (a copy; the values themselves when std is 0)."""
+    if std <= 0:
+        return values
+    return values + rng.normal(0.0, std, np.shape(values))

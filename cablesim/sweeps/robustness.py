@@ -1,0 +1,147 @@
+"""``cablesim robustness``: a fixed battery of disturbances, run through the sweep machinery
+for each controller and scored per category as a success fraction (the RealAIGym way).
+
+The categories (each robot gives its levels and its success criterion, README "Robustness
+battery"): model mismatch (each model parameter of the plant at -30, -20, -10, +10, +20,
++30 %), sensor noise (three levels of ``plant.sensor_noise``), delay (``plant.delay``, 10 to
+40 ms), pushes (three magnitudes of ``plant.push_force``) and, for the cable robot, a snapped
+cable (``plant.cable_failure``)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from cablesim.errors import SettingsError
+from cablesim.sweeps.sweep import SweepPlan, run_sweep
+
+MISMATCH_LEVELS = (-0.3, -0.2, -0.1, 0.1, 0.2, 0.3)
+DELAYS_S = (0.01, 0.02, 0.03, 0.04)
+
+
+@dataclass(frozen=True)
+class Case:
+    category: str
+    label: str
+    sets: tuple[str, ...]
+
+
+def battery(robot_cls) -> list[Case]:
+    """The robot's battery: its ``robustness`` description expanded into cases."""
+    spec = robot_cls.robustness
+    cases = []
+    for key, nominal in spec["model_parameters"].items():
+        for level in MISMATCH_LEVELS:
+            values = [v * (1 + level) for v in (nominal if isinstance(nominal, tuple) else (nominal,))]
+            text = ",".join(f"{v:.6g}" for v in values)
+            cases.append(Case("model mismatch", f"{key} {level * 100:+.0f} %", (f"{key}={text}",)))
+    for std in spec["sensor_noise"]:
+        cases.append(Case("sensor noise", f"sensor_noise {std:g}", (f"plant.sensor_noise={std:g}",)))
+    for delay in DELAYS_S:
+        cases.append(Case("delay", f"delay {delay * 1e3:g} ms", (f"plant.delay={delay:g}",)))
+    for force in spec["push_force"]:
+        sets = (f"plant.push_force={force:g}", f"plant.push_duration={spec['push_duration']:g}",
+                f"plant.push_interval={spec['push_interval']:g}")  # fmt: skip
+        cases.append(Case("pushes", f"push {force:g} N", sets))
+    for label, sets in spec.get("extra", {}).items():
+        category, _, name = label.partition(": ")
+        cases.append(Case(category, name, tuple(sets)))
+    return cases
+
+
+def run_battery(
+    scenario: str,
+    controllers: list[str] | None,
+    out: Path,
+    seeds: int = 2,
+    duration: float | None = None,
+    categories: list[str] | None = None,
+    backend: str = "local",
+    workers: int = 1,
+    address: str | None = None,
+) -> dict:
+    from cablesim.robots import load_robot
+    from cablesim.scenarios import get_scenario
+
+    robot_cls = load_robot(get_scenario(scenario).robot)
+    if not hasattr(robot_cls, "robustness"):
+        raise SettingsError(f"the {robot_cls.name} robot has no robustness battery")
+    spec = robot_cls.robustness
+    cases = battery(robot_cls)
+    known = sorted({c.category for c in cases})
+    if categories:
+        unknown = [c for c in categories if c not in known]
+        if unknown:
+            raise SettingsError(f"unknown battery category {unknown[0]!r}; choose from: {', '.join(known)}")
+        cases = [c for c in cases if c.category in categories]
+    controllers = controllers or list(spec["controllers"])
+    duration = spec["duration"] if duration is None else duration
+    scores: dict[str, dict[str, dict]] = {}
+    rows_by_controller = {}
+    for controller in controllers:
+        plan = SweepPlan(scenario, controller, duration, (), [], seeds)
+        plan.extra_columns = {i: {"category": c.category, "case_label": c.label} for i, c in enumerate(cases)}
+        case_sets = [dict(s.split("=", 1) for s in c.sets) for c in cases]
+        _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=case_sets)
+        rows_by_controller[controller] = rows
+        per = {}
+        for category in dict.fromkeys(c.category for c in cases):
+            mine = [r for r in rows if r["category"] == category]
+            wins = sum(bool(r["status"] == "ok" and robot_cls.robustness_success(r)) for r in mine)
+            per[category] = {
+                "runs": len(mine),
+                "successes": wins,
+                "score": wins / len(mine) if mine else None,
+            }
+        scores[controller] = per
+    result = {
+        "scenario": scenario,
+        "duration_s": duration,
+        "seeds": seeds,
+        "criterion": robot_cls.robustness_success.__doc__.strip(),
+        "cases": [{"category": c.category, "label": c.label, "sets": list(c.sets)} for c in cases],
+        "scores": scores,
+    }
+    (out / "robustness.json").write_text(json.dumps(result, indent=2))
+    (out / "robustness.md").write_text(markdown(result))
+    result["figure"] = str(figure(result, out))
+    return result
+
+
+def markdown(result: dict) -> str:
+    categories = list(next(iter(result["scores"].values())))
+    lines = [
+        f"Robustness battery of `{result['scenario']}`, {result['duration_s']:g} s runs, "
+        f"{result['seeds']} seed(s) per case. Success: {result['criterion']}",
+        "",
+        "| controller | " + " | ".join(categories) + " |",
+        "|---|" + "---|" * len(categories),
+    ]
+    for controller, per in result["scores"].items():
+        cells = [f"{per[c]['score']:.2f} ({per[c]['successes']}/{per[c]['runs']})" for c in categories]
+        lines.append(f"| {controller} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(result: dict, out: Path) -> Path:
+    import numpy as np
+
+    from cablesim.figures import plt, save
+
+    controllers = list(result["scores"])
+    categories = list(result["scores"][controllers[0]])
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.6 * len(categories) * max(1, len(controllers)) / 2), 4.0),
+                           constrained_layout=True)  # fmt: skip
+    width = 0.8 / len(controllers)
+    x = np.arange(len(categories))
+    for i, controller in enumerate(controllers):
+        values = [result["scores"][controller][c]["score"] or 0.0 for c in categories]
+        ax.bar(x + (i - (len(controllers) - 1) / 2) * width, values, width, label=controller)
+    ax.set_xticks(x, categories)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success fraction")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(loc="best")
+    fig.suptitle(f"Robustness battery: {result['scenario']}")
+    return save(fig, out / "robustness.png")
