@@ -214,8 +214,7 @@ class CableRobot:
         self._rng = rng or np.random.default_rng(0)
         self._failure = self.plant.failure()
         self._gain = model.actuator_gainprm[:, 0].copy()
-        self._events: list[dict] = []
-        self._reset_pending = True
+        self._reset_state()
 
     def reset(self, data: mujoco.MjData) -> None:
         mujoco.mj_resetData(self.model, data)
@@ -225,9 +224,13 @@ class CableRobot:
         data.qvel[:] = 0.0
         self.model.actuator_gainprm[:, 0] = self._gain
         mujoco.mj_forward(self.model, data)
+        self._reset_state()
+
+    def _reset_state(self) -> None:
         self.failed = np.zeros(N_CABLES, dtype=bool)  # detected slack cables (latched)
         self._failed_in_plant = False
         self._last_ctrl = np.zeros(N_CABLES)
+        self._events = []
         self._reset_pending = True
 
     def observe(self, data: mujoco.MjData) -> CableObservation:
