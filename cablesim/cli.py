@@ -67,14 +67,7 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", help="controller plugin (default: the scenario's)")
     run.add_argument("--duration", type=_finite, help="simulated seconds (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: runs/SCENARIO)")
-    run.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a setting (see `cablesim settings SCENARIO`)",
-    )
+    _set_option(run, "override a setting (see `cablesim settings SCENARIO`)")
     run.add_argument("--seed", type=_seed, default=0, help="seed of the random plant perturbations")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     run.add_argument(
@@ -145,14 +138,7 @@ def _build_parser() -> argparse.ArgumentParser:
         help="extra external wrench on the platform besides gravity (N, N m)",
     )
     ws.add_argument("--resolution", type=int, default=40, metavar="M", help="M x M x M grid cells (40)")
-    ws.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a task setting (e.g. task.umax=50)",
-    )
+    _set_option(ws, "override a task setting (e.g. task.umax=50)")
     ws.add_argument("--rerun", metavar="FILE.rrd", help="also save the feasible cells as a rerun recording")
     ws.add_argument("--out", required=True, help="output folder (workspace.json and figures)")
 
@@ -173,14 +159,7 @@ def _build_parser() -> argparse.ArgumentParser:
         help="a list 8,10,12; a range LOW:HIGH:COUNT or log:LOW:HIGH:COUNT; a draw "
         "uniform:LOW:HIGH or loguniform:LOW:HIGH (with --samples)",
     )
-    sw.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="a fixed setting of every run",
-    )
+    _set_option(sw, "a fixed setting of every run")
     sw.add_argument("--samples", type=int, help="random draws of the uniform / loguniform keys")
     sw.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per case (1)")
     _backend_options(sw)
@@ -209,17 +188,14 @@ def _build_parser() -> argparse.ArgumentParser:
     fk.add_argument("--layers", help="hidden layer sizes, e.g. 64,64 (task.fk_layers)")
     fk.add_argument("--seed", type=_seed, help="seed of the poses and the weights (task.fk_seed)")
     fk.add_argument("--iterations", type=int, help="L-BFGS iterations (task.fk_iterations)")
-    fk.add_argument(
-        "--set",
-        dest="sets",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a task setting (the workspace box: task.fk_span, task.fk_margin, ...)",
-    )
+    _set_option(fk, "override a task setting (the workspace box: task.fk_span, task.fk_margin, ...)")
     fk.add_argument("--retrain", action="store_true", help="train even when the cache holds the network")
     fk.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
+
+
+def _set_option(parser, help: str) -> None:
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help=help)
 
 
 def _backend_options(parser) -> None:

@@ -30,6 +30,20 @@ def cable_lengths_batch(params: CableRobotParameters, poses: np.ndarray) -> np.n
     return np.sqrt(np.einsum("nki,nki->nk", vec, vec))
 
 
+def _rotation_floats(pose: list[float]):
+    """R(eta) of Z-Y-X angles row by row, and (cos, sin) of pitch and yaw, in Python floats."""
+    roll, pitch, yaw = pose[3:]
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    rows = (
+        cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+        sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+        -sp, cp * sr, cp * cr,
+    )  # fmt: skip
+    return rows, (cp, sp, cy, sy)
+
+
 def _solve(a: np.ndarray, b: list[float]) -> list[float]:
     """a^-1 b as floats (numpy's LAPACK solve; a LinAlgError when ``a`` is singular)."""
     return np.linalg.solve(a, b).tolist()
@@ -78,18 +92,8 @@ class NewtonFk:
 
     def residual(self, pose: list[float], measured: list[float]) -> list[float]:
         """r = L(pose) - measured, in Python floats."""
-        px, py, pz, roll, pitch, yaw = pose
-        cr, sr, cp, sp, cy, sy = (
-            math.cos(roll),
-            math.sin(roll),
-            math.cos(pitch),
-            math.sin(pitch),
-            math.cos(yaw),
-            math.sin(yaw),
-        )
-        r00, r01, r02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-        r10, r11, r12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-        r20, r21, r22 = -sp, cp * sr, cp * cr
+        px, py, pz = pose[:3]
+        (r00, r01, r02, r10, r11, r12, r20, r21, r22), _ = _rotation_floats(pose)
         out = []
         for ((ax, ay, az), (bx, by, bz)), target in zip(self.pairs, measured, strict=True):
             vx = ax - r00 * bx - r01 * by - r02 * bz - px
@@ -130,18 +134,8 @@ class NewtonFk:
     def residual_and_jacobian(self, pose: list[float], measured: list[float]):
         """r = L(pose) - measured and the rows of dr/dpose, as Python floats: for six cables
         plain float arithmetic is several times faster than numpy's per-call overhead."""
-        px, py, pz, roll, pitch, yaw = pose
-        cr, sr, cp, sp, cy, sy = (
-            math.cos(roll),
-            math.sin(roll),
-            math.cos(pitch),
-            math.sin(pitch),
-            math.cos(yaw),
-            math.sin(yaw),
-        )
-        r00, r01, r02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-        r10, r11, r12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-        r20, r21, r22 = -sp, cp * sr, cp * cr
+        px, py, pz = pose[:3]
+        (r00, r01, r02, r10, r11, r12, r20, r21, r22), (cp, sp, cy, sy) = _rotation_floats(pose)
         # E(eta): omega = E eta_dot for Z-Y-X angles (columns: roll, pitch, yaw rates).
         e00, e01, e02 = cy * cp, -sy, 0.0
         e10, e11, e12 = sy * cp, cy, 0.0
