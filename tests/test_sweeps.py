@@ -233,6 +233,11 @@ def test_delay_shifts_the_applied_command():
     np.testing.assert_array_equal(a["ctrl_in_effect"][:3], np.repeat(a["ctrl"][:1], 3, axis=0))
     with pytest.raises(SettingsError, match="whole number"):
         prepare("cable-seed", None, 0.1, ["plant.delay=0.0015"])
+    # A held-back command is no slack cable: iol-pd starts at 0 N (clipped), then pulls while
+    # the delay still holds 0 N in effect; no cable is taken for failed.
+    run, delayed, _ = traced(["plant.delay=0.02"], controller="iol-pd")
+    assert "softened" not in set(delayed.arrays["status"])
+    assert not run.robot.failed.any()
 
 
 def test_delay_inside_a_tick_shifts_by_physics_steps():

@@ -78,13 +78,12 @@ def run_battery(
     controllers = controllers or list(spec["controllers"])
     duration = spec["duration"] if duration is None else duration
     scores: dict[str, dict[str, dict]] = {}
-    rows_by_controller = {}
+    per_case: dict[int, dict[str, tuple[int, int]]] = {}
     for controller in controllers:
         plan = SweepPlan(scenario, controller, duration, (), [], seeds)
         plan.extra_columns = {i: {"category": c.category, "case_label": c.label} for i, c in enumerate(cases)}
         case_sets = [dict(s.split("=", 1) for s in c.sets) for c in cases]
         _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=case_sets)
-        rows_by_controller[controller] = rows
         per = {}
         for category in dict.fromkeys(c.category for c in cases):
             mine = [r for r in rows if r["category"] == category]
@@ -95,13 +94,21 @@ def run_battery(
                 "score": wins / len(mine) if mine else None,
             }
         scores[controller] = per
+        for i in range(len(cases)):
+            mine = [r for r in rows if r["case"] == i]
+            wins = sum(bool(r["status"] == "ok" and robot_cls.robustness_success(r)) for r in mine)
+            per_case.setdefault(i, {})[controller] = (wins, len(mine))
     result = {
         "scenario": scenario,
         "duration_s": duration,
         "seeds": seeds,
-        "criterion": robot_cls.robustness_success.__doc__.strip(),
+        "criterion": " ".join(robot_cls.robustness_success.__doc__.split()),
         "cases": [{"category": c.category, "label": c.label, "sets": list(c.sets)} for c in cases],
         "scores": scores,
+        "per_case": [
+            {"category": c.category, "label": c.label, **{k: list(v) for k, v in per_case[i].items()}}
+            for i, c in enumerate(cases)
+        ],
     }
     (out / "robustness.json").write_text(json.dumps(result, indent=2))
     (out / "robustness.md").write_text(markdown(result))
@@ -121,6 +128,17 @@ def markdown(result: dict) -> str:
     for controller, per in result["scores"].items():
         cells = [f"{per[c]['score']:.2f} ({per[c]['successes']}/{per[c]['runs']})" for c in categories]
         lines.append(f"| {controller} | " + " | ".join(cells) + " |")
+    controllers = list(result["scores"])
+    lines += [
+        "",
+        "Successes per case (of its seeds):",
+        "",
+        "| category | case | " + " | ".join(controllers) + " |",
+        "|---|---|" + "---|" * len(controllers),
+    ]
+    for case in result["per_case"]:
+        cells = [f"{case[c][0]}/{case[c][1]}" for c in controllers]
+        lines.append(f"| {case['category']} | {case['label']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -229,7 +229,6 @@ class CableRobot:
     def _reset_state(self) -> None:
         self.failed = np.zeros(N_CABLES, dtype=bool)  # detected slack cables (latched)
         self._failed_in_plant = False
-        self._last_ctrl = np.zeros(N_CABLES)
         self._events = []
         self._reset_pending = True
 
@@ -281,9 +280,10 @@ class CableRobot:
         )
 
     def _detect_failures(self, data: mujoco.MjData) -> None:
-        """A cable whose winch pulled (ctrl >= 1 N) but whose tension sensor reads nothing has
-        gone slack: latched in ``failed`` and given to the controller in the observation."""
-        slack = (self._last_ctrl >= 1.0) & (np.abs(data.sensordata[self._tension]) < 1e-9)
+        """A cable whose winch pulled (ctrl >= 1 N over the last physics step: the command in
+        effect, which a loop delay holds back) but whose tension sensor reads nothing has gone
+        slack: latched in ``failed`` and given to the controller in the observation."""
+        slack = (data.ctrl >= 1.0) & (np.abs(data.sensordata[self._tension]) < 1e-9)
         self.failed |= slack
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
@@ -299,7 +299,6 @@ class CableRobot:
             self.model.actuator_gainprm[cable, 0] = 0.0  # plant.cable_failure: its motor pulls no more
             self._failed_in_plant = True
             self._events.append({"t": float(data.time), "kind": "cable_failure", "cable": cable + 1})
-        self._last_ctrl = applied
         if self.sensing is not None:
             self.sensing.applied(applied)
         return applied
