@@ -173,3 +173,13 @@ def test_paper_initial_conditions_put_both_hands_on_the_line(theta0):
     body_dir = data.site("shoulder").xpos - data.xipos[model.body("body").id]
     np.testing.assert_allclose(body_dir[[0]], 0.0, atol=1e-12)
     assert body_dir[2] > 0
+
+
+def test_start_pose_keeps_its_angles_in_controller_coordinates():
+    """Paper sim 2 starts at theta1 = -pi: the controller sees -pi, not the wrapped +pi."""
+    from cablesim.scenarios import prepare
+
+    run = prepare("brachiation-sim2", None, 0.1)
+    run.robot.reset(run.data)
+    obs = run.robot.observe(run.data)
+    np.testing.assert_allclose(obs.theta, [-np.pi, 0.0, np.pi / 2], atol=1e-12)

@@ -311,8 +311,11 @@ class BrachiationRobot:
         self.phase.last_switch = float(data.time)
         self._set_friction(hand)
         raw, _ = self._raw_theta(data)
-        wrapped = np.array([wrap_angle(raw[0]), raw[1], wrap_angle(raw[2])])
-        self.phase.offset = wrapped - raw
+        if release is None:  # the run's start: the task's angles as given (sim 2: theta1 = -pi)
+            self.phase.offset = np.zeros(3)
+        else:  # a switch: the new chain's angles wrapped to (-pi, pi]
+            wrapped = np.array([wrap_angle(raw[0]), raw[1], wrap_angle(raw[2])])
+            self.phase.offset = wrapped - raw
         mujoco.mj_forward(m, data)
 
     def _set_friction(self, hand: int) -> None:
