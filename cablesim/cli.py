@@ -580,23 +580,28 @@ def _cmd_train_fk(args) -> int:
 
 
 class _TrainingBar:
-    """Training progress on stderr: iterations done, loss, ETA."""
+    """Training progress on stderr: iterations done, loss, ETA (redrawn on a terminal; one line
+    per tenth of the iterations otherwise, for logs)."""
 
     def __init__(self):
         self.start = time.perf_counter()
         self.shown = False
+        self.tty = sys.stderr.isatty()
+        self.next_tenth = 1
 
     def __call__(self, done: int, total: int, loss: float) -> None:
         elapsed = time.perf_counter() - self.start
         eta = elapsed * (total - done) / done if done else float("inf")
         width = 28
         filled = int(width * done / total)
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'-' * (width - filled)}] {done}/{total} iterations  "
-            f"loss {loss:.3e}  ETA {eta:6.1f} s "
-        )
+        text = f"[{'#' * filled}{'-' * (width - filled)}] {done}/{total} iterations  loss {loss:.3e}  ETA {eta:6.1f} s"
+        if self.tty:
+            sys.stderr.write(f"\r{text} ")
+            self.shown = True
+        elif done * 10 >= self.next_tenth * total:
+            sys.stderr.write(text + "\n")
+            self.next_tenth = done * 10 // total + 1
         sys.stderr.flush()
-        self.shown = True
 
     def close(self) -> None:
         if self.shown:

@@ -46,6 +46,19 @@ def run_local(requests: list[RunRequest], workers: int) -> Iterator[dict]:
                 os.environ[name] = value
 
 
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """A HOST:PORT that nothing answers on fails at once (Ray itself would retry for minutes)."""
+    import socket
+
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not port.isdigit():
+        return  # "auto" and other forms Ray resolves itself
+    try:
+        socket.create_connection((host or "127.0.0.1", int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise SettingsError(f"no Ray cluster answers at {address}: {exc}") from None
+
+
 def run_ray(requests: list[RunRequest], workers: int, address: str | None) -> Iterator[dict]:
     """Ray tasks, one CPU each. ``address`` connects to a running cluster (``ray start
     --head``); without it Ray starts a local one of ``workers`` CPUs on 127.0.0.1 for the sweep."""
@@ -57,6 +70,7 @@ def run_ray(requests: list[RunRequest], workers: int, address: str | None) -> It
     started_here = not ray.is_initialized()
     if started_here:
         if address:
+            _check_reachable(address)
             try:
                 ray.init(address=address, runtime_env=env, log_to_driver=False, logging_level="ERROR")
             except (ConnectionError, RuntimeError, ValueError) as exc:
