@@ -594,7 +594,8 @@ class _TrainingBar:
         eta = elapsed * (total - done) / done if done else float("inf")
         width = 28
         filled = int(width * done / total)
-        text = f"[{'#' * filled}{'-' * (width - filled)}] {done}/{total} iterations  loss {loss:.3e}  ETA {eta:6.1f} s"
+        bar = "#" * filled + "-" * (width - filled)
+        text = f"[{bar}] {done}/{total} iterations  loss {loss:.3e}  ETA {eta:6.1f} s"
         if self.tty:
             sys.stderr.write(f"\r{text} ")
             self.shown = True
