@@ -42,7 +42,7 @@ def test_length_sensors_are_mujoco_tendon_lengths():
     m = model()
     d = mujoco.MjData(m)
     pose = np.array([0.1, -0.2, 1.4, 0.05, -0.03, 0.02])
-    robot = CableRobot(m, dataclasses.replace(CableTask(), initial_pose=tuple(pose)))
+    robot = CableRobot(m, dataclasses.replace(CableTask(), initial_pose=tuple(pose), sensing="lengths"))
     robot.reset(d)
     obs = robot.observe(d)
     np.testing.assert_allclose(obs.lengths, d.ten_length, atol=1e-12)

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -16,7 +17,6 @@ from cablesim.estimation.faults import SensorFaults
 from cablesim.protocol import Display, Marker, OverlayLine, Panel, Series
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
 from cablesim.robots.cable.reference import make_reference
-from cablesim.robots.cable.sensing import Estimate, LengthSensing
 from cablesim.robots.cable.settings import SCENARIOS, CablePlant, CableTask, edit_plant, edit_task
 from cablesim.rotations import (
     euler_rate_matrix,
@@ -26,6 +26,9 @@ from cablesim.rotations import (
     quat_from_rotation,
     rotation_from_euler,
 )
+
+if TYPE_CHECKING:
+    from cablesim.robots.cable.sensing import Estimate
 
 # Six hues that read on rerun's dark and light backgrounds alike.
 CABLE_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90), (230, 80, 70), (170, 120, 220), (40, 190, 200))
@@ -39,7 +42,8 @@ TRACE_SCHEMA = {
     "position_error": "|position - reference position| (m)",
     "orientation_error": "angle of the rotation from the reference orientation (rad)",
     "tension": "cable tensions from the tendon force sensors (N)",
-    "lengths": "cable lengths as measured: the tendon length sensors with the plant's faults (m)",
+    "lengths": "cable lengths as measured: the tendon length sensors with the plant's faults (m); "
+    "recorded with task.sensing=lengths or any plant length fault",
     "pose_estimate": "with task.sensing=lengths: the filter's pose, what the controller sees (m, rad)",
     "fk_pose": "with task.sensing=lengths: the forward kinematics' pose of the measured lengths",
     "fk_error": "fk_pose minus the true pose (m, rad)",
@@ -139,8 +143,7 @@ class CableObservation:
     reference: object  # has .sample(times) -> (pose, rate, acc), for a preview
     pose_ref: np.ndarray  # the reference pose at t (sampled once, read by the trace too)
     true_pose: np.ndarray  # MuJoCo's pose (equal to ``pose`` with task.sensing=state)
-    true_quat: np.ndarray
-    lengths: np.ndarray  # the measured cable lengths
+    lengths: np.ndarray | None  # the measured cable lengths (when sensed or faulted)
     estimate: Estimate | None = None  # the sensing chain's tick, with task.sensing=lengths
     failed_cables: np.ndarray | None = None  # cables detected slack (bool per cable)
 
@@ -209,6 +212,8 @@ class CableRobot:
         self.sensing = None
         self.display = DISPLAY
         if task.sensing == "lengths":
+            from cablesim.robots.cable.sensing import LengthSensing  # only then: startup time
+
             self.sensing = LengthSensing(nominal if nominal is not None else model, task, self._length_faults)
             self.display = SENSING_DISPLAY
         self._rng = rng or np.random.default_rng(0)
@@ -235,32 +240,32 @@ class CableRobot:
     def observe(self, data: mujoco.MjData) -> CableObservation:
         true_pose, true_rate, rot, omega = free_joint_pose(data.qpos, data.qvel)
         t = float(data.time)
-        # mj_step computes the sensors before it integrates: bring the position-stage sensors
-        # (the lengths) to the state at t. The next mj_step recomputes them anyway.
-        mujoco.mj_fwdPosition(self.model, data)
-        mujoco.mj_sensorPos(self.model, data)
-        true_lengths = data.sensordata[self._length].copy()
-        pose, rate, estimate = true_pose, true_rate, None
-        if self.sensing is not None:
-            if self._reset_pending:
-                estimate = self.sensing.reset(
-                    true_lengths, t, np.asarray(self.task.initial_pose, dtype=float)
-                )
+        pose, rate, estimate, lengths = true_pose, true_rate, None, None
+        if self.sensing is not None or self._length_faults.active:
+            # mj_step computes the sensors before it integrates: bring the position-stage
+            # sensors (the lengths) to the state at t. The next mj_step recomputes them anyway.
+            mujoco.mj_fwdPosition(self.model, data)
+            mujoco.mj_sensorPos(self.model, data)
+            true_lengths = data.sensordata[self._length].copy()
+            if self.sensing is None:
+                lengths = self._length_faults.apply(true_lengths)
             else:
-                estimate = self.sensing.step(true_lengths, t)
-            pose, rate = estimate.pose, estimate.rate
-            rot = rotation_from_euler(pose[3:])
-            omega = euler_rate_matrix(pose[3:]) @ rate[3:]
-            lengths = estimate.lengths
-        else:
-            lengths = self._length_faults.apply(true_lengths)
+                if self._reset_pending:
+                    initial = np.asarray(self.task.initial_pose, dtype=float)
+                    estimate = self.sensing.reset(true_lengths, t, initial)
+                else:
+                    estimate = self.sensing.step(true_lengths, t)
+                pose, rate, lengths = estimate.pose, estimate.rate, estimate.lengths
+                rot = rotation_from_euler(pose[3:])
+                omega = euler_rate_matrix(pose[3:]) @ rate[3:]
         noise = self.plant.sensor_noise
         if noise > 0:  # plant.sensor_noise: on the pose and its rate the controller sees
             pose = pose + self._rng.normal(0.0, noise, 6)
             rate = rate + self._rng.normal(0.0, noise, 6)
             rot = rotation_from_euler(pose[3:])
             omega = euler_rate_matrix(pose[3:]) @ rate[3:]
-        self._detect_failures(data)
+        if self._failure is not None:  # only a configured failure can slacken a cable
+            self._detect_failures(data)
         self._reset_pending = False
         return CableObservation(
             t=t,
@@ -273,10 +278,9 @@ class CableRobot:
             reference=self.reference,
             pose_ref=self.reference.pose_at(t),
             true_pose=true_pose,
-            true_quat=data.qpos[3:7].copy(),
             lengths=lengths,
             estimate=estimate,
-            failed_cables=self.failed.copy(),
+            failed_cables=self.failed.copy() if self._failure is not None else None,
         )
 
     def _detect_failures(self, data: mujoco.MjData) -> None:
@@ -315,10 +319,11 @@ class CableRobot:
             "pose": truth,
             "pose_ref": ref,
             "position_error": math.dist(truth[:3].tolist(), ref[:3].tolist()),
-            "orientation_error": orientation_error(obs.true_quat, quat_from_euler(ref[3:])),
+            "orientation_error": orientation_error(data.qpos[3:7], quat_from_euler(ref[3:])),
             "tension": data.sensordata[self._tension].copy(),
-            "lengths": obs.lengths,
         }
+        if obs.lengths is not None:
+            row["lengths"] = obs.lengths
         est = obs.estimate
         if est is not None:
             fk_error = pose_difference(est.fk.pose, truth)
