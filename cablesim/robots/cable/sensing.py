@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -47,23 +46,16 @@ class LengthSensing:
         nominal: mujoco.MjModel,
         task,
         faults: SensorFaults,
-        announce: Callable[[str], None] | None = None,
     ):
         self.dyn = CableRobotDynamics.from_model(nominal)
-        self.method = task.fk
         self.faults = faults
         self.newton = NewtonFk(self.dyn.params)  # the solver, or the fit check of a network pose
         self.refine = "newton" in task.fk
         self.network = None
-        self.network_cache_hit = None
-        self.network_accuracy: dict = {}
-        if "network" in task.fk:
+        if "network" in task.fk:  # trained once (with a message) when the cache lacks it
             from cablesim.robots.cable.fk_network import load_or_train
 
-            kwargs = {"announce": announce} if announce is not None else {}
-            self.network, self.network_cache_hit, self.network_accuracy = load_or_train(
-                nominal, task, **kwargs
-            )
+            self.network, _, _ = load_or_train(nominal, task)
         position, angle = task.estimator_position_noise, task.estimator_angle_noise
         self.filter = DoubleIntegratorKalman(
             accel_std=np.array([task.estimator_accel_noise] * 3 + [task.estimator_angular_accel_noise] * 3),
