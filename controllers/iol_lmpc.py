@@ -50,6 +50,10 @@ class IolLmpcSettings:
     eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
     qp_solver: Literal["osqp", "daqp"] = setting("osqp", "QP backend (controllers/qp_seam.py)")
+    unconstrained_first: bool = setting(
+        True,
+        "skip the QP backend when the unconstrained optimum meets every bound (then it is the solution)",
+    )
     offset_free: bool = setting(True, "estimate a constant output-acceleration disturbance and cancel it")
     observer_gain: float = setting(
         0.3,
@@ -116,7 +120,11 @@ class IolLmpcController:
             self.settings.qp_solver,
             qp.hessian,
             a_mat,
-            QpOptions(eps=self.settings.eps, max_iter=self.settings.max_iter),
+            QpOptions(
+                eps=self.settings.eps,
+                max_iter=self.settings.max_iter,
+                unconstrained_first=self.settings.unconstrained_first,
+            ),
         )
         return {"qp": qp, "solver": solver, "slots": slots, "extra": extra, "hard": hard, "m": m}
 

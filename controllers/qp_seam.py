@@ -10,6 +10,11 @@ sparsity) are refused with a :class:`QpSeamError`.
 Backends (``controller.qp_solver``): ``osqp`` (ADMM on the sparse KKT system; an update of A
 refactors it) and ``daqp`` (a dual active-set method on the dense problem, warm-started from the
 last active set: no sparse refactorization, which suits small dense MPC QPs).
+
+``QpOptions.unconstrained_first``: before any backend, the unconstrained optimum ``x = -H^-1 q``
+(``H^-1`` formed once) is checked against the bounds; when it meets every one it is the QP's
+solution (the problem is convex and no constraint is active), and the backend, with its update
+of A, is skipped. Otherwise the backend gets the tick's data and solves as usual.
 """
 
 from __future__ import annotations
@@ -62,6 +67,7 @@ class QpResult:
 class QpOptions:
     eps: float = 1e-5
     max_iter: int = 4000
+    unconstrained_first: bool = False
 
 
 class QpSolver:
@@ -80,6 +86,12 @@ class QpSolver:
         self.q = np.zeros(a.shape[1])
         self.l = -np.full(a.shape[0], BIG)
         self.u = np.full(a.shape[0], BIG)
+        self.first = options.unconstrained_first
+        if self.first:
+            self.hessian = np.asarray(hessian, dtype=float)
+            self.h_inv = np.linalg.inv(self.hessian)
+            self.a = a.copy()
+            self.pending: dict = {}  # data the backend has not been given yet
 
     def update(self, q=None, l=None, u=None, a_values=None) -> None:  # noqa: E741 (the QP's l)
         """New vectors, and new values of A in its pattern's CSC order."""
@@ -94,12 +106,40 @@ class QpSolver:
         self.q = self.q if q is None else np.asarray(q, dtype=float)
         self.l = self.l if l is None else np.asarray(l, dtype=float)
         self.u = self.u if u is None else np.asarray(u, dtype=float)
-        self.impl.update(self.q, self.l, self.u, None if a_values is None else np.asarray(a_values, float))
+        values = None if a_values is None else np.asarray(a_values, float)
+        if not self.first:
+            self.impl.update(self.q, self.l, self.u, values)
+            return
+        if values is not None:
+            self.a.data[:] = values
+            self.pending["a_values"] = values
 
     def warm_start(self, x: np.ndarray) -> None:
-        self.impl.warm_start(np.asarray(x, dtype=float))
+        if self.first:
+            self.pending["x"] = np.asarray(x, dtype=float)
+        else:
+            self.impl.warm_start(np.asarray(x, dtype=float))
 
     def solve(self) -> QpResult:
+        if not self.first:
+            return self.impl.solve()
+        start = time.perf_counter()
+        x = -(self.h_inv @ self.q)
+        ax = self.a @ x
+        if np.all(ax >= self.l) and np.all(ax <= self.u):
+            return QpResult(
+                QpStatus.SOLVED,
+                "unconstrained optimum meets the bounds",
+                0,
+                time.perf_counter() - start,
+                0.0,
+                x,
+                np.zeros(self.shape[0]),
+                float(0.5 * x @ self.hessian @ x + self.q @ x),
+            )
+        self.impl.update(self.q, self.l, self.u, self.pending.pop("a_values", None))
+        if "x" in self.pending:
+            self.impl.warm_start(self.pending.pop("x"))
         return self.impl.solve()
 
 

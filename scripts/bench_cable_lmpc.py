@@ -43,8 +43,9 @@ class Recording:
         return result
 
 
-def closed_loop(mapping: str, record_every: int = 0, qp_solver: str = "osqp"):
-    run = prepare("cable-seed", sets=[f"controller.mapping={mapping}", f"controller.qp_solver={qp_solver}"])
+def closed_loop(mapping: str, record_every: int = 0, qp_solver: str = "osqp", first: bool = True):
+    sets = [f"controller.mapping={mapping}", f"controller.qp_solver={qp_solver}"]
+    run = prepare("cable-seed", sets=[*sets, f"controller.unconstrained_first={str(first).lower()}"])
     ctrl = Recording(run.controller, record_every)
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
@@ -221,8 +222,13 @@ def main():
         f"{platform.system()}, Python {platform.python_version()}"
     }
     cases = [(solver, mapping) for solver in ("osqp", "daqp") for mapping in ("exact", "box")]
+    cases += [(f"{solver}-always", "exact") for solver in ("osqp", "daqp")]  # every tick to the backend
     for solver, mapping in cases:
-        runs = [closed_loop(mapping, qp_solver=solver)[0] for _ in range(args.repeats)]
+        backend = solver.removesuffix("-always")
+        runs = [
+            closed_loop(mapping, qp_solver=backend, first=not solver.endswith("-always"))[0]
+            for _ in range(args.repeats)
+        ]
         results[f"{solver}/{mapping}"] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
     stats, recorded, ctrl = closed_loop("exact", record_every=5)
     tick_ms = results["osqp/exact"]["tick_median_ms"]
@@ -252,8 +258,13 @@ def main():
     ]
     for solver, mapping in cases:
         r = results[f"{solver}/{mapping}"]
+        label = (
+            f"{solver.removesuffix('-always')}, every tick to the backend"
+            if solver.endswith("-always")
+            else f"{solver}, unconstrained first"
+        )
         lines.append(
-            f"| iol-lmpc, {solver}, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
+            f"| iol-lmpc, {label}, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
             f"| {r['qp_median_ms']:.3f} | {r['qp_update_median_ms']:.3f} "
             f"| {100 * r['overhead_over_qp']:.0f} % / "
             f"{100 * r['overhead_over_qp_update_and_solve']:.0f} % "

@@ -28,10 +28,10 @@ class Recording:
 
 @pytest.fixture(scope="module")
 def recorded():
-    run = prepare("cable-seed", duration=0.3)
+    run = prepare("cable-seed", duration=1.0)
     ctrl = Recording(run.controller)
     simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [])
-    return ctrl.inner, ctrl.recorded[::3]
+    return ctrl.inner, ctrl.recorded[::4]
 
 
 def qp_data(ctrl, rec):
@@ -40,18 +40,22 @@ def qp_data(ctrl, rec):
     return q, ctrl.problem["slots"].csc_values(rows.reshape(-1)), lo.ravel(), hi.ravel()
 
 
+@pytest.mark.parametrize("first", [False, True], ids=["backend", "unconstrained-first"])
 @pytest.mark.parametrize("backend", sorted(BACKENDS))
-def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend):
+def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, first):
     ctrl, recs = recorded
     pattern = ctrl.problem["slots"].matrix
     reference = QpSolver("osqp", ctrl.qp.hessian, pattern, TIGHT)
-    solver = QpSolver(backend, ctrl.qp.hessian, pattern, TIGHT)
+    options = QpOptions(eps=TIGHT.eps, max_iter=TIGHT.max_iter, unconstrained_first=first)
+    solver = QpSolver(backend, ctrl.qp.hessian, pattern, options)
+    shortcuts = 0
     for rec in recs:
         q, values, lo, hi = qp_data(ctrl, rec)
         for s in (reference, solver):
             s.update(q=q, l=lo, u=hi, a_values=values)
         want, got = reference.solve(), solver.solve()
         assert want.status == got.status == QpStatus.SOLVED
+        shortcuts += got.detail == "unconstrained optimum meets the bounds"
         scale = max(1.0, np.max(np.abs(want.x[:6])))
         assert np.max(np.abs(got.x[:6] - want.x[:6])) / scale < 1e-6
         assert got.objective == pytest.approx(want.objective, rel=1e-6, abs=1e-6)
@@ -60,6 +64,28 @@ def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend):
         a.data = values
         ax = a @ got.x
         assert np.all(ax >= lo - 1e-6) and np.all(ax <= hi + 1e-6)
+    if first:  # the recording has ticks of both kinds: bounds active (the start) and not
+        assert 0 < shortcuts < len(recs)
+    else:
+        assert shortcuts == 0
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+def test_unconstrained_first_closed_form(backend):
+    """min 0.5 x'x + q'x, -1 <= x <= 1: with q = (0.5, -0.2) the optimum -q is inside and is
+    returned without the backend; with q = (2, 0) the bound binds and the backend answers."""
+    options = QpOptions(eps=1e-9, max_iter=10000, unconstrained_first=True)
+    solver = QpSolver(backend, np.eye(2), sp.eye(2, format="csc"), options)
+    lo, hi = -np.ones(2), np.ones(2)
+    solver.update(q=np.array([0.5, -0.2]), l=lo, u=hi, a_values=np.ones(2))
+    inside = solver.solve()
+    assert inside.iterations == 0 and "unconstrained" in inside.detail
+    np.testing.assert_allclose(inside.x, [-0.5, 0.2], atol=1e-15)
+    assert inside.objective == pytest.approx(-0.5 * (0.25 + 0.04))
+    solver.update(q=np.array([2.0, 0.0]), l=lo, u=hi)
+    bound = solver.solve()
+    assert bound.solved and "unconstrained" not in bound.detail
+    np.testing.assert_allclose(bound.x, [-1.0, 0.0], atol=1e-6)
 
 
 @pytest.mark.parametrize("backend", sorted(BACKENDS))
