@@ -157,6 +157,28 @@ class CableRobotDynamics:
         return drift[0], gain[0]
 
 
+def cable_vectors_batch(params: CableRobotParameters, positions: np.ndarray, rot: np.ndarray):
+    """R b_i and T_i = a_i - R b_i - c (section 2) for a batch: positions (n, 3), rotations
+    (n, 3, 3) or one (3, 3) for all -> two (n, 3, 6) stacks, one column per cable."""
+    arm = rot @ params.attachments.T
+    arm = arm[None] if arm.ndim == 2 else arm
+    return arm, params.anchors.T[None] - arm - positions[:, :, None]
+
+
+def cable_units_and_moments(params: CableRobotParameters, positions: np.ndarray, rot: np.ndarray):
+    """The two row blocks of J (eq. 2) for a batch: l_i and R b_i x l_i, each (n, 3, 6)."""
+    arm, vec = cable_vectors_batch(params, positions, rot)
+    unit = vec / np.sqrt((vec * vec).sum(axis=1, keepdims=True))
+    if arm.shape[0] != unit.shape[0]:  # one rotation for every position
+        arm = np.broadcast_to(arm, unit.shape)
+    return unit, _cross_columns(arm, unit)
+
+
+def structure_matrix_batch(params: CableRobotParameters, positions: np.ndarray, rot: np.ndarray):
+    """J of eq. (2) for a batch, (n, 6, 6): column i is [l_i; R b_i x l_i]."""
+    return np.concatenate(cable_units_and_moments(params, positions, rot), axis=1)
+
+
 def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.ndarray):
     """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, 6).
 
@@ -169,10 +191,7 @@ def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.nd
     e = euler_rate_matrix(eta)
     e_dot = euler_rate_matrix_dot(eta, eta_dot)
     omega = (e @ eta_dot[:, :, None])[:, :, 0]
-    arm = rot @ p.attachments.T  # (n, 3, 6 cables)
-    vec = p.anchors.T[None] - arm - poses[:, :3, None]
-    unit = vec / np.sqrt((vec * vec).sum(axis=1, keepdims=True))
-    moment = _cross_columns(arm, unit)
+    unit, moment = cable_units_and_moments(p, poses[:, :3], rot)
     rot_t = np.transpose(rot, (0, 2, 1))
     body_omega = (rot_t @ omega[:, :, None])[:, :, 0]  # I_w w = R I_b R^T w, in the body frame
     gyro = _cross_columns(omega[:, :, None], rot @ (dyn._inertia_body @ body_omega[:, :, None]))

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cablesim.robots.cable.dynamics import CableRobotParameters
+from cablesim.robots.cable.dynamics import CableRobotParameters, cable_vectors_batch
 from cablesim.rotations import rotation_from_euler
 
 CHORD_ITERATIONS = 8
@@ -24,10 +24,8 @@ PITCH_LIMIT = 1.5  # rad: a pose beyond it is refused (Z-Y-X angles are singular
 def cable_lengths_batch(params: CableRobotParameters, poses: np.ndarray) -> np.ndarray:
     """Lengths (n, 6) of poses (n, 6) = [x, y, z, roll, pitch, yaw]."""
     poses = np.atleast_2d(poses)
-    rot = rotation_from_euler(poses[:, 3:])
-    arm = np.einsum("nij,kj->nki", rot, params.attachments)  # R b_i, (n, 6, 3)
-    vec = params.anchors[None] - arm - poses[:, None, :3]
-    return np.sqrt(np.einsum("nki,nki->nk", vec, vec))
+    _, vec = cable_vectors_batch(params, poses[:, :3], rotation_from_euler(poses[:, 3:]))
+    return np.sqrt((vec * vec).sum(axis=1))
 
 
 def _rotation_floats(pose: list[float]):

@@ -18,7 +18,7 @@ from cablesim.analysis.wrench_workspace import (
     wrench_feasible_workspace,
 )
 from cablesim.errors import SettingsError
-from cablesim.robots.cable.dynamics import CableRobotParameters
+from cablesim.robots.cable.dynamics import CableRobotParameters, structure_matrix_batch
 from cablesim.robots.cable.kinematics import PITCH_LIMIT
 from cablesim.robots.cable.reference import make_reference
 from cablesim.rotations import rotation_from_euler
@@ -50,15 +50,7 @@ def check_wrench(wrench) -> np.ndarray:
 
 def structure_batch(params: CableRobotParameters, rot: np.ndarray):
     """points (n, 3) -> structure matrices (n, 6, 6) at the fixed rotation ``rot``."""
-    arm = params.attachments @ rot.T  # R b_i, (6, 3)
-
-    def structure(points: np.ndarray) -> np.ndarray:
-        vec = params.anchors[None] - arm[None] - points[:, None, :]  # (n, 6, 3)
-        unit = vec / np.linalg.norm(vec, axis=2, keepdims=True)
-        moment = np.cross(arm[None], unit)
-        return np.concatenate([unit, moment], axis=2).transpose(0, 2, 1)
-
-    return structure
+    return lambda points: structure_matrix_batch(params, points, rot)
 
 
 def required_wrench(params: CableRobotParameters, extra: np.ndarray) -> np.ndarray:
