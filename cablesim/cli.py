@@ -592,10 +592,9 @@ class _TrainingBar:
     def __call__(self, done: int, total: int, loss: float) -> None:
         elapsed = time.perf_counter() - self.start
         eta = elapsed * (total - done) / done if done else float("inf")
-        width = 28
-        filled = int(width * done / total)
-        bar = "#" * filled + "-" * (width - filled)
-        text = f"[{bar}] {done}/{total} iterations  loss {loss:.3e}  ETA {eta:6.1f} s"
+        from cablesim.sinks.progress import bar
+
+        text = f"{bar(done / total)} {done}/{total} iterations  loss {loss:.3e}  ETA {eta:6.1f} s"
         if self.tty:
             sys.stderr.write(f"\r{text} ")
             self.shown = True

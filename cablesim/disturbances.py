@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import collections
 from dataclasses import dataclass
 
 import mujoco
@@ -80,7 +81,7 @@ class DisturbanceDriver:
                 f"plant.delay={plant.delay:g} s is not a whole number of {dt:g} s physics steps"
             )
         self.delay = steps * dt
-        self.queue: list[tuple[float, np.ndarray]] = []  # (time due, ctrl)
+        self.queue: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (time due, ctrl)
         self.in_effect: np.ndarray | None = None
         self.pulses: list[Pulse] = []
         if plant.push_force > 0:
@@ -89,6 +90,7 @@ class DisturbanceDriver:
                 raise SettingsError(f"the {robot.name} robot names no body to push (push_body)")
             self.body = model.body(body).id
             self.pulses = pulse_schedule(plant, tuple(getattr(robot, "push_axes", (0, 1, 2))), duration, rng)
+        self.next_pulse = 0
         self._force = np.zeros(3)
         self._zero = np.zeros(3)
         self.pushing = False
@@ -107,10 +109,14 @@ class DisturbanceDriver:
         t = data.time + 1e-9 * self.model.opt.timestep
         if self.delay > 0:
             while self.queue and self.queue[0][0] <= t:
-                self.in_effect = self.queue.pop(0)[1]
+                self.in_effect = self.queue.popleft()[1]
             data.ctrl[:] = self.in_effect
         if self.pulses:
-            force = next((p.force for p in self.pulses if p.start <= t < p.end), None)
+            pulses = self.pulses  # sorted in time: the next pulse is the only one to look at
+            while self.next_pulse < len(pulses) and pulses[self.next_pulse].end <= t:
+                self.next_pulse += 1
+            pulse = pulses[self.next_pulse] if self.next_pulse < len(pulses) else None
+            force = pulse.force if pulse is not None and pulse.start <= t else None
             if force is not None or self.pushing:
                 data.qfrc_applied[:] = 0.0
                 if force is not None:

@@ -11,6 +11,12 @@ from cablesim.loop import RunOutcome, Tick
 WIDTH = 28
 
 
+def bar(fraction: float) -> str:
+    """``[#####-----]``: the progress bar every long command draws."""
+    filled = int(WIDTH * min(max(fraction, 0.0), 1.0))
+    return "[" + "#" * filled + "-" * (WIDTH - filled) + "]"
+
+
 class ProgressSink:
     def __init__(self, stream=None, delay_s: float = 1.0, every_s: float = 0.2):
         self.stream = stream or sys.stderr
@@ -36,8 +42,7 @@ class ProgressSink:
         frac = done_ticks / max(self.n_ticks, 1)
         rtf = sim / elapsed if elapsed > 0 else 0.0
         eta = (total - sim) / rtf if rtf > 0 else float("inf")
-        bar = "#" * int(WIDTH * frac) + "-" * (WIDTH - int(WIDTH * frac))
-        return f"\r[{bar}] t {sim:7.2f}/{total:.2f} s  {rtf:6.2f}x real time  ETA {eta:6.1f} s "
+        return f"\r{bar(frac)} t {sim:7.2f}/{total:.2f} s  {rtf:6.2f}x real time  ETA {eta:6.1f} s "
 
     def on_tick(self, tick: Tick, data) -> None:
         now = time.perf_counter()

@@ -87,7 +87,7 @@ def run_battery(
         per = {}
         for category in dict.fromkeys(c.category for c in cases):
             mine = [r for r in rows if r["category"] == category]
-            wins = sum(bool(r["status"] == "ok" and robot_cls.robustness_success(r)) for r in mine)
+            wins = _successes(robot_cls, mine)
             per[category] = {
                 "runs": len(mine),
                 "successes": wins,
@@ -96,7 +96,7 @@ def run_battery(
         scores[controller] = per
         for i in range(len(cases)):
             mine = [r for r in rows if r["case"] == i]
-            wins = sum(bool(r["status"] == "ok" and robot_cls.robustness_success(r)) for r in mine)
+            wins = _successes(robot_cls, mine)
             per_case.setdefault(i, {})[controller] = (wins, len(mine))
     result = {
         "scenario": scenario,
@@ -114,6 +114,11 @@ def run_battery(
     (out / "robustness.md").write_text(markdown(result))
     result["figure"] = str(figure(result, out))
     return result
+
+
+def _successes(robot_cls, rows: list[dict]) -> int:
+    """Runs that completed and meet the robot's success criterion."""
+    return sum(bool(r["status"] == "ok" and robot_cls.robustness_success(r)) for r in rows)
 
 
 def markdown(result: dict) -> str:

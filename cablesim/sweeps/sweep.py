@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from cablesim.errors import OutputError, SettingsError
+from cablesim.sinks.progress import bar
 from cablesim.sweeps.runner import RunRequest
 from cablesim.sweeps.specs import Vary, expand
 
@@ -80,10 +81,8 @@ class Progress:
         elapsed = time.perf_counter() - self.start
         left = self.total - self.done
         eta = elapsed / self.done * left
-        width = 28
-        filled = int(width * self.done / max(self.total, 1))
         self.stream.write(
-            f"\r[{'#' * filled}{'-' * (width - filled)}] {self.done}/{self.total} runs"
+            f"\r{bar(self.done / max(self.total, 1))} {self.done}/{self.total} runs"
             f" ({self.failed} failed, {self.skipped} done before)  ETA {eta:6.1f} s "
         )
         self.stream.flush()

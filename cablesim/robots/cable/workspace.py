@@ -67,8 +67,8 @@ def domain(params: CableRobotParameters) -> tuple[np.ndarray, np.ndarray]:
 
 
 def compute(model: mujoco.MjModel, orientation, wrench, resolution: int) -> tuple[Workspace, dict]:
-    if not 2 <= resolution <= MAX_RESOLUTION:
-        raise SettingsError(f"--resolution must be in [2, {MAX_RESOLUTION}], got {resolution}")
+    if resolution > MAX_RESOLUTION:  # below 2: cell_axes refuses it
+        raise SettingsError(f"--resolution must be at most {MAX_RESOLUTION}, got {resolution}")
     params = CableRobotParameters.from_model(model)
     eta = check_orientation(orientation)
     w = required_wrench(params, check_wrench(wrench))
