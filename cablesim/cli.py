@@ -435,9 +435,7 @@ def _analysis_scenario(name: str | None, hook: str, what: str):
 
 def _task_model(scenario, robot_cls, sets: list[str]):
     """The scenario's task with ``--set task.KEY=...`` and the model it compiles to."""
-    import numpy as np
-
-    from cablesim.model_files import compile_spec, load_spec
+    from cablesim.scenarios import compile_model
     from cablesim.settings import apply_overrides, split_assignments
 
     groups = split_assignments(sets)
@@ -445,9 +443,7 @@ def _task_model(scenario, robot_cls, sets: list[str]):
     if other:
         raise SettingsError(f"only task.KEY settings apply here, not {other[0]}.KEY")
     task = apply_overrides(scenario.task, groups.get("task", {}), "task")
-    spec = load_spec(robot_cls.model_path())
-    robot_cls.edit_spec(spec, task, None, np.random.default_rng(0))
-    return task, compile_spec(spec)
+    return task, compile_model(robot_cls, task, None)
 
 
 def _cmd_workspace(args) -> int:

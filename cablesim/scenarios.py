@@ -120,6 +120,14 @@ def resolve(name: str, controller: str | None = None, sets: list[str] | None = N
     return ResolvedSettings(scenario, robot_cls, cls, controller_name, settings, plant, task, run)
 
 
+def compile_model(robot_cls, task, plant, seed: int = 0) -> mujoco.MjModel:
+    """The robot's model with the task's MjSpec edits, and the plant's perturbations when
+    ``plant`` is given (None: the nominal model the controller knows)."""
+    spec = load_spec(robot_cls.model_path())
+    robot_cls.edit_spec(spec, task, plant, np.random.default_rng(seed))
+    return compile_spec(spec)
+
+
 SECTIONS = ("controller", "plant", "task", "run")
 MAX_DURATION_S = 3600.0
 
@@ -142,12 +150,8 @@ def prepare(
     if duration < period * (1 - 1e-9):
         raise SettingsError(f"--duration {duration:g} s is shorter than one control period ({period:g} s)")
     robot_cls = r.robot_cls
-    nominal_spec = load_spec(robot_cls.model_path())
-    robot_cls.edit_spec(nominal_spec, r.task, None, np.random.default_rng(seed))
-    nominal = compile_spec(nominal_spec)
-    spec = load_spec(robot_cls.model_path())
-    robot_cls.edit_spec(spec, r.task, r.plant, np.random.default_rng(seed))
-    model = compile_spec(spec)
+    nominal = compile_model(robot_cls, r.task, None, seed)
+    model = compile_model(robot_cls, r.task, r.plant, seed)
     data = mujoco.MjData(model)
     sensor_seed, disturbance_seed = np.random.SeedSequence(seed).spawn(2)  # apart from the spec's stream
     robot = robot_cls(model, r.task, r.plant, nominal, np.random.default_rng(sensor_seed))
