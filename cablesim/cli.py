@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from cablesim import interrupt
+from cablesim.blas_threads import prefer_one_blas_thread
 from cablesim.errors import CablesimError, RenderError, RunInterrupted, ScenarioError, SettingsError
 
 EXIT_RUN_FAILED = 1
@@ -642,6 +643,8 @@ def _print_summary(metrics: dict, where: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _build_parser().parse_args(argv)
+    if args.command == "run":
+        prefer_one_blas_thread()  # before numpy loads (cablesim/blas_threads.py)
     try:
         if getattr(args, "video", None):  # MuJoCo reads MUJOCO_GL on its first import
             from cablesim.rendering import choose_gl_backend

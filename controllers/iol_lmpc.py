@@ -1,13 +1,14 @@
 """``iol-lmpc``: input-output linearization + constraint mapping + linear MPC (paper 000, §4-5).
 
 Each tick: measure the pose y and its rate, evaluate y'' = P(X) + W(X) u along the horizon
-(§4, eq. 4), map 0 <= u <= umax onto v (§5.1, ``mapping``), solve the condensed QP of eq.
-(10)-(14) with OSQP (built once, constant Hessian factorized once, warm-started), and apply
-u = W^-1 (v_0 - P) (eq. 16).
+(§4, eq. 4) and map 0 <= u <= umax onto v (§5.1, ``mapping``) in one compiled call
+(controllers/horizon_map.py), solve the condensed QP of eq. (10)-(14) through the QP seam
+(OSQP by default; built once, warm-started), and apply u = W^-1 (v_0 - P) (eq. 16).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -15,10 +16,9 @@ import numpy as np
 
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
-from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.settings import require, setting
 from controllers.cable_failure import any_failed, hold_what_it_can
-from controllers.constraint_mapping import box_bounds, exact_rows, tensions
+from controllers.horizon_map import HorizonMap
 from controllers.lmpc_qp import (
     NY,
     CondensedLmpc,
@@ -50,6 +50,9 @@ class IolLmpcSettings:
     eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
     qp_solver: Literal["osqp", "daqp"] = setting("osqp", "QP backend (controllers/qp_seam.py)")
+    codegen: bool = setting(
+        True, "evaluate the horizon's mapping from generated C code (cached; numpy without a compiler)"
+    )
     unconstrained_first: bool = setting(
         True,
         "skip the QP backend when the unconstrained optimum meets every bound (then it is the solution)",
@@ -83,6 +86,7 @@ class IolLmpcController:
             raise SolverError("margin leaves no room between the tension bounds")
         self.u_lo = np.full(umax.shape, margin)
         self.u_hi = umax - margin
+        self.horizon_map = HorizonMap(model, n, settings.mapping, self.u_lo, self.u_hi, settings.codegen)
         soft_weight = settings.terminal_weight if settings.terminal == "soft" else 0.0
         self.qp = CondensedLmpc(period, n, settings.q, settings.r, settings.s, soft_weight)
         self.fallback_qp = (
@@ -126,7 +130,16 @@ class IolLmpcController:
                 unconstrained_first=self.settings.unconstrained_first,
             ),
         )
-        return {"qp": qp, "solver": solver, "slots": slots, "extra": extra, "hard": hard, "m": m}
+        box_values = np.ones(n * NY)
+        return {
+            "qp": qp,
+            "solver": solver,
+            "slots": slots,
+            "extra": extra,
+            "hard": hard,
+            "m": m,
+            "box_values": box_values,
+        }
 
     # -- protocol --------------------------------------------------------------------------
     def reset(self, observation) -> None:
@@ -135,6 +148,7 @@ class IolLmpcController:
         self.v_prev = np.zeros(NY)
         self.d_hat = np.zeros(NY)  # estimated disturbance on y'' (offset-free)
         self.last_rate: np.ndarray | None = None  # y_dot at the previous tick
+        self._states = np.zeros((self.settings.horizon, 2 * NY))
 
     def _targets(self, obs):
         n, dt = self.settings.horizon, self.period
@@ -146,36 +160,37 @@ class IolLmpcController:
         return np.tile(xi_d, (n, 1)), np.tile(v_d, (n, 1))
 
     def _horizon_states(self, xi0):
-        """X(k+j|k-1) from the previous solution (eq. 9); X(k|k) is the measurement."""
-        n = self.settings.horizon
-        if self.plan is None:
-            states = np.tile(xi0, (n, 1))  # eq. (8): first tick, current state over the horizon
-        else:
-            states = np.vstack([xi0, self.plan[1:n]])
-        return states[:, :NY], states[:, NY:]
+        """X(k+j|k-1) from the previous solution (eq. 9), (n, 12); X(k|k) is the measurement."""
+        states = self._states
+        states[0] = xi0
+        # eq. (8): on the first tick, the current state over the whole horizon
+        states[1:] = xi0 if self.plan is None else self.plan[1 : self.settings.horizon]
+        return states
 
     def step(self, obs) -> StepResult:
         if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
         xi0 = np.concatenate([obs.pose, obs.pose_rate])
         xi_ref, v_ref = self._targets(obs)
-        poses, rates = self._horizon_states(xi0)
-        drift, gain = output_affine_batch(self.dyn, poses, rates)
+        states = self._horizon_states(xi0)
         if self.settings.offset_free:
             self._update_disturbance(obs.pose_rate)
-            drift = drift + self.d_hat  # u = W^-1 (v - P - d_hat): the bounds use the estimate
+        # u = W^-1 (v - P - d_hat): the mapped bounds use the disturbance estimate
+        drift, rows, lo, hi = self.horizon_map(states, self.d_hat)
         self.last_qp = {
             "xi0": xi0,
             "xi_ref": xi_ref,
             "v_ref": v_ref,
             "v_prev": self.v_prev.copy(),
-            "drift": drift,
-            "gain": gain,
+            "drift": drift.copy(),
+            "rows": rows.copy(),
+            "lo": lo.copy(),
+            "hi": hi.copy(),
         }  # this tick's QP data, for benchmarks
-        result = self._solve(self.problem, xi0, xi_ref, v_ref, drift, gain)
+        result = self._solve(self.problem, xi0, xi_ref, v_ref, rows, lo, hi)
         status = Status.OK
         if not result["solved"] and self.fallback is not None:
-            result = self._solve(self.fallback, xi0, xi_ref, v_ref, drift, gain)
+            result = self._solve(self.fallback, xi0, xi_ref, v_ref, rows, lo, hi)
             status = Status.SOFTENED
         if not result["solved"]:
             if self.v_plan is None:
@@ -185,7 +200,7 @@ class IolLmpcController:
         else:
             v = result["x"].reshape(-1, NY)
         self.last_qp["v0"] = v[0].copy()
-        u = tensions(drift[0], gain[0], v[0])
+        u = rows[0] @ (v[0] - drift[0])  # eq. (16), W^-1 from the mapping
         self.v_plan = v
         self.v_prev = v[0]
         self.plan = self.qp.predict(xi0, v)
@@ -198,8 +213,8 @@ class IolLmpcController:
             solver_time_s=result["solve_time"],
             prediction=self.plan[:, :NY],
             extra={
-                "disturbance_norm": float(np.linalg.norm(self.d_hat)),
-                "v0_norm": float(np.linalg.norm(v[0])),
+                "disturbance_norm": math.sqrt(self.d_hat @ self.d_hat),
+                "v0_norm": math.sqrt(v[0] @ v[0]),
                 "qp_update_time_s": result["update_time"],
             },
         )
@@ -214,23 +229,19 @@ class IolLmpcController:
             self.d_hat = self.d_hat + self.settings.observer_gain * residual
         self.last_rate = np.array(rate, dtype=float)
 
-    def _solve(self, problem, xi0, xi_ref, v_ref, drift, gain):
+    def _solve(self, problem, xi0, xi_ref, v_ref, rows, lo, hi):
+        """One QP: rows W_j^-1 and bounds (n, 6) from the horizon map."""
         qp = problem["qp"]
-        n = self.settings.horizon
         q, constant = qp.objective_terms(xi0, xi_ref, v_ref, self.v_prev)
-        if self.settings.mapping == "exact":
-            rows, lo, hi = exact_rows(drift, gain, self.u_lo, self.u_hi)
-            values = rows.reshape(-1)
-        else:
-            lo, hi = box_bounds(drift, gain, self.u_lo, self.u_hi)
-            values = np.ones(n * NY)
+        exact = self.settings.mapping == "exact"
+        values = rows.reshape(-1) if exact else problem["box_values"]
         lo, hi = lo.ravel(), hi.ravel()
         if problem["hard"]:
             target = xi_ref[-1] - qp.a_pow_n @ xi0
             values = np.concatenate([values, problem["extra"].ravel()])
             lo, hi = np.concatenate([lo, target]), np.concatenate([hi, target])
         solver = problem["solver"]
-        a_values = problem["slots"].csc_values(values) if self.settings.mapping == "exact" else None
+        a_values = problem["slots"].csc_values(values) if exact else None
         solver.update(q=q, l=lo, u=hi, a_values=a_values)
         if self.v_plan is not None:
             solver.warm_start(np.vstack([self.v_plan[1:], self.v_plan[-1:]]).ravel())

@@ -53,7 +53,7 @@ class CondensedLmpc:
         qbar[-nx:, -nx:] += self.terminal
         self.qbar = qbar
         self.sbar = s * np.eye(n * NY)
-        self._qx, self._s, self._r = qx, s, r
+        self._q, self._s, self._r = q, s, r
         diff = np.eye(n * NY) - np.eye(n * NY, k=-NY)
         self.diff = diff
         self.rbar = r * np.eye(n * NY)
@@ -61,20 +61,21 @@ class CondensedLmpc:
         self.hessian = 2.0 * 0.5 * (hess + hess.T)
         self.last_rows = gamma[-nx:]  # xi_N = A^N xi_0 + last_rows V
         self.a_pow_n = np.linalg.matrix_power(a, n)
-        # linear term q = Lx err0 + Lv v_ref + Lp v_prev, err0 = Phi xi0 - xi_ref
+        # linear term q = Lx err0 - 2 s v_ref + Lp v_prev, err0 = Phi xi0 - xi_ref
         self._lx = 2.0 * gamma.T @ qbar
-        self._lv = -2.0 * self.sbar
+        self._lx_phi = self._lx @ self.phi
         self._lp = -2.0 * (diff.T @ self.rbar)[:, :NY]
 
     def objective_terms(self, xi0, xi_ref, v_ref, v_prev) -> tuple[np.ndarray, float]:
         """q of 0.5 V'HV + q'V, and the constant rest of eq. (11) (OSQP's objective leaves it
         out); xi_ref (n, 12) for j = 1..N, v_ref (n, 6). Qbar is block diagonal (Q on the
         outputs, the terminal block last) and S, R are multiples of the identity."""
-        err0 = self.phi @ xi0 - xi_ref.ravel()
-        q = self._lx @ err0 + self._lv @ v_ref.ravel() + self._lp @ v_prev
-        err = err0.reshape(self.n, 2 * NY)
-        constant = float(np.sum((err @ self._qx) * err)) + float(err[-1] @ self.terminal @ err[-1])
-        constant += self._s * float(v_ref.ravel() @ v_ref.ravel()) + self._r * float(v_prev @ v_prev)
+        ref, v_ref = xi_ref.ravel(), v_ref.ravel()
+        err = (self.phi @ xi0 - ref).reshape(self.n, 2 * NY)
+        q = self._lx_phi @ xi0 - self._lx @ ref - (2.0 * self._s) * v_ref + self._lp @ v_prev
+        out = err[:, :NY]  # Q acts on the outputs only
+        constant = self._q * float(np.vdot(out, out)) + float(err[-1] @ self.terminal @ err[-1])
+        constant += self._s * float(v_ref @ v_ref) + self._r * float(v_prev @ v_prev)
         return q, constant
 
     def predict(self, xi0, v):

@@ -8,8 +8,9 @@ the pattern's CSC order (:meth:`QpSolver.update`), and values of another length 
 sparsity) are refused with a :class:`QpSeamError`.
 
 Backends (``controller.qp_solver``): ``osqp`` (ADMM on the sparse KKT system; an update of A
-refactors it) and ``daqp`` (a dual active-set method on the dense problem, warm-started from the
-last active set: no sparse refactorization, which suits small dense MPC QPs).
+refactors it) and ``daqp`` (a dual active-set method, given the problem in least-distance form
+with the Hessian's Cholesky factor formed once, warm-started from the last active set: no
+factorization per tick, which suits small dense MPC QPs).
 
 ``QpOptions.unconstrained_first``: before any backend, the unconstrained optimum ``x = -H^-1 q``
 (``H^-1`` formed once) is checked against the bounds; when it meets every one it is the QP's
@@ -30,6 +31,7 @@ from cablesim.lazy import lazy_module
 
 osqp = lazy_module("osqp")
 sp = lazy_module("scipy.sparse")
+linalg = lazy_module("scipy.linalg")
 daqp = lazy_module("daqp")
 
 BIG = 1e6  # |bound| used for "no bound" at setup
@@ -88,8 +90,7 @@ class QpSolver:
         self.u = np.full(a.shape[0], BIG)
         self.first = options.unconstrained_first
         if self.first:
-            self.hessian = np.asarray(hessian, dtype=float)
-            self.h_inv = np.linalg.inv(self.hessian)
+            self.h_inv = np.linalg.inv(np.asarray(hessian, dtype=float))
             self.a = a.copy()
             self.pending: dict = {}  # data the backend has not been given yet
 
@@ -126,7 +127,7 @@ class QpSolver:
         start = time.perf_counter()
         x = -(self.h_inv @ self.q)
         ax = self.a @ x
-        if np.all(ax >= self.l) and np.all(ax <= self.u):
+        if (ax >= self.l).all() and (ax <= self.u).all():
             return QpResult(
                 QpStatus.SOLVED,
                 "unconstrained optimum meets the bounds",
@@ -135,7 +136,7 @@ class QpSolver:
                 0.0,
                 x,
                 np.zeros(self.shape[0]),
-                float(0.5 * x @ self.hessian @ x + self.q @ x),
+                0.5 * float(self.q @ x),  # 0.5 x'Hx + q'x at x = -H^-1 q
             )
         self.impl.update(self.q, self.l, self.u, self.pending.pop("a_values", None))
         if "x" in self.pending:
@@ -198,50 +199,60 @@ class _Osqp:
 
 
 class _Daqp:
-    """Dense problem for DAQP; A's values are scattered into a dense matrix in place."""
+    """DAQP on the problem in least-distance form. With H = R'R (Cholesky, once) and x = R^-1 w:
+
+        minimize 0.5 |w|^2 + (R^-T q)' w   subject to   l <= (A R^-1) w <= u
+
+    DAQP then works with an identity Hessian, and an update of A costs one sparse-dense product
+    A R^-1 instead of DAQP's own dense A R^-1 and factorization work; the active set of the
+    last solve is its warm start."""
 
     EXIT = {1: QpStatus.SOLVED, 2: QpStatus.SOLVED, -1: QpStatus.INFEASIBLE, -4: QpStatus.MAX_ITER}
 
     def __init__(self, hessian, a, options: QpOptions):
-        self.hessian = np.ascontiguousarray(hessian)
-        self.dense = np.ascontiguousarray(a.toarray())
-        rows = a.indices
-        cols = np.repeat(np.arange(a.shape[1]), np.diff(a.indptr))
-        self.flat = rows * a.shape[1] + cols  # CSC slot -> dense flat index
-        self.options = options
-        self.sense = np.zeros(a.shape[0], dtype=np.int32)
-        self.q = self.l = self.u = None
+        n = hessian.shape[0]
+        upper = np.linalg.cholesky(hessian).T
+        self.r_inv = np.ascontiguousarray(linalg.solve_triangular(upper, np.eye(n)))
+        self.r_inv_t = np.ascontiguousarray(self.r_inv.T)
+        self.a = a.copy()
+        self.model = daqp.Model()
+        flag, _ = self.model.setup(
+            np.eye(n), np.zeros(n), self._ldp_rows(), np.full(a.shape[0], BIG), -np.full(a.shape[0], BIG)
+        )
+        if flag < 0:
+            raise QpSeamError(f"DAQP refused the problem at setup (exitflag {flag})")
+        self.model.settings = {"iter_limit": options.max_iter}
+
+    def _ldp_rows(self) -> np.ndarray:
+        return np.ascontiguousarray(self.a @ self.r_inv)
 
     def update(self, q, l, u, a_values) -> None:  # noqa: E741
-        self.q, self.l, self.u = q, l, u
+        rows = None
         if a_values is not None:
-            self.dense.ravel()[self.flat] = a_values
+            self.a.data[:] = a_values
+            rows = self._ldp_rows()
+        self.start = time.perf_counter()
+        self.model.update(f=self.r_inv_t @ q, A=rows, bupper=u, blower=l)
+        self.update_time = time.perf_counter() - self.start
 
     def warm_start(self, x) -> None:
-        """DAQP warm-starts from the previous active set, kept in ``sense``."""
+        """DAQP warm-starts from the previous active set, kept in its workspace."""
 
     def solve(self) -> QpResult:
         start = time.perf_counter()
-        x, fval, exitflag, info = daqp.solve(
-            self.hessian, self.q, self.dense, self.u, self.l, self.sense, iter_limit=self.options.max_iter
-        )
+        w, fval, exitflag, info = self.model.solve()
         wall = time.perf_counter() - start
         status = self.EXIT.get(int(exitflag), QpStatus.FAILED)
-        lam = np.asarray(info.get("lam", np.zeros(self.dense.shape[0])), dtype=float)
-        if status == QpStatus.SOLVED:
-            self.sense = np.where(lam != 0.0, 1, 0).astype(np.int32)  # active set -> next warm start
-        else:
-            self.sense = np.zeros_like(self.sense)
-        own = wall  # DAQP sets up and solves in one call: its wall time is the solve time
+        solved = status == QpStatus.SOLVED
         return QpResult(
             status,
             f"exitflag {int(exitflag)}",
             int(info.get("iterations", 0)),
-            own,
-            0.0,
-            np.asarray(x, dtype=float) if status == QpStatus.SOLVED else None,
-            lam if status == QpStatus.SOLVED else None,
-            float(fval),
+            wall,
+            self.update_time,
+            self.r_inv @ np.asarray(w, dtype=float) if solved else None,
+            np.asarray(info["lam"], dtype=float) if solved else None,
+            float(fval),  # 0.5 |w|^2 + f'w = 0.5 x'Hx + q'x
         )
 
 

@@ -15,14 +15,17 @@ import platform
 import time
 from pathlib import Path
 
-import numpy as np
+from cablesim.blas_threads import prefer_one_blas_thread
 
-from cablesim.loop import simulate
-from cablesim.scenarios import prepare
-from cablesim.sinks.trace import TraceSink
-from controllers.constraint_mapping import exact_rows
-from controllers.lmpc_qp import NY
-from controllers.qp_seam import BACKENDS, QpOptions, QpSolver
+prefer_one_blas_thread()  # as `cablesim run` does, before numpy loads
+
+import numpy as np  # noqa: E402
+
+from cablesim.loop import simulate  # noqa: E402
+from cablesim.scenarios import prepare  # noqa: E402
+from cablesim.sinks.trace import TraceSink  # noqa: E402
+from controllers.lmpc_qp import NY, SlotMatrix  # noqa: E402
+from controllers.qp_seam import BACKENDS, QpOptions, QpSolver  # noqa: E402
 
 
 class Recording:
@@ -43,9 +46,13 @@ class Recording:
         return result
 
 
-def closed_loop(mapping: str, record_every: int = 0, qp_solver: str = "osqp", first: bool = True):
+def closed_loop(
+    mapping: str, record_every: int = 0, qp_solver: str = "osqp", first: bool = True, codegen: bool = True
+):
     sets = [f"controller.mapping={mapping}", f"controller.qp_solver={qp_solver}"]
-    run = prepare("cable-seed", sets=[*sets, f"controller.unconstrained_first={str(first).lower()}"])
+    sets += [f"controller.unconstrained_first={str(first).lower()}"]
+    sets += [f"controller.codegen={str(codegen).lower()}"]
+    run = prepare("cable-seed", sets=sets)
     ctrl = Recording(run.controller, record_every)
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
@@ -68,9 +75,8 @@ def closed_loop(mapping: str, record_every: int = 0, qp_solver: str = "osqp", fi
 def recorded_qp(rec, ctrl):
     """(H, q, A pattern, A values, l, u) of a recorded tick, built as iol-lmpc builds it."""
     q, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
-    rows, lo, hi = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
     slots = ctrl.problem["slots"]
-    return q, slots, slots.csc_values(rows.reshape(-1)), lo.ravel(), hi.ravel()
+    return q, slots, slots.csc_values(rec["rows"].reshape(-1)), rec["lo"].ravel(), rec["hi"].ravel()
 
 
 def backend_agreement(recorded, ctrl):
@@ -98,6 +104,59 @@ def backend_agreement(recorded, ctrl):
     return {"qps": len(recorded), "max_rel_first_input_diff": diffs}
 
 
+def sparse_formulation(recorded, ctrl):
+    """The same exact-mapping QPs in the sparse (uncondensed) form, through the seam with OSQP:
+    z = [v_0..v_{N-1}, xi_1..xi_N], the dynamics xi_{j+1} = A xi_j + B v_j as equality rows,
+    the mapping rows G_j v_j; block-banded Hessian. Its times and iterations beside the condensed
+    QP's through the same backend on the same QPs, and the largest first-input difference."""
+    import scipy.sparse as sp
+
+    qp, n, nx = ctrl.qp, ctrl.settings.horizon, 2 * NY
+    qx = np.zeros((nx, nx))
+    qx[:NY, :NY] = ctrl.settings.q * np.eye(NY)
+    hv = qp.sbar + qp.diff.T @ qp.rbar @ qp.diff
+    hx = np.kron(np.eye(n), qx)
+    hx[-nx:, -nx:] += qp.terminal
+    hessian = 2.0 * sp.block_diag([hv, hx], format="csc")
+    dynamics = sp.hstack([-sp.kron(sp.eye(n), qp.b), sp.eye(nx * n) - sp.kron(sp.eye(n, k=-1), qp.a)]).tocoo()
+    j, r, c = np.meshgrid(np.arange(n), np.arange(NY), np.arange(NY), indexing="ij")  # G_j[r, c]
+    slots = SlotMatrix(
+        np.concatenate([dynamics.row, nx * n + (NY * j + r).ravel()]),
+        np.concatenate([dynamics.col, (NY * j + c).ravel()]),
+        (nx * n + NY * n, (NY + nx) * n),
+    )
+    solver = QpSolver("osqp", hessian.toarray(), slots.matrix, QpOptions(eps=ctrl.settings.eps))
+    condensed = QpSolver("osqp", qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=ctrl.settings.eps))
+    times, condensed_times, iterations, diffs = [], [], [], []
+    for rec in recorded:
+        cq, _, cvalues, clo, chi = recorded_qp(rec, ctrl)
+        start = time.perf_counter()
+        condensed.update(q=cq, l=clo, u=chi, a_values=cvalues)
+        condensed.solve()
+        condensed_times.append(time.perf_counter() - start)
+        ref = rec["xi_ref"].ravel()
+        q = np.concatenate([-2.0 * ctrl.settings.s * rec["v_ref"].ravel(), -2.0 * (hx @ ref)])
+        q[:NY] -= 2.0 * ctrl.settings.r * rec["v_prev"]
+        beq = np.zeros(nx * n)
+        beq[:nx] = qp.a @ rec["xi0"]
+        values = slots.csc_values(np.concatenate([dynamics.data, rec["rows"].reshape(-1)]))
+        lo = np.concatenate([beq, rec["lo"].ravel()])
+        hi = np.concatenate([beq, rec["hi"].ravel()])
+        start = time.perf_counter()
+        solver.update(q=q, l=lo, u=hi, a_values=values)
+        res = solver.solve()
+        times.append(time.perf_counter() - start)
+        iterations.append(res.iterations)
+        diffs.append(np.max(np.abs(res.x[:NY] - rec["v0"])) / max(1.0, np.max(np.abs(rec["v0"]))))
+    return {
+        "qps": len(recorded),
+        "sparse_median_ms": float(np.median(times) * 1e3),
+        "sparse_iterations_median": float(np.median(iterations)),
+        "condensed_median_ms": float(np.median(condensed_times) * 1e3),
+        "max_rel_first_input_diff": float(np.max(diffs)),
+    }
+
+
 def cvxpy_times(recorded, ctrl):
     """The same exact-mapping QPs through cvxpy: Parameters for q, the W^-1 blocks and bounds."""
     import cvxpy as cp
@@ -119,7 +178,7 @@ def cvxpy_times(recorded, ctrl):
     eps = ctrl.settings.eps
     for rec in recorded:
         qv, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
-        rows, l_val, h_val = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
+        rows, l_val, h_val = rec["rows"], rec["lo"], rec["hi"]
         q.value = qv
         for j in range(n):
             blocks[j].value = rows[j]
@@ -172,7 +231,7 @@ def do_mpc_times(recorded, ctrl):
 
     def tvp_fun(t_now):
         rec = current["rec"]
-        rows, l_val, h_val = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
+        rows, l_val, h_val = rec["rows"], rec["lo"], rec["hi"]
         for k in range(st.horizon + 1):
             j = min(k, st.horizon - 1)
             # stage k's state cost acts on xi_k; our xi_ref row k-1 is xi_k (k = 1..N)
@@ -223,16 +282,20 @@ def main():
     }
     cases = [(solver, mapping) for solver in ("osqp", "daqp") for mapping in ("exact", "box")]
     cases += [(f"{solver}-always", "exact") for solver in ("osqp", "daqp")]  # every tick to the backend
-    for solver, mapping in cases:
-        backend = solver.removesuffix("-always")
-        runs = [
-            closed_loop(mapping, qp_solver=backend, first=not solver.endswith("-always"))[0]
-            for _ in range(args.repeats)
-        ]
-        results[f"{solver}/{mapping}"] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+    cases += [(f"{solver}-numpy", "exact") for solver in ("osqp", "daqp")]  # the mapping without codegen
+    for _ in range(args.repeats):  # interleaved: each repeat runs every case once
+        for solver, mapping in cases:
+            backend = solver.split("-")[0]
+            first, codegen = not solver.endswith("-always"), not solver.endswith("-numpy")
+            stats = closed_loop(mapping, qp_solver=backend, first=first, codegen=codegen)[0]
+            results.setdefault(f"{solver}/{mapping}", []).append(stats)
+    for key in (f"{s}/{m}" for s, m in cases):
+        runs = results[key]
+        results[key] = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
     stats, recorded, ctrl = closed_loop("exact", record_every=5)
     tick_ms = results["osqp/exact"]["tick_median_ms"]
     results["backend_agreement"] = backend_agreement(recorded, ctrl)
+    results["sparse_vs_condensed_osqp"] = sparse_formulation(recorded, ctrl)
     try:
         results["cvxpy_exact"] = peer_entry(cvxpy_times(recorded, ctrl), tick_ms)
     except ImportError:
@@ -258,11 +321,11 @@ def main():
     ]
     for solver, mapping in cases:
         r = results[f"{solver}/{mapping}"]
-        label = (
-            f"{solver.removesuffix('-always')}, every tick to the backend"
-            if solver.endswith("-always")
-            else f"{solver}, unconstrained first"
-        )
+        backend, _, variant = solver.partition("-")
+        label = {
+            "always": f"{backend}, every tick to the backend",
+            "numpy": f"{backend}, unconstrained first, mapping in numpy (codegen=false)",
+        }.get(variant, f"{backend}, unconstrained first")
         lines.append(
             f"| iol-lmpc, {label}, mapping={mapping} | {r['tick_median_ms']:.3f} | {r['tick_p99_ms']:.3f} "
             f"| {r['qp_median_ms']:.3f} | {r['qp_update_median_ms']:.3f} "
@@ -282,8 +345,13 @@ def main():
                 f"| {cv['median_ms']:.3f} | {cv['p99_ms']:.3f} | | | "
                 f"{cv['ratio_to_iol_lmpc_tick']:.1f}x the iol-lmpc tick | |"
             )
-    agree = results["backend_agreement"]
+    agree, form = results["backend_agreement"], results["sparse_vs_condensed_osqp"]
     lines += [
+        "",
+        f"Formulation, OSQP on the same {form['qps']} recorded exact QPs (update + solve): condensed "
+        f"{form['condensed_median_ms']:.3f} ms, sparse {form['sparse_median_ms']:.3f} ms "
+        f"({form['sparse_iterations_median']:.0f} iterations median; first input within "
+        f"{form['max_rel_first_input_diff']:.1e} of the condensed).",
         "",
         f"Backends on the same {agree['qps']} recorded exact QPs, first input against OSQP at "
         f"eps = 1e-9: " + ", ".join(f"{k} {v:.1e}" for k, v in agree["max_rel_first_input_diff"].items()),

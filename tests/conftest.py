@@ -2,7 +2,10 @@ import os
 
 import pytest
 
+from cablesim.blas_threads import prefer_one_blas_thread
+
 os.environ.setdefault("MUJOCO_GL", "egl")
+prefer_one_blas_thread()  # as `cablesim run` and sweep workers: results equal to the last bit
 
 
 @pytest.fixture(autouse=True)

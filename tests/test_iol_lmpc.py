@@ -126,8 +126,8 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     ctrl.reset(None)
     xi0 = np.concatenate([obs.pose, obs.pose_rate])
     xi_ref, v_ref = ctrl._targets(obs)
-    poses, rates = ctrl._horizon_states(xi0)
-    drift, gain = output_affine_batch(dyn, poses, rates)
+    states = ctrl._horizon_states(xi0)
+    drift, gain = output_affine_batch(dyn, states[:, :6], states[:, 6:])
     qp = ctrl.qp
     q, _ = qp.objective_terms(xi0, xi_ref, v_ref, ctrl.v_prev)
     if mapping == "exact":

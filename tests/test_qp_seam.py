@@ -7,7 +7,6 @@ import scipy.sparse as sp
 
 from cablesim.loop import simulate
 from cablesim.scenarios import prepare
-from controllers.constraint_mapping import exact_rows
 from controllers.qp_seam import BACKENDS, QpOptions, QpSeamError, QpSolver, QpStatus
 
 TIGHT = QpOptions(eps=1e-9, max_iter=100000)
@@ -36,8 +35,8 @@ def recorded():
 
 def qp_data(ctrl, rec):
     q, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
-    rows, lo, hi = exact_rows(rec["drift"], rec["gain"], ctrl.u_lo, ctrl.u_hi)
-    return q, ctrl.problem["slots"].csc_values(rows.reshape(-1)), lo.ravel(), hi.ravel()
+    values = ctrl.problem["slots"].csc_values(rec["rows"].reshape(-1))
+    return q, values, rec["lo"].ravel(), rec["hi"].ravel()
 
 
 @pytest.mark.parametrize("first", [False, True], ids=["backend", "unconstrained-first"])

@@ -12,7 +12,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
+from cablesim.blas_threads import BLAS_THREAD_VARIABLES
+
 # Metrics that measure wall time and so differ between two runs of the same settings.
 WALL_CLOCK_METRICS = (
     "wall_time_s",

@@ -16,8 +16,7 @@ class PaperReference:
     def sample(self, t: np.ndarray):
         """Pose, rate and acceleration at times ``t``; each of shape (len(t), 6)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        z = np.zeros((t.size, 6))
-        pose, rate, acc = z.copy(), z.copy(), z.copy()
+        pose, rate, acc = np.zeros((3, t.size, 6))
         s, c = np.sin(t), np.cos(t)
         pose[:, 0], rate[:, 0], acc[:, 0] = 0.2 * s, 0.2 * c, -0.2 * s
         pose[:, 1], rate[:, 1], acc[:, 1] = 0.4 * s, 0.4 * c, -0.4 * s

@@ -1,0 +1,135 @@
+"""CasADi functions compiled to C once and called through ``ctypes`` with buffers kept between
+calls: the per-call cost is a few microseconds, where CasADi's own Python call costs tens.
+
+``compile_function(fn)`` generates ``fn``'s C code (CasADi's code generator), compiles it with
+the system C compiler (``$CC``, else ``cc``, ``gcc`` or ``clang``) into the user cache folder
+(``codegen/``, keyed by a hash of the C source and the compiler command, so a changed model,
+setting or CasADi version builds a new entry), and loads it. Without a C compiler it returns
+None, and says so once on stderr: each caller keeps an interpreted path for that case.
+
+Inputs and outputs must be dense; arrays are passed and returned as (rows, cols) matrices in
+CasADi's column-major order (a vector is (n,)). Returned arrays are views of buffers that the
+next call overwrites: copy what is kept.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from cablesim.cache import cache_dir
+from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
+
+ca = lazy_module("casadi")
+
+FLAGS = ("-O2", "-fPIC", "-shared")
+_warned = False
+_loaded: dict[Path, ctypes.CDLL] = {}
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use, or None."""
+    explicit = os.environ.get("CC")
+    if explicit:
+        return shutil.which(explicit)
+    for name in ("cc", "gcc", "clang"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def _shape(sparsity) -> tuple[int, int]:
+    if not sparsity.is_dense():
+        raise SolverError("compile_function needs dense inputs and outputs")
+    return sparsity.size1(), sparsity.size2()
+
+
+class CompiledFunction:
+    """A compiled CasADi function: ``f(*inputs) -> tuple of outputs``."""
+
+    def __init__(self, fn, library: Path):
+        self.name = fn.name()
+        lib = _loaded.get(library) or ctypes.CDLL(str(library))
+        _loaded[library] = lib
+        self._fn = getattr(lib, self.name)
+        self._fn.restype = ctypes.c_int
+        self.in_shapes = [_shape(fn.sparsity_in(i)) for i in range(fn.n_in())]
+        self.out_shapes = [_shape(fn.sparsity_out(i)) for i in range(fn.n_out())]
+        self._in = [np.zeros(r * c) for r, c in self.in_shapes]
+        self._out = [np.zeros(r * c) for r, c in self.out_shapes]
+        double_p = ctypes.POINTER(ctypes.c_double)
+        self._arg = (double_p * max(fn.sz_arg(), 1))(*[b.ctypes.data_as(double_p) for b in self._in])
+        self._res = (double_p * max(fn.sz_res(), 1))(*[b.ctypes.data_as(double_p) for b in self._out])
+        self._iw = (ctypes.c_longlong * max(fn.sz_iw(), 1))()
+        self._w = (ctypes.c_double * max(fn.sz_w(), 1))()
+        self._views = [
+            b if c == 1 else b.reshape(c, r).T for b, (r, c) in zip(self._out, self.out_shapes, strict=True)
+        ]
+        self._in_views = [
+            b if c == 1 else b.reshape(c, r).T for b, (r, c) in zip(self._in, self.in_shapes, strict=True)
+        ]
+
+    def __call__(self, *inputs):
+        for view, value in zip(self._in_views, inputs, strict=True):
+            view[...] = value
+        self._run()
+        return tuple(self._views)
+
+    def call_flat(self, *inputs):
+        """The same with each input given, and each output returned, as its column-major
+        values in one flat array (no reshaping)."""
+        for buffer, value in zip(self._in, inputs, strict=True):
+            buffer[:] = value
+        self._run()
+        return self._out
+
+    def _run(self) -> None:
+        if self._fn(self._arg, self._res, self._iw, self._w, 0) != 0:
+            raise SolverError(f"compiled function {self.name} failed")
+
+
+def library_path(source: str, compiler: str) -> Path:
+    digest = hashlib.sha256((source + "\0" + compiler + "\0" + " ".join(FLAGS)).encode()).hexdigest()
+    return cache_dir() / "codegen" / f"{digest[:24]}.so"
+
+
+def compile_function(fn) -> CompiledFunction | None:
+    """``fn`` compiled to C and loaded (cached); None when no C compiler is found (the caller
+    then takes its own slower path)."""
+    global _warned
+    compiler = find_compiler()
+    if compiler is None:
+        if not _warned:
+            print(
+                "cablesim: no C compiler found (set CC or install gcc): "
+                "generated code is off, the slower interpreted paths are used",
+                file=sys.stderr,
+            )
+            _warned = True
+        return None
+    with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
+        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "casadi_int": "long long int"})
+        gen.add(fn)
+        source_file = Path(gen.generate(tmp + os.sep))
+        source = source_file.read_text()
+        library = library_path(source, compiler)
+        if not library.exists():
+            library.parent.mkdir(parents=True, exist_ok=True)
+            out = library.parent / f".tmp-{os.getpid()}-{library.name}"
+            cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
+            done = subprocess.run(cmd, capture_output=True, text=True)
+            if done.returncode != 0:
+                message = (done.stderr.strip().splitlines() or ["no output"])[-1]
+                raise SolverError(f"compiling {fn.name()} with {compiler} failed: {message}")
+            os.replace(out, library)
+    return CompiledFunction(fn, library)

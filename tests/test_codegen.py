@@ -1,0 +1,76 @@
+"""Generated C code: the compiled horizon map against the numpy model, the cache, the fallback."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from cablesim import codegen
+from cablesim.model_files import compile_spec, load_spec
+from cablesim.robots.cable.adapter import CableRobot
+from cablesim.robots.cable.dynamics import CableRobotDynamics, output_affine_batch
+from controllers.constraint_mapping import box_bounds, exact_rows
+from controllers.horizon_map import HorizonMap
+
+N = 7
+
+
+@pytest.fixture(scope="module")
+def dyn():
+    return CableRobotDynamics.from_model(compile_spec(load_spec(CableRobot.model_path())))
+
+
+def _states(seed=0):
+    rng = np.random.default_rng(seed)
+    poses = np.hstack([rng.uniform(-0.3, 0.3, (N, 3)) + [0, 0, 1.5], rng.uniform(-0.4, 0.4, (N, 3))])
+    return np.hstack([poses, rng.normal(size=(N, 6))])
+
+
+@pytest.mark.parametrize("mapping", ["exact", "box"])
+def test_compiled_horizon_map_equals_the_numpy_model(dyn, mapping):
+    """P, W^-1 and the mapped bounds from the CasADi form of eq. (4) in generated C agree with
+    output_affine_batch (numpy, written separately) and the mapping of section 5.1 to 1e-10."""
+    u_lo, u_hi = np.full(6, 0.5), np.full(6, 59.5)
+    hmap = HorizonMap(dyn, N, mapping, u_lo, u_hi)
+    assert hmap.compiled is not None, "these machines have a C compiler"
+    states, d = _states(), np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03])
+    drift, rows, lo, hi = hmap(states, d)
+    p, w = output_affine_batch(dyn, states[:, :6], states[:, 6:])
+    np.testing.assert_allclose(drift, p + d, atol=1e-12)
+    np.testing.assert_allclose(rows @ w, np.broadcast_to(np.eye(6), (N, 6, 6)), atol=1e-10)
+    if mapping == "exact":
+        _, lo_ref, hi_ref = exact_rows(p + d, w, u_lo, u_hi)
+    else:
+        lo_ref, hi_ref = box_bounds(p + d, w, u_lo, u_hi)
+    np.testing.assert_allclose(lo, lo_ref, atol=1e-10 * np.abs(lo_ref).max())
+    np.testing.assert_allclose(hi, hi_ref, atol=1e-10 * np.abs(hi_ref).max())
+    numpy_path = HorizonMap(dyn, N, mapping, u_lo, u_hi, codegen=False)(states, d)
+    for a, b in zip((drift, lo, hi), (numpy_path[0], numpy_path[2], numpy_path[3]), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-10 * max(1.0, np.abs(b).max()))
+
+
+def _function(scale: float):
+    x = ca.SX.sym("x", 3, 2)
+    return ca.Function("scaled", [x], [scale * ca.sin(x), ca.sum1(x)])
+
+
+def test_compiled_function_caches_by_source_and_matches_casadi():
+    first = codegen.compile_function(_function(2.0))
+    entries = sorted((codegen.cache_dir() / "codegen").glob("*.so"))
+    again = codegen.compile_function(_function(2.0))  # same source: the cached library
+    assert sorted((codegen.cache_dir() / "codegen").glob("*.so")) == entries
+    other = codegen.compile_function(_function(3.0))  # another constant: another entry
+    assert len(list((codegen.cache_dir() / "codegen").glob("*.so"))) == len(entries) + 1
+    x = np.arange(6.0).reshape(3, 2) / 7
+    for fn, scale in ((first, 2.0), (again, 2.0), (other, 3.0)):
+        out, col_sums = fn(x)
+        np.testing.assert_allclose(out, scale * np.sin(x), atol=1e-15)
+        np.testing.assert_allclose(col_sums.ravel(), x.sum(axis=0), atol=1e-15)
+
+
+def test_without_a_compiler_it_says_so_once_and_returns_none(monkeypatch, capsys):
+    monkeypatch.setenv("CC", "no-such-compiler-here")
+    monkeypatch.setattr(codegen, "_warned", False)
+    assert codegen.compile_function(_function(2.0)) is None
+    assert codegen.compile_function(_function(2.0)) is None
+    err = capsys.readouterr().err
+    assert err.count("no C compiler found") == 1
