@@ -7,7 +7,7 @@ the system C compiler (``$CC``, else ``cc``, ``gcc`` or ``clang``) into the user
 setting or CasADi version builds a new entry), and loads it. Without a C compiler it returns
 None, and says so once on stderr: each caller keeps an interpreted path for that case.
 
-Inputs and outputs must be dense; arrays are passed and returned as (rows, cols) matrices in
+Inputs must be dense (outputs are made dense); arrays are passed and returned as (rows, cols) matrices in
 CasADi's column-major order (a vector is (n,)). Returned arrays are views of buffers that the
 next call overwrites: copy what is kept.
 """
@@ -117,6 +117,9 @@ def compile_function(fn) -> CompiledFunction | None:
             )
             _warned = True
         return None
+    if not all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out())):
+        inputs = fn.mx_in()
+        fn = ca.Function(fn.name(), inputs, [ca.densify(o) for o in fn.call(inputs)])
     with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
         gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "casadi_int": "long long int"})
         gen.add(fn)

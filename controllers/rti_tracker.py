@@ -1,0 +1,173 @@
+"""Real-time iteration (RTI) of the brachiation swing OCP: one Gauss-Newton SQP step per tick (the
+acados scheme) on paper 001's model, eq. (3), with RK4, warm-started from a planned swing.
+
+Over N stages of one control period dt, with x_0 the measurement and x_{k+1} = F(x_k, u_k, dt),
+|u_k| <= u_max, minimize the sum of squares of
+
+    sqrt(q) (x_k - xr_k)                  k = 1..N   the plan's states (its shape of the swing)
+    sqrt(r) (u_k - ur_k)                  k = 0..N-1 the plan's torque
+    sqrt(w_line) max(0, hand_y(x_k))      k = 1..N   never above the line (soft)
+    sqrt(q_hand) (hand(x_N) - target)                the plan's free hand at the horizon's end,
+    sqrt(q_hand_rate) d/dt hand(x_N)                 and once the horizon reaches the plan's
+                                                     catch: the measured target point, at rest
+
+Each tick: F, its Jacobians and the residuals' Jacobians at the guess (x̄, ū) in one call of
+generated C code (:mod:`cablesim.codegen`), the shooting gaps kept; condensed to a dense QP in
+the N input steps; the unconstrained step, else DAQP. The full step updates the guess, which is
+shifted by one stage for the next tick (the stage is the control period: no resampling).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.codegen import compile_function
+from cablesim.lazy import lazy_module
+from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
+from controllers.nmpc_ocp import NX, step_function
+
+ca = lazy_module("casadi")
+daqp = lazy_module("daqp")
+
+
+@dataclass(frozen=True)
+class RtiWeights:
+    q_angle: float
+    q_rate: float
+    r: float
+    q_hand: float
+    q_hand_rate: float
+    w_line: float
+    damping: float  # Levenberg-Marquardt: on each tick's change of the torque guess
+
+
+def linearization(chain: LinkChain, n: int, substeps: int):
+    """Two CasADi functions: (x̄ 6 x (N+1), ū 1 x N, dt, target 2) -> F 6 x N, A 6 x 6N,
+    B 6 x N, line height at x̄_1..N (1 x N) and its gradient (6 x N), the catch residual
+    [hand - target; hand rate] at x̄_1..N (4 x N) and its Jacobians (4 x 6N); and the rollout (x_0, ū, dt) ->
+    x_0..x_N (6 x (N+1)) for a gap-free start."""
+    step = step_function(chain, "rk4", substeps)
+    x, u, dt, target = ca.SX.sym("x", NX), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
+    nxt = step(x, u, dt)
+    stage = ca.Function("stage", [x, u, dt], [nxt, ca.jacobian(nxt, x), ca.jacobian(nxt, u)])
+    height = free_hand_position(chain, x[:3], ca)[1]
+    line = ca.Function("line", [x], [height, ca.jacobian(height, x).T])
+    hand = free_hand_position(chain, x[:3], ca)
+    terminal = ca.vertcat(hand - target, ca.jtimes(hand, x[:3], x[3:]))
+    end = ca.Function("end", [x, target], [terminal, ca.jacobian(terminal, x)])
+    xs, us = ca.MX.sym("xs", NX, n + 1), ca.MX.sym("us", 1, n)
+    dt_mx, target_mx = ca.MX.sym("dt"), ca.MX.sym("target", 2)
+    f, a, b = stage.map(n, "serial")(xs[:, :n], us, ca.repmat(dt_mx, 1, n))
+    heights, grads = line.map(n, "serial")(xs[:, 1:])
+    res, jac = end.map(n, "serial")(xs[:, 1:], ca.repmat(target_mx, 1, n))
+    lin = ca.Function("brachiation_rti", [xs, us, dt_mx, target_mx], [f, a, b, heights, grads, res, jac])
+    x0 = ca.MX.sym("x0", NX)
+    rolled = ca.Function("roll", [x, u, dt], [nxt]).mapaccum(n)(x0, us, ca.repmat(dt_mx, 1, n))
+    rollout = ca.Function("brachiation_rollout", [x0, us, dt_mx], [ca.horzcat(x0, rolled)])
+    return lin, rollout
+
+
+class RtiTracker:
+    """The swing OCP of one chain; ``step`` does one RTI iteration."""
+
+    def __init__(self, chain: LinkChain, n: int, substeps: int, u_max: float, weights: RtiWeights):
+        self.n, self.u_max = n, u_max
+        fn, rollout = linearization(chain, n, substeps)
+        self.compiled, self.compiled_rollout = compile_function(fn), compile_function(rollout)
+        self.interpreted = (fn, rollout) if self.compiled is None else None
+        self.q = np.tile([weights.q_angle] * 3 + [weights.q_rate] * 3, n)
+        self.r, self.w_line, self.damping = weights.r, weights.w_line, weights.damping
+        self.end_weights = np.sqrt([weights.q_hand] * 2 + [weights.q_hand_rate] * 2)
+        self.x_bar = np.zeros((n + 1, NX))
+        self.u_bar = np.zeros(n)
+        self.feedback = np.zeros(NX)  # d u_0 / d x_0 of the last QP (real-time fallback)
+
+    def _linearize(self, dt: float, target: np.ndarray):
+        n = self.n
+        if self.compiled is not None:
+            f, a, b, heights, grads, res, jac = self.compiled.call_flat(
+                self.x_bar.reshape(-1), self.u_bar, np.array([dt]), target
+            )
+            a = a.reshape(n, NX, NX).transpose(0, 2, 1)
+            return (
+                f.reshape(n, NX),
+                a,
+                b.reshape(n, NX),
+                heights,
+                grads.reshape(n, NX),
+                res.reshape(n, 4),
+                jac.reshape(n, NX, 4).transpose(0, 2, 1),
+            )
+        out = self.interpreted[0](self.x_bar.T, self.u_bar[None, :], dt, target)
+        f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
+        a = a.reshape(NX, n, NX).transpose(1, 0, 2)
+        return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(4, n, NX).transpose(1, 0, 2)
+
+    def warm_start(self, x_guess: np.ndarray, u_guess: np.ndarray) -> None:
+        self.x_bar[:] = x_guess
+        self.u_bar[:] = np.clip(u_guess, -self.u_max, self.u_max)
+
+    def shift(self, x_next: np.ndarray, u_next: float) -> None:
+        """The last solution moved on by one stage; the new last stage from the plan."""
+        self.x_bar[:-1] = self.x_bar[1:]
+        self.x_bar[-1] = x_next
+        self.u_bar[:-1] = self.u_bar[1:]
+        self.u_bar[-1] = np.clip(u_next, -self.u_max, self.u_max)
+
+    def step(self, x_meas, x_ref, u_ref, dt: float, target: np.ndarray, catch: int, tracked: np.ndarray):
+        """One RTI iteration; x_ref (N+1, 6), u_ref (N,); the free hand at ``target`` and at
+        rest at stage ``catch`` (1..N; 0: no catch within the horizon, the hand at ``target``
+        at stage N, moving); ``tracked`` (N,) the weight of each stage's state residual (0 past
+        the catch, where the plan has no state to follow). Returns (u_0, QP iterations, cost)."""
+        n = self.n
+        self.x_bar[0] = x_meas
+        f, a, b, heights, grads, res, jac = self._linearize(dt, target)
+        gaps = f - self.x_bar[1:]
+        width = NX + n + 1  # dx_k = S_k [dx_0; dU; 1]: S_{k+1} = A_k S_k + [0, B_k e_k, c_k]
+        s = np.zeros((NX, width))
+        s[:, :NX] = np.eye(NX)
+        rows = np.empty((n, NX, width))
+        for k in range(n):
+            s = a[k] @ s
+            s[:, NX + k] += b[k]
+            s[:, -1] += gaps[k]
+            rows[k] = s
+        g, h0, phi = rows[:, :, NX : NX + n], rows[:, :, -1], rows[:, :, :NX]
+        flat_g = g.reshape(n * NX, n)
+        track = (self.x_bar[1:] - x_ref[1:]).reshape(-1) + h0.reshape(-1)
+        over = heights + np.einsum("ki,ki->k", grads, h0) > 0.0  # the line rows that bind
+        line_g = np.einsum("ki,kij->kj", grads[over], g[over])
+        line_r = heights[over] + np.einsum("ki,ki->k", grads[over], h0[over])
+        at_rest = float(catch > 0)
+        k = (catch or n) - 1
+        weights = self.end_weights * (1.0, 1.0, at_rest, at_rest)
+        end_g = (weights[:, None] * jac[k]) @ g[k]
+        end_r = weights * (res[k] + jac[k] @ h0[k])
+        q = self.q * np.repeat(tracked, NX)
+        qg = flat_g * q[:, None]
+        hess = (
+            flat_g.T @ qg
+            + self.w_line * line_g.T @ line_g
+            + end_g.T @ end_g
+            + (self.r + self.damping) * np.eye(n)
+        )
+        u_err = self.u_bar - u_ref
+        grad = qg.T @ track + self.w_line * line_g.T @ line_r + end_g.T @ end_r + self.r * u_err
+        cost = float(
+            track @ (q * track) + self.w_line * line_r @ line_r + end_r @ end_r + self.r * u_err @ u_err
+        )
+        lo, hi = -self.u_max - self.u_bar, self.u_max - self.u_bar
+        du = -np.linalg.solve(hess, grad)
+        iterations = 0
+        if np.any(du < lo) or np.any(du > hi):
+            du, _, _, info = daqp.solve(hess, grad, np.zeros((0, n)), hi, lo)
+            du, iterations = np.asarray(du, dtype=float), int(info.get("iterations", 0))
+        # d grad / d x_0 of this QP: its feedback gain, for a tick whose step comes too late
+        sens = qg.T @ phi.reshape(n * NX, NX) + end_g.T @ ((weights[:, None] * jac[k]) @ phi[k])
+        sens += self.w_line * line_g.T @ np.einsum("ki,kij->kj", grads[over], phi[over])
+        self.feedback = -np.linalg.solve(hess, sens)[0]
+        self.u_bar = np.clip(self.u_bar + du, -self.u_max, self.u_max)
+        self.x_bar[1:] += (g @ du) + h0
+        return float(self.u_bar[0]), iterations, cost

@@ -1,0 +1,281 @@
+"""Offline planning of one brachiation swing by trajectory optimization (paper 001's robot; the
+AcroMonk / RicMonk route: solve the hard problem once, track it in real time).
+
+Multiple shooting over N stages of RK4 (eq. 3) with a free swing time T:
+
+    minimize    sum_k (u_k^2 + w_b body_rate_k^2) T/N + w_t T     (effort, calm body, time)
+    subject to  x_{k+1} = F(x_k, u_k, T/N)                        (eq. 3, RK4)
+                hand(x_N) = (d, 0), d/dt hand(x_N) = 0            (the free hand arrives at rest)
+                |u_k| <= u_max, |theta2_k| <= theta_max - margin  (motor, shoulder stop)
+                hand_y(x_k) <= -clearance sin(pi k / N)           (never above the line)
+                T_min <= T <= T_max
+
+and one of three starts: ``gait``, the periodic swing, x_0 = S(x_N) (S: the switch of
+coordinates at a grasp, :func:`cablesim.robots.brachiation.dynamics.switch_map`, up to whole
+turns), so the same plan serves every swing of that spacing; ``entry`` from a given state (a
+paper start pose at rest) and ``replan`` from a measured state, both steered towards the gait's
+catch state by ``end_weight |(theta3, theta3_dot)_N - gait's|^2`` in the cost (a penalty, not an
+equality: from rest the gait's body swing is not always reachable in one swing), so the next
+phases converge onto the gait. Plans are cached (the user cache folder, ``swing-plans/``) keyed by the chain's
+parameters, the start, the spacing and these settings.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from cablesim.cache import cache_key, cache_path, save_arrays
+from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
+from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
+from cablesim.settings import setting
+from controllers.nmpc_ocp import NX, step_function
+
+ca = lazy_module("casadi")
+
+FORMAT_VERSION = 1
+SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    stages: int = setting(60, "N, shooting stages of one swing", "", 10, 400)
+    substeps: int = setting(2, "RK4 steps per stage", "", 1, 10)
+    time_weight: float = setting(5.0, "weight on the swing time against the effort", "N^2 m^2", 0.0, 1e6)
+    t_min: float = setting(0.6, "shortest swing", "s", 0.1, 10.0)
+    t_max: float = setting(3.0, "longest swing", "s", 0.2, 20.0)
+    limit_margin: float = setting(0.1, "kept from the shoulder stop", "rad", 0.0, 1.0)
+    clearance: float = setting(
+        0.05, "mid-swing depth of the free hand below the line (a sine from end to end)", "m", 0.0, 0.5
+    )
+    end_weight: float = setting(100.0, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
+    body_rate_weight: float = setting(
+        1.0, "on the body's absolute rate along the swing (no whipping or winding)", "N^2 m^2 s^2", 0.0, 1e6
+    )
+    entry_t_max: float = setting(6.0, "longest entry swing (from rest it may have to pump)", "s", 0.2, 30.0)
+    tol: float = setting(1e-8, "IPOPT tolerance", "", 1e-12, 1e-2)
+    max_iter: int = setting(3000, "IPOPT iterations", "", 10, 100000)
+
+
+@dataclass
+class SwingPlan:
+    """A planned swing: node times from the swing's start, states (N+1, 6), inputs (N,)."""
+
+    times: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    spacing: float
+    kind: str
+    cache_hit: bool = False
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States (linear between nodes) and inputs (held per stage) at times ``t`` from the
+        swing's start; past the end, the end state and the last input."""
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.times[-1])
+        xs = np.column_stack([np.interp(t, self.times, self.states[:, i]) for i in range(NX)])
+        idx = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.inputs.size - 1)
+        return xs, self.inputs[idx]
+
+    def mean_input(self, edges: np.ndarray) -> np.ndarray:
+        """The input averaged over each interval between consecutive ``edges`` (times from the
+        swing's start; past the end, the last input)."""
+        steps = np.diff(self.times)
+        area = np.concatenate([[0.0], np.cumsum(self.inputs * steps)])
+
+        def integral(t):
+            t = np.clip(t, 0.0, None)
+            inside = np.interp(np.minimum(t, self.times[-1]), self.times, area)
+            return inside + self.inputs[-1] * np.maximum(t - self.times[-1], 0.0)
+
+        edges = np.asarray(edges, dtype=float)
+        return (integral(edges[1:]) - integral(edges[:-1])) / np.diff(edges)
+
+
+def switch_state(x):
+    """S of a grasp in the chain's coordinates (before wrapping): the caught hand becomes the
+    fixed one (cablesim.robots.brachiation.dynamics.switch_map, written for CasADi too)."""
+    t1, t2, t3, d1, d2, d3 = (x[i] for i in range(NX))
+    return [t1 + t2 + np.pi, -t2, t3 - t2 - np.pi, d1 + d2, -d2, d3 - d2]
+
+
+def _hand_velocity(chain: LinkChain, x):
+    pos = free_hand_position(chain, x[:3], ca)
+    return ca.jtimes(pos, x[:3], x[3:])
+
+
+def catch_guess(chain: LinkChain, spacing: float, theta_near: np.ndarray) -> np.ndarray:
+    """Joint angles with the free hand at (spacing, 0), shoulder below the line, body hanging."""
+    from controllers.nmpc import catch_pose  # the NMPC's swing guess, one definition
+
+    return catch_pose(chain, np.array([spacing, 0.0]), theta_near)
+
+
+def plan_swing(
+    chain: LinkChain,
+    spacing: float,
+    u_max: float,
+    theta_max: float,
+    settings: PlannerSettings,
+    kind: str = "gait",
+    start: np.ndarray | None = None,
+    end_body: np.ndarray | None = None,
+    guess: SwingPlan | None = None,
+    cache: bool = True,
+) -> SwingPlan:
+    """Plan (or read from the cache) one swing; see the module text for ``kind``. A replan from
+    a measured state is one of a kind: ``cache=False`` keeps it out of the cache."""
+    if kind not in ("gait", "entry", "replan"):
+        raise ValueError(f"unknown swing kind {kind!r}")
+    if kind != "gait" and start is None:
+        raise ValueError(f"a {kind} swing needs a start state")
+    key = cache_key(
+        "swing",
+        FORMAT_VERSION,
+        asdict(chain),
+        spacing,
+        u_max,
+        theta_max,
+        asdict(settings),
+        kind,
+        None if start is None else np.round(np.asarray(start, float), 9).tolist(),
+        None if end_body is None else np.round(np.asarray(end_body, float), 9).tolist(),
+    )
+    path = cache_path("swing-plans", key, ".npz")
+    if cache and path.exists():
+        with np.load(path) as saved:
+            return SwingPlan(saved["times"], saved["states"], saved["inputs"], spacing, kind, cache_hit=True)
+    try:  # from the given guess (e.g. the gait), else from an interpolated one
+        plan = _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, guess)
+    except SolverError:
+        if guess is None:
+            raise
+        plan = _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, None)
+    if cache:
+        save_arrays(path, {"times": plan.times, "states": plan.states, "inputs": plan.inputs})
+    return plan
+
+
+def _initial_guess(chain, spacing, settings, kind, start, guess):
+    n = settings.stages
+    if guess is not None:
+        times = np.linspace(0.0, guess.duration, n + 1)
+        xs, us = guess.sample(times)
+        if start is not None:
+            xs[0] = start
+        return guess.duration, xs, us[:n]
+    duration = 0.5 * (settings.t_min + settings.t_max)
+    if start is None:  # gait: start from the switch of a catch pose at rest
+        at_catch = np.concatenate([catch_guess(chain, spacing, np.array([-2.4, -1.6, 0.8])), np.zeros(3)])
+        x0 = np.array(switch_state(at_catch), dtype=float)
+        x0[[0, 2]] = np.mod(x0[[0, 2]] + np.pi, 2 * np.pi) - np.pi
+    else:
+        x0 = np.asarray(start, dtype=float)
+    goal = catch_guess(chain, spacing, x0[:3])
+    frac = np.linspace(0.0, 1.0, n + 1)[:, None]
+    xs = np.zeros((n + 1, NX))
+    xs[:, :3] = x0[:3] + frac * (goal - x0[:3])
+    xs[:, 3:] = (goal - x0[:3]) / duration
+    xs[0, 3:], xs[-1, 3:] = x0[3:], 0.0
+    return duration, xs, np.zeros(n)
+
+
+@functools.lru_cache(maxsize=8)
+def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: PlannerSettings, kind: str):
+    """The NLP of one swing kind, built once per process. Parameters: the spacing, then for
+    ``gait`` the whole turns added to theta1 and theta3 by the switch, else the start state (6)
+    and the gait's catch body state (2) with its weight. ``replan`` starts from a measured
+    state whose free hand may be moving up: its line bound is soft (a penalized slack)."""
+    n = settings.stages
+    step = step_function(chain, "rk4", settings.substeps)
+    duration = ca.SX.sym("T")
+    xs = [ca.SX.sym(f"x{k}", NX) for k in range(n + 1)]
+    us = [ca.SX.sym(f"u{k}") for k in range(n)]
+    slack = ca.SX.sym("s", n - 1) if kind == "replan" else None
+    params = ca.SX.sym("p", 3 if kind == "gait" else 10)
+    spacing = params[0]
+    dt = duration / n
+    g, lbg, ubg = [], [], []
+
+    def equal(expr):
+        g.append(expr)
+        lbg.extend([0.0] * expr.shape[0])
+        ubg.extend([0.0] * expr.shape[0])
+
+    for k in range(n):
+        equal(xs[k + 1] - step(xs[k], us[k], dt))
+        if k > 0:
+            height = free_hand_position(chain, xs[k][:3], ca)[1]
+            g.append(height if slack is None else height - slack[k - 1])
+            lbg.append(-np.inf)
+            ubg.append(-settings.clearance * np.sin(np.pi * k / n))
+    equal(free_hand_position(chain, xs[n][:3], ca) - ca.vertcat(spacing, 0.0))
+    equal(_hand_velocity(chain, xs[n]))
+    body_rates = ca.vertcat(*[x[3] + x[5] for x in xs[1:]])
+    cost = (ca.sumsqr(ca.vertcat(*us)) + settings.body_rate_weight * ca.sumsqr(body_rates)) * dt
+    cost += settings.time_weight * duration
+    if kind == "gait":  # periodic: x_0 = S(x_N) up to whole turns of theta1 and theta3
+        offset = ca.vertcat(2 * np.pi * params[1], 0.0, 2 * np.pi * params[2], 0.0, 0.0, 0.0)
+        equal(xs[0] - (ca.vertcat(*switch_state(xs[n])) - offset))
+    else:
+        equal(xs[0] - params[1:7])
+        miss = ca.vertcat(xs[n][2], xs[n][5]) - params[7:9]
+        cost += params[9] * ca.sumsqr(miss)  # towards the gait's catch: its body angle and rate
+    if slack is not None:
+        cost += SLACK_WEIGHT * ca.sumsqr(slack) + 1e2 * ca.sum1(slack)
+    variables = [duration, *[ca.vertcat(xs[k], us[k]) for k in range(n)], xs[n]]
+    if slack is not None:
+        variables.append(slack)
+    w = ca.vertcat(*variables)
+    solver = ca.nlpsol(
+        "swing",
+        "ipopt",
+        {"x": w, "f": cost, "g": ca.vertcat(*g), "p": params},
+        {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": False,
+            "ipopt.tol": settings.tol,
+            "ipopt.max_iter": settings.max_iter,
+            "expand": True,
+        },
+    )
+    inf, lim = np.inf, theta_max - settings.limit_margin
+    x_lo, x_hi = [-inf, -lim, -inf, -inf, -inf, -inf], [inf, lim, inf, inf, inf, inf]
+    t_max = settings.entry_t_max if kind == "entry" else settings.t_max
+    lbw = [settings.t_min] + (x_lo + [-u_max]) * n + x_lo + ([0.0] * (n - 1) if slack is not None else [])
+    ubw = [t_max] + (x_hi + [u_max]) * n + x_hi + ([inf] * (n - 1) if slack is not None else [])
+    bounds = {"lbx": np.array(lbw), "ubx": np.array(ubw), "lbg": np.array(lbg), "ubg": np.array(ubg)}
+    return solver, bounds
+
+
+def _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, guess) -> SwingPlan:
+    n = settings.stages
+    solver, bounds = _swing_nlp(chain, u_max, theta_max, settings, kind)
+    t0, x_guess, u_guess = _initial_guess(chain, spacing, settings, kind, start, guess)
+    if kind == "gait":
+        switched = switch_state(x_guess[-1])
+        turns = np.round((np.array(switched[:3]) - x_guess[0, :3]) / (2 * np.pi))
+        params = [spacing, turns[0], turns[2]]
+    else:
+        body, weight = (end_body, settings.end_weight) if end_body is not None else (np.zeros(2), 0.0)
+        params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight]
+    w0 = [[t0], *[np.append(x_guess[k], u_guess[k]) for k in range(n)], x_guess[n]]
+    if kind == "replan":
+        w0.append(np.zeros(n - 1))
+    sol = solver(x0=np.concatenate(w0), p=params, **bounds)
+    stats = solver.stats()
+    if not stats["success"]:
+        raise SolverError(f"swing planner ({kind}, spacing {spacing} m) failed: {stats['return_status']}")
+    z = np.asarray(sol["x"], dtype=float).ravel()
+    total, body = z[0], z[1:]
+    stride = NX + 1
+    states = np.array([body[k * stride : k * stride + NX] for k in range(n + 1)])
+    inputs = np.array([body[k * stride + NX] for k in range(n)])
+    return SwingPlan(np.linspace(0.0, total, n + 1), states, inputs, spacing, kind)
