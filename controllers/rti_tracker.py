@@ -7,9 +7,9 @@ Over N stages of one control period dt, with x_0 the measurement and x_{k+1} = F
     sqrt(q) (x_k - xr_k)                  k = 1..N   the plan's states (its shape of the swing)
     sqrt(r) (u_k - ur_k)                  k = 0..N-1 the plan's torque
     sqrt(w_line) max(0, hand_y(x_k))      k = 1..N   never above the line (soft)
-    sqrt(q_hand) (hand(x_N) - target)                the plan's free hand at the horizon's end,
-    sqrt(q_hand_rate) d/dt hand(x_N)                 and once the horizon reaches the plan's
-                                                     catch: the measured target point, at rest
+    sqrt(q_hand) (hand(x_g) - goal)                  the plan's free hand at stage g: the
+                                                     horizon's end, or the plan's grasp once
+                                                     the horizon reaches it
 
 Each tick: F, its Jacobians and the residuals' Jacobians at the guess (x̄, ū) in one call of
 generated C code (:mod:`cablesim.codegen`), the shooting gaps kept; condensed to a dense QP in
@@ -38,15 +38,14 @@ class RtiWeights:
     q_rate: float
     r: float
     q_hand: float
-    q_hand_rate: float
     w_line: float
     damping: float  # Levenberg-Marquardt: on each tick's change of the torque guess
 
 
 def linearization(chain: LinkChain, n: int, substeps: int):
     """Two CasADi functions: (x̄ 6 x (N+1), ū 1 x N, dt, target 2) -> F 6 x N, A 6 x 6N,
-    B 6 x N, line height at x̄_1..N (1 x N) and its gradient (6 x N), the catch residual
-    [hand - target; hand rate] at x̄_1..N (4 x N) and its Jacobians (4 x 6N); and the rollout (x_0, ū, dt) ->
+    B 6 x N, line height at x̄_1..N (1 x N) and its gradient (6 x N), the hand's residual
+    hand - target at x̄_1..N (2 x N) and its Jacobians (2 x 6N); and the rollout (x_0, ū, dt) ->
     x_0..x_N (6 x (N+1)) for a gap-free start."""
     step = step_function(chain, "rk4", substeps)
     x, u, dt, target = ca.SX.sym("x", NX), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
@@ -55,8 +54,7 @@ def linearization(chain: LinkChain, n: int, substeps: int):
     height = free_hand_position(chain, x[:3], ca)[1]
     line = ca.Function("line", [x], [height, ca.jacobian(height, x).T])
     hand = free_hand_position(chain, x[:3], ca)
-    terminal = ca.vertcat(hand - target, ca.jtimes(hand, x[:3], x[3:]))
-    end = ca.Function("end", [x, target], [terminal, ca.jacobian(terminal, x)])
+    end = ca.Function("end", [x, target], [hand - target, ca.jacobian(hand, x)])
     xs, us = ca.MX.sym("xs", NX, n + 1), ca.MX.sym("us", 1, n)
     dt_mx, target_mx = ca.MX.sym("dt"), ca.MX.sym("target", 2)
     f, a, b = stage.map(n, "serial")(xs[:, :n], us, ca.repmat(dt_mx, 1, n))
@@ -79,7 +77,7 @@ class RtiTracker:
         self.interpreted = (fn, rollout) if self.compiled is None else None
         self.q = np.tile([weights.q_angle] * 3 + [weights.q_rate] * 3, n)
         self.r, self.w_line, self.damping = weights.r, weights.w_line, weights.damping
-        self.end_weights = np.sqrt([weights.q_hand] * 2 + [weights.q_hand_rate] * 2)
+        self.end_weight = np.sqrt(weights.q_hand)
         self.x_bar = np.zeros((n + 1, NX))
         self.u_bar = np.zeros(n)
         self.feedback = np.zeros(NX)  # d u_0 / d x_0 of the last QP (real-time fallback)
@@ -97,13 +95,13 @@ class RtiTracker:
                 b.reshape(n, NX),
                 heights,
                 grads.reshape(n, NX),
-                res.reshape(n, 4),
-                jac.reshape(n, NX, 4).transpose(0, 2, 1),
+                res.reshape(n, 2),
+                jac.reshape(n, NX, 2).transpose(0, 2, 1),
             )
         out = self.interpreted[0](self.x_bar.T, self.u_bar[None, :], dt, target)
         f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
         a = a.reshape(NX, n, NX).transpose(1, 0, 2)
-        return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(4, n, NX).transpose(1, 0, 2)
+        return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, NX).transpose(1, 0, 2)
 
     def warm_start(self, x_guess: np.ndarray, u_guess: np.ndarray) -> None:
         self.x_bar[:] = x_guess
@@ -116,14 +114,13 @@ class RtiTracker:
         self.u_bar[:-1] = self.u_bar[1:]
         self.u_bar[-1] = np.clip(u_next, -self.u_max, self.u_max)
 
-    def step(self, x_meas, x_ref, u_ref, dt: float, target: np.ndarray, catch: int, tracked: np.ndarray):
-        """One RTI iteration; x_ref (N+1, 6), u_ref (N,); the free hand at ``target`` and at
-        rest at stage ``catch`` (1..N; 0: no catch within the horizon, the hand at ``target``
-        at stage N, moving); ``tracked`` (N,) the weight of each stage's state residual (0 past
-        the catch, where the plan has no state to follow). Returns (u_0, QP iterations, cost)."""
+    def step(self, x_meas, x_ref, u_ref, dt: float, goal: np.ndarray, goal_stage: int, tracked: np.ndarray):
+        """One RTI iteration; x_ref (N+1, 6), u_ref (N,); the free hand at ``goal`` at stage
+        ``goal_stage`` (1..N); ``tracked`` (N,) the weight of each stage's state residual (0 past
+        the plan's grasp, where it has no state to follow). Returns (u_0, QP iterations, cost)."""
         n = self.n
         self.x_bar[0] = x_meas
-        f, a, b, heights, grads, res, jac = self._linearize(dt, target)
+        f, a, b, heights, grads, res, jac = self._linearize(dt, goal)
         gaps = f - self.x_bar[1:]
         width = NX + n + 1  # dx_k = S_k [dx_0; dU; 1]: S_{k+1} = A_k S_k + [0, B_k e_k, c_k]
         s = np.zeros((NX, width))
@@ -140,11 +137,9 @@ class RtiTracker:
         over = heights + np.einsum("ki,ki->k", grads, h0) > 0.0  # the line rows that bind
         line_g = np.einsum("ki,kij->kj", grads[over], g[over])
         line_r = heights[over] + np.einsum("ki,ki->k", grads[over], h0[over])
-        at_rest = float(catch > 0)
-        k = (catch or n) - 1
-        weights = self.end_weights * (1.0, 1.0, at_rest, at_rest)
-        end_g = (weights[:, None] * jac[k]) @ g[k]
-        end_r = weights * (res[k] + jac[k] @ h0[k])
+        k = goal_stage - 1
+        end_g = self.end_weight * jac[k] @ g[k]
+        end_r = self.end_weight * (res[k] + jac[k] @ h0[k])
         q = self.q * np.repeat(tracked, NX)
         qg = flat_g * q[:, None]
         hess = (
@@ -165,7 +160,7 @@ class RtiTracker:
             du, _, _, info = daqp.solve(hess, grad, np.zeros((0, n)), hi, lo)
             du, iterations = np.asarray(du, dtype=float), int(info.get("iterations", 0))
         # d grad / d x_0 of this QP: its feedback gain, for a tick whose step comes too late
-        sens = qg.T @ phi.reshape(n * NX, NX) + end_g.T @ ((weights[:, None] * jac[k]) @ phi[k])
+        sens = qg.T @ phi.reshape(n * NX, NX) + end_g.T @ (self.end_weight * jac[k] @ phi[k])
         sens += self.w_line * line_g.T @ np.einsum("ki,kij->kj", grads[over], phi[over])
         self.feedback = -np.linalg.solve(hess, sens)[0]
         self.u_bar = np.clip(self.u_bar + du, -self.u_max, self.u_max)

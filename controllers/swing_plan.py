@@ -1,23 +1,28 @@
 """Offline planning of one brachiation swing by trajectory optimization (paper 001's robot; the
 AcroMonk / RicMonk route: solve the hard problem once, track it in real time).
 
-Multiple shooting over N stages of RK4 (eq. 3) with a free swing time T:
+Multiple shooting over N stages of RK4 (eq. 3) with a free swing time T, in the fixed hand's
+chain coordinates, with the line at height h above the fixed hand:
 
-    minimize    sum_k (u_k^2 + w_b body_rate_k^2) T/N + w_t T     (effort, calm body, time)
-    subject to  x_{k+1} = F(x_k, u_k, T/N)                        (eq. 3, RK4)
-                hand(x_N) = (d, 0), d/dt hand(x_N) = 0            (the free hand arrives at rest)
-                |u_k| <= u_max, |theta2_k| <= theta_max - margin  (motor, shoulder stop)
-                hand_y(x_k) <= -clearance sin(pi k / N)           (never above the line)
+    minimize    sum_k (u_k^2 + w_b body_rate_k^2) T/N + w_t T + w_i |d/dt hand(x_N)|^2
+    subject to  x_{k+1} = F(x_k, u_k, T/N)                          (eq. 3, RK4)
+                hand(x_N) = (d, h - depth)                          (the grasp point)
+                |u_k| <= u_max, |theta2_k| <= theta_max - margin    (motor, shoulder stop)
+                hand_y(x_k) <= h - clearance sin(pi k / N)          (never above the line)
+                hand_y(x_k) <= h - depth - zone_margin, k >= N / 2  (no catch before the end)
                 T_min <= T <= T_max
 
-and one of three starts: ``gait``, the periodic swing, x_0 = S(x_N) (S: the switch of
-coordinates at a grasp, :func:`cablesim.robots.brachiation.dynamics.switch_map`, up to whole
-turns), so the same plan serves every swing of that spacing; ``entry`` from a given state (a
-paper start pose at rest) and ``replan`` from a measured state, both steered towards the gait's
-catch state by ``end_weight |(theta3, theta3_dot)_N - gait's|^2`` in the cost (a penalty, not an
-equality: from rest the gait's body swing is not always reachable in one swing), so the next
-phases converge onto the gait. Plans are cached (the user cache folder, ``swing-plans/``) keyed by the chain's
-parameters, the start, the spacing and these settings.
+The swing ends where the hand enters the catch band (``depth`` below the line, at the target's
+x): the robot's catch rule grasps the hand there, with the velocity it has; the impact (both
+hands held, :func:`post_grasp_state`) and the switch of coordinates give the next swing's
+start. Starts: ``gait``, the periodic swing, x_0 = post_grasp_state(x_N) up to whole turns,
+with h = depth (the last grasp was made ``depth`` below the line), so the same plan serves
+every swing of that spacing; ``entry`` from a given state (a paper start pose at rest, h = 0)
+and ``replan`` from a measured state, both steered towards the gait's catch state by
+``end_weight |(theta3, theta3_dot)_N - gait's|^2`` (a penalty, not an equality: from rest the
+gait's body swing is not always reachable in one swing). Plans are cached (the user cache
+folder, ``swing-plans/``) keyed by the chain's parameters, the start, the spacing, the line
+height and these settings.
 """
 
 from __future__ import annotations
@@ -30,13 +35,13 @@ import numpy as np
 from cablesim.cache import cache_key, cache_path, save_arrays
 from cablesim.errors import SolverError
 from cablesim.lazy import lazy_module
-from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
+from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, mass_matrix
 from cablesim.settings import setting
 from controllers.nmpc_ocp import NX, step_function
 
 ca = lazy_module("casadi")
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
 
 
@@ -52,12 +57,20 @@ class PlannerSettings:
         0.05, "mid-swing depth of the free hand below the line (a sine from end to end)", "m", 0.0, 0.5
     )
     end_weight: float = setting(100.0, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
+    depth: float = setting(0.012, "the grasp point below the line (inside the catch band)", "m", 0.0, 0.5)
+    zone_margin: float = setting(
+        0.01, "kept below the catch band over the swing's second half", "m", 0.0, 0.5
+    )
+    impact_weight: float = setting(10.0, "on the free hand's speed at the grasp", "N^2 s^2", 0.0, 1e6)
     body_rate_weight: float = setting(
         1.0, "on the body's absolute rate along the swing (no whipping or winding)", "N^2 m^2 s^2", 0.0, 1e6
     )
     entry_t_max: float = setting(6.0, "longest entry swing (from rest it may have to pump)", "s", 0.2, 30.0)
     tol: float = setting(1e-8, "IPOPT tolerance", "", 1e-12, 1e-2)
     max_iter: int = setting(3000, "IPOPT iterations", "", 10, 100000)
+    replan_max_iter: int = setting(
+        150, "IPOPT iterations of a replan (it must land within a swing)", "", 5, 100000
+    )
 
 
 @dataclass
@@ -69,7 +82,13 @@ class SwingPlan:
     inputs: np.ndarray
     spacing: float
     kind: str
+    line: float = 0.0  # the line's height above the fixed hand (m)
     cache_hit: bool = False
+
+    @property
+    def target(self) -> np.ndarray:
+        """The target grasp point relative to the fixed hand: on the line, ``spacing`` ahead."""
+        return np.array([self.spacing, self.line])
 
     @property
     def duration(self) -> float:
@@ -105,6 +124,37 @@ def switch_state(x):
     return [t1 + t2 + np.pi, -t2, t3 - t2 - np.pi, d1 + d2, -d2, d3 - d2]
 
 
+def post_grasp_state(chain: LinkChain, x: np.ndarray) -> np.ndarray:
+    """The state just after the free hand grasps at ``x``, in the new fixed hand's coordinates:
+    the plastic impact (both hands held: the M-orthogonal projection of the rates onto
+    J_hand theta_dot = 0, as the robot adapter does in MuJoCo), then the switch S, theta1 and
+    theta3 wrapped to (-pi, pi]."""
+    theta, rate = np.asarray(x[:3], float), np.asarray(x[3:], float)
+    p1, p2 = theta[0], theta[0] + theta[1]
+    s1, c1, s2, c2 = np.sin(p1), np.cos(p1), np.sin(p2), np.cos(p2)
+    jac = np.array(
+        [
+            [-chain.l1 * s1 - chain.l2 * s2, -chain.l2 * s2, 0.0],
+            [chain.l1 * c1 + chain.l2 * c2, chain.l2 * c2, 0.0],
+        ]
+    )
+    m_inv_jt = np.linalg.solve(mass_matrix(chain, theta), jac.T)
+    rate = rate - m_inv_jt @ np.linalg.solve(jac @ m_inv_jt, jac @ rate)
+    new = np.array(switch_state(np.concatenate([theta, rate])), dtype=float)
+    new[[0, 2]] = np.pi - np.mod(np.pi - new[[0, 2]], 2 * np.pi)
+    return new
+
+
+def _post_grasp_symbolic(chain: LinkChain, x):
+    """:func:`post_grasp_state` before wrapping, as a CasADi expression."""
+    theta, rate = x[:3], x[3:]
+    hand = free_hand_position(chain, theta, ca)
+    jac = ca.jacobian(hand, theta)
+    m_inv_jt = ca.solve(mass_matrix(chain, theta, ca), jac.T)
+    rate = rate - m_inv_jt @ ca.solve(jac @ m_inv_jt, jac @ rate)
+    return ca.vertcat(*switch_state(ca.vertcat(theta, rate)))
+
+
 def _hand_velocity(chain: LinkChain, x):
     pos = free_hand_position(chain, x[:3], ca)
     return ca.jtimes(pos, x[:3], x[3:])
@@ -128,9 +178,12 @@ def plan_swing(
     end_body: np.ndarray | None = None,
     guess: SwingPlan | None = None,
     cache: bool = True,
+    line: float | None = None,
 ) -> SwingPlan:
-    """Plan (or read from the cache) one swing; see the module text for ``kind``. A replan from
-    a measured state is one of a kind: ``cache=False`` keeps it out of the cache."""
+    """Plan (or read from the cache) one swing; see the module text for ``kind``. ``line``: the
+    line's height above the fixed hand (default: ``settings.depth`` for the gait, else 0). A
+    replan from a measured state is one of a kind: ``cache=False`` keeps it out of the cache."""
+    line = (settings.depth if kind == "gait" else 0.0) if line is None else float(line)
     if kind not in ("gait", "entry", "replan"):
         raise ValueError(f"unknown swing kind {kind!r}")
     if kind != "gait" and start is None:
@@ -146,17 +199,20 @@ def plan_swing(
         kind,
         None if start is None else np.round(np.asarray(start, float), 9).tolist(),
         None if end_body is None else np.round(np.asarray(end_body, float), 9).tolist(),
+        round(line, 9),
     )
     path = cache_path("swing-plans", key, ".npz")
     if cache and path.exists():
         with np.load(path) as saved:
-            return SwingPlan(saved["times"], saved["states"], saved["inputs"], spacing, kind, cache_hit=True)
+            return SwingPlan(
+                saved["times"], saved["states"], saved["inputs"], spacing, kind, line, cache_hit=True
+            )
     try:  # from the given guess (e.g. the gait), else from an interpolated one
-        plan = _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, guess)
+        plan = _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, guess)
     except SolverError:
         if guess is None:
             raise
-        plan = _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, None)
+        plan = _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, None)
     if cache:
         save_arrays(path, {"times": plan.times, "states": plan.states, "inputs": plan.inputs})
     return plan
@@ -198,8 +254,8 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
     xs = [ca.SX.sym(f"x{k}", NX) for k in range(n + 1)]
     us = [ca.SX.sym(f"u{k}") for k in range(n)]
     slack = ca.SX.sym("s", n - 1) if kind == "replan" else None
-    params = ca.SX.sym("p", 3 if kind == "gait" else 10)
-    spacing = params[0]
+    params = ca.SX.sym("p", 4 if kind == "gait" else 11)
+    spacing, line = params[0], params[-1]
     dt = duration / n
     g, lbg, ubg = [], [], []
 
@@ -211,18 +267,21 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
     for k in range(n):
         equal(xs[k + 1] - step(xs[k], us[k], dt))
         if k > 0:
-            height = free_hand_position(chain, xs[k][:3], ca)[1]
+            below = settings.clearance * np.sin(np.pi * k / n)
+            if 2 * k >= n:  # the second half: below the catch band
+                below = max(below, settings.depth + settings.zone_margin)
+            height = free_hand_position(chain, xs[k][:3], ca)[1] - line + below
             g.append(height if slack is None else height - slack[k - 1])
             lbg.append(-np.inf)
-            ubg.append(-settings.clearance * np.sin(np.pi * k / n))
-    equal(free_hand_position(chain, xs[n][:3], ca) - ca.vertcat(spacing, 0.0))
-    equal(_hand_velocity(chain, xs[n]))
+            ubg.append(0.0)
+    equal(free_hand_position(chain, xs[n][:3], ca) - ca.vertcat(spacing, line - settings.depth))
     body_rates = ca.vertcat(*[x[3] + x[5] for x in xs[1:]])
     cost = (ca.sumsqr(ca.vertcat(*us)) + settings.body_rate_weight * ca.sumsqr(body_rates)) * dt
     cost += settings.time_weight * duration
-    if kind == "gait":  # periodic: x_0 = S(x_N) up to whole turns of theta1 and theta3
+    cost += settings.impact_weight * ca.sumsqr(_hand_velocity(chain, xs[n]))
+    if kind == "gait":  # periodic: x_0 = the grasp's impact and switch of x_N, up to whole turns
         offset = ca.vertcat(2 * np.pi * params[1], 0.0, 2 * np.pi * params[2], 0.0, 0.0, 0.0)
-        equal(xs[0] - (ca.vertcat(*switch_state(xs[n])) - offset))
+        equal(xs[0] - (_post_grasp_symbolic(chain, xs[n]) - offset))
     else:
         equal(xs[0] - params[1:7])
         miss = ca.vertcat(xs[n][2], xs[n][5]) - params[7:9]
@@ -242,7 +301,7 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
             "ipopt.sb": "yes",
             "print_time": False,
             "ipopt.tol": settings.tol,
-            "ipopt.max_iter": settings.max_iter,
+            "ipopt.max_iter": settings.replan_max_iter if kind == "replan" else settings.max_iter,
             "expand": True,
         },
     )
@@ -255,17 +314,17 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
     return solver, bounds
 
 
-def _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, guess) -> SwingPlan:
+def _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, guess) -> SwingPlan:
     n = settings.stages
     solver, bounds = _swing_nlp(chain, u_max, theta_max, settings, kind)
     t0, x_guess, u_guess = _initial_guess(chain, spacing, settings, kind, start, guess)
     if kind == "gait":
         switched = switch_state(x_guess[-1])
         turns = np.round((np.array(switched[:3]) - x_guess[0, :3]) / (2 * np.pi))
-        params = [spacing, turns[0], turns[2]]
+        params = [spacing, turns[0], turns[2], line]
     else:
         body, weight = (end_body, settings.end_weight) if end_body is not None else (np.zeros(2), 0.0)
-        params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight]
+        params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight, line]
     w0 = [[t0], *[np.append(x_guess[k], u_guess[k]) for k in range(n)], x_guess[n]]
     if kind == "replan":
         w0.append(np.zeros(n - 1))
@@ -278,4 +337,4 @@ def _solve(chain, spacing, u_max, theta_max, settings, kind, start, end_body, gu
     stride = NX + 1
     states = np.array([body[k * stride : k * stride + NX] for k in range(n + 1)])
     inputs = np.array([body[k * stride + NX] for k in range(n)])
-    return SwingPlan(np.linspace(0.0, total, n + 1), states, inputs, spacing, kind)
+    return SwingPlan(np.linspace(0.0, total, n + 1), states, inputs, spacing, kind, line)

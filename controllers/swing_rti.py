@@ -34,7 +34,7 @@ from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_pos
 from cablesim.settings import setting
 from controllers.nmpc_ocp import NX
 from controllers.rti_tracker import RtiTracker, RtiWeights
-from controllers.swing_plan import PlannerSettings, SwingPlan, plan_swing
+from controllers.swing_plan import PlannerSettings, SwingPlan, plan_swing, post_grasp_state
 
 TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # theta1 and theta3 wind; theta2 has stops
 
@@ -46,10 +46,9 @@ class SwingRtiSettings:
     q_angle: float = setting(10.0, "on each joint angle's error to the plan", "1/rad^2", 0.0, 1e8)
     q_rate: float = setting(0.1, "on each joint rate's error to the plan", "s^2/rad^2", 0.0, 1e8)
     r: float = setting(0.01, "on the torque's difference to the plan's", "1/(N m)^2", 0.0, 1e8, lo_open=True)
-    q_hand: float = setting(2000.0, "on the free hand's error to the target at the end", "1/m^2", 0.0, 1e8)
-    q_hand_rate: float = setting(20.0, "on the free hand's velocity at the end", "s^2/m^2", 0.0, 1e8)
-    iterations: int = setting(1, "Gauss-Newton steps per tick (1: the real-time iteration)", "", 1, 50)
-    first_iterations: int = setting(1, "Gauss-Newton steps on a plan's first tick", "", 1, 100)
+    q_hand: float = setting(
+        2e4, "on the free hand's error to the plan's at the goal stage", "1/m^2", 0.0, 1e8
+    )
     min_catch_stages: int = setting(
         5, "a late catch is asked for no sooner than this many stages", "", 1, 200
     )
@@ -75,12 +74,20 @@ class SwingRtiSettings:
         0.6, "weighted state error to the plan that asks for a new plan", "", 0.0, 1e6
     )
     late_after: float = setting(0.3, "past the plan's end without a catch: a new plan", "s", 0.0, 10.0)
+    replan_lead: float = setting(
+        0.2, "a replan starts from the state predicted this far ahead, its time then", "s", 0.0, 5.0
+    )
+    plan_ahead: float = setting(
+        0.35, "the next swing is planned this long before the catch, from the predicted grasp", "s", 0.0, 5.0
+    )
     replan_interval: float = setting(0.3, "at least this long between two requests", "s", 0.0, 10.0)
 
 
 def _plan_in_worker(args):
     """The planner call in the worker process (module level: it is pickled)."""
-    return plan_swing(*args[:5], kind="replan", start=args[5], end_body=args[6], guess=args[7], cache=False)
+    return plan_swing(
+        *args[:5], kind="replan", start=args[5], end_body=args[6], guess=args[7], cache=False, line=args[8]
+    )
 
 
 class SwingRtiController:
@@ -104,7 +111,6 @@ class SwingRtiController:
             settings.q_rate,
             settings.r,
             settings.q_hand,
-            settings.q_hand_rate,
             settings.w_line,
             settings.damping,
         )
@@ -139,6 +145,7 @@ class SwingRtiController:
             start=start,
             end_body=gait.states[-1][[2, 5]],
             guess=gait,
+            line=float(obs.target_relative[1]),
         )
         hits.append(self.entry.cache_hit)
         self.cache_hit = all(hits)
@@ -149,38 +156,82 @@ class SwingRtiController:
             self._executor = concurrent.futures.ProcessPoolExecutor(1, mp_context=context)
         return self._executor
 
-    def _request_replan(self, obs, x_meas: np.ndarray) -> None:
+    def _submit(self, hand: int, start: np.ndarray, line: float) -> concurrent.futures.Future:
+        """A plan from ``start`` back onto the gait (``line``: the line's height above the fixed
+        hand), in the worker (async) or at once (sync)."""
+        self.replans += 1
+        gait = self.gaits[hand]
+        turns = np.round((start - gait.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+        shifted = replace(gait, states=gait.states + turns)  # the gait in the start's turns
+        args = (*self._plan_args(hand), start.copy(), shifted.states[-1][[2, 5]], shifted, line)
+        if self.settings.replan == "async":
+            return self._executor_ready().submit(_plan_in_worker, args)
+        done: concurrent.futures.Future = concurrent.futures.Future()
+        try:
+            done.set_result(_plan_in_worker(args))
+        except SolverError as exc:
+            done.set_exception(exc)
+        return done
+
+    def _request_replan(self, obs, x_meas: np.ndarray, tracker: RtiTracker | None = None) -> None:
+        """A new plan from where the RTI predicts the robot ``replan_lead`` from now (the
+        measured state without a prediction), its time starting then."""
         if self.settings.replan == "off" or self.pending is not None:
             return
         if obs.t - self.last_request < self.settings.replan_interval:
             return
         self.last_request = obs.t
-        self.replans += 1
-        gait = self.gaits[obs.fixed_hand]
-        shifted = replace(gait, states=gait.states + self.turns * TURN_MASK)  # in the measured turns
-        args = (*self._plan_args(obs.fixed_hand), x_meas.copy(), shifted.states[-1][[2, 5]], shifted)
-        if self.settings.replan == "sync":
-            try:
-                self._adopt(_plan_in_worker(args), obs.t)
-            except SolverError:
-                self.replan_failures += 1  # keep tracking the plan in hand
-            return
-        self.pending = (self._executor_ready().submit(_plan_in_worker, args), obs.t)
+        lead = (
+            0
+            if tracker is None
+            else min(round(self.settings.replan_lead / self.period), self.settings.horizon)
+        )
+        start = x_meas if lead == 0 else tracker.x_bar[lead - 1]  # the guess is already shifted
+        line = float(obs.target_relative[1])
+        self.pending = (self._submit(obs.fixed_hand, start, line), obs.t + lead * self.period)
 
-    def _adopt(self, plan: SwingPlan, t_request: float) -> None:
-        self.plan, self.t_plan, self.turns = plan, t_request, np.zeros(NX)
+    def _plan_next_phase(self, obs, tracker: RtiTracker, stage: int) -> None:
+        """Before the catch: the next swing planned from the grasp the RTI predicts (its state
+        at ``stage``, the catch, through the impact and the switch of coordinates)."""
+        key = (3 - obs.fixed_hand, obs.grasps + 1)
+        if self.settings.replan == "off" or self.upcoming is not None and self.upcoming[0] == key:
+            return
+        chain = self.model.chains[obs.fixed_hand]
+        start = post_grasp_state(chain, tracker.x_bar[stage])
+        grasp_height = free_hand_position(chain, tracker.x_bar[stage][:3])[1]
+        line = float(obs.target_relative[1] - grasp_height)  # above the hand that will grasp
+        self.upcoming = (key, self._submit(key[0], start, line))
+
+    def _pace(self, wait_s: float) -> None:
+        """With a plan in flight, wait for it up to ``wait_s`` (the rest of this tick's
+        period): the simulation, faster than real time, then never runs ahead of the worker,
+        and it sees plans land as a robot in real time would."""
+        if self.pending is not None:
+            self._poll_replan(wait_s)
+        elif self.upcoming is not None and wait_s > 0:
+            concurrent.futures.wait([self.upcoming[1]], timeout=wait_s)
+
+    def _adopt(self, plan: SwingPlan, t_origin: float) -> None:
+        self.plan, self.t_plan, self.turns = plan, t_origin, np.zeros(NX)
         self.fresh = True  # the tracker starts from the new plan
-        self.first_tick = True
 
-    def _poll_replan(self) -> None:
-        if self.pending is None or not self.pending[0].done():
+    def _poll_replan(self, wait_s: float) -> None:
+        """Take a plan in flight once it is ready; waits at most ``wait_s`` for it (the tick's
+        budget: so the simulation, faster than real time, never runs ahead of the worker by
+        more than a tick, and no tick waits longer than its period)."""
+        if self.pending is None:
             return
-        future, t_request = self.pending
-        self.pending = None
+        future, t_origin = self.pending
         try:
-            self._adopt(future.result(), t_request)
+            plan = future.result(timeout=max(wait_s, 0.0))
+        except concurrent.futures.TimeoutError:
+            return
         except SolverError:
+            self.pending = None
             self.replan_failures += 1  # keep tracking the plan in hand
+            return
+        self.pending = None
+        self._adopt(plan, t_origin)
 
     def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The plan's states at the stage times t + k T (k = 0..N+1, in the plan's time), its
@@ -189,12 +240,12 @@ class SwingRtiController:
         xs, _ = self.plan.sample(grid)
         return xs + self.turns * TURN_MASK, self.plan.mean_input(grid)
 
-    def _hand_goal(self, obs, end_time: float) -> np.ndarray:
-        """The free hand on the plan at ``end_time``, moved by the measured target's offset
-        from the planned one."""
-        xs, _ = self.plan.sample(end_time)
+    def _hand_goal(self, obs, time_into: float) -> np.ndarray:
+        """The free hand on the plan ``time_into`` its start (its grasp point past its end),
+        moved by the measured target's offset from the planned one."""
+        xs, _ = self.plan.sample(time_into)
         planned = np.asarray(free_hand_position(self.model.chains[obs.fixed_hand], xs[0, :3]), dtype=float)
-        return planned + (np.asarray(obs.target_relative, float) - np.array([self.plan.spacing, 0.0]))
+        return planned + (np.asarray(obs.target_relative, float) - self.plan.target)
 
     # -- protocol --------------------------------------------------------------------------
     def reset(self, observation) -> None:
@@ -203,6 +254,7 @@ class SwingRtiController:
         self.t_plan = 0.0
         self.turns = np.zeros(NX)
         self.pending = None
+        self.upcoming = None  # (phase key, plan in flight) for the next swing
         self.last_request = -np.inf
         self.replans = 0
         self.replan_failures = 0
@@ -216,14 +268,17 @@ class SwingRtiController:
     def _start_phase(self, obs, x_meas: np.ndarray) -> None:
         first = self.phase_key is None
         self.phase_key = (obs.fixed_hand, obs.grasps)
-        if first and self.plan is None and self.spacing is None:
+        if first and self.spacing is None:
             self._prepare_plans(obs)
         plan = self.entry if first else self.gaits[obs.fixed_hand]
         self.pending = None  # a plan asked for in the last phase is void
         self._adopt(plan, obs.t)
         self.turns = np.round((x_meas - plan.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-        if not first and self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
+        if self.upcoming is not None and self.upcoming[0] == self.phase_key:
+            self.pending = (self.upcoming[1], obs.t)  # planned before the catch: its time starts now
+        elif not first and self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
             self._request_replan(obs, x_meas)
+        self.upcoming = None
 
     def _error(self, x: np.ndarray, x_ref: np.ndarray) -> float:
         e = x - x_ref
@@ -233,7 +288,8 @@ class SwingRtiController:
         x_meas = np.concatenate([obs.theta, obs.theta_dot])
         if (obs.fixed_hand, obs.grasps) != self.phase_key:
             self._start_phase(obs, x_meas)
-        self._poll_replan()
+        entered = time.perf_counter()
+        self._poll_replan(0.0)
         n = self.settings.horizon
         x_ref, u_ref = self._reference(obs.t)
         tracker = self.trackers[obs.fixed_hand]
@@ -241,24 +297,16 @@ class SwingRtiController:
             tracker.warm_start(x_ref[: n + 1], u_ref[:n])
             self.fresh = False
         into = obs.t - self.t_plan
-        catch = int(
+        goal_stage = int(
             np.clip(round((self.plan.duration - into) / self.period), self.settings.min_catch_stages, n)
         )
-        catch = catch if into + n * self.period >= self.plan.duration else 0
-        goal = (
-            self._hand_goal(obs, into + n * self.period)
-            if catch == 0
-            else np.asarray(obs.target_relative, float)
-        )
-        tracked = (np.arange(1, n + 1) <= (catch or n)).astype(float)
+        goal = self._hand_goal(obs, into + goal_stage * self.period)
+        tracked = (np.arange(1, n + 1) <= goal_stage).astype(float)
         feedback = tracker.feedback.copy()
         start = time.perf_counter()
-        sqp = self.settings.first_iterations if self.first_tick else self.settings.iterations
-        self.first_tick = False
-        for _ in range(sqp):  # one (RTI) or a few Gauss-Newton steps, bounded
-            u, iterations, cost = tracker.step(
-                x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, catch, tracked
-            )
+        u, iterations, cost = tracker.step(
+            x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked
+        )
         wall = time.perf_counter() - start
         diverged = not np.isfinite(u)
         if diverged:  # start again from the plan next tick
@@ -280,7 +328,10 @@ class SwingRtiController:
         error = self._error(x_meas, x_ref[0])
         late = obs.t - self.t_plan > self.plan.duration + self.settings.late_after
         if error > self.settings.replan_error or late:
-            self._request_replan(obs, x_meas)
+            self._request_replan(obs, x_meas, None if diverged else tracker)
+        if self.plan.duration - into <= self.settings.plan_ahead and not diverged:
+            self._plan_next_phase(obs, tracker, goal_stage - 1)  # the guess was shifted by a stage
+        self._pace(0.8 * self.period - (time.perf_counter() - entered))
         chain = self.model.chains[obs.fixed_hand]
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.x_bar])
         return StepResult(
