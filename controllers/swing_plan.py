@@ -19,10 +19,10 @@ start. Starts: ``gait``, the periodic swing, x_0 = post_grasp_state(x_N) up to w
 with h = depth (the last grasp was made ``depth`` below the line), so the same plan serves
 every swing of that spacing; ``entry`` from a given state (a paper start pose at rest, h = 0)
 and ``replan`` from a measured state, both steered towards the gait's catch state by
-``end_weight |(theta3, theta3_dot)_N - gait's|^2`` (a penalty, not an equality: from rest the
-gait's body swing is not always reachable in one swing). Plans are cached (the user cache
-folder, ``swing-plans/``) keyed by the chain's parameters, the start, the spacing, the line
-height and these settings.
+``end_weight |(theta3, theta3_dot) after the grasp - the gait's start's|^2`` (a penalty, not an
+equality: from rest the gait's body swing is not always reachable in one swing). Plans are
+cached (the user cache folder, ``swing-plans/``) keyed by the chain's parameters, the start,
+the spacing, the line height and these settings.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from controllers.nmpc_ocp import NX, step_function
 
 ca = lazy_module("casadi")
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
 
 
@@ -284,7 +284,8 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
         equal(xs[0] - (_post_grasp_symbolic(chain, xs[n]) - offset))
     else:
         equal(xs[0] - params[1:7])
-        miss = ca.vertcat(xs[n][2], xs[n][5]) - params[7:9]
+        after = _post_grasp_symbolic(chain, xs[n])  # the next swing's start: its body angle and rate
+        miss = ca.vertcat(after[2], after[5]) - params[7:9]
         cost += params[9] * ca.sumsqr(miss)  # towards the gait's catch: its body angle and rate
     if slack is not None:
         cost += SLACK_WEIGHT * ca.sumsqr(slack) + 1e2 * ca.sum1(slack)
@@ -324,6 +325,8 @@ def _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_bo
         params = [spacing, turns[0], turns[2], line]
     else:
         body, weight = (end_body, settings.end_weight) if end_body is not None else (np.zeros(2), 0.0)
+        body = np.array(body, dtype=float)  # in the turns the switch gives from the guess's end
+        body[0] += 2 * np.pi * np.round((switch_state(x_guess[-1])[2] - body[0]) / (2 * np.pi))
         params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight, line]
     w0 = [[t0], *[np.append(x_guess[k], u_guess[k]) for k in range(n)], x_guess[n]]
     if kind == "replan":

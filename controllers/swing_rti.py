@@ -60,6 +60,7 @@ class SwingRtiSettings:
     plan_time_weight: float = setting(5.0, "planner: weight on the swing time", "N^2 m^2", 0.0, 1e6)
     plan_clearance: float = setting(0.05, "planner: mid-swing depth below the line", "m", 0.0, 0.5)
     plan_body_rate_weight: float = setting(1.0, "planner: on the body's rate", "", 0.0, 1e6)
+    plan_end_weight: float = setting(1e4, "planner: entry / replan pull onto the gait's start", "", 0.0, 1e8)
     real_time: bool = setting(True, "a tick over its budget applies feed-forward + the last feedback")
     budget: float | None = setting(
         None,
@@ -76,6 +77,9 @@ class SwingRtiSettings:
     late_after: float = setting(0.3, "past the plan's end without a catch: a new plan", "s", 0.0, 10.0)
     replan_lead: float = setting(
         0.2, "a replan starts from the state predicted this far ahead, its time then", "s", 0.0, 5.0
+    )
+    max_transitions: int = setting(
+        3, "offline swings from the entry's grasp onto the gait, at most", "", 0, 20
     )
     plan_ahead: float = setting(
         0.35, "the next swing is planned this long before the catch, from the predicted grasp", "s", 0.0, 5.0
@@ -105,6 +109,7 @@ class SwingRtiController:
             time_weight=settings.plan_time_weight,
             clearance=settings.plan_clearance,
             body_rate_weight=settings.plan_body_rate_weight,
+            end_weight=settings.plan_end_weight,
         )
         weights = RtiWeights(
             settings.q_angle,
@@ -130,25 +135,43 @@ class SwingRtiController:
         return (m.chains[hand], self.spacing, m.torque_max, m.theta_max, self.planner)
 
     def _prepare_plans(self, obs) -> None:
-        """The gait for this spacing (per chain) and the entry swing from the start state."""
+        """The gait for this spacing (per chain) and the start: the entry swing from the start
+        state, then transition swings (each from the grasp the last one ends in) until a grasp
+        lands on the gait's start, at most ``max_transitions``; all planned offline, cached."""
         spacing = round(float(obs.target_relative[0]), 6)
         hits = []
         if spacing != self.spacing:
             self.spacing = spacing
             self.gaits = {hand: plan_swing(*self._plan_args(hand), kind="gait") for hand in self.model.chains}
             hits += [g.cache_hit for g in self.gaits.values()]
-        gait = self.gaits[obs.fixed_hand]
-        start = np.concatenate([obs.theta, obs.theta_dot])
-        self.entry = plan_swing(
-            *self._plan_args(obs.fixed_hand),
-            kind="entry",
-            start=start,
-            end_body=gait.states[-1][[2, 5]],
-            guess=gait,
-            line=float(obs.target_relative[1]),
+        hand, start, line = (
+            obs.fixed_hand,
+            np.concatenate([obs.theta, obs.theta_dot]),
+            float(obs.target_relative[1]),
         )
-        hits.append(self.entry.cache_hit)
+        self.opening: list[SwingPlan] = []
+        for _ in range(1 + self.settings.max_transitions):
+            gait = self.gaits[hand]
+            turns = np.round((start - gait.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+            if self.opening and self._error(start, gait.states[0] + turns) <= self.settings.replan_error / 2:
+                break  # on the gait
+            plan = plan_swing(
+                *self._plan_args(hand),
+                kind="entry",
+                start=start,
+                end_body=(gait.states[0] + turns)[[2, 5]],
+                guess=replace(gait, states=gait.states + turns),
+                line=line,
+            )
+            hits.append(plan.cache_hit)
+            self.opening.append(plan)
+            chain, end = self.model.chains[hand], plan.states[-1]
+            line -= float(free_hand_position(chain, end[:3])[1])  # the line above the next fixed hand
+            start, hand = post_grasp_state(chain, end), 3 - hand
         self.cache_hit = all(hits)
+        if self.settings.replan == "async":  # the worker started, its planner built, before the run
+            self._submit(obs.fixed_hand, gait.states[0], self.planner.depth).result()
+            self.replans = 0
 
     def _executor_ready(self) -> concurrent.futures.ProcessPoolExecutor:
         if self._executor is None:
@@ -163,7 +186,7 @@ class SwingRtiController:
         gait = self.gaits[hand]
         turns = np.round((start - gait.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
         shifted = replace(gait, states=gait.states + turns)  # the gait in the start's turns
-        args = (*self._plan_args(hand), start.copy(), shifted.states[-1][[2, 5]], shifted, line)
+        args = (*self._plan_args(hand), start.copy(), shifted.states[0][[2, 5]], shifted, line)
         if self.settings.replan == "async":
             return self._executor_ready().submit(_plan_in_worker, args)
         done: concurrent.futures.Future = concurrent.futures.Future()
@@ -197,7 +220,15 @@ class SwingRtiController:
         if self.settings.replan == "off" or self.upcoming is not None and self.upcoming[0] == key:
             return
         chain = self.model.chains[obs.fixed_hand]
-        start = post_grasp_state(chain, tracker.x_bar[stage])
+        try:
+            start = post_grasp_state(chain, tracker.x_bar[stage])
+        except np.linalg.LinAlgError:  # arms straight at the predicted grasp: no prediction
+            return
+        gait_start = self.gaits[key[0]].states[0]
+        turns = np.round((start - gait_start) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+        if self._error(start, gait_start + turns) <= self.settings.replan_error / 2:
+            self.upcoming = (key, None)  # the grasp lands on the gait: no plan needed
+            return
         grasp_height = free_hand_position(chain, tracker.x_bar[stage][:3])[1]
         line = float(obs.target_relative[1] - grasp_height)  # above the hand that will grasp
         self.upcoming = (key, self._submit(key[0], start, line))
@@ -208,7 +239,7 @@ class SwingRtiController:
         and it sees plans land as a robot in real time would."""
         if self.pending is not None:
             self._poll_replan(wait_s)
-        elif self.upcoming is not None and wait_s > 0:
+        elif self.upcoming is not None and self.upcoming[1] is not None and wait_s > 0:
             concurrent.futures.wait([self.upcoming[1]], timeout=wait_s)
 
     def _adopt(self, plan: SwingPlan, t_origin: float) -> None:
@@ -270,11 +301,11 @@ class SwingRtiController:
         self.phase_key = (obs.fixed_hand, obs.grasps)
         if first and self.spacing is None:
             self._prepare_plans(obs)
-        plan = self.entry if first else self.gaits[obs.fixed_hand]
+        plan = self.opening[obs.grasps] if obs.grasps < len(self.opening) else self.gaits[obs.fixed_hand]
         self.pending = None  # a plan asked for in the last phase is void
         self._adopt(plan, obs.t)
         self.turns = np.round((x_meas - plan.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-        if self.upcoming is not None and self.upcoming[0] == self.phase_key:
+        if self.upcoming is not None and self.upcoming[0] == self.phase_key and self.upcoming[1] is not None:
             self.pending = (self.upcoming[1], obs.t)  # planned before the catch: its time starts now
         elif not first and self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
             self._request_replan(obs, x_meas)
@@ -304,9 +335,12 @@ class SwingRtiController:
         tracked = (np.arange(1, n + 1) <= goal_stage).astype(float)
         feedback = tracker.feedback.copy()
         start = time.perf_counter()
-        u, iterations, cost = tracker.step(
-            x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked
-        )
+        try:
+            u, iterations, cost = tracker.step(
+                x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked
+            )
+        except np.linalg.LinAlgError:  # a singular step (a non-finite guess): the fallback
+            u, iterations, cost = float("nan"), 0, float("nan")
         wall = time.perf_counter() - start
         diverged = not np.isfinite(u)
         if diverged:  # start again from the plan next tick
