@@ -9,11 +9,12 @@ chain coordinates, with the line at height h above the fixed hand:
                 hand(x_N) = (d, h - depth)                          (the grasp point)
                 |u_k| <= u_max, |theta2_k| <= theta_max - margin    (motor, shoulder stop)
                 hand_y(x_k) <= h - clearance sin(pi k / N)          (never above the line)
-                hand_y(x_k) <= h - depth - zone_margin, k >= N / 2  (no catch before the end)
+                hand_y(x_k) <= h - approach_depth, k >= N / 2       (no catch before the end)
                 T_min <= T <= T_max
 
-The swing ends where the hand enters the catch band (``depth`` below the line, at the target's
-x): the robot's catch rule grasps the hand there, with the velocity it has; the impact (both
+The swing ends where the hand enters the catch band (``depth`` below the line, inside the
+robot's 2 cm band, at the target's x; until then, over the second half, it stays
+``approach_depth`` below): the catch rule grasps the hand there, with the velocity it has; the impact (both
 hands held, :func:`post_grasp_state`) and the switch of coordinates give the next swing's
 start. Starts: ``gait``, the periodic swing, x_0 = post_grasp_state(x_N) up to whole turns,
 with h = depth (the last grasp was made ``depth`` below the line), so the same plan serves
@@ -41,7 +42,7 @@ from controllers.nmpc_ocp import NX, step_function
 
 ca = lazy_module("casadi")
 
-FORMAT_VERSION = 3
+FORMAT_VERSION = 5
 SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
 
 
@@ -57,9 +58,11 @@ class PlannerSettings:
         0.05, "mid-swing depth of the free hand below the line (a sine from end to end)", "m", 0.0, 0.5
     )
     end_weight: float = setting(100.0, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
-    depth: float = setting(0.012, "the grasp point below the line (inside the catch band)", "m", 0.0, 0.5)
-    zone_margin: float = setting(
-        0.01, "kept below the catch band over the swing's second half", "m", 0.0, 0.5
+    depth: float = setting(
+        0.012, "the grasp point below the line (inside a 2 cm catch band)", "m", 0.0, 0.5
+    )
+    approach_depth: float = setting(
+        0.022, "over the swing's second half the free hand stays this far below the line", "m", 0.0, 0.5
     )
     impact_weight: float = setting(10.0, "on the free hand's speed at the grasp", "N^2 s^2", 0.0, 1e6)
     body_rate_weight: float = setting(
@@ -68,6 +71,7 @@ class PlannerSettings:
     entry_t_max: float = setting(6.0, "longest entry swing (from rest it may have to pump)", "s", 0.2, 30.0)
     tol: float = setting(1e-8, "IPOPT tolerance", "", 1e-12, 1e-2)
     max_iter: int = setting(3000, "IPOPT iterations", "", 10, 100000)
+    replan_wall_time: float = setting(0.3, "wall-time cap of a replan's IPOPT run", "s", 0.01, 600.0)
     replan_max_iter: int = setting(
         150, "IPOPT iterations of a replan (it must land within a swing)", "", 5, 100000
     )
@@ -269,7 +273,7 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
         if k > 0:
             below = settings.clearance * np.sin(np.pi * k / n)
             if 2 * k >= n:  # the second half: below the catch band
-                below = max(below, settings.depth + settings.zone_margin)
+                below = max(below, settings.approach_depth)
             height = free_hand_position(chain, xs[k][:3], ca)[1] - line + below
             g.append(height if slack is None else height - slack[k - 1])
             lbg.append(-np.inf)
@@ -303,6 +307,7 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
             "print_time": False,
             "ipopt.tol": settings.tol,
             "ipopt.max_iter": settings.replan_max_iter if kind == "replan" else settings.max_iter,
+            **({"ipopt.max_wall_time": settings.replan_wall_time} if kind == "replan" else {}),
             "expand": True,
         },
     )

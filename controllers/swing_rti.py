@@ -332,7 +332,8 @@ class SwingRtiController:
             np.clip(round((self.plan.duration - into) / self.period), self.settings.min_catch_stages, n)
         )
         goal = self._hand_goal(obs, into + goal_stage * self.period)
-        tracked = (np.arange(1, n + 1) <= goal_stage).astype(float)
+        # the plan's states up to its grasp; past its end only the grasp point counts
+        tracked = (np.arange(1, n + 1) <= goal_stage).astype(float) * float(into <= self.plan.duration)
         feedback = tracker.feedback.copy()
         start = time.perf_counter()
         try:
