@@ -58,9 +58,7 @@ class PlannerSettings:
         0.05, "mid-swing depth of the free hand below the line (a sine from end to end)", "m", 0.0, 0.5
     )
     end_weight: float = setting(100.0, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
-    depth: float = setting(
-        0.012, "the grasp point below the line (inside a 2 cm catch band)", "m", 0.0, 0.5
-    )
+    depth: float = setting(0.012, "the grasp point below the line (inside a 2 cm catch band)", "m", 0.0, 0.5)
     approach_depth: float = setting(
         0.022, "over the swing's second half the free hand stays this far below the line", "m", 0.0, 0.5
     )
@@ -305,6 +303,7 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "print_time": False,
+            "show_eval_warnings": False,  # a diverged iterate fails the solve, which is reported
             "ipopt.tol": settings.tol,
             "ipopt.max_iter": settings.replan_max_iter if kind == "replan" else settings.max_iter,
             **({"ipopt.max_wall_time": settings.replan_wall_time} if kind == "replan" else {}),

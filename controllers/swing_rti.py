@@ -337,9 +337,10 @@ class SwingRtiController:
         feedback = tracker.feedback.copy()
         start = time.perf_counter()
         try:
-            u, iterations, cost = tracker.step(
-                x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked
-            )
+            with np.errstate(all="ignore"):  # a diverging guess is caught below, not warned about
+                u, iterations, cost = tracker.step(
+                    x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked
+                )
         except np.linalg.LinAlgError:  # a singular step (a non-finite guess): the fallback
             u, iterations, cost = float("nan"), 0, float("nan")
         wall = time.perf_counter() - start

@@ -30,7 +30,7 @@ SOLVERS = ("ipopt", "fatrop", "sqpmethod")
 
 
 def closed_loop(scenario: str, solver: str, duration: float, record_every: int = 0):
-    run = prepare(scenario, sets=[f"controller.solver={solver}"], duration=duration)
+    run = prepare(scenario, controller="nmpc", sets=[f"controller.solver={solver}"], duration=duration)
     ctrl = run.controller
     recorded = []
     if record_every:

@@ -26,7 +26,7 @@ MIRRORED_SIM1 = (-np.pi / 4, np.pi / 2, -np.pi / 4)  # hand 2 on the line 0.707 
 
 
 def first_tick(scenario, *sets):
-    run = prepare(scenario, sets=list(sets))
+    run = prepare(scenario, controller="nmpc", sets=list(sets))
     run.robot.reset(run.data)
     obs = run.robot.observe(run.data)
     run.controller.reset(obs)
@@ -149,7 +149,7 @@ def test_projected_impact_leaves_the_new_hand_at_rest():
 
 
 def closed_loop(scenario, *sets, duration=None):
-    run = prepare(scenario, sets=list(sets), duration=duration)
+    run = prepare(scenario, controller="nmpc", sets=list(sets), duration=duration)
     sink = TraceSink(None, run.info())
     outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
     assert outcome.error is None, outcome.error

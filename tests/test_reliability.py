@@ -157,7 +157,9 @@ def interrupt_run(tmp_path, args, sig, after_s):
 @pytest.mark.slow
 def test_sigint_inside_a_brachiation_solve_stops_the_run_and_keeps_the_trace(tmp_path):
     """The traverse's swing solves take most of each tick: the signal lands inside IPOPT."""
-    rc, err, out = interrupt_run(tmp_path, ["brachiation-traverse"], signal.SIGINT, 6.0)
+    rc, err, out = interrupt_run(
+        tmp_path, ["brachiation-traverse", "--controller", "nmpc"], signal.SIGINT, 6.0
+    )
     assert rc == 130, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "interrupted at t =" in lines[0] and "Traceback" not in err
@@ -328,6 +330,8 @@ def test_sigterm_takes_the_solver_workers_with_the_run(tmp_path):
             "cablesim.cli",
             "run",
             "brachiation-traverse",
+            "--controller",
+            "nmpc",
             "--set",
             "controller.solver=fatrop",
             "--out",

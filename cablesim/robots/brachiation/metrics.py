@@ -35,7 +35,7 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     start_x = trace["hand_1"][0, 0]
     all_x = np.concatenate([trace["hand_1"][:, 0], trace["hand_2"][:, 0]])
     swing_times = np.diff([0.0] + [e["t"] for e in grasps])
-    return {
+    out = {
         "grasps": len(grasps),
         "time_to_first_grasp_s": grasps[0]["t"] if grasps else None,
         "forward_distance_m": float(max(e["x"] for e in grasps) - start_x) if grasps else 0.0,
@@ -51,3 +51,10 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
         "catch_rule": catch_rule(trace),
         "events": events,
     }
+    if "extra_over_period" in trace:  # a real-time controller (swing-rti): its deadline misses
+        out["ticks_over_period"] = int(np.sum(trace["extra_over_period"]))
+    if "extra_plan_cache_hit" in trace:  # its offline plans came from the cache
+        out["plan_cache_hit"] = bool(trace["extra_plan_cache_hit"][0])
+    if "extra_replans" in trace:
+        out["replans"] = int(trace["extra_replans"][-1])
+    return out

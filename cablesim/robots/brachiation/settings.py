@@ -116,10 +116,10 @@ SCENARIOS = (
     ),
     Scenario(
         "brachiation-traverse",
-        "continuous brachiation for 60 s from the sim-1 pose, strict catch rule (5 cm)",
+        "continuous brachiation for 60 s from the sim-1 pose, strict catch rule (5 cm), planned swings",
         "brachiation",
         60.0,
-        "nmpc",
+        "swing-rti",
         0.02,
         BrachiationTask(initial_theta=SIM1_THETA, catch_target_radius=0.05),
         BrachiationPlant(),
