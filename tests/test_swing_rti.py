@@ -53,8 +53,8 @@ def test_plans_meet_their_constraints(traverse, plans):
 def test_entry_replayed_open_loop_in_mujoco_reaches_its_grasp(traverse, plans):
     """The entry plan's torques, held per stage, on the MuJoCo plant from the sim-1 pose: the
     state at the plan's end is within 0.02 rad (angles) and 0.2 rad/s (rates) of the plan's
-    (measured 2e-3 rad, 2e-2 rad/s: RK4 on 13 ms stages against MuJoCo's 0.5 ms steps), the hand
-    within 5 mm of the grasp point and never above the line on the way."""
+    (measured 6e-3 rad, 0.03 rad/s: RK4 on 13 ms stages against MuJoCo's 0.5 ms steps), the hand
+    within 5 mm of the grasp point (measured 3 mm) and never above the line on the way."""
     _, _, entry = plans
     run = prepare("brachiation-traverse", controller="zero", sets=[])
     model, data, robot = run.model, run.data, run.robot
