@@ -103,19 +103,39 @@ def library_path(source: str, compiler: str) -> Path:
     return cache_dir() / "codegen" / f"{digest[:24]}.so"
 
 
+def _compiler_or_warn() -> str | None:
+    global _warned
+    compiler = find_compiler()
+    if compiler is None and not _warned:
+        print(
+            "cablesim: no C compiler found (set CC or install gcc): "
+            "generated code is off, the slower interpreted paths are used",
+            file=sys.stderr,
+        )
+        _warned = True
+    return compiler
+
+
+def _library(source_file: Path, compiler: str, name: str) -> Path:
+    """The cached shared library of a generated C file, compiled on a miss."""
+    library = library_path(source_file.read_text(), compiler)
+    if not library.exists():
+        library.parent.mkdir(parents=True, exist_ok=True)
+        out = library.parent / f".tmp-{os.getpid()}-{library.name}"
+        cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            message = (done.stderr.strip().splitlines() or ["no output"])[-1]
+            raise SolverError(f"compiling {name} with {compiler} failed: {message}")
+        os.replace(out, library)
+    return library
+
+
 def compile_function(fn) -> CompiledFunction | None:
     """``fn`` compiled to C and loaded (cached); None when no C compiler is found (the caller
     then takes its own slower path)."""
-    global _warned
-    compiler = find_compiler()
+    compiler = _compiler_or_warn()
     if compiler is None:
-        if not _warned:
-            print(
-                "cablesim: no C compiler found (set CC or install gcc): "
-                "generated code is off, the slower interpreted paths are used",
-                file=sys.stderr,
-            )
-            _warned = True
         return None
     if not all(fn.sparsity_out(i).is_dense() for i in range(fn.n_out())):
         inputs = fn.mx_in()
@@ -123,16 +143,20 @@ def compile_function(fn) -> CompiledFunction | None:
     with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
         gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "casadi_int": "long long int"})
         gen.add(fn)
-        source_file = Path(gen.generate(tmp + os.sep))
-        source = source_file.read_text()
-        library = library_path(source, compiler)
-        if not library.exists():
-            library.parent.mkdir(parents=True, exist_ok=True)
-            out = library.parent / f".tmp-{os.getpid()}-{library.name}"
-            cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
-            done = subprocess.run(cmd, capture_output=True, text=True)
-            if done.returncode != 0:
-                message = (done.stderr.strip().splitlines() or ["no output"])[-1]
-                raise SolverError(f"compiling {fn.name()} with {compiler} failed: {message}")
-            os.replace(out, library)
+        library = _library(Path(gen.generate(tmp + os.sep)), compiler, fn.name())
     return CompiledFunction(fn, library)
+
+
+def compile_solver(solver):
+    """A whole CasADi NLP solver that supports code generation (``sqpmethod`` with ``qrqp``) as
+    generated C, compiled (cached) and loaded as a CasADi external with the solver's own inputs
+    and outputs; None without a C compiler. The external keeps no statistics: callers judge a
+    solution by its constraint residual."""
+    compiler = _compiler_or_warn()
+    if compiler is None:
+        return None
+    with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
+        gen = ca.CodeGenerator(f"{solver.name()}.c", {"with_header": False})
+        gen.add(solver)
+        library = _library(Path(gen.generate(tmp + os.sep)), compiler, solver.name())
+    return ca.external(solver.name(), str(library))

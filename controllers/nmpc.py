@@ -29,6 +29,7 @@ from typing import Literal
 
 import numpy as np
 
+from cablesim.codegen import compile_solver
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import (
@@ -106,9 +107,11 @@ class NmpcSettings:
     guard_time: float = setting(
         5.0, "fatrop runs in a worker killed after this long (0: off)", "s", 0.0, 600.0
     )
+    codegen: bool = setting(False, "sqpmethod: the whole solver as generated C code (cached)")
 
     def __post_init__(self):
         require(self.min_horizon_time <= self.swing_time, "min_horizon_time must be <= swing_time")
+        require(not self.codegen or self.solver == "sqpmethod", "codegen needs solver=sqpmethod")
 
     def resolved(self) -> NmpcSettings:
         """The settings with every None filled from the preset."""
@@ -134,7 +137,9 @@ def catch_pose(chain: LinkChain, target: np.ndarray, theta_now: np.ndarray) -> n
 
 
 @functools.lru_cache(maxsize=16)
-def _built_ocp(chain, n, weights, integrator, substeps, u_max, theta_max, solver, opts_json, hessian, guard):
+def _built_ocp(
+    chain, n, weights, integrator, substeps, u_max, theta_max, solver, opts_json, hessian, guard, codegen, tol
+):
     """The OCP of these settings, built once per process (a sweep's worker reuses it from run to
     run; the NLP solver keeps no state between calls, every guess is passed in)."""
     ocp = build_ocp(
@@ -142,6 +147,8 @@ def _built_ocp(chain, n, weights, integrator, substeps, u_max, theta_max, solver
     )
     if guard > 0:
         ocp.guard_with(guard)
+    if codegen:  # without a C compiler: the interpreted solver, with one message
+        ocp.compiled, ocp.tol = compile_solver(ocp.solver), tol
     return ocp
 
 
@@ -180,6 +187,8 @@ class NmpcController:
                 json.dumps(opts, sort_keys=True),
                 cfg.hessian,
                 guard,
+                cfg.codegen,
+                cfg.tol,
             )
             for hand, chain in model.chains.items()
         }

@@ -16,6 +16,7 @@ penalty on the violation, so a post-grasp state outside them keeps the problem f
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,6 +80,8 @@ class Ocp:
     lbg: np.ndarray
     ubg: np.ndarray
     guard: GuardedSolver | None = None  # runs the solver in a worker with a wall-time limit
+    compiled: ca.Function | None = None  # the whole solver as generated C (sqpmethod + qrqp)
+    tol: float = 1e-6
 
     def guard_with(self, timeout_s: float) -> None:
         bounds = {"lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg, "ubg": self.ubg}
@@ -103,6 +106,8 @@ class Ocp:
         args = {"x0": w0, "p": p}
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
+        if self.compiled is not None:
+            return self._solve_compiled(args)
         if self.guard is None:
             with solver_section():  # SIGINT / SIGTERM abort the solve and stop the run
                 sol = self.solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
@@ -111,6 +116,27 @@ class Ocp:
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
             sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
         return sol, stats
+
+    def _solve_compiled(self, args: dict):
+        """The generated solver keeps no statistics: its answer counts as converged when it is
+        finite and meets every constraint to 100 times the tolerance."""
+        start = time.perf_counter()
+        try:
+            out = self.compiled(
+                args["x0"], args["p"], self.lbw, self.ubw, self.lbg, self.ubg, 0, args.get("lam_g0", 0)
+            )
+        except RuntimeError:  # the generated solver returned an error: a failed solve
+            nan = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
+            failed = {"success": False, "return_status": "generated sqpmethod failed", "iter_count": 0}
+            return nan, {**failed, "t_wall_total": time.perf_counter() - start}
+        wall = time.perf_counter() - start
+        names = ("x", "f", "g", "lam_x", "lam_g", "lam_p")
+        sol = {k: np.asarray(v, dtype=float).ravel() for k, v in zip(names, out, strict=False)}
+        g = sol["g"]
+        residual = float(np.max(np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0), initial=0.0))
+        success = bool(np.all(np.isfinite(sol["x"])) and residual <= 100 * self.tol)
+        status = "generated sqpmethod" if success else f"generated sqpmethod, residual {residual:.2g}"
+        return sol, {"success": success, "return_status": status, "iter_count": 0, "t_wall_total": wall}
 
 
 def gauss_newton_hessian(nlp: dict, residuals: ca.SX) -> ca.Function:

@@ -241,3 +241,16 @@ def test_grasp_events_are_in_the_trace_with_time_and_position():
     np.testing.assert_allclose(a["event_t"], [e["t"] for e in events])
     np.testing.assert_allclose(a["event_x"], [e["x"] for e in events])
     assert abs(a["event_z"][0] - 2.0) <= 0.02  # on the line, within the catch band
+
+
+def test_generated_sqpmethod_gives_ipopts_first_control():
+    """The paper preset's whole sqpmethod + qrqp solver as generated C (controller.codegen):
+    its first control equals IPOPT's to 1e-6 relative (measured 7e-10)."""
+    _, _, ipopt = first_tick("brachiation-sim1")
+    run, _, generated = first_tick(
+        "brachiation-sim1", "controller.solver=sqpmethod", "controller.codegen=true"
+    )
+    assert run.controller.ocps[1].compiled is not None
+    assert not generated.failed and generated.detail == "generated sqpmethod"
+    u, reference = float(generated.command[0]), float(ipopt.command[0])
+    assert abs(u - reference) <= 1e-6 * max(1.0, abs(reference))
