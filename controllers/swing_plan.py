@@ -42,7 +42,7 @@ from controllers.nmpc_ocp import NX, step_function
 
 ca = lazy_module("casadi")
 
-FORMAT_VERSION = 5
+FORMAT_VERSION = 6
 SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
 
 
@@ -59,6 +59,9 @@ class PlannerSettings:
     )
     end_weight: float = setting(100.0, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
     depth: float = setting(0.012, "the grasp point below the line (inside a 2 cm catch band)", "m", 0.0, 0.5)
+    entry_approach_depth: float = setting(
+        0.03, "the same for the opening's swings (larger motions, larger tracking errors)", "m", 0.0, 0.5
+    )
     approach_depth: float = setting(
         0.022, "over the swing's second half the free hand stays this far below the line", "m", 0.0, 0.5
     )
@@ -271,7 +274,8 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
         if k > 0:
             below = settings.clearance * np.sin(np.pi * k / n)
             if 2 * k >= n:  # the second half: below the catch band
-                below = max(below, settings.approach_depth)
+                approach = settings.entry_approach_depth if kind == "entry" else settings.approach_depth
+                below = max(below, approach)
             height = free_hand_position(chain, xs[k][:3], ca)[1] - line + below
             g.append(height if slack is None else height - slack[k - 1])
             lbg.append(-np.inf)
