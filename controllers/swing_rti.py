@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import signal
 import time
 from dataclasses import dataclass, replace
 from typing import Literal
@@ -85,6 +86,12 @@ class SwingRtiSettings:
         0.35, "the next swing is planned this long before the catch, from the predicted grasp", "s", 0.0, 5.0
     )
     replan_interval: float = setting(0.3, "at least this long between two requests", "s", 0.0, 10.0)
+
+
+def _ignore_sigint() -> None:
+    """The worker leaves Ctrl+C to the run (which stops and closes the pool): no traceback of
+    its own on the terminal."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _plan_in_worker(args):
@@ -176,7 +183,9 @@ class SwingRtiController:
     def _executor_ready(self) -> concurrent.futures.ProcessPoolExecutor:
         if self._executor is None:
             context = multiprocessing.get_context("spawn")  # a fresh process: no locks inherited
-            self._executor = concurrent.futures.ProcessPoolExecutor(1, mp_context=context)
+            self._executor = concurrent.futures.ProcessPoolExecutor(
+                1, mp_context=context, initializer=_ignore_sigint
+            )
         return self._executor
 
     def _submit(self, hand: int, start: np.ndarray, line: float) -> concurrent.futures.Future:

@@ -155,6 +155,35 @@ def interrupt_run(tmp_path, args, sig, after_s):
 
 
 @pytest.mark.slow
+def test_ctrl_c_to_the_whole_process_group_of_a_run_with_a_planner_worker(tmp_path):
+    """Ctrl+C on a terminal signals the run and its swing planner's worker process: one line,
+    exit 130, no traceback from the worker, no worker left behind."""
+    out = tmp_path / "run"
+    args = ["brachiation-traverse", "--set", "task.grasp_step=0.9", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cablesim.cli", "run", *args],
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    time.sleep(8.0)  # plans made, the worker started and busy with replans
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "interrupted at t =" in lines[0] and "Traceback" not in err
+    deadline = time.time() + 10.0
+    while time.time() < deadline:  # the worker leaves with the run
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.2)
+    else:
+        pytest.fail("a process of the run's group outlived it by 10 s")
+
+
+@pytest.mark.slow
 def test_sigint_inside_a_brachiation_solve_stops_the_run_and_keeps_the_trace(tmp_path):
     """The traverse's swing solves take most of each tick: the signal lands inside IPOPT."""
     rc, err, out = interrupt_run(
