@@ -222,6 +222,7 @@ class _Daqp:
         if flag < 0:
             raise QpSeamError(f"DAQP refused the problem at setup (exitflag {flag})")
         self.model.settings = {"iter_limit": options.max_iter}
+        self.update_time = 0.0
 
     def _ldp_rows(self) -> np.ndarray:
         return np.ascontiguousarray(self.a @ self.r_inv)
@@ -231,9 +232,9 @@ class _Daqp:
         if a_values is not None:
             self.a.data[:] = a_values
             rows = self._ldp_rows()
-        self.start = time.perf_counter()
+        start = time.perf_counter()
         self.model.update(f=self.r_inv_t @ q, A=rows, bupper=u, blower=l)
-        self.update_time = time.perf_counter() - self.start
+        self.update_time = time.perf_counter() - start
 
     def warm_start(self, x) -> None:
         """DAQP warm-starts from the previous active set, kept in its workspace."""

@@ -43,28 +43,22 @@ class RtiWeights:
 
 
 def linearization(chain: LinkChain, n: int, substeps: int):
-    """Two CasADi functions: (x̄ 6 x (N+1), ū 1 x N, dt, target 2) -> F 6 x N, A 6 x 6N,
-    B 6 x N, line height at x̄_1..N (1 x N) and its gradient (6 x N), the hand's residual
-    hand - target at x̄_1..N (2 x N) and its Jacobians (2 x 6N); and the rollout (x_0, ū, dt) ->
-    x_0..x_N (6 x (N+1)) for a gap-free start."""
+    """CasADi function (x̄ 6 x (N+1), ū 1 x N, dt, target 2) -> F 6 x N, A 6 x 6N, B 6 x N,
+    line height at x̄_1..N (1 x N) and its gradient (6 x N), the hand's residual hand - target
+    at x̄_1..N (2 x N) and its Jacobians (2 x 6N)."""
     step = step_function(chain, "rk4", substeps)
     x, u, dt, target = ca.SX.sym("x", NX), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
     nxt = step(x, u, dt)
     stage = ca.Function("stage", [x, u, dt], [nxt, ca.jacobian(nxt, x), ca.jacobian(nxt, u)])
-    height = free_hand_position(chain, x[:3], ca)[1]
-    line = ca.Function("line", [x], [height, ca.jacobian(height, x).T])
     hand = free_hand_position(chain, x[:3], ca)
+    line = ca.Function("line", [x], [hand[1], ca.jacobian(hand[1], x).T])
     end = ca.Function("end", [x, target], [hand - target, ca.jacobian(hand, x)])
     xs, us = ca.MX.sym("xs", NX, n + 1), ca.MX.sym("us", 1, n)
     dt_mx, target_mx = ca.MX.sym("dt"), ca.MX.sym("target", 2)
     f, a, b = stage.map(n, "serial")(xs[:, :n], us, ca.repmat(dt_mx, 1, n))
     heights, grads = line.map(n, "serial")(xs[:, 1:])
     res, jac = end.map(n, "serial")(xs[:, 1:], ca.repmat(target_mx, 1, n))
-    lin = ca.Function("brachiation_rti", [xs, us, dt_mx, target_mx], [f, a, b, heights, grads, res, jac])
-    x0 = ca.MX.sym("x0", NX)
-    rolled = ca.Function("roll", [x, u, dt], [nxt]).mapaccum(n)(x0, us, ca.repmat(dt_mx, 1, n))
-    rollout = ca.Function("brachiation_rollout", [x0, us, dt_mx], [ca.horzcat(x0, rolled)])
-    return lin, rollout
+    return ca.Function("brachiation_rti", [xs, us, dt_mx, target_mx], [f, a, b, heights, grads, res, jac])
 
 
 class RtiTracker:
@@ -72,9 +66,9 @@ class RtiTracker:
 
     def __init__(self, chain: LinkChain, n: int, substeps: int, u_max: float, weights: RtiWeights):
         self.n, self.u_max = n, u_max
-        fn, rollout = linearization(chain, n, substeps)
-        self.compiled, self.compiled_rollout = compile_function(fn), compile_function(rollout)
-        self.interpreted = (fn, rollout) if self.compiled is None else None
+        fn = linearization(chain, n, substeps)
+        self.compiled = compile_function(fn)
+        self.interpreted = fn if self.compiled is None else None
         self.q = np.tile([weights.q_angle] * 3 + [weights.q_rate] * 3, n)
         self.r, self.w_line, self.damping = weights.r, weights.w_line, weights.damping
         self.end_weight = np.sqrt(weights.q_hand)
@@ -98,7 +92,7 @@ class RtiTracker:
                 res.reshape(n, 2),
                 jac.reshape(n, NX, 2).transpose(0, 2, 1),
             )
-        out = self.interpreted[0](self.x_bar.T, self.u_bar[None, :], dt, target)
+        out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target)
         f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
         a = a.reshape(NX, n, NX).transpose(1, 0, 2)
         return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, NX).transpose(1, 0, 2)

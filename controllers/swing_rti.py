@@ -88,6 +88,11 @@ class SwingRtiSettings:
     replan_interval: float = setting(0.3, "at least this long between two requests", "s", 0.0, 10.0)
 
 
+def _turns(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
+    """The whole turns of theta1 and theta3 that bring ``x_ref`` nearest to ``x``."""
+    return np.round((x - x_ref) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+
+
 def _ignore_sigint() -> None:
     """The worker leaves Ctrl+C to the run (which stops and closes the pool): no traceback of
     its own on the terminal."""
@@ -159,7 +164,7 @@ class SwingRtiController:
         self.opening: list[SwingPlan] = []
         for _ in range(1 + self.settings.max_transitions):
             gait = self.gaits[hand]
-            turns = np.round((start - gait.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+            turns = _turns(start, gait.states[0])
             if self.opening and self._error(start, gait.states[0] + turns) <= self.settings.replan_error / 2:
                 break  # on the gait
             plan = plan_swing(
@@ -178,7 +183,6 @@ class SwingRtiController:
         self.cache_hit = all(hits)
         if self.settings.replan == "async":  # the worker started, its planner built, before the run
             self._submit(obs.fixed_hand, gait.states[0], self.planner.depth).result()
-            self.replans = 0
 
     def _executor_ready(self) -> concurrent.futures.ProcessPoolExecutor:
         if self._executor is None:
@@ -191,10 +195,10 @@ class SwingRtiController:
     def _submit(self, hand: int, start: np.ndarray, line: float) -> concurrent.futures.Future:
         """A plan from ``start`` back onto the gait (``line``: the line's height above the fixed
         hand), in the worker (async) or at once (sync)."""
-        self.replans += 1
         gait = self.gaits[hand]
-        turns = np.round((start - gait.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-        shifted = replace(gait, states=gait.states + turns)  # the gait in the start's turns
+        shifted = replace(
+            gait, states=gait.states + _turns(start, gait.states[0])
+        )  # the gait in the start's turns
         args = (*self._plan_args(hand), start.copy(), shifted.states[0][[2, 5]], shifted, line)
         if self.settings.replan == "async":
             return self._executor_ready().submit(_plan_in_worker, args)
@@ -213,6 +217,7 @@ class SwingRtiController:
         if obs.t - self.last_request < self.settings.replan_interval:
             return
         self.last_request = obs.t
+        self.replans += 1
         lead = (
             0
             if tracker is None
@@ -234,12 +239,12 @@ class SwingRtiController:
         except np.linalg.LinAlgError:  # arms straight at the predicted grasp: no prediction
             return
         gait_start = self.gaits[key[0]].states[0]
-        turns = np.round((start - gait_start) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-        if self._error(start, gait_start + turns) <= self.settings.replan_error / 2:
+        if self._error(start, gait_start + _turns(start, gait_start)) <= self.settings.replan_error / 2:
             self.upcoming = (key, None)  # the grasp lands on the gait: no plan needed
             return
         grasp_height = free_hand_position(chain, tracker.x_bar[stage][:3])[1]
         line = float(obs.target_relative[1] - grasp_height)  # above the hand that will grasp
+        self.replans += 1
         self.upcoming = (key, self._submit(key[0], start, line))
 
     def _pace(self, wait_s: float) -> None:
@@ -266,9 +271,8 @@ class SwingRtiController:
             plan = future.result(timeout=max(wait_s, 0.0))
         except concurrent.futures.TimeoutError:
             return
-        except SolverError:
+        except SolverError:  # keep tracking the plan in hand
             self.pending = None
-            self.replan_failures += 1  # keep tracking the plan in hand
             return
         self.pending = None
         self._adopt(plan, t_origin)
@@ -297,9 +301,6 @@ class SwingRtiController:
         self.upcoming = None  # (phase key, plan in flight) for the next swing
         self.last_request = -np.inf
         self.replans = 0
-        self.replan_failures = 0
-        self.over_period = 0
-        self.failures = 0
         self.cache_hit = False
         self.fresh = True
         if observation is not None:
@@ -313,7 +314,7 @@ class SwingRtiController:
         plan = self.opening[obs.grasps] if obs.grasps < len(self.opening) else self.gaits[obs.fixed_hand]
         self.pending = None  # a plan asked for in the last phase is void
         self._adopt(plan, obs.t)
-        self.turns = np.round((x_meas - plan.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+        self.turns = _turns(x_meas, plan.states[0])
         if self.upcoming is not None and self.upcoming[0] == self.phase_key and self.upcoming[1] is not None:
             self.pending = (self.upcoming[1], obs.t)  # planned before the catch: its time starts now
         elif not first and self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
@@ -356,12 +357,10 @@ class SwingRtiController:
         diverged = not np.isfinite(u)
         if diverged:  # start again from the plan next tick
             self.fresh = True
-            self.failures += 1
         tracker.shift(x_ref[n + 1], float(u_ref[n]))
         over = self.settings.real_time and wall > self.budget
         status, detail = Status.OK, "rti step"
         if over or diverged:  # no usable step in time: feed-forward + the last QP's feedback
-            self.over_period += int(over)
             u = float(
                 np.clip(
                     u_ref[0] + feedback @ (x_meas - x_ref[0]), -self.model.torque_max, self.model.torque_max
