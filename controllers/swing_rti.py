@@ -24,6 +24,7 @@ import concurrent.futures
 import multiprocessing
 import signal
 import time
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -91,12 +92,6 @@ class SwingRtiSettings:
 def _turns(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
     """The whole turns of theta1 and theta3 that bring ``x_ref`` nearest to ``x``."""
     return np.round((x - x_ref) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-
-
-def _ignore_sigint() -> None:
-    """The worker leaves Ctrl+C to the run (which stops and closes the pool): no traceback of
-    its own on the terminal."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _plan_in_worker(args):
@@ -182,14 +177,21 @@ class SwingRtiController:
             start, hand = post_grasp_state(chain, end), 3 - hand
         self.cache_hit = all(hits)
         if self.settings.replan == "async":  # the worker started, its planner built, before the run
-            self._submit(obs.fixed_hand, gait.states[0], self.planner.depth).result()
+            try:
+                self._submit(obs.fixed_hand, gait.states[0], self.planner.depth).result()
+            except (SolverError, BrokenProcessPool):  # no worker: the run tracks its plans
+                pass
 
     def _executor_ready(self) -> concurrent.futures.ProcessPoolExecutor:
         if self._executor is None:
             context = multiprocessing.get_context("spawn")  # a fresh process: no locks inherited
-            self._executor = concurrent.futures.ProcessPoolExecutor(
-                1, mp_context=context, initializer=_ignore_sigint
-            )
+            self._executor = concurrent.futures.ProcessPoolExecutor(1, mp_context=context)
+            # the worker is born with Ctrl+C ignored (inherited through exec): the run stops it
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                self._executor.submit(int)  # starts the worker process now
+            finally:
+                signal.signal(signal.SIGINT, previous)
         return self._executor
 
     def _submit(self, hand: int, start: np.ndarray, line: float) -> concurrent.futures.Future:
@@ -271,7 +273,7 @@ class SwingRtiController:
             plan = future.result(timeout=max(wait_s, 0.0))
         except concurrent.futures.TimeoutError:
             return
-        except SolverError:  # keep tracking the plan in hand
+        except (SolverError, BrokenProcessPool):  # keep tracking the plan in hand
             self.pending = None
             return
         self.pending = None
