@@ -145,18 +145,3 @@ def compile_function(fn) -> CompiledFunction | None:
         gen.add(fn)
         library = _library(Path(gen.generate(tmp + os.sep)), compiler, fn.name())
     return CompiledFunction(fn, library)
-
-
-def compile_solver(solver):
-    """A whole CasADi NLP solver that supports code generation (``sqpmethod`` with ``qrqp``) as
-    generated C, compiled (cached) and loaded as a CasADi external with the solver's own inputs
-    and outputs; None without a C compiler. The external keeps no statistics: callers judge a
-    solution by its constraint residual."""
-    compiler = _compiler_or_warn()
-    if compiler is None:
-        return None
-    with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
-        gen = ca.CodeGenerator(f"{solver.name()}.c", {"with_header": False})
-        gen.add(solver)
-        library = _library(Path(gen.generate(tmp + os.sep)), compiler, solver.name())
-    return ca.external(solver.name(), str(library))

@@ -29,7 +29,6 @@ from typing import Literal
 
 import numpy as np
 
-from cablesim.codegen import compile_solver
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import (
@@ -53,6 +52,7 @@ PRESETS = {
         "limit_margin": 0.0,
         "substeps": 1,
         "hessian": "exact",
+        "convexify": "cold-start",
     },
     "swing": {
         "horizon": 30,
@@ -65,6 +65,7 @@ PRESETS = {
         "limit_margin": 0.15,
         "substeps": 2,
         "hessian": "exact",
+        "convexify": "always",
     },
 }
 
@@ -99,6 +100,9 @@ class NmpcSettings:
     reset_after_failures: int = setting(5, "failed solves in a row before a cold start", "", 1, 10000)
     solver: Literal["ipopt", "fatrop", "sqpmethod"] = setting("ipopt", "NLP solver")
     hessian: Literal["exact", "gauss-newton"] | None = setting(None, "Hessian of the Lagrangian")
+    convexify: Literal["always", "cold-start"] | None = setting(
+        None, "sqpmethod: eigen-clip the Hessian on every solve, or on cold starts only"
+    )
     max_iter: int | None = setting(None, "solver iterations per solve", "", 1, 100000)
     tol: float = setting(1e-6, "solver tolerance", "", 1e-12, 0.1)
     max_solve_time: float | None = setting(
@@ -138,17 +142,44 @@ def catch_pose(chain: LinkChain, target: np.ndarray, theta_now: np.ndarray) -> n
 
 @functools.lru_cache(maxsize=16)
 def _built_ocp(
-    chain, n, weights, integrator, substeps, u_max, theta_max, solver, opts_json, hessian, guard, codegen, tol
+    chain,
+    n,
+    weights,
+    integrator,
+    substeps,
+    u_max,
+    theta_max,
+    solver,
+    opts_json,
+    hessian,
+    convexify,
+    guard,
+    codegen,
+    tol,
 ):
     """The OCP of these settings, built once per process (a sweep's worker reuses it from run to
-    run; the NLP solver keeps no state between calls, every guess is passed in)."""
+    run; the NLP solver keeps no state between calls, every guess is passed in). With
+    ``convexify="cold-start"``, sqpmethod's warm-started solves take the exact Hessian
+    unconvexified (quadratic convergence near the last solution: 3 iterations against 9 on
+    ``brachiation-sim1``); a cold start keeps eigen-clip, which finds IPOPT's optimum."""
+    warm = {"convexify_strategy": "none"} if solver == "sqpmethod" and convexify == "cold-start" else None
     ocp = build_ocp(
-        chain, n, weights, integrator, substeps, u_max, theta_max, solver, json.loads(opts_json), hessian
+        chain,
+        n,
+        weights,
+        integrator,
+        substeps,
+        u_max,
+        theta_max,
+        solver,
+        json.loads(opts_json),
+        hessian,
+        warm,
     )
     if guard > 0:
         ocp.guard_with(guard)
     if codegen:  # without a C compiler: the interpreted solver, with one message
-        ocp.compiled, ocp.tol = compile_solver(ocp.solver), tol
+        ocp.compile(tol)
     return ocp
 
 
@@ -186,6 +217,7 @@ class NmpcController:
                 cfg.solver,
                 json.dumps(opts, sort_keys=True),
                 cfg.hessian,
+                cfg.convexify,
                 guard,
                 cfg.codegen,
                 cfg.tol,

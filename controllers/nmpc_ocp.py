@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cablesim.codegen import CompiledFunction, compile_function
+from cablesim.errors import SolverError
 from cablesim.interrupt import solver_section
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
@@ -79,8 +81,10 @@ class Ocp:
     ubw: np.ndarray
     lbg: np.ndarray
     ubg: np.ndarray
+    warm_solver: ca.Function | None = None  # used when multipliers are passed in (a warm start)
     guard: GuardedSolver | None = None  # runs the solver in a worker with a wall-time limit
-    compiled: ca.Function | None = None  # the whole solver as generated C (sqpmethod + qrqp)
+    compiled: CompiledFunction | None = None  # the whole solver as generated C (sqpmethod + qrqp)
+    warm_compiled: CompiledFunction | None = None
     tol: float = 1e-6
 
     def guard_with(self, timeout_s: float) -> None:
@@ -102,36 +106,50 @@ class Ocp:
         parts.append(xs[self.n])
         return np.concatenate(parts)
 
+    def compile(self, tol: float) -> None:
+        """The solvers as generated C (cached); without a C compiler they stay interpreted."""
+        self.compiled = compile_function(self.solver)
+        if self.compiled is not None and self.warm_solver is not None:
+            self.warm_compiled = compile_function(self.warm_solver)
+        self.tol = tol
+
     def solve(self, w0: np.ndarray, p: np.ndarray, lam_g0: np.ndarray | None = None):
+        """One solve from the guess ``w0``; with ``lam_g0`` (a warm start) by the warm solver
+        when there is one."""
         args = {"x0": w0, "p": p}
-        if lam_g0 is not None:
+        warm = lam_g0 is not None
+        if warm:
             args["lam_g0"] = lam_g0
         if self.compiled is not None:
-            return self._solve_compiled(args)
+            return self._solve_compiled(
+                args, self.warm_compiled if warm and self.warm_compiled else self.compiled
+            )
         if self.guard is None:
+            solver = self.warm_solver if warm and self.warm_solver is not None else self.solver
             with solver_section():  # SIGINT / SIGTERM abort the solve and stop the run
-                sol = self.solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
-            return sol, self.solver.stats()
+                sol = solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+            return sol, solver.stats()
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
             sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
         return sol, stats
 
-    def _solve_compiled(self, args: dict):
+    def _solve_compiled(self, args: dict, compiled: CompiledFunction):
         """The generated solver keeps no statistics: its answer counts as converged when it is
         finite and meets every constraint to 100 times the tolerance."""
         start = time.perf_counter()
+        lam_g0 = args.get("lam_g0", 0.0)
         try:
-            out = self.compiled(
-                args["x0"], args["p"], self.lbw, self.ubw, self.lbg, self.ubg, 0, args.get("lam_g0", 0)
+            out = compiled.call_flat(
+                args["x0"], args["p"], self.lbw, self.ubw, self.lbg, self.ubg, 0.0, lam_g0
             )
-        except RuntimeError:  # the generated solver returned an error: a failed solve
+        except SolverError:  # the generated solver returned an error: a failed solve
             nan = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
             failed = {"success": False, "return_status": "generated sqpmethod failed", "iter_count": 0}
             return nan, {**failed, "t_wall_total": time.perf_counter() - start}
         wall = time.perf_counter() - start
         names = ("x", "f", "g", "lam_x", "lam_g", "lam_p")
-        sol = {k: np.asarray(v, dtype=float).ravel() for k, v in zip(names, out, strict=False)}
+        sol = {k: v.copy() for k, v in zip(names, out, strict=True)}
         g = sol["g"]
         residual = float(np.max(np.maximum(self.lbg - g, 0) + np.maximum(g - self.ubg, 0), initial=0.0))
         success = bool(np.all(np.isfinite(sol["x"])) and residual <= 100 * self.tol)
@@ -163,9 +181,11 @@ def build_ocp(
     solver: str,
     solver_options: dict,
     hessian: str = "exact",
+    warm_options: dict | None = None,
 ) -> Ocp:
     """The multiple-shooting NLP of eq. (9)-(13) with cost (19) and the soft bounds; its cost
-    is a sum of squared residuals, so ``hessian="gauss-newton"`` can replace the exact one."""
+    is a sum of squared residuals, so ``hessian="gauss-newton"`` can replace the exact one.
+    ``warm_options``: a second solver of the same NLP, with these options, for warm starts."""
     step = step_function(chain, integrator, substeps)
     p = ca.SX.sym("p", NX + 3)
     x_meas, target, dt = p[:NX], p[NX : NX + 2], p[NX + 2]
@@ -219,9 +239,9 @@ def build_ocp(
         opts.setdefault("structure_detection", "auto")
         opts["equality"] = equality
     nlpsol = ca.nlpsol("nmpc", solver, nlp, opts)
-    return Ocp(
-        n, nlp, nlpsol, np.array(lbw, float), np.array(ubw, float), np.array(lbg, float), np.array(ubg, float)
-    )
+    warm = None if warm_options is None else ca.nlpsol("nmpc_warm", solver, nlp, {**opts, **warm_options})
+    bounds = [np.array(b, float) for b in (lbw, ubw, lbg, ubg)]
+    return Ocp(n, nlp, nlpsol, *bounds, warm_solver=warm)
 
 
 def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float | None) -> dict:

@@ -245,7 +245,8 @@ def test_grasp_events_are_in_the_trace_with_time_and_position():
 
 def test_generated_sqpmethod_gives_ipopts_first_control():
     """The paper preset's whole sqpmethod + qrqp solver as generated C (controller.codegen):
-    its first control equals IPOPT's to 1e-6 relative (measured 7e-10)."""
+    its first control (a cold start, eigen-clip) equals IPOPT's to 1e-6 relative (measured
+    7e-10)."""
     _, _, ipopt = first_tick("brachiation-sim1")
     run, _, generated = first_tick(
         "brachiation-sim1", "controller.solver=sqpmethod", "controller.codegen=true"
@@ -254,3 +255,32 @@ def test_generated_sqpmethod_gives_ipopts_first_control():
     assert not generated.failed and generated.detail == "generated sqpmethod"
     u, reference = float(generated.command[0]), float(ipopt.command[0])
     assert abs(u - reference) <= 1e-6 * max(1.0, abs(reference))
+
+
+def test_warm_started_generated_sqpmethod_follows_ipopts_closed_loop():
+    """The paper preset's warm-started ticks (the exact Hessian, not convexified) reach IPOPT's
+    optima: over the first second of brachiation-sim1 (10 ticks) the generated solver's torques
+    equal IPOPT's to 1e-5 N m (measured 1.6e-8), each tick converged."""
+    torques = {}
+    for solver, sets in (
+        ("ipopt", []),
+        ("generated", ["controller.solver=sqpmethod", "controller.codegen=true"]),
+    ):
+        run = prepare("brachiation-sim1", controller="nmpc", sets=sets, duration=1.0)
+        sink = TraceSink(None, run.info())
+        simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+        assert sink.metrics["solver_failures"] == 0
+        torques[solver] = sink.arrays["command"][:, 0]
+    assert torques["generated"].size == 10
+    np.testing.assert_allclose(torques["generated"], torques["ipopt"], rtol=0, atol=1e-5)
+
+
+def test_sqpmethod_warm_starts_skip_the_convexification():
+    """convexify=cold-start (the paper preset's): a warm start goes to the second solver, built
+    without convexification; the swing preset convexifies every solve (one solver)."""
+    paper = prepare("brachiation-sim1", controller="nmpc", sets=["controller.solver=sqpmethod"])
+    ocp = paper.controller.ocps[1]
+    assert paper.controller.cfg.convexify == "cold-start"
+    assert ocp.warm_solver is not None and ocp.warm_solver.name() == "nmpc_warm"
+    swing = prepare("brachiation-traverse", controller="nmpc", sets=["controller.solver=sqpmethod"])
+    assert swing.controller.cfg.convexify == "always" and swing.controller.ocps[1].warm_solver is None
