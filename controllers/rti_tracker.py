@@ -65,7 +65,7 @@ class RtiTracker:
     """The swing OCP of one chain; ``step`` does one RTI iteration."""
 
     def __init__(self, chain: LinkChain, n: int, substeps: int, u_max: float, weights: RtiWeights):
-        self.n, self.u_max = n, u_max
+        self.n, self.u_max, self.weights = n, u_max, weights
         fn = linearization(chain, n, substeps)
         self.compiled = compile_function(fn)
         self.interpreted = fn if self.compiled is None else None
@@ -160,3 +160,54 @@ class RtiTracker:
         self.u_bar = np.clip(self.u_bar + du, -self.u_max, self.u_max)
         self.x_bar[1:] += (g @ du) + h0
         return float(self.u_bar[0]), iterations, cost
+
+
+@dataclass(frozen=True)
+class TrackingNlp:
+    """The OCP that :meth:`RtiTracker.step` takes one Gauss-Newton step of, written as an NLP for
+    a general solver (IPOPT, the benchmark's peers): ``w = [x_1..x_N, u_0..u_{N-1}]``,
+    ``p = [dt, x_0, x_ref_1..N, u_ref_0..N-1, goal, tracked_1..N, at_goal_1..N]`` (at_goal: 1 at
+    the goal stage), the shooting gaps as equalities, ``|u| <= u_max`` as bounds."""
+
+    nlp: dict
+    n: int
+    u_max: float
+
+    def params(self, dt: float, x0, x_ref, u_ref, goal, goal_stage: int, tracked) -> np.ndarray:
+        at_goal = (np.arange(1, self.n + 1) == goal_stage).astype(float)
+        refs = [np.ravel(x_ref[1 : self.n + 1]), u_ref[: self.n], goal, tracked, at_goal]
+        return np.concatenate([[dt], x0, *refs])
+
+    def guess(self, x_guess: np.ndarray, u_guess: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.ravel(x_guess[1 : self.n + 1]), u_guess[: self.n]])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lo = np.concatenate([np.full(NX * self.n, -np.inf), np.full(self.n, -self.u_max)])
+        return lo, -lo
+
+    def first_input(self, w) -> float:
+        return float(np.asarray(w).ravel()[NX * self.n])
+
+
+def tracking_nlp(chain: LinkChain, n: int, substeps: int, u_max: float, weights: RtiWeights) -> TrackingNlp:
+    """:class:`TrackingNlp` of these weights (the damping, a property of the iteration, is not in
+    the OCP)."""
+    step = step_function(chain, "rk4", substeps)
+    dt, x0 = ca.SX.sym("dt"), ca.SX.sym("x0", NX)
+    xs = [x0] + [ca.SX.sym(f"x{k}", NX) for k in range(1, n + 1)]
+    us = [ca.SX.sym(f"u{k}") for k in range(n)]
+    x_ref, u_ref = ca.SX.sym("x_ref", NX, n), ca.SX.sym("u_ref", n)
+    goal, tracked, at_goal = ca.SX.sym("goal", 2), ca.SX.sym("tracked", n), ca.SX.sym("at_goal", n)
+    q = ca.DM([weights.q_angle] * 3 + [weights.q_rate] * 3)
+    cost, gaps = 0, []
+    for k in range(n):
+        gaps.append(xs[k + 1] - step(xs[k], us[k], dt))
+        e = xs[k + 1] - x_ref[:, k]
+        hand = free_hand_position(chain, xs[k + 1][:3], ca)
+        cost += tracked[k] * ca.dot(q * e, e) + weights.r * (us[k] - u_ref[k]) ** 2
+        cost += weights.w_line * ca.fmax(0, hand[1]) ** 2 + at_goal[k] * weights.q_hand * ca.sumsqr(
+            hand - goal
+        )
+    p = ca.vertcat(dt, x0, ca.vec(x_ref), u_ref, goal, tracked, at_goal)
+    nlp = {"x": ca.vertcat(*xs[1:], *us), "p": p, "f": cost, "g": ca.vertcat(*gaps)}
+    return TrackingNlp(nlp, n, u_max)

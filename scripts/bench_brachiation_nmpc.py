@@ -1,6 +1,7 @@
 """Benchmark of the brachiation nmpc: per-tick time (median, p99) of each NLP solver on the
 paper preset (``brachiation-sim1``) and on the default swing preset
-(``brachiation-traverse``), the closed loop's real-time factor and grasps, and the same OCP in
+(``brachiation-traverse``; the generated sqpmethod on the paper preset only), the closed
+loop's real-time factor and grasps, the first control against IPOPT's, and the same OCP in
 do-mpc (its default IPOPT setup) on states recorded from the IPOPT run, as a ratio. Writes
 ``OUT/bench_brachiation_nmpc.json`` and ``OUT/bench_brachiation_nmpc.md``.
 
@@ -26,11 +27,16 @@ from cablesim.sinks.trace import TraceSink
 from controllers.nmpc_ocp import NX, step_function
 
 CASES = {"paper": "brachiation-sim1", "swing": "brachiation-traverse"}
-SOLVERS = ("ipopt", "fatrop", "sqpmethod")
+SOLVERS = {  # row label: the controller's settings
+    "ipopt": ["controller.solver=ipopt"],
+    "fatrop": ["controller.solver=fatrop"],
+    "sqpmethod": ["controller.solver=sqpmethod"],
+    "sqpmethod, generated C": ["controller.solver=sqpmethod", "controller.codegen=true"],
+}
 
 
-def closed_loop(scenario: str, solver: str, duration: float, record_every: int = 0):
-    run = prepare(scenario, controller="nmpc", sets=[f"controller.solver={solver}"], duration=duration)
+def closed_loop(scenario: str, sets: list[str], duration: float, record_every: int = 0):
+    run = prepare(scenario, controller="nmpc", sets=sets, duration=duration)
     ctrl = run.controller
     recorded = []
     if record_every:
@@ -61,7 +67,8 @@ def closed_loop(scenario: str, solver: str, duration: float, record_every: int =
         {
             "tick_median_ms": float(np.median(a["controller_wall_time_s"]) * 1e3),
             "tick_p99_ms": float(np.percentile(a["controller_wall_time_s"], 99) * 1e3),
-            "iterations_median": float(np.median(a["solver_iterations"])),
+            "iterations_median": float(np.median(a["solver_iterations"])),  # 0: not reported
+            "first_control_Nm": float(a["command"][0, 0]),
             "solver_failures": int(m["solver_failures"]),
             "real_time_factor": outcome.real_time_factor,
             "grasps": int(m.get("grasps", 0)),
@@ -151,10 +158,15 @@ def main():
     }
     for preset, scenario in CASES.items():
         rows = {}
-        for solver in SOLVERS:
+        for solver, sets in SOLVERS.items():
+            if preset == "swing" and "controller.codegen=true" in sets:
+                continue  # generated C for the paper's small OCP only (30 RK4 stages compile slowly)
             every = (2 if preset == "paper" else 10) if solver == "ipopt" else 0
             start = time.perf_counter()
-            stats, recorded, run = closed_loop(scenario, solver, args.duration, record_every=every)
+            stats, recorded, run = closed_loop(scenario, sets, args.duration, record_every=every)
+            stats["first_control_diff_to_ipopt_rel"] = abs(
+                stats["first_control_Nm"] - rows.get("ipopt", stats)["first_control_Nm"]
+            ) / max(1.0, abs(stats["first_control_Nm"]))
             print(f"{scenario} / {solver}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
             rows[solver] = stats
             if solver == "ipopt":
@@ -164,7 +176,7 @@ def main():
             times, diff = do_mpc_times(ipopt_recorded, ipopt_run)
             reliable = [
                 rows[s]["tick_median_ms"]
-                for s in SOLVERS
+                for s in rows
                 if rows[s]["solver_failures"] <= 0.01 * rows[s]["ticks"]
             ]
             fastest = min(reliable, default=rows["ipopt"]["tick_median_ms"])
@@ -185,8 +197,8 @@ def main():
         f"Machine: {results['machine']}. {args.duration:g} s of each scenario per solver.",
         "",
         "| preset (scenario) | solver | tick median (ms) | tick p99 (ms) | iterations (median) "
-        "| failures | real-time factor | grasps |",
-        "|---|---|---|---|---|---|---|---|",
+        "| failures | real-time factor | grasps | first control vs IPOPT (relative) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for preset, res in results.items():
         if not isinstance(res, dict):
@@ -199,13 +211,15 @@ def main():
                         f"| {label} | do-mpc (default IPOPT), {r['states']} recorded states "
                         f"| {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} | | | "
                         f"{r['ratio_to_fastest']:.1f}x the fastest reliable solver's tick, "
-                        f"{r['ratio_to_ipopt']:.1f}x IPOPT's | |"
+                        f"{r['ratio_to_ipopt']:.1f}x IPOPT's | | |"
                     )
                 continue
+            iterations = "not reported" if "generated" in solver else f"{r['iterations_median']:.0f}"
             lines.append(
                 f"| {label} | {solver} | {r['tick_median_ms']:.2f} | {r['tick_p99_ms']:.2f} "
-                f"| {r['iterations_median']:.0f} | {r['solver_failures']} "
-                f"| {r['real_time_factor']:.2f} | {r['grasps']} |"
+                f"| {iterations} | {r['solver_failures']} "
+                f"| {r['real_time_factor']:.2f} | {r['grasps']} "
+                f"| {r['first_control_diff_to_ipopt_rel']:.1e} |"
             )
     (out / "bench_brachiation_nmpc.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

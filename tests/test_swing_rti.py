@@ -11,8 +11,7 @@ import pytest
 from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.scenarios import prepare
 from cablesim.sweeps.runner import RunRequest, execute
-from controllers.nmpc_ocp import NX, step_function
-from controllers.rti_tracker import RtiTracker, RtiWeights
+from controllers.rti_tracker import RtiTracker, RtiWeights, tracking_nlp
 from controllers.swing_plan import PlannerSettings, plan_swing, post_grasp_state
 
 SIM1 = np.array([-3 * np.pi / 4, -np.pi / 2, np.pi / 4, 0.0, 0.0, 0.0])
@@ -107,31 +106,19 @@ def test_cache_key_follows_the_model_and_the_settings(plans):
 
 
 def _ipopt_reference(chain, n, dt, x0, x_ref, u_ref, goal, goal_stage, tracked, weights, u_max):
-    """The tracking OCP of rti_tracker, written again as an NLP and solved by IPOPT."""
-    step = step_function(chain, "rk4", 2)
-    xs = [ca.DM(x0)] + [ca.SX.sym(f"x{k}", NX) for k in range(1, n + 1)]
-    us = [ca.SX.sym(f"u{k}") for k in range(n)]
-    q = np.array([weights.q_angle] * 3 + [weights.q_rate] * 3)
-    cost, gaps = 0, []
-    for k in range(n):
-        gaps.append(xs[k + 1] - step(xs[k], us[k], dt))
-        e = xs[k + 1] - ca.DM(x_ref[k + 1])
-        cost += tracked[k] * ca.dot(ca.DM(q) * e, e) + weights.r * (us[k] - u_ref[k]) ** 2
-        cost += weights.w_line * ca.fmax(0, free_hand_position(chain, xs[k + 1][:3], ca)[1]) ** 2
-    hand = free_hand_position(chain, xs[goal_stage][:3], ca)
-    cost += weights.q_hand * ca.sumsqr(hand - ca.DM(goal))
-    w = ca.vertcat(*xs[1:], *us)
+    """The tracking OCP of rti_tracker as an NLP (``tracking_nlp``), solved by IPOPT."""
+    ocp = tracking_nlp(chain, n, 2, u_max, weights)
     nlp = ca.nlpsol(
         "ref",
         "ipopt",
-        {"x": w, "f": cost, "g": ca.vertcat(*gaps)},
+        ocp.nlp,
         {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-12},
     )
-    guess = np.concatenate([np.ravel(x_ref[1:]), u_ref])
-    lbx = np.concatenate([np.full(NX * n, -np.inf), np.full(n, -u_max)])
-    sol = nlp(x0=guess, lbx=lbx, ubx=-lbx, lbg=0, ubg=0)
+    lbx, ubx = ocp.bounds()
+    p = ocp.params(dt, x0, x_ref, u_ref, goal, goal_stage, tracked)
+    sol = nlp(x0=ocp.guess(x_ref, u_ref), p=p, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
     assert nlp.stats()["success"]
-    return float(np.asarray(sol["x"]).ravel()[NX * n])
+    return ocp.first_input(sol["x"])
 
 
 def test_rti_iterated_to_convergence_equals_ipopt_on_the_same_ocp(traverse, plans):
