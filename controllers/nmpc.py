@@ -11,6 +11,10 @@ Two presets of one multiple-shooting OCP (:mod:`controllers.nmpc_ocp`):
   the end, the hand's error and velocity. Re-solved every tick from the measured state,
   warm-started from the previous plan resampled onto the new stage grid.
 
+With ``solver=sqpmethod`` the paper preset convexifies the Hessian (eigen-clip) on a phase's
+cold start only; its warm-started ticks take the exact Hessian (``convexify``), and a warm solve
+that fails is solved again convexified. ``codegen`` runs the whole sqpmethod as generated C.
+
 A solve that fails, or that exceeds ``max_solve_time`` of wall time, is replaced by the last
 feasible plan shifted by one tick; each such tick is counted (status and ``failed``). The
 swing preset plans a new swing from a cold start when a catch is ``retry_after`` late or

@@ -115,24 +115,32 @@ class Ocp:
 
     def solve(self, w0: np.ndarray, p: np.ndarray, lam_g0: np.ndarray | None = None):
         """One solve from the guess ``w0``; with ``lam_g0`` (a warm start) by the warm solver
-        when there is one."""
+        when there is one, and by the main solver again if that one fails."""
         args = {"x0": w0, "p": p}
-        warm = lam_g0 is not None
-        if warm:
+        warm = lam_g0 is not None and self.warm_solver is not None
+        if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         if self.compiled is not None:
-            return self._solve_compiled(
-                args, self.warm_compiled if warm and self.warm_compiled else self.compiled
-            )
+            if warm and self.warm_compiled is not None:
+                sol, stats = self._solve_compiled(args, self.warm_compiled)
+                if stats["success"]:
+                    return sol, stats
+            return self._solve_compiled(args, self.compiled)
         if self.guard is None:
-            solver = self.warm_solver if warm and self.warm_solver is not None else self.solver
-            with solver_section():  # SIGINT / SIGTERM abort the solve and stop the run
-                sol = solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
-            return sol, solver.stats()
+            if warm:
+                sol, stats = self._solve_interpreted(self.warm_solver, args)
+                if stats.get("success", False):
+                    return sol, stats
+            return self._solve_interpreted(self.solver, args)
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
             sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
         return sol, stats
+
+    def _solve_interpreted(self, solver: ca.Function, args: dict):
+        with solver_section():  # SIGINT / SIGTERM abort the solve and stop the run
+            sol = solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
+        return sol, solver.stats()
 
     def _solve_compiled(self, args: dict, compiled: CompiledFunction):
         """The generated solver keeps no statistics: its answer counts as converged when it is

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from cablesim.errors import ControllerError
+from cablesim.errors import ControllerError, SolverError
 from cablesim.loop import simulate
 from cablesim.protocol import Status
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
@@ -284,3 +284,33 @@ def test_sqpmethod_warm_starts_skip_the_convexification():
     assert ocp.warm_solver is not None and ocp.warm_solver.name() == "nmpc_warm"
     swing = prepare("brachiation-traverse", controller="nmpc", sets=["controller.solver=sqpmethod"])
     assert swing.controller.cfg.convexify == "always" and swing.controller.ocps[1].warm_solver is None
+
+
+def test_a_failed_warm_solve_is_solved_again_convexified():
+    """A warm-started solve whose unconvexified solver fails (forced: it raises, as a failed
+    generated solver does) is solved again by the eigen-clip solver in the same call: it counts
+    as converged, with the warm solver's answer to 1e-6."""
+    _, obs, _ = first_tick("brachiation-sim1")
+    run = prepare(
+        "brachiation-sim1", controller="nmpc", sets=["controller.solver=sqpmethod", "controller.codegen=true"]
+    )
+    ctrl = run.controller
+    ocp = ctrl.ocps[1]
+    x = np.concatenate([obs.theta, obs.theta_dot])
+    p = np.concatenate([x, obs.target_relative, [run.period]])
+    w0 = ocp.pack(np.tile(x, (ocp.n + 1, 1)), np.zeros(ocp.n))
+    cold, _ = ocp.solve(w0, p)
+    warm_args = (cold["x"], p, cold["lam_g"])
+    expected, _ = ocp.solve(*warm_args)
+
+    class Failing:
+        def call_flat(self, *args):
+            raise SolverError("forced failure")
+
+    ocp.warm_compiled, kept = Failing(), ocp.warm_compiled
+    try:
+        sol, stats = ocp.solve(*warm_args)
+    finally:
+        ocp.warm_compiled = kept
+    assert stats["success"]
+    np.testing.assert_allclose(sol["x"], expected["x"], atol=1e-6)
