@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import multiprocessing
+import multiprocessing.util
 import signal
 import time
 from concurrent.futures.process import BrokenProcessPool
@@ -101,6 +102,37 @@ def _plan_in_worker(args):
     )
 
 
+_worker: concurrent.futures.ProcessPoolExecutor | None = None
+
+
+def _submit_to_worker(fn, *args) -> concurrent.futures.Future:
+    """``fn(*args)`` in this process's one planner worker, shared by every swing-rti run in it
+    (a sweep's runs reuse the worker and the NLPs it has built; it exits with the process).
+    The worker is spawned (a fresh process: no locks inherited) and born with Ctrl+C ignored
+    (inherited through exec: the run stops it); a broken worker is replaced once."""
+    global _worker
+    for _ in range(2):
+        if _worker is None:
+            context = multiprocessing.get_context("spawn")
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                _worker = concurrent.futures.ProcessPoolExecutor(1, mp_context=context)
+                _worker.submit(int)  # starts the worker process now
+                # stopped before a process that exits joins its children (a sweep's worker
+                # process would wait for it for ever: its atexit hooks never run), and before
+                # the queues' own finalizers (priority 10) close the pipe the stop goes through
+                multiprocessing.util.Finalize(
+                    None, _worker.shutdown, kwargs={"cancel_futures": True}, exitpriority=100
+                )
+            finally:
+                signal.signal(signal.SIGINT, previous)
+        try:
+            return _worker.submit(fn, *args)
+        except BrokenProcessPool:
+            _worker = None
+    raise BrokenProcessPool("the planner's worker could not be started")
+
+
 class SwingRtiController:
     robot = "brachiation"
     Settings = SwingRtiSettings
@@ -131,7 +163,6 @@ class SwingRtiController:
             for hand, chain in model.chains.items()
         }
         self.weights = np.array([settings.q_angle] * 3 + [settings.q_rate] * 3)
-        self._executor: concurrent.futures.ProcessPoolExecutor | None = None
         self.gaits: dict[int, SwingPlan] = {}
         self.spacing: float | None = None
         self.reset(None)
@@ -182,18 +213,6 @@ class SwingRtiController:
             except (SolverError, BrokenProcessPool):  # no worker: the run tracks its plans
                 pass
 
-    def _executor_ready(self) -> concurrent.futures.ProcessPoolExecutor:
-        if self._executor is None:
-            context = multiprocessing.get_context("spawn")  # a fresh process: no locks inherited
-            self._executor = concurrent.futures.ProcessPoolExecutor(1, mp_context=context)
-            # the worker is born with Ctrl+C ignored (inherited through exec): the run stops it
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                self._executor.submit(int)  # starts the worker process now
-            finally:
-                signal.signal(signal.SIGINT, previous)
-        return self._executor
-
     def _submit(self, hand: int, start: np.ndarray, line: float) -> concurrent.futures.Future:
         """A plan from ``start`` back onto the gait (``line``: the line's height above the fixed
         hand), in the worker (async) or at once (sync)."""
@@ -203,7 +222,7 @@ class SwingRtiController:
         )  # the gait in the start's turns
         args = (*self._plan_args(hand), start.copy(), shifted.states[0][[2, 5]], shifted, line)
         if self.settings.replan == "async":
-            return self._executor_ready().submit(_plan_in_worker, args)
+            return _submit_to_worker(_plan_in_worker, args)
         done: concurrent.futures.Future = concurrent.futures.Future()
         try:
             done.set_result(_plan_in_worker(args))

@@ -324,3 +324,17 @@ def test_robustness_battery_table(tmp_path):
     table = (out / "robustness.md").read_text()
     assert "| iol-lmpc | " in table and f"({scores['delay']['successes']}/4)" in table
     assert (out / "robustness.png").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_swing_rti_sweep_in_worker_processes_finishes(tmp_path):
+    """A sweep of swing-rti runs (async replans: each sweep worker starts a planner worker of
+    its own) on the local pool of 2 workers ends, and every run has its row: the planner's
+    worker is stopped before a sweep worker joins its children (it used to wait for ever)."""
+    out = tmp_path / "rb"
+    proc = cli("robustness", "brachiation-traverse", "--controller", "swing-rti", "--seeds", "1",
+               "--duration", "2", "--categories", "pushes", "--workers", "2", "--out", str(out),
+               timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    scores = json.loads((out / "robustness.json").read_text())["scores"]["swing-rti"]
+    assert scores["pushes"]["runs"] == 3

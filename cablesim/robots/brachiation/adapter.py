@@ -125,7 +125,7 @@ class BrachiationRobot:
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
     robustness = {  # cablesim robustness: the battery's levels (cablesim/sweeps/robustness.py)
-        "controllers": ("nmpc",),
+        "controllers": ("swing-rti", "nmpc"),
         "duration": 12.0,
         "model_parameters": {"plant.arm_mass": 1.2, "plant.body_mass": 3.0, "plant.friction": 0.05},
         "sensor_noise": (1e-3, 3e-3, 1e-2),
