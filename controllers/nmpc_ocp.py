@@ -121,28 +121,35 @@ class Ocp:
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         if self.compiled is not None:
-            if warm and self.warm_compiled is not None:
-                sol, stats = self._solve_compiled(args, self.warm_compiled)
-                if stats["success"]:
-                    return sol, stats
-            return self._solve_compiled(args, self.compiled)
+            warm_attempt = self.warm_compiled if warm else None
+            return self._with_retry(warm_attempt, self.compiled, args, self._solve_compiled)
         if self.guard is None:
-            if warm:
-                sol, stats = self._solve_interpreted(self.warm_solver, args)
-                if stats.get("success", False):
-                    return sol, stats
-            return self._solve_interpreted(self.solver, args)
+            warm_attempt = self.warm_solver if warm else None
+            return self._with_retry(warm_attempt, self.solver, args, self._solve_interpreted)
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
             sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
         return sol, stats
+
+    @staticmethod
+    def _with_retry(first, fallback, args: dict, run):
+        """``run(first, args)``, and ``run(fallback, args)`` when there is no first or it fails;
+        the wall time reported is that of both."""
+        spent = 0.0
+        if first is not None:
+            sol, stats = run(first, args)
+            if stats.get("success", False):
+                return sol, stats
+            spent = float(stats.get("t_wall_total", 0.0))
+        sol, stats = run(fallback, args)
+        return sol, {**stats, "t_wall_total": spent + float(stats.get("t_wall_total", 0.0))}
 
     def _solve_interpreted(self, solver: ca.Function, args: dict):
         with solver_section():  # SIGINT / SIGTERM abort the solve and stop the run
             sol = solver(**args, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         return sol, solver.stats()
 
-    def _solve_compiled(self, args: dict, compiled: CompiledFunction):
+    def _solve_compiled(self, compiled: CompiledFunction, args: dict):
         """The generated solver keeps no statistics: its answer counts as converged when it is
         finite and meets every constraint to 100 times the tolerance."""
         start = time.perf_counter()
