@@ -145,41 +145,16 @@ def catch_pose(chain: LinkChain, target: np.ndarray, theta_now: np.ndarray) -> n
 
 
 @functools.lru_cache(maxsize=16)
-def _built_ocp(
-    chain,
-    n,
-    weights,
-    integrator,
-    substeps,
-    u_max,
-    theta_max,
-    solver,
-    opts_json,
-    hessian,
-    convexify,
-    guard,
-    codegen,
-    tol,
-):
-    """The OCP of these settings, built once per process (a sweep's worker reuses it from run to
-    run; the NLP solver keeps no state between calls, every guess is passed in). With
+def _built_ocp(problem: tuple, opts_json: str, hessian, convexify, guard, codegen, tol):
+    """The OCP of these settings (``problem``: build_ocp's arguments up to the solver's name),
+    built once per process (a sweep's worker reuses it from run to run; the NLP solver keeps no
+    state between calls, every guess is passed in). With
     ``convexify="cold-start"``, sqpmethod's warm-started solves take the exact Hessian
     unconvexified (quadratic convergence near the last solution: 3 iterations against 9 on
     ``brachiation-sim1``); a cold start keeps eigen-clip, which finds IPOPT's optimum."""
+    solver = problem[-1]
     warm = {"convexify_strategy": "none"} if solver == "sqpmethod" and convexify == "cold-start" else None
-    ocp = build_ocp(
-        chain,
-        n,
-        weights,
-        integrator,
-        substeps,
-        u_max,
-        theta_max,
-        solver,
-        json.loads(opts_json),
-        hessian,
-        warm,
-    )
+    ocp = build_ocp(*problem, json.loads(opts_json), hessian, warm)
     if guard > 0:
         ocp.guard_with(guard)
     if codegen:  # without a C compiler: the interpreted solver, with one message
@@ -211,14 +186,16 @@ class NmpcController:
         guard = cfg.guard_time if cfg.solver == "fatrop" and cfg.guard_time > 0 else 0.0
         self.ocps = {
             hand: _built_ocp(
-                chain,
-                cfg.horizon,
-                weights,
-                cfg.integrator,
-                cfg.substeps,
-                model.torque_max,
-                model.theta_max - cfg.limit_margin,
-                cfg.solver,
+                (
+                    chain,
+                    cfg.horizon,
+                    weights,
+                    cfg.integrator,
+                    cfg.substeps,
+                    model.torque_max,
+                    model.theta_max - cfg.limit_margin,
+                    cfg.solver,
+                ),
                 json.dumps(opts, sort_keys=True),
                 cfg.hessian,
                 cfg.convexify,
