@@ -3,7 +3,8 @@ by a hash of what shapes it, so a changed model or setting never reads a stale e
 
 Where: ``$CABLESIM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/cablesim``, else
 ``~/.cache/cablesim``. Everything in it is safe to delete (``rm -rf`` the folder): a missing
-entry is recomputed once, with a message.
+entry is recomputed once, with a message. An entry that cannot be read (truncated, or written
+under another key) is deleted with one warning line and rebuilt once (:func:`discard`).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -47,14 +49,49 @@ def cache_path(kind: str, key: str, suffix: str) -> Path:
     return cache_dir() / kind / f"{key}{suffix}"
 
 
+KEY_FIELD = "cache_key"  # every .npz entry holds the key it was written under
+
+
+def discard(path: Path, reason: str) -> None:
+    """Delete an unreadable entry, with one warning line; the caller rebuilds it."""
+    print(f"cablesim: warning: cache entry {path} is unreadable ({reason}); rebuilding it", file=sys.stderr)
+    try:
+        path.unlink(missing_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot delete the unreadable cache entry {path}: {exc}") from exc
+
+
+def load_arrays(path: Path, required: tuple[str, ...] = ()) -> dict[str, np.ndarray] | None:
+    """The arrays of an ``.npz`` entry, or None when there is none. An entry that cannot be read,
+    lacks one of the ``required`` arrays, or was written under another key than its file name is
+    :func:`discard`-ed and None returned."""
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as saved:
+            arrays = {k: saved[k] for k in saved.files}
+    except Exception as exc:  # zipfile, zlib, numpy format and OS errors alike: any unreadable entry
+        discard(path, f"{type(exc).__name__}: {exc}")
+        return None
+    stored = str(arrays.pop(KEY_FIELD, ""))
+    if stored != path.stem:
+        discard(path, f"written under key {stored or 'none'!r}")
+        return None
+    missing = [k for k in required if k not in arrays]
+    if missing:
+        discard(path, f"no array {missing[0]!r}")
+        return None
+    return arrays
+
+
 def save_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Write an ``.npz`` entry under a temporary name and rename it: a reader never sees half a
-    file, and two writers of the same key leave one whole entry."""
+    """Write an ``.npz`` entry (with its key) under a temporary name and rename it: a reader never
+    sees half a file, and two writers of the same key leave one whole entry."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
         with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
+            np.savez(handle, **arrays, **{KEY_FIELD: np.array(path.stem)})
         os.replace(tmp, path)
     except OSError as exc:
         raise OutputError(f"cannot write the cache entry {path}: {exc}") from exc

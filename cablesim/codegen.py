@@ -4,7 +4,8 @@ calls: the per-call cost is a few microseconds, where CasADi's own Python call c
 ``compile_function(fn)`` generates ``fn``'s C code (CasADi's code generator), compiles it with
 the system C compiler (``$CC``, else ``cc``, ``gcc`` or ``clang``) into the user cache folder
 (``codegen/``, keyed by a hash of the C source and the compiler command, so a changed model,
-setting or CasADi version builds a new entry), and loads it. Without a C compiler it returns
+setting or CasADi version builds a new entry), and loads it. An entry that cannot be loaded, or
+that records another key, is deleted with one warning line and compiled again. Without a C compiler it returns
 None, and says so once on stderr: each caller keeps an interpreted path for that case.
 
 Inputs must be dense (outputs are made dense); arrays are passed and returned as (rows, cols) matrices in
@@ -25,13 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim.cache import cache_dir
+from cablesim.cache import cache_dir, discard
 from cablesim.errors import SolverError
 from cablesim.lazy import lazy_module
 
 ca = lazy_module("casadi")
 
 FLAGS = ("-O2", "-fPIC", "-shared")
+KEY_SYMBOL = "cablesim_cache_key"
 _warned = False
 _loaded: dict[Path, ctypes.CDLL] = {}
 
@@ -57,10 +59,8 @@ def _shape(sparsity) -> tuple[int, int]:
 class CompiledFunction:
     """A compiled CasADi function: ``f(*inputs) -> tuple of outputs``."""
 
-    def __init__(self, fn, library: Path):
+    def __init__(self, fn, lib: ctypes.CDLL):
         self.name = fn.name()
-        lib = _loaded.get(library) or ctypes.CDLL(str(library))
-        _loaded[library] = lib
         self._fn = getattr(lib, self.name)
         self._fn.restype = ctypes.c_int
         self.in_shapes = [_shape(fn.sparsity_in(i)) for i in range(fn.n_in())]
@@ -116,19 +116,52 @@ def _compiler_or_warn() -> str | None:
     return compiler
 
 
-def _library(source_file: Path, compiler: str, name: str) -> Path:
-    """The cached shared library of a generated C file, compiled on a miss."""
+def _compile(source_file: Path, library: Path, compiler: str, name: str) -> None:
+    """Compile the generated C file into ``library``, which records its own key (its file name)
+    as the symbol ``KEY_SYMBOL``, so a loaded library can be checked against its entry."""
+    library.parent.mkdir(parents=True, exist_ok=True)
+    with open(source_file, "a") as handle:
+        handle.write(f'\nconst char {KEY_SYMBOL}[] = "{library.stem}";\n')
+    out = library.parent / f".tmp-{os.getpid()}-{library.name}"
+    cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        message = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise SolverError(f"compiling {name} with {compiler} failed: {message}")
+    os.replace(out, library)
+
+
+def _open(library: Path) -> ctypes.CDLL | None:
+    """The loaded library, or None when the entry cannot be loaded or holds another key (it is
+    then deleted with one warning line)."""
+    if library in _loaded:
+        return _loaded[library]
+    try:
+        lib = ctypes.CDLL(str(library))
+        stored = (ctypes.c_char * (len(library.stem) + 1)).in_dll(lib, KEY_SYMBOL).value.decode()
+    except (OSError, ValueError) as exc:
+        discard(library, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return None
+    if stored != library.stem:
+        discard(library, f"built under key {stored!r}")
+        return None
+    _loaded[library] = lib
+    return lib
+
+
+def _library(source_file: Path, compiler: str, name: str) -> ctypes.CDLL:
+    """The cached shared library of a generated C file, compiled on a miss, and compiled again
+    once when the cached one cannot be loaded."""
     library = library_path(source_file.read_text(), compiler)
-    if not library.exists():
-        library.parent.mkdir(parents=True, exist_ok=True)
-        out = library.parent / f".tmp-{os.getpid()}-{library.name}"
-        cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0:
-            message = (done.stderr.strip().splitlines() or ["no output"])[-1]
-            raise SolverError(f"compiling {name} with {compiler} failed: {message}")
-        os.replace(out, library)
-    return library
+    if library.exists():
+        lib = _open(library)
+        if lib is not None:
+            return lib
+    _compile(source_file, library, compiler, name)
+    lib = _open(library)
+    if lib is None:
+        raise SolverError(f"the compiled {name} ({library}) cannot be loaded")
+    return lib
 
 
 def compile_function(fn) -> CompiledFunction | None:
@@ -143,5 +176,5 @@ def compile_function(fn) -> CompiledFunction | None:
     with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
         gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "casadi_int": "long long int"})
         gen.add(fn)
-        library = _library(Path(gen.generate(tmp + os.sep)), compiler, fn.name())
-    return CompiledFunction(fn, library)
+        lib = _library(Path(gen.generate(tmp + os.sep)), compiler, fn.name())
+    return CompiledFunction(fn, lib)

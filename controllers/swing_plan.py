@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from cablesim.cache import cache_key, cache_path, save_arrays
+from cablesim.cache import cache_key, cache_path, load_arrays, save_arrays
 from cablesim.errors import SolverError
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, mass_matrix
@@ -207,11 +207,10 @@ def plan_swing(
         round(line, 9),
     )
     path = cache_path("swing-plans", key, ".npz")
-    if cache and path.exists():
-        with np.load(path) as saved:
-            return SwingPlan(
-                saved["times"], saved["states"], saved["inputs"], spacing, kind, line, cache_hit=True
-            )
+    saved = load_arrays(path, ("times", "states", "inputs")) if cache else None
+    if saved is not None:
+        times, states, inputs = saved["times"], saved["states"], saved["inputs"]
+        return SwingPlan(times, states, inputs, spacing, kind, line, cache_hit=True)
     try:  # from the given guess (e.g. the gait), else from an interpolated one
         plan = _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, guess)
     except SolverError:

@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
-from cablesim.cache import cache_key, cache_path, model_hash, save_arrays
+from cablesim.cache import cache_key, cache_path, discard, load_arrays, model_hash, save_arrays
 from cablesim.errors import SettingsError
 from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.kinematics import cable_lengths_batch
@@ -227,11 +227,13 @@ def load_or_train(
     params = CableRobotParameters.from_model(model)
     training = training_settings(task)
     path = cache_file(model, training)
-    if path.exists() and not retrain:
-        with np.load(path) as f:
-            arrays = {k: f[k] for k in f.files}
-        if int(arrays.get("format", -1)) == FORMAT_VERSION:
+    arrays = None if retrain else load_arrays(path, ("format", "n_layers"))
+    if arrays is not None and int(arrays["format"]) == FORMAT_VERSION:
+        try:
             network = NetworkFk(arrays)
+        except KeyError as exc:
+            discard(path, f"no array {exc}")
+        else:
             return network, True, accuracy(network, params, training)
     announce(
         f"cablesim: training the FK network once ({training.samples} poses, layers "
