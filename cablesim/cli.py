@@ -16,7 +16,14 @@ from pathlib import Path
 
 from cablesim import interrupt
 from cablesim.blas_threads import prefer_one_blas_thread
-from cablesim.errors import CablesimError, RenderError, RunInterrupted, ScenarioError, SettingsError
+from cablesim.errors import (
+    CablesimError,
+    RenderError,
+    RunInterrupted,
+    ScenarioError,
+    SettingsError,
+    SweepInterrupted,
+)
 
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -668,6 +675,9 @@ def main(argv: list[str] | None = None) -> int:
             "train-fk": lambda: _cmd_train_fk(args),
         }
         return commands[args.command]()
+    except SweepInterrupted as exc:
+        print(f"cablesim: {exc}", file=sys.stderr)
+        return 128 + exc.signum
     except RunInterrupted as exc:
         print(f"cablesim: {exc} (trace and metrics written)", file=sys.stderr)
         return 128 + exc.signum

@@ -41,5 +41,9 @@ class RunInterrupted(CablesimError):
         self.signum = signum
 
 
+class SweepInterrupted(RunInterrupted):
+    """SIGINT or SIGTERM stopped a sweep: its finished rows are kept and the same call resumes."""
+
+
 class OutputError(CablesimError):
     """An output path cannot be created or written."""

@@ -22,6 +22,7 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 class _State:
     signum: int | None = None
+    depth: int = 0  # nesting of handle_signals
     in_solver: bool = False
     saved_stderr: int | None = None  # fd 2 while an interrupted solver's own warning is hidden
 
@@ -55,14 +56,32 @@ def _restore_native_stderr() -> None:
 
 @contextmanager
 def handle_signals() -> Iterator[None]:
-    """Record SIGINT / SIGTERM instead of dying on them (restored on exit)."""
+    """Record SIGINT / SIGTERM instead of dying on them (restored on exit). Nested uses (a
+    battery's sweeps) share the outermost one's record."""
+    if _state.depth:
+        _state.depth += 1
+        try:
+            yield
+        finally:
+            _state.depth -= 1
+        return
     previous = {s: signal.signal(s, _handler) for s in SIGNALS}
     _state.signum = None
+    _state.depth = 1
     try:
         yield
     finally:
+        _state.depth = 0
         for s, handler in previous.items():
             signal.signal(s, handler)
+
+
+def reclaim() -> None:
+    """Install the handlers again inside :func:`handle_signals`, after a library replaced them
+    (``ray.init`` sets its own SIGTERM handler, which ends the process with a crash report)."""
+    if _state.depth:
+        for s in SIGNALS:
+            signal.signal(s, _handler)
 
 
 def requested() -> int | None:

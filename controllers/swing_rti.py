@@ -23,7 +23,6 @@ from __future__ import annotations
 import concurrent.futures
 import multiprocessing
 import multiprocessing.util
-import signal
 import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
@@ -32,6 +31,7 @@ from typing import Literal
 import numpy as np
 
 from cablesim.errors import SolverError
+from cablesim.processes import spawn_pool
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position
 from cablesim.settings import setting
@@ -108,24 +108,19 @@ _worker: concurrent.futures.ProcessPoolExecutor | None = None
 def _submit_to_worker(fn, *args) -> concurrent.futures.Future:
     """``fn(*args)`` in this process's one planner worker, shared by every swing-rti run in it
     (a sweep's runs reuse the worker and the NLPs it has built; it exits with the process).
-    The worker is spawned (a fresh process: no locks inherited) and born with Ctrl+C ignored
-    (inherited through exec: the run stops it); a broken worker is replaced once."""
+    The worker is spawned (a fresh process: no locks inherited), born with Ctrl+C ignored (the
+    run stops it) and dies with its parent (:func:`cablesim.processes.spawn_pool`); a broken
+    worker is replaced once."""
     global _worker
     for _ in range(2):
         if _worker is None:
-            context = multiprocessing.get_context("spawn")
-            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                _worker = concurrent.futures.ProcessPoolExecutor(1, mp_context=context)
-                _worker.submit(int)  # starts the worker process now
-                # stopped before a process that exits joins its children (a sweep's worker
-                # process would wait for it for ever: its atexit hooks never run), and before
-                # the queues' own finalizers (priority 10) close the pipe the stop goes through
-                multiprocessing.util.Finalize(
-                    None, _worker.shutdown, kwargs={"cancel_futures": True}, exitpriority=100
-                )
-            finally:
-                signal.signal(signal.SIGINT, previous)
+            _worker = spawn_pool(1)
+            # stopped before a process that exits joins its children (a sweep's worker
+            # process would wait for it for ever: its atexit hooks never run), and before
+            # the queues' own finalizers (priority 10) close the pipe the stop goes through
+            multiprocessing.util.Finalize(
+                None, _worker.shutdown, kwargs={"cancel_futures": True}, exitpriority=100
+            )
         try:
             return _worker.submit(fn, *args)
         except BrokenProcessPool:

@@ -4,11 +4,14 @@ backend against a head started here on 127.0.0.1, and the plant disturbances."""
 import csv
 import json
 import os
+import re
 import secrets
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import mujoco
@@ -153,6 +156,7 @@ def test_sweep_cli(tmp_path):
     assert bad.returncode == 2 and "plant.nope" in bad.stderr and "Traceback" not in bad.stderr
 
 
+@pytest.mark.slow
 def test_ray_backend_against_a_local_head(tmp_path):
     """A Ray head on 127.0.0.1 (token auth with a token of this test), the sweep through it:
     the same table as the local pool, the deterministic columns equal."""
@@ -338,3 +342,76 @@ def test_swing_rti_sweep_in_worker_processes_finishes(tmp_path):
     assert proc.returncode == 0, proc.stderr
     scores = json.loads((out / "robustness.json").read_text())["scores"]["swing-rti"]
     assert scores["pushes"]["runs"] == 3
+
+
+def marked_processes(mark: str) -> list[int]:
+    """Live processes whose environment carries ``mark`` (every descendant inherits it: pool
+    workers, planner workers, a Ray cluster started by the sweep)."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/environ", "rb") as fh:
+                    if mark.encode() in fh.read():
+                        with open(f"/proc/{entry}/stat") as st:
+                            if st.read().rsplit(")", 1)[1].split()[0] != "Z":
+                                found.append(int(entry))
+            except OSError:
+                continue
+    return found
+
+
+SWEEP_120 = ["sweep", "cable-seed", "--vary", "plant.mass=8:12:15", "--seeds", "8", "--duration", "1"]
+BATTERY_150 = ["robustness", "cable-seed", "--seeds", "2", "--duration", "1"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "command, backend, sig, to_group",
+    [
+        (SWEEP_120, "local", signal.SIGINT, True),
+        (SWEEP_120, "local", signal.SIGTERM, False),
+        (SWEEP_120, "ray", signal.SIGINT, True),
+        (SWEEP_120, "ray", signal.SIGTERM, False),
+        (BATTERY_150, "local", signal.SIGTERM, False),
+        (BATTERY_150, "ray", signal.SIGINT, True),
+    ],
+)
+def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
+    """SIGINT to the process group (Ctrl+C) or SIGTERM to the parent, 4 s into the runs: it
+    stops within 5 s with one line, exit 128 + N, every finished row kept and no process of
+    its own left; the same command then runs only the missing rows."""
+    if backend == "ray":
+        pytest.importorskip("ray", reason="Ray is not installed (pip install 'cablesim[ray]')")
+    mark = f"cablesim-test-{secrets.token_hex(8)}"
+    out = tmp_path / "out"
+    short = tempfile.mkdtemp(prefix="ray-")  # Ray's socket paths must stay under 108 bytes
+    env = dict(os.environ, CABLESIM_TEST_MARK=mark, RAY_USAGE_STATS_ENABLED="0", RAY_TMPDIR=short)
+    args = [sys.executable, "-m", "cablesim.cli", *command, "--workers", "2", "--backend", backend,
+            "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    deadline = time.time() + 120
+    while not list(out.rglob("rows/*.json")) and time.time() < deadline:  # the runs have begun
+        time.sleep(0.1)
+    time.sleep(4.0)
+    sent = time.time()
+    os.killpg(proc.pid, sig) if to_group else proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    stopped_s = time.time() - sent
+    lines = [ln for ln in err.splitlines() if ln.startswith("cablesim:") and "already done" not in ln]
+    assert proc.returncode == 128 + sig, err[-2000:]
+    assert stopped_s <= 5.0
+    assert len(lines) == 1 and "the same command resumes" in lines[0] and "Traceback" not in err, err
+    kept = list(out.rglob("rows/*.json"))
+    total = 120 if command is SWEEP_120 else 150
+    assert 0 < len(kept) < total and f"after {len(kept)} of {total} runs" in lines[0]
+    deadline = time.time() + 10
+    while marked_processes(mark) and time.time() < deadline:
+        time.sleep(0.2)
+    assert marked_processes(mark) == []
+    shutil.rmtree(short, ignore_errors=True)
+    if backend == "local":
+        resumed = subprocess.run(args, capture_output=True, text=True, env=env, timeout=600)
+        assert resumed.returncode == 0, resumed.stderr[-2000:]
+        done_before = sum(int(n) for n in re.findall(r"(\d+) of \d+ runs already done", resumed.stderr))
+        assert done_before == len(kept) and len(list(out.rglob("rows/*.json"))) == total

@@ -1,44 +1,59 @@
-"""Where a sweep's runs execute: a local process pool, or Ray tasks on a cluster. Both yield
-each finished row as it arrives."""
+"""Where a sweep's runs execute: in this process, a local process pool, or Ray tasks on a
+cluster. Each yields every finished row as it arrives and stops yielding at a stop request
+(SIGINT / SIGTERM recorded by :func:`cablesim.interrupt.handle_signals`), cancelling the runs in
+flight, so the caller keeps exactly the finished rows."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterator
 
-from cablesim.errors import SettingsError
+from cablesim import interrupt
+from cablesim.errors import RunInterrupted, SettingsError
+from cablesim.processes import spawn_pool, terminate_pool
 from cablesim.sweeps.runner import BLAS_THREAD_VARIABLES, RunRequest, execute, limit_blas_threads
+
+POLL_S = 0.1  # how often a waiting backend looks for a stop request
 
 
 def run_serial(requests: list[RunRequest]) -> Iterator[dict]:
+    """In this process; a stop request ends the run in progress (its row is not kept)."""
     for request in requests:
-        yield execute(request)
+        try:
+            yield execute(request)
+        except RunInterrupted:
+            return
+        if interrupt.requested() is not None:
+            return
 
 
 def run_local(requests: list[RunRequest], workers: int) -> Iterator[dict]:
     """A pool of ``workers`` spawned processes, one BLAS thread each. A worker process lives for
-    the whole sweep, so what a controller builds once per process (CasADi's NLP) is reused."""
+    the whole sweep, so what a controller builds once per process (CasADi's NLP) is reused. A
+    stop request (:mod:`cablesim.interrupt`) ends the iteration at once: the workers are
+    terminated with the runs in flight."""
     if workers == 1:
         limit_blas_threads()
         yield from run_serial(requests)
         return
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
     for name in BLAS_THREAD_VARIABLES:  # inherited by the spawned workers before numpy loads
         os.environ[name] = "1"
-    pool = ProcessPoolExecutor(
-        workers, mp_context=multiprocessing.get_context("spawn"), initializer=limit_blas_threads
-    )
+    pool = spawn_pool(workers, limit_blas_threads)
+    pending: set = set()
     try:
         pending = {pool.submit(execute, r) for r in requests}
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+        while pending and interrupt.requested() is None:
+            done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
             for future in done:
                 yield future.result()
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        if pending:
+            terminate_pool(pool)
+        else:
+            pool.shutdown(wait=True)
         for name, value in saved.items():
             if value is None:
                 os.environ.pop(name, None)
@@ -84,13 +99,20 @@ def run_ray(requests: list[RunRequest], workers: int, address: str | None) -> It
                 logging_level="ERROR",
                 _node_ip_address="127.0.0.1",
             )
+    interrupt.reclaim()
+    pending: list = []
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(execute)
         pending = [task.remote(r) for r in requests]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
+        while pending and interrupt.requested() is None:
+            done, pending = ray.wait(pending, num_returns=1, timeout=POLL_S)
             for ref in done:
                 yield ray.get(ref)
     finally:
+        for ref in pending:  # a stop request: the tasks in flight are killed
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:  # noqa: BLE001 - a task that ended meanwhile, or a cluster already down
+                pass
         if started_here:
             ray.shutdown()

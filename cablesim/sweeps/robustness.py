@@ -10,10 +10,12 @@ cable (``plant.cable_failure``)."""
 from __future__ import annotations
 
 import json
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 
-from cablesim.errors import SettingsError
+from cablesim import interrupt
+from cablesim.errors import SettingsError, SweepInterrupted
 from cablesim.sweeps.sweep import SweepPlan, run_sweep
 
 MISMATCH_LEVELS = (-0.3, -0.2, -0.1, 0.1, 0.2, 0.3)
@@ -79,25 +81,36 @@ def run_battery(
     duration = spec["duration"] if duration is None else duration
     scores: dict[str, dict[str, dict]] = {}
     per_case: dict[int, dict[str, tuple[int, int]]] = {}
-    for controller in controllers:
-        plan = SweepPlan(scenario, controller, duration, (), [], seeds)
-        plan.extra_columns = {i: {"category": c.category, "case_label": c.label} for i, c in enumerate(cases)}
-        case_sets = [dict(s.split("=", 1) for s in c.sets) for c in cases]
-        _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=case_sets)
-        per = {}
-        for category in dict.fromkeys(c.category for c in cases):
-            mine = [r for r in rows if r["category"] == category]
-            wins = _successes(robot_cls, mine)
-            per[category] = {
-                "runs": len(mine),
-                "successes": wins,
-                "score": wins / len(mine) if mine else None,
-            }
-        scores[controller] = per
-        for i in range(len(cases)):
-            mine = [r for r in rows if r["case"] == i]
-            wins = _successes(robot_cls, mine)
-            per_case.setdefault(i, {})[controller] = (wins, len(mine))
+    with interrupt.handle_signals():  # one stop request ends the whole battery
+        for controller in controllers:
+            plan = SweepPlan(scenario, controller, duration, (), [], seeds)
+            labels = {i: {"category": c.category, "case_label": c.label} for i, c in enumerate(cases)}
+            plan.extra_columns = labels
+            case_sets = [dict(s.split("=", 1) for s in c.sets) for c in cases]
+            try:
+                _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=case_sets)
+            except SweepInterrupted as exc:
+                done = sum(len(list((out / c / "rows").glob("*.json"))) for c in controllers)
+                total = len(cases) * seeds * len(controllers)
+                raise SweepInterrupted(
+                    f"interrupted by {signal.Signals(exc.signum).name} after {done} of {total} runs "
+                    f"(rows kept in {out}); the same command resumes",
+                    exc.signum,
+                ) from None
+            per = {}
+            for category in dict.fromkeys(c.category for c in cases):
+                mine = [r for r in rows if r["category"] == category]
+                wins = _successes(robot_cls, mine)
+                per[category] = {
+                    "runs": len(mine),
+                    "successes": wins,
+                    "score": wins / len(mine) if mine else None,
+                }
+            scores[controller] = per
+            for i in range(len(cases)):
+                mine = [r for r in rows if r["case"] == i]
+                wins = _successes(robot_cls, mine)
+                per_case.setdefault(i, {})[controller] = (wins, len(mine))
     result = {
         "scenario": scenario,
         "duration_s": duration,

@@ -66,7 +66,7 @@ def _scalar(value) -> bool:
 
 def execute(request: RunRequest) -> dict:
     """Run it; never raises for the run's own failure: a failed run is a row with its error."""
-    from cablesim.errors import CablesimError
+    from cablesim.errors import CablesimError, RunInterrupted
     from cablesim.loop import simulate
     from cablesim.scenarios import prepare
     from cablesim.sinks.trace import TraceSink
@@ -82,6 +82,8 @@ def execute(request: RunRequest) -> dict:
             out.mkdir(parents=True, exist_ok=True)
         sink = TraceSink(out, run.info())
         outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+        if isinstance(outcome.error, RunInterrupted):
+            raise outcome.error  # not a finished run: no row
         metrics = sink.metrics
         row["status"] = "ok" if outcome.error is None else "failed"
         row["error"] = str(outcome.error) if outcome.error else ""
@@ -90,6 +92,8 @@ def execute(request: RunRequest) -> dict:
         for key, value in metrics.items():
             if key not in row and _scalar(value):
                 row[key] = None if isinstance(value, float) and not math.isfinite(value) else value
+    except RunInterrupted:
+        raise
     except CablesimError as exc:
         row.update(status="error", error=str(exc), health="failed")
     except Exception as exc:  # a plugin's own bug: a row, not a stopped sweep

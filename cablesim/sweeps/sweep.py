@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -15,7 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from cablesim.errors import OutputError, SettingsError
+from cablesim import interrupt
+from cablesim.errors import OutputError, SettingsError, SweepInterrupted
 from cablesim.sinks.progress import bar
 from cablesim.sweeps.runner import RunRequest
 from cablesim.sweeps.specs import Vary, expand
@@ -128,18 +130,27 @@ def run_sweep(
     start = time.perf_counter()
     wall_sum = 0.0
     if todo:
-        stream = (
-            backends.run_ray(todo, workers, address)
-            if backend == "ray"
-            else backends.run_local(todo, workers)
-        )
-        try:
-            for row in stream:
-                _write_json(rows_dir / f"{row['run_id']}.json", row)
-                wall_sum += row["run_wall_s"]
-                progress.update(row)
-        finally:
-            progress.close()
+        with interrupt.handle_signals():
+            stream = (
+                backends.run_ray(todo, workers, address)
+                if backend == "ray"
+                else backends.run_local(todo, workers)
+            )
+            try:
+                for row in stream:
+                    _write_json(rows_dir / f"{row['run_id']}.json", row)
+                    wall_sum += row["run_wall_s"]
+                    progress.update(row)
+            finally:
+                progress.close()
+            signum = interrupt.requested()
+            if signum is not None:
+                finished = len(requests) - len(todo) + progress.done
+                raise SweepInterrupted(
+                    f"interrupted by {signal.Signals(signum).name} after {finished} of {len(requests)} "
+                    f"runs (rows kept in {rows_dir}); the same command resumes",
+                    signum,
+                )
     wall = time.perf_counter() - start
     rows = [json.loads((rows_dir / f"{r.run_id}.json").read_text()) for r in requests]
     for row in rows:
