@@ -22,9 +22,9 @@ import numpy as np
 
 from cablesim.loop import simulate
 from cablesim.robots.brachiation.dynamics import free_hand_position
+from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
-from controllers.nmpc_ocp import NX, step_function
 
 CASES = {"paper": "brachiation-sim1", "swing": "brachiation-traverse"}
 SOLVERS = {  # row label: the controller's settings

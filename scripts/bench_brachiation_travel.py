@@ -28,11 +28,12 @@ import numpy as np  # noqa: E402
 
 from cablesim.loop import simulate  # noqa: E402
 from cablesim.robots.brachiation.dynamics import free_hand_position  # noqa: E402
+from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function  # noqa: E402
 from cablesim.scenarios import prepare  # noqa: E402
 from cablesim.sinks.trace import TraceSink  # noqa: E402
 from cablesim.sweeps.runner import RunRequest, execute  # noqa: E402
-from controllers.nmpc_ocp import NX, solver_options, step_function  # noqa: E402
-from controllers.rti_tracker import tracking_nlp  # noqa: E402
+from controllers.brachiation.nmpc_ocp import solver_options  # noqa: E402
+from controllers.brachiation.rti_tracker import tracking_nlp  # noqa: E402
 
 SIM2 = "task.initial_theta=-3.141592653589793,0,1.5707963267948966"
 CASES = (

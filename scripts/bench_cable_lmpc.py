@@ -24,8 +24,8 @@ import numpy as np  # noqa: E402
 from cablesim.loop import simulate  # noqa: E402
 from cablesim.scenarios import prepare  # noqa: E402
 from cablesim.sinks.trace import TraceSink  # noqa: E402
-from controllers.lmpc_qp import NY, SlotMatrix  # noqa: E402
-from controllers.qp_seam import BACKENDS, QpOptions, QpSolver  # noqa: E402
+from controllers.cable.lmpc_qp import NY, SlotMatrix  # noqa: E402
+from controllers.common.qp_seam import BACKENDS, QpOptions, QpSolver  # noqa: E402
 
 
 class Recording:

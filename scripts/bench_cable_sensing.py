@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim.analysis.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.loop import simulate
 from cablesim.robots.cable import workspace as ws
 from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.fk_network import load_or_train
+from cablesim.robots.cable.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.rotations import rotation_from_euler
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink

@@ -16,7 +16,7 @@ from cablesim.robots import available_robots, load_robot
 from cablesim.robots.brachiation.dynamics import chain_from_model, energy
 from cablesim.robots.cable.reference import CsvReference, PaperReference
 from cablesim.sinks.trace import metrics_from_trace
-from controllers.lmpc_qp import double_integrator, steady_state_target
+from controllers.cable.lmpc_qp import double_integrator, steady_state_target
 
 
 def run_cli(tmp_path, *args):

@@ -8,8 +8,8 @@ from cablesim import codegen
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable.adapter import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotDynamics, output_affine_batch
-from controllers.constraint_mapping import box_bounds, exact_rows
-from controllers.horizon_map import HorizonMap
+from controllers.cable.constraint_mapping import box_bounds, exact_rows
+from controllers.cable.horizon_map import HorizonMap
 
 N = 7
 

@@ -20,8 +20,8 @@ from cablesim.rotations import (
     euler_rate_matrix_dot,
     rotation_from_quat,
 )
-from controllers.constraint_mapping import box_bounds, exact_rows, tensions
-from controllers.iol_lmpc import IolLmpcController, IolLmpcSettings
+from controllers.cable.constraint_mapping import box_bounds, exact_rows, tensions
+from controllers.cable.iol_lmpc import IolLmpcController, IolLmpcSettings
 
 
 @pytest.fixture(scope="module")
@@ -231,7 +231,7 @@ def test_baselines_track_inside_the_bounds(tmp_path, controller):
 
 def test_reported_cost_is_the_whole_objective_of_eq_11():
     """OSQP's objective plus the constant term equals eq. (11) evaluated from its definition."""
-    from controllers.lmpc_qp import CondensedLmpc
+    from controllers.cable.lmpc_qp import CondensedLmpc
 
     qp = CondensedLmpc(0.01, 25, 100.0, 1.0, 0.01, 1.0)
     rng = np.random.default_rng(0)

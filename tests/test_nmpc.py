@@ -15,8 +15,8 @@ from cablesim.protocol import Status
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
 from cablesim.scenarios import prepare
 from cablesim.sinks.trace import TraceSink
-from controllers.nmpc import NmpcSettings
-from controllers.solver_guard import GuardedSolver
+from controllers.brachiation.nmpc import NmpcSettings
+from controllers.common.solver_guard import GuardedSolver
 
 sys.path.insert(0, str(Path(__file__).parent))
 from brachiation_variants import switchable_model  # noqa: E402

@@ -7,7 +7,7 @@ import scipy.sparse as sp
 
 from cablesim.loop import simulate
 from cablesim.scenarios import prepare
-from controllers.qp_seam import BACKENDS, QpOptions, QpSeamError, QpSolver, QpStatus
+from controllers.common.qp_seam import BACKENDS, QpOptions, QpSeamError, QpSolver, QpStatus
 
 TIGHT = QpOptions(eps=1e-9, max_iter=100000)
 

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from cablesim.cache import cache_key, model_hash
-from cablesim.estimation.faults import SensorFaults
-from cablesim.estimation.kalman import DoubleIntegratorKalman
 from cablesim.loop import simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotParameters
+from cablesim.robots.cable.estimation.faults import SensorFaults
+from cablesim.robots.cable.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.fk_network import cache_file, load_or_train, training_settings
 from cablesim.robots.cable.kinematics import NewtonFk, cable_lengths_batch
 from cablesim.robots.cable.settings import CableTask

@@ -11,8 +11,8 @@ import pytest
 from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.scenarios import prepare
 from cablesim.sweeps.runner import RunRequest, execute
-from controllers.rti_tracker import RtiTracker, RtiWeights, tracking_nlp
-from controllers.swing_plan import PlannerSettings, plan_swing, post_grasp_state
+from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights, tracking_nlp
+from controllers.brachiation.swing_plan import PlannerSettings, plan_swing, post_grasp_state
 
 SIM1 = np.array([-3 * np.pi / 4, -np.pi / 2, np.pi / 4, 0.0, 0.0, 0.0])
 

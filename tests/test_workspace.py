@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from cablesim.analysis.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable import workspace as ws
 from cablesim.robots.cable.dynamics import CableRobotDynamics, CableRobotParameters
 from cablesim.robots.cable.settings import CableTask
+from cablesim.robots.cable.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.rotations import rotation_from_euler
 
 

@@ -13,9 +13,9 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
-from cablesim.estimation.faults import SensorFaults
 from cablesim.protocol import Display, Marker, OverlayLine, Panel, Series
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
+from cablesim.robots.cable.estimation.faults import SensorFaults
 from cablesim.robots.cable.reference import make_reference
 from cablesim.robots.cable.settings import SCENARIOS, CablePlant, CableTask, edit_plant, edit_task
 from cablesim.rotations import (

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cablesim.estimation.faults import SensorFaults
-from cablesim.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
+from cablesim.robots.cable.estimation.faults import SensorFaults
+from cablesim.robots.cable.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.kinematics import FkResult, NewtonFk
 
 INITIAL_RATE_STD = 0.05  # m/s and rad/s: the platform starts at rest, give or take

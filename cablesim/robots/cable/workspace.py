@@ -11,16 +11,16 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from cablesim.analysis.wrench_workspace import (
+from cablesim.errors import SettingsError
+from cablesim.robots.cable.dynamics import CableRobotParameters, structure_matrix_batch
+from cablesim.robots.cable.kinematics import PITCH_LIMIT
+from cablesim.robots.cable.reference import make_reference
+from cablesim.robots.cable.wrench_workspace import (
     Workspace,
     static_tensions,
     tension_margin,
     wrench_feasible_workspace,
 )
-from cablesim.errors import SettingsError
-from cablesim.robots.cable.dynamics import CableRobotParameters, structure_matrix_batch
-from cablesim.robots.cable.kinematics import PITCH_LIMIT
-from cablesim.robots.cable.reference import make_reference
 from cablesim.rotations import rotation_from_euler
 
 MAX_RESOLUTION = 200

@@ -1,7 +1,7 @@
 """``swing-rti``: the brachiation robot's travelling controller. Each swing follows a plan made
-offline by trajectory optimization (:mod:`controllers.swing_plan`: one periodic gait per grasp
+offline by trajectory optimization (:mod:`controllers.brachiation.swing_plan`: one periodic gait per grasp
 spacing, one entry swing from the start pose, cached), tracked in real time by one real-time
-iteration per tick of the swing OCP (:mod:`controllers.rti_tracker`): the plan's states and
+iteration per tick of the swing OCP (:mod:`controllers.brachiation.rti_tracker`): the plan's states and
 torque as the reference of the stages, the measured target point and "at rest" at the end.
 
 Per phase (between two grasps) the plan's time starts at the grasp; the angles theta1 and
@@ -21,8 +21,6 @@ as a robot would at its deadline; those ticks are counted (``extra_over_period``
 from __future__ import annotations
 
 import concurrent.futures
-import multiprocessing
-import multiprocessing.util
 import time
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
@@ -31,13 +29,14 @@ from typing import Literal
 import numpy as np
 
 from cablesim.errors import SolverError
-from cablesim.processes import spawn_pool
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position
+from cablesim.robots.brachiation.dynamics_symbolic import NX
 from cablesim.settings import setting
-from controllers.nmpc_ocp import NX
-from controllers.rti_tracker import RtiTracker, RtiWeights
-from controllers.swing_plan import PlannerSettings, SwingPlan, plan_swing, post_grasp_state
+from controllers.brachiation import planner_worker
+from controllers.brachiation.planner_worker import ReplanRequest
+from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights
+from controllers.brachiation.swing_plan import PlannerSettings, SwingPlan, plan_swing, post_grasp_state
 
 TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # theta1 and theta3 wind; theta2 has stops
 
@@ -93,39 +92,6 @@ class SwingRtiSettings:
 def _turns(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
     """The whole turns of theta1 and theta3 that bring ``x_ref`` nearest to ``x``."""
     return np.round((x - x_ref) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-
-
-def _plan_in_worker(args):
-    """The planner call in the worker process (module level: it is pickled)."""
-    return plan_swing(
-        *args[:5], kind="replan", start=args[5], end_body=args[6], guess=args[7], cache=False, line=args[8]
-    )
-
-
-_worker: concurrent.futures.ProcessPoolExecutor | None = None
-
-
-def _submit_to_worker(fn, *args) -> concurrent.futures.Future:
-    """``fn(*args)`` in this process's one planner worker, shared by every swing-rti run in it
-    (a sweep's runs reuse the worker and the NLPs it has built; it exits with the process).
-    The worker is spawned (a fresh process: no locks inherited), born with Ctrl+C ignored (the
-    run stops it) and dies with its parent (:func:`cablesim.processes.spawn_pool`); a broken
-    worker is replaced once."""
-    global _worker
-    for _ in range(2):
-        if _worker is None:
-            _worker = spawn_pool(1)
-            # stopped before a process that exits joins its children (a sweep's worker
-            # process would wait for it for ever: its atexit hooks never run), and before
-            # the queues' own finalizers (priority 10) close the pipe the stop goes through
-            multiprocessing.util.Finalize(
-                None, _worker.shutdown, kwargs={"cancel_futures": True}, exitpriority=100
-            )
-        try:
-            return _worker.submit(fn, *args)
-        except BrokenProcessPool:
-            _worker = None
-    raise BrokenProcessPool("the planner's worker could not be started")
 
 
 class SwingRtiController:
@@ -215,12 +181,16 @@ class SwingRtiController:
         shifted = replace(
             gait, states=gait.states + _turns(start, gait.states[0])
         )  # the gait in the start's turns
-        args = (*self._plan_args(hand), start.copy(), shifted.states[0][[2, 5]], shifted, line)
+        m = self.model
+        request = ReplanRequest(
+            m.chains[hand], self.spacing, m.torque_max, m.theta_max, self.planner,
+            start.copy(), shifted.states[0][[2, 5]], shifted, line,
+        )  # fmt: skip
         if self.settings.replan == "async":
-            return _submit_to_worker(_plan_in_worker, args)
+            return planner_worker.submit(request)
         done: concurrent.futures.Future = concurrent.futures.Future()
         try:
-            done.set_result(_plan_in_worker(args))
+            done.set_result(request.plan())
         except SolverError as exc:
             done.set_exception(exc)
         return done

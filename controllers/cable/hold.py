@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from cablesim.protocol import StepResult
 from cablesim.robots.cable.dynamics import solve_small
-from controllers.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.cable_failure import any_failed, hold_what_it_can
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,7 @@ class HoldController:
         pass
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
+        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.model, obs)
         jac = self.model.structure_matrix(obs.position, obs.rotation)
         u = solve_small(jac, self.model.bias(obs.rotation, obs.omega))

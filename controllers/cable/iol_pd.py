@@ -10,7 +10,7 @@ import numpy as np
 
 from cablesim.protocol import Status, StepResult
 from cablesim.settings import setting
-from controllers.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.cable_failure import any_failed, hold_what_it_can
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,7 @@ class IolPdController:
         self.integral.reset()
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
+        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         error = pose - obs.pose

@@ -26,7 +26,7 @@ import numpy as np
 from cablesim.codegen import compile_function
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
-from controllers.nmpc_ocp import NX, step_function
+from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
 
 ca = lazy_module("casadi")
 daqp = lazy_module("daqp")

@@ -13,8 +13,8 @@ from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.settings import setting
-from controllers.cable_failure import any_failed, hold_what_it_can
-from controllers.iol_pd import ErrorIntegral, PidSettings, loop_gains
+from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.iol_pd import ErrorIntegral, PidSettings, loop_gains
 
 optimize = lazy_module("scipy.optimize")
 
@@ -52,7 +52,7 @@ class CtcTdqpController:
         self.integral.reset()
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
+        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         rot_ref = rotation_from_euler(pose[3:])

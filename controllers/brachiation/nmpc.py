@@ -1,6 +1,6 @@
 """``nmpc``: nonlinear MPC of the brachiation robot's shoulder torque (paper 001, §III-IV).
 
-Two presets of one multiple-shooting OCP (:mod:`controllers.nmpc_ocp`):
+Two presets of one multiple-shooting OCP (:mod:`controllers.brachiation.nmpc_ocp`):
 
 * ``paper``: the paper's problem as written: explicit Euler (eq. 18), N = 4 stages of one
   control period, cost (19) with Q = 30 I, R = 0.15 on the free hand's position error to the
@@ -41,8 +41,9 @@ from cablesim.robots.brachiation.dynamics import (
     free_hand_position,
     wrap_angle,
 )
+from cablesim.robots.brachiation.dynamics_symbolic import NX
 from cablesim.settings import require, setting
-from controllers.nmpc_ocp import NX, OcpWeights, build_ocp, solver_options
+from controllers.brachiation.nmpc_ocp import OcpWeights, build_ocp, solver_options
 
 PRESETS = {
     "paper": {

@@ -2,7 +2,7 @@
 
 Each tick: measure the pose y and its rate, evaluate y'' = P(X) + W(X) u along the horizon
 (§4, eq. 4) and map 0 <= u <= umax onto v (§5.1, ``mapping``) in one compiled call
-(controllers/horizon_map.py), solve the condensed QP of eq. (10)-(14) through the QP seam
+(controllers/cable/horizon_map.py), solve the condensed QP of eq. (10)-(14) through the QP seam
 (OSQP by default; built once, warm-started), and apply u = W^-1 (v_0 - P) (eq. 16).
 """
 
@@ -17,16 +17,16 @@ import numpy as np
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.settings import require, setting
-from controllers.cable_failure import any_failed, hold_what_it_can
-from controllers.horizon_map import HorizonMap
-from controllers.lmpc_qp import (
+from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.horizon_map import HorizonMap
+from controllers.cable.lmpc_qp import (
     NY,
     CondensedLmpc,
     SlotMatrix,
     block_diagonal_slots,
     steady_state_target,
 )
-from controllers.qp_seam import QpOptions, QpSolver
+from controllers.common.qp_seam import QpOptions, QpSolver
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class IolLmpcSettings:
     target: Literal["preview", "steady"] = setting("preview", "references along the horizon or eq. (15)")
     eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
-    qp_solver: Literal["osqp", "daqp"] = setting("osqp", "QP backend (controllers/qp_seam.py)")
+    qp_solver: Literal["osqp", "daqp"] = setting("osqp", "QP backend (controllers/common/qp_seam.py)")
     codegen: bool = setting(
         True, "evaluate the horizon's mapping from generated C code (cached; numpy without a compiler)"
     )
@@ -168,7 +168,7 @@ class IolLmpcController:
         return states
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable_failure.py)
+        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
         xi0 = np.concatenate([obs.pose, obs.pose_rate])
         xi_ref, v_ref = self._targets(obs)

@@ -25,10 +25,9 @@ from cablesim.codegen import CompiledFunction, compile_function
 from cablesim.errors import SolverError
 from cablesim.interrupt import solver_section
 from cablesim.lazy import lazy_module
-from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
-from controllers.solver_guard import GuardedSolver
-
-NX = 6
+from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
+from cablesim.robots.brachiation.dynamics_symbolic import NX, hand_velocity, step_function
+from controllers.common.solver_guard import GuardedSolver
 
 ca = lazy_module("casadi")
 
@@ -44,30 +43,6 @@ class OcpWeights:
     q_terminal_velocity: float = 0.0
     time_weighted: bool = False
     soft_weight: float = 1e4  # on squared violations of the soft bounds
-
-
-def _hand_velocity(chain: LinkChain, theta, theta_dot):
-    pos = free_hand_position(chain, theta, ca)
-    return ca.jtimes(pos, theta, theta_dot)
-
-
-def step_function(chain: LinkChain, integrator: str, substeps: int) -> ca.Function:
-    """F(x, u, dt): one stage of the prediction model (eq. 18 for ``euler``)."""
-    x = ca.SX.sym("x", NX)
-    u = ca.SX.sym("u")
-    dt = ca.SX.sym("dt")
-    h = dt / substeps
-    xk = x
-    for _ in range(substeps):
-        if integrator == "euler":
-            xk = xk + h * state_derivative(chain, xk, u, ca)
-        else:
-            k1 = state_derivative(chain, xk, u, ca)
-            k2 = state_derivative(chain, xk + 0.5 * h * k1, u, ca)
-            k3 = state_derivative(chain, xk + 0.5 * h * k2, u, ca)
-            k4 = state_derivative(chain, xk + h * k3, u, ca)
-            xk = xk + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("F", [x, u, dt], [xk])
 
 
 @dataclass
@@ -242,7 +217,7 @@ def build_ocp(
     theta_n, rate_n = xs[n][:3], xs[n][3:]
     residuals += [
         np.sqrt(weights.q_terminal) * (free_hand_position(chain, theta_n, ca) - target),
-        np.sqrt(weights.q_terminal_velocity) * _hand_velocity(chain, theta_n, rate_n),
+        np.sqrt(weights.q_terminal_velocity) * hand_velocity(chain, theta_n, rate_n),
     ]
     res = ca.vertcat(*residuals)
     cost = ca.sumsqr(res)

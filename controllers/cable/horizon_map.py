@@ -16,7 +16,7 @@ from cablesim.codegen import compile_function
 from cablesim.lazy import lazy_module
 from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.robots.cable.dynamics_symbolic import output_map
-from controllers.constraint_mapping import box_bounds, exact_rows
+from controllers.cable.constraint_mapping import box_bounds, exact_rows
 
 ca = lazy_module("casadi")
 

@@ -37,8 +37,8 @@ from cablesim.cache import cache_key, cache_path, load_arrays, save_arrays
 from cablesim.errors import SolverError
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, mass_matrix
+from cablesim.robots.brachiation.dynamics_symbolic import NX, hand_velocity, step_function
 from cablesim.settings import setting
-from controllers.nmpc_ocp import NX, step_function
 
 ca = lazy_module("casadi")
 
@@ -160,14 +160,9 @@ def _post_grasp_symbolic(chain: LinkChain, x):
     return ca.vertcat(*switch_state(ca.vertcat(theta, rate)))
 
 
-def _hand_velocity(chain: LinkChain, x):
-    pos = free_hand_position(chain, x[:3], ca)
-    return ca.jtimes(pos, x[:3], x[3:])
-
-
 def catch_guess(chain: LinkChain, spacing: float, theta_near: np.ndarray) -> np.ndarray:
     """Joint angles with the free hand at (spacing, 0), shoulder below the line, body hanging."""
-    from controllers.nmpc import catch_pose  # the NMPC's swing guess, one definition
+    from controllers.brachiation.nmpc import catch_pose  # the NMPC's swing guess, one definition
 
     return catch_pose(chain, np.array([spacing, 0.0]), theta_near)
 
@@ -283,7 +278,7 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
     body_rates = ca.vertcat(*[x[3] + x[5] for x in xs[1:]])
     cost = (ca.sumsqr(ca.vertcat(*us)) + settings.body_rate_weight * ca.sumsqr(body_rates)) * dt
     cost += settings.time_weight * duration
-    cost += settings.impact_weight * ca.sumsqr(_hand_velocity(chain, xs[n]))
+    cost += settings.impact_weight * ca.sumsqr(hand_velocity(chain, xs[n][:3], xs[n][3:]))
     if kind == "gait":  # periodic: x_0 = the grasp's impact and switch of x_N, up to whole turns
         offset = ca.vertcat(2 * np.pi * params[1], 0.0, 2 * np.pi * params[2], 0.0, 0.0, 0.0)
         equal(xs[0] - (_post_grasp_symbolic(chain, xs[n]) - offset))

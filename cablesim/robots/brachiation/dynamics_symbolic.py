@@ -1,0 +1,37 @@
+"""The brachiation robot's prediction model in CasADi: one stage of eq. (3) integrated by
+explicit Euler (paper 001 eq. 18) or RK4, and the free hand's velocity, built on the same
+expressions as the numpy model (:mod:`cablesim.robots.brachiation.dynamics`, evaluated with
+``xp=casadi``), so the two cannot disagree."""
+
+from __future__ import annotations
+
+from cablesim.lazy import lazy_module
+from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
+
+NX = 6  # x = [theta (3); theta_dot (3)]
+
+ca = lazy_module("casadi")
+
+
+def step_function(chain: LinkChain, integrator: str, substeps: int):
+    """F(x, u, dt): one stage of the prediction model (eq. 18 for ``euler``)."""
+    x = ca.SX.sym("x", NX)
+    u = ca.SX.sym("u")
+    dt = ca.SX.sym("dt")
+    h = dt / substeps
+    xk = x
+    for _ in range(substeps):
+        if integrator == "euler":
+            xk = xk + h * state_derivative(chain, xk, u, ca)
+        else:
+            k1 = state_derivative(chain, xk, u, ca)
+            k2 = state_derivative(chain, xk + 0.5 * h * k1, u, ca)
+            k3 = state_derivative(chain, xk + 0.5 * h * k2, u, ca)
+            k4 = state_derivative(chain, xk + h * k3, u, ca)
+            xk = xk + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("F", [x, u, dt], [xk])
+
+
+def hand_velocity(chain: LinkChain, theta, theta_dot):
+    """The free hand's velocity relative to the fixed hand: J(theta) theta_dot."""
+    return ca.jtimes(free_hand_position(chain, theta, ca), theta, theta_dot)

@@ -1,0 +1,1 @@
+"""The cable robot's estimation: sensor faults and the state filter of its pose."""

@@ -1,0 +1,1 @@
+"""What the controllers of both robots use: the QP seam and its backends, the solver guard."""
