@@ -20,7 +20,6 @@ from cablesim.errors import (
     CablesimError,
     RenderError,
     RunInterrupted,
-    ScenarioError,
     SettingsError,
     SweepInterrupted,
 )
@@ -233,38 +232,32 @@ def _floats(n: int):
 
 
 def _cmd_list() -> int:
-    from cablesim.registry import available_controllers, load_controller_class
-    from cablesim.scenarios import all_scenarios
+    from cablesim import api
 
     print("scenarios:")
-    for s in all_scenarios().values():
-        print(f"  {s.name:24s} [{s.robot}, {s.duration:g} s, default {s.default_controller}] {s.description}")
+    for sc in api.scenarios().values():
+        where = f"[{sc.robot}, {sc.duration:g} s, default {sc.default_controller}]"
+        print(f"  {sc.name:24s} {where} {sc.description}")
     print("controllers:")
-    for name in sorted(available_controllers()):
-        try:
-            robot = load_controller_class(name).robot
-        except CablesimError as exc:
-            robot = f"unavailable: {exc}"
+    for name, robot in api.controllers().items():
         print(f"  {name:24s} [{robot}]")
     return 0
 
 
 def _cmd_settings(args) -> int:
-    from cablesim.scenarios import resolve
-    from cablesim.settings import describe
+    from cablesim import api
 
-    r = resolve(args.scenario, args.controller)
-    print(f"scenario {r.scenario.name}, robot {r.scenario.robot}, controller {r.controller_name}")
+    listing = api.settings(args.scenario, args.controller)
+    print(f"scenario {listing['scenario']}, robot {listing['robot']}, controller {listing['controller']}")
     print(f"{'key':32s} {'value':>20s}  {'unit':10s} {'allowed':28s} meaning")
-    for section, obj in r.sections().items():
-        for row in describe(obj, section):
-            cells = (
-                f"{row['key']:32s}",
-                f"{row['value']:>20s} ",
-                f"{row['unit']:10s}",
-                f"{row['allowed']:28s}",
-            )
-            print(" ".join(cells), row["meaning"])
+    for row in listing["rows"]:
+        cells = (
+            f"{row['key']:32s}",
+            f"{row['value']:>20s} ",
+            f"{row['unit']:10s}",
+            f"{row['allowed']:28s}",
+        )
+        print(" ".join(cells), row["meaning"])
     return 0
 
 
@@ -294,30 +287,36 @@ def _check_options(args) -> None:
             setattr(args, key, default)
 
 
-def _sinks(args, run, folder) -> tuple[list, dict]:
-    """The run's sinks beyond the trace: rerun, video, progress. A video that cannot open a GL
-    context is dropped and its error kept (``extra["video_error"]``): the run still goes on."""
-    extra: dict = {}
-    sinks = []
-    from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
+def _sink_factories(args, extra: dict) -> list:
+    """The run's sinks beyond the trace, as factories of the prepared run: rerun, video,
+    progress. A video that cannot open a GL context is dropped and its error kept
+    (``extra["video_error"]``): the run still goes on."""
 
-    targets = RerunTargets(
-        folder.place(Path(args.rerun)) if args.rerun else None,
-        args.rerun_spawn,
-        args.rerun_connect,
-        args.rerun_web,
-        args.rerun_web_port,
-        args.rerun_grpc_port,
-        prediction=not args.no_rerun_prediction,
-    )
-    if targets.any():
+    def rerun(run, place):
+        from cablesim.sinks.rerun_sink import RerunSink, RerunTargets
+
+        targets = RerunTargets(
+            place(Path(args.rerun)) if args.rerun else None,
+            args.rerun_spawn,
+            args.rerun_connect,
+            args.rerun_web,
+            args.rerun_web_port,
+            args.rerun_grpc_port,
+            prediction=not args.no_rerun_prediction,
+        )
+        if not targets.any():
+            return None
         extra["rerun"] = RerunSink(targets, run.info(), announce=lambda m: print(m, flush=True))
-        sinks.append(extra["rerun"])
-    if args.video:
+        return extra["rerun"]
+
+    def video(run, place):
+        if not args.video:
+            return None
+        from cablesim.rendering import choose_gl_backend
         from cablesim.sinks.video import VideoSettings, VideoSink
 
         settings = VideoSettings(
-            folder.place(Path(args.video)),
+            place(Path(args.video)),
             args.fps,
             args.width,
             args.height,
@@ -325,201 +324,129 @@ def _sinks(args, run, folder) -> tuple[list, dict]:
             overlay=not args.no_overlay,
             shadows=args.shadows,
         )
-        video = VideoSink(settings, run.info())
+        sink = VideoSink(settings, run.info())
         try:
-            from cablesim.rendering import choose_gl_backend
-
             choose_gl_backend(announce=lambda m: print(m, file=sys.stderr))
-            video.prepare(run.model, run.robot.display)
-            extra["video"] = video
-            sinks.append(video)
+            sink.prepare(run.model, run.robot.display)
         except RenderError as exc:
             extra["video_error"] = exc
-    from cablesim.sinks.progress import ProgressSink
+            return None
+        extra["video"] = sink
+        return sink
 
-    if not args.quiet and ProgressSink.wanted():
-        sinks.append(ProgressSink())
-    return sinks, extra
+    def progress(run, place):
+        from cablesim.sinks.progress import ProgressSink
+
+        return ProgressSink() if not args.quiet and ProgressSink.wanted() else None
+
+    return [rerun, video, progress]
 
 
 def _cmd_run(args) -> int:
-    from cablesim.loop import simulate
-    from cablesim.outputs import RunFolder, check_file
-    from cablesim.scenarios import prepare
-    from cablesim.sinks.trace import TraceSink
+    from cablesim import api
+    from cablesim.outputs import check_file
 
     _check_options(args)
     out = Path(args.out) if args.out else Path("runs") / args.scenario
     for flag, path in (("--video", args.video), ("--rerun", args.rerun)):
         if path:
             check_file(Path(path), flag)
-    run = prepare(args.scenario, args.controller, args.duration, args.sets, args.seed)
-    folder = RunFolder(out, force=args.force)  # checked (and staged) before the run
-    trace = TraceSink(folder.staging, run.info())
-    sinks, extra = _sinks(args, run, folder)
-    rerun_sink = extra.get("rerun")
+    settings = dict(a.split("=", 1) for a in _sets(args.sets))
+    prepared = api.prepare(
+        args.scenario, controller=args.controller, duration=args.duration, settings=settings, seed=args.seed
+    )
+    extra: dict = {}
     try:
         with interrupt.handle_signals():
-            outcome = simulate(
-                run.model, run.data, run.robot, run.controller, run.period, run.duration, [trace, *sinks]
+            run = api.run(
+                prepared, out=out, sinks=_sink_factories(args, extra), figures=args.plots, force=args.force
             )
-            figures = _figures(args, folder.staging, outcome)
-            health = trace.metrics["health"]["status"]
-            where = folder.commit(good=outcome.error is None and health != "failed")
-            _report(args, trace.metrics, extra, where, figures)
-            if isinstance(outcome.error, RunInterrupted):
-                print(f"cablesim: {outcome.error} (the trace and metrics are in {where})", file=sys.stderr)
-                return 128 + outcome.error.signum
-            if outcome.error is not None:
-                print(
-                    f"cablesim: error: {outcome.error} (the trace and metrics are in {where})",
-                    file=sys.stderr,
-                )
+            where = run.folder
+            _report(args, run, extra, where)
+            if isinstance(run.error, RunInterrupted):
+                print(f"cablesim: {run.error} (the trace and metrics are in {where})", file=sys.stderr)
+                return 128 + run.error.signum
+            if run.error is not None:
+                print(f"cablesim: error: {run.error} (the trace and metrics are in {where})", file=sys.stderr)
                 return EXIT_RUN_FAILED
             if "video_error" in extra:
                 raise RenderError(f"{extra['video_error']} (the trace and metrics were written)")
+            rerun_sink = extra.get("rerun")
             if rerun_sink is not None and rerun_sink.web_url and sys.stdout.isatty():
                 print(f"serving the recording at {rerun_sink.web_url}; Ctrl+C to stop", flush=True)
                 while rerun_sink.web_process.poll() is None and interrupt.requested() is None:
                     time.sleep(0.2)
     finally:
-        if folder.staging.exists():
-            folder.discard()
-        if rerun_sink is not None:
-            rerun_sink.shutdown()
+        if extra.get("rerun") is not None:
+            extra["rerun"].shutdown()
+    health = run.health["status"]
     if health == "failed" or (args.strict and health != "ok"):
-        print(
-            f"cablesim: run health {health}: {'; '.join(trace.metrics['health']['reasons'])}", file=sys.stderr
-        )
+        print(f"cablesim: run health {health}: {'; '.join(run.health['reasons'])}", file=sys.stderr)
         return EXIT_UNHEALTHY
     return 0
 
 
-def _figures(args, folder: Path, outcome) -> list[Path]:
-    if not args.plots:
-        return []
-    if outcome.ticks < 2:
-        print(
-            f"cablesim: warning: no figures: the run has {outcome.ticks} tick(s), fewer than two",
-            file=sys.stderr,
-        )
-        return []
-    from cablesim.figures import write_figures
+def _sets(items: list[str]) -> list[str]:
+    """``--set KEY=VALUE`` items; one without ``=`` is refused with the setting parser's words."""
+    from cablesim.setting_fields import split_assignments
 
-    return write_figures(folder)
+    split_assignments(items)
+    return items
 
 
-def _report(args, metrics: dict, extra, where: Path, figures: list[Path]) -> None:
+def _report(args, run, extra, where: Path) -> None:
     if args.quiet:
         return
-    _print_summary(metrics, where)
+    _print_summary(run.metrics, where)
     if "video" in extra:
         video = extra["video"]
         fps = video.frames / video.render_s if video.render_s > 0 else float("nan")
         print(f"  {'video':28s} {args.video} ({video.frames} frames, {fps:.1f} rendered/s)")
     if args.rerun:
         print(f"  {'rerun recording':28s} {args.rerun}")
-    if figures:
-        print(f"  {'figures':28s} {', '.join(str(where / 'figures' / p.name) for p in figures)}")
+    if run.figures:
+        print(f"  {'figures':28s} {', '.join(str(p) for p in run.figures)}")
 
 
-def _analysis_scenario(name: str | None, hook: str, what: str):
-    """The scenario named (or the first one whose robot offers ``hook``) and its robot class."""
-    from cablesim.robots import load_robot
-    from cablesim.scenarios import all_scenarios, get_scenario
-
-    if name is None:
-        offering = [s for s in all_scenarios().values() if hasattr(load_robot(s.robot), hook)]
-        if not offering:
-            raise ScenarioError(f"no installed robot offers {what}")
-        scenario = offering[0]
-    else:
-        scenario = get_scenario(name)
-    robot_cls = load_robot(scenario.robot)
-    if not hasattr(robot_cls, hook):
-        raise ScenarioError(f"the {scenario.robot} robot of scenario '{scenario.name}' has no {what}")
-    return scenario, robot_cls
-
-
-def _task_model(scenario, robot_cls, sets: list[str]):
-    """The scenario's task with ``--set task.KEY=...`` and the model it compiles to."""
-    from cablesim.scenarios import compile_model
-    from cablesim.settings import apply_overrides, split_assignments
-
-    groups = split_assignments(sets)
-    other = sorted(set(groups) - {"task"})
-    if other:
-        raise SettingsError(f"only task.KEY settings apply here, not {other[0]}.KEY")
-    task = apply_overrides(scenario.task, groups.get("task", {}), "task")
-    return task, compile_model(robot_cls, task, None)
+def _print_report(report) -> None:
+    for label, text in report.lines:
+        print(f"  {label:28s} {text}")
 
 
 def _cmd_workspace(args) -> int:
-    from cablesim.outputs import check_dir, check_file
+    from cablesim import api
 
-    scenario, robot_cls = _analysis_scenario(
-        args.scenario, "wrench_workspace", "wrench-feasible workspace analysis"
-    )
-    if not 2 <= args.resolution:
-        raise SettingsError(f"--resolution must be at least 2, got {args.resolution}")
-    task, model = _task_model(scenario, robot_cls, args.sets)
-    out = Path(args.out)
-    check_dir(out, "--out")
-    if args.rerun:
-        check_file(Path(args.rerun), "--rerun")
-    out.mkdir(parents=True, exist_ok=True)
+    scenario, _ = api.analysis_scenario(args.scenario, "workspace")
     start = time.perf_counter()
-    summary = robot_cls.wrench_workspace(
-        model,
-        task,
-        scenario.duration,
-        args.orientation,
-        args.wrench,
-        args.resolution,
-        out,
-        Path(args.rerun) if args.rerun else None,
-    )
-    ref = summary["reference"]
+    settings = dict(a.split("=", 1) for a in _sets(args.sets))
+    report = api.workspace(
+        scenario.name, out=args.out, orientation=args.orientation, wrench=args.wrench,
+        resolution=args.resolution, settings=settings, rerun=args.rerun,
+    )  # fmt: skip
     n = args.resolution
     print(f"  {'scenario':28s} {scenario.name}")
     print(f"  {'grid':28s} {n} x {n} x {n} cells ({time.perf_counter() - start:.2f} s)")
-    print(f"  {'feasible volume':28s} {summary['volume_m3']:.4f} m^3 ({summary['feasible_cells']} cells)")
-    if ref["inside"]:
-        where = f"inside (smallest margin {ref['min_margin_N']:.2f} N at t = {ref['min_margin_t_s']:.2f} s)"
-    else:
-        spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in ref["outside_intervals_s"])
-        where = f"leaves it at t = {ref['first_exit_t_s']:.2f} s (outside {spans})"
-    print(f"  {'reference':28s} {where}")
-    print(f"  {'written':28s} {out / 'workspace.json'}, {', '.join(summary['figures'])}")
-    if args.rerun:
-        print(f"  {'rerun recording':28s} {args.rerun}")
+    _print_report(report)
     return 0
 
 
 def _cmd_sweep(args) -> int:
+    from cablesim import api
     from cablesim.outputs import check_dir
     from cablesim.sweeps.specs import parse_vary
-    from cablesim.sweeps.sweep import SweepPlan, run_sweep
 
     check_dir(Path(args.out), "--out")
-    plan = SweepPlan(
-        args.scenario, args.controller, args.duration, tuple(args.sets),
-        [parse_vary(v) for v in args.vary], args.seeds, args.samples, args.keep_traces,
+    vary = {}
+    for text in args.vary:
+        spec = parse_vary(text)  # checked here: the CLI's words for a bad spec
+        vary[spec.key] = text.split("=", 1)[1]
+    result = api.sweep(
+        args.scenario, vary=vary, out=args.out, controller=args.controller, duration=args.duration,
+        settings=dict(a.split("=", 1) for a in _sets(args.sets)), seeds=args.seeds, samples=args.samples,
+        keep_traces=args.keep_traces, backend=args.backend, workers=args.workers, address=args.address,
     )  # fmt: skip
-    out = Path(args.out)
-    summary, rows = run_sweep(plan, out, args.backend, args.workers, args.address)
-    figures = _sweep_figures(out, plan.scenario, rows, summary["varied"])
-    _print_sweep(summary, out, figures)
+    _print_sweep(result.summary, Path(args.out), result.figures)
     return 0
-
-
-def _sweep_figures(out: Path, scenario: str, rows: list[dict], varied: list[str]) -> list[Path]:
-    from cablesim.robots import load_robot
-    from cablesim.scenarios import get_scenario
-    from cablesim.sweeps.figures import summary_figures
-
-    robot = load_robot(get_scenario(scenario).robot)
-    return summary_figures(rows, varied, list(getattr(robot, "summary_metrics", ())), out)
 
 
 def _print_sweep(summary: dict, out: Path, figures: list[Path]) -> None:
@@ -535,14 +462,12 @@ def _print_sweep(summary: dict, out: Path, figures: list[Path]) -> None:
 
 
 def _cmd_robustness(args) -> int:
-    from cablesim.outputs import check_dir
-    from cablesim.sweeps.robustness import run_battery
+    from cablesim import api
 
-    check_dir(Path(args.out), "--out")
     categories = [c.strip() for c in args.categories.split(",")] if args.categories else None
-    result = run_battery(
-        args.scenario, args.controllers, Path(args.out), args.seeds, args.duration, categories,
-        args.backend, args.workers, args.address,
+    result = api.robustness(
+        args.scenario, out=args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
+        categories=categories, backend=args.backend, workers=args.workers, address=args.address,
     )  # fmt: skip
     print((Path(args.out) / "robustness.md").read_text(), end="")
     print(f"  {'written':28s} {Path(args.out) / 'robustness.json'}, {Path(args.out) / 'robustness.md'}, "
@@ -551,7 +476,8 @@ def _cmd_robustness(args) -> int:
 
 
 def _cmd_train_fk(args) -> int:
-    scenario, robot_cls = _analysis_scenario(args.scenario, "train_forward_kinematics", "FK network")
+    from cablesim import api
+
     sets = list(args.sets)
     for key, value in (
         ("fk_samples", args.samples),
@@ -561,25 +487,13 @@ def _cmd_train_fk(args) -> int:
     ):
         if value is not None:
             sets.append(f"task.{key}={value}")
-    task, model = _task_model(scenario, robot_cls, sets)
     bar = None if args.quiet else _TrainingBar()
-    start = time.perf_counter()
-    result = robot_cls.train_forward_kinematics(model, task, bar, args.retrain)
+    report = api.train_fk(
+        args.scenario, settings=dict(a.split("=", 1) for a in _sets(sets)), progress=bar, retrain=args.retrain
+    )
     if bar is not None:
         bar.close()
-    print(
-        f"  {'network':28s} {result['cache_file']} ({'cached' if result['cache_hit'] else 'trained'}, "
-        f"{time.perf_counter() - start:.1f} s)"
-    )
-    print(f"  {'held-out poses':28s} {result['held_out_poses']}")
-    print(
-        f"  {'position RMS / max':28s} {result['position_rms_m'] * 1e3:.3f} / "
-        f"{result['position_max_m'] * 1e3:.3f} mm"
-    )
-    print(
-        f"  {'orientation RMS / max':28s} {math.degrees(result['orientation_rms_rad']):.4f} / "
-        f"{math.degrees(result['orientation_max_rad']):.4f} deg"
-    )
+    _print_report(report)
     return 0
 
 
@@ -613,31 +527,25 @@ class _TrainingBar:
 
 
 def _cmd_plot(args) -> int:
-    from cablesim.figures import write_figures
-    from cablesim.outputs import check_dir
+    from cablesim import api
 
-    if args.out is not None:
-        check_dir(Path(args.out), "--out")
-    for path in write_figures(args.run_dir, args.out):
+    for path in api.plot(args.run_dir, args.out):
         print(path)
     return 0
 
 
-SUMMARY_KEYS = (
-    "scenario", "controller", "completed", "sim_time_s", "real_time_factor",
-    "position_rms_m", "position_rms_settled_m", "position_max_settled_m", "orientation_rms_rad",
-    "tension_requested_min_N", "tension_requested_max_N", "tension_violation_ticks",
-    "tension_applied_min_N", "tension_applied_max_N",
-    "grasps", "time_to_first_grasp_s", "forward_distance_m", "torque_max_abs_Nm",
-    "joint_limit_excess_max_rad", "hand_above_line_max_m", "energy_J",
-    "controller_time_median_ms", "controller_time_p99_ms", "solver_failures",
-)  # fmt: skip
+LEADING_KEYS = ("scenario", "controller", "completed", "sim_time_s", "real_time_factor")
+TRAILING_KEYS = ("controller_time_median_ms", "controller_time_p99_ms", "solver_failures")
 
 
 def _print_summary(metrics: dict, where: Path) -> None:
+    """The loop's figures around the robot's own summary keys."""
+    from cablesim.robots import load_robot
+
+    robot_keys = load_robot(metrics["robot"]).summary_keys if metrics.get("robot") else ()
     if metrics.get("error"):
         print(f"  {'stopped':28s} {metrics['error']}")
-    for key in SUMMARY_KEYS:
+    for key in (*LEADING_KEYS, *robot_keys, *TRAILING_KEYS):
         if key in metrics:
             value = metrics[key]
             text = f"{value:.6g}" if isinstance(value, float) else str(value)

@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import SettingsError
-from cablesim.settings import setting
+from cablesim.setting_fields import setting
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ class DisturbanceDriver:
 
     @classmethod
     def create(cls, model, robot, duration: float, rng: np.random.Generator):
-        plant = getattr(robot, "plant", None)
+        plant = robot.plant
         if not isinstance(plant, PlantDisturbances):
             return None
         if plant.delay <= 0 and plant.push_force <= 0:
@@ -85,11 +85,10 @@ class DisturbanceDriver:
         self.in_effect: np.ndarray | None = None
         self.pulses: list[Pulse] = []
         if plant.push_force > 0:
-            body = getattr(robot, "push_body", None)
-            if body is None:
+            if robot.push_body is None:
                 raise SettingsError(f"the {robot.name} robot names no body to push (push_body)")
-            self.body = model.body(body).id
-            self.pulses = pulse_schedule(plant, tuple(getattr(robot, "push_axes", (0, 1, 2))), duration, rng)
+            self.body = model.body(robot.push_body).id
+            self.pulses = pulse_schedule(plant, tuple(robot.push_axes), duration, rng)
         self.next_pulse = 0
         self._force = np.zeros(3)
         self._zero = np.zeros(3)
@@ -140,10 +139,3 @@ class DisturbanceDriver:
             out["push_force"] = np.array(self._force, dtype=float)
             out["qfrc_applied"] = data.qfrc_applied.copy()
         return out
-
-
-def add_noise(values: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
-    """``values`` plus white noise of ``std`` (a copy; the values themselves when std is 0)."""
-    if std <= 0:
-        return values
-    return values + rng.normal(0.0, std, np.shape(values))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -58,6 +59,9 @@ def _restore_native_stderr() -> None:
 def handle_signals() -> Iterator[None]:
     """Record SIGINT / SIGTERM instead of dying on them (restored on exit). Nested uses (a
     battery's sweeps) share the outermost one's record."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signals reach only the main thread: nothing to handle here
+        return
     if _state.depth:
         _state.depth += 1
         try:

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from cablesim import interrupt
+from cablesim.disturbances import DisturbanceDriver
 from cablesim.errors import CablesimError, ControllerError, ScenarioError, SimulationDiverged
 from cablesim.protocol import Controller, Robot, Sink, StepResult
 
@@ -96,9 +97,11 @@ def simulate(
     period: float,
     duration: float,
     sinks: list[Sink],
+    disturbances: DisturbanceDriver | None = None,
 ) -> RunOutcome:
-    """Run ``duration`` seconds. A CablesimError mid-run stops the loop; the sinks are closed
-    with what they have and the error is returned in the outcome (not raised)."""
+    """Run ``duration`` seconds; ``disturbances`` applies the plant's delay and pushes (None:
+    neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
+    and the error is returned in the outcome (not raised)."""
     n_sub = steps_per_tick(model, period)
     n_ticks = int(round(duration / period))
     robot.reset(data)
@@ -109,10 +112,9 @@ def simulate(
     outcome = RunOutcome(0, 0.0, 0.0)
     warnings = data.warning.number  # a live view of MuJoCo's warning counters
     bad_before = _bad_state_count(warnings)
-    hook = getattr(robot, "after_physics_step", None)
-    tick_events = getattr(robot, "tick_events", None)
+    hook = robot.after_physics_step if robot.per_physics_step else None
     step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
-    driver = getattr(robot, "disturbances", None)  # plant delay and pushes (cablesim.disturbances)
+    driver = disturbances
     bulk = hook is None and not step_sinks and driver is None
     try:
         for k in range(n_ticks):
@@ -126,8 +128,7 @@ def simulate(
             if driver is not None and sinks:
                 row.update(driver.row(data))
             tick = Tick(k, float(data.time), obs, result, applied, wall, row)
-            if tick_events is not None:
-                tick.events.extend(tick_events())
+            tick.events.extend(robot.tick_events())
             for sink in sinks:
                 sink.on_tick(tick, data)
             if bulk:

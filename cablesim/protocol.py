@@ -16,6 +16,8 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from cablesim.errors import ScenarioError
+
 
 class Status(StrEnum):
     """What a controller tick achieved; the solver's own words go into ``StepResult.detail``."""
@@ -150,19 +152,138 @@ class Display:
     look_at: tuple[float, float, float] = (0.0, 0.0, 0.0)  # and the point it looks at
     tendon_tension: str | None = None  # tick column colouring the spatial tendons
     tension_limit: str | None = None  # trace constant giving their upper bound
+    tendon_path: str = "/world/tendons"  # the rerun entity of the tendons
+    tendon_slack_below: float = 0.0  # a tendon under this tension is drawn as slack (grey)
     prediction_color: Color = (230, 120, 20)
 
 
-class Robot(Protocol):
-    """Robot plugin interface (entry-point group ``cablesim.robots``).
+@dataclass(frozen=True)
+class RobustnessLevels:
+    """A robot's robustness battery (``cablesim robustness``; cablesim/sweeps/robustness.py):
+    the controllers it scores by default, the run length, the nominal value of each model
+    parameter to mismatch, the levels of sensor noise and pushes, and extra cases by
+    ``"category: case"`` label."""
+
+    controllers: tuple[str, ...]
+    duration: float
+    model_parameters: Mapping[str, float | tuple[float, ...]]
+    sensor_noise: tuple[float, ...]
+    push_force: tuple[float, ...]
+    push_duration: float
+    push_interval: float
+    extra: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class AnalysisReport:
+    """What a robot's analysis returns: its figures and data as a dict (also what it wrote to
+    its output folder) and the labelled lines ``cablesim`` prints."""
+
+    data: dict
+    lines: tuple[tuple[str, str], ...]
+
+
+class PlantBinding(Protocol):
+    """The robot on the MuJoCo plant: reset, observe, apply, and the hooks around physics.
+
+    ``per_physics_step`` True asks the loop to call ``after_physics_step(data)`` after every
+    physics step (a grasp supervisor) and to return its events; False lets the loop step the
+    physics in bulk. ``tick_events()`` gives the events of the tick just applied (a cable
+    failure). ``plant`` is the plant settings the run perturbs; ``push_body`` / ``push_axes``
+    name the body and the world axes of ``plant.push_*`` pulses (None: the robot cannot be
+    pushed)."""
+
+    plant: Any
+    per_physics_step: ClassVar[bool]
+    push_body: ClassVar[str | None]
+    push_axes: ClassVar[tuple[int, ...]]
+
+    def reset(self, data: Any) -> None: ...
+
+    def observe(self, data: Any) -> Any: ...
+
+    def apply(self, data: Any, command: np.ndarray) -> np.ndarray: ...
+
+    def after_physics_step(self, data: Any) -> list[dict]: ...
+
+    def tick_events(self) -> list[dict]: ...
+
+
+class Record(Protocol):
+    """What a run of the robot records and concludes: its trace columns (``trace_schema``:
+    column -> meaning and unit), one row per tick, per-run constants, metrics as a pure
+    function of the trace, health from the metrics, and which metrics the run summary
+    (``summary_keys``) and a sweep's summary figures (``sweep_metrics``) show;
+    ``wall_clock_metrics`` are its metrics that measure wall time (they differ between two runs
+    of the same settings)."""
+
+    trace_schema: ClassVar[Mapping[str, str]]
+    summary_keys: ClassVar[tuple[str, ...]]
+    sweep_metrics: ClassVar[tuple[str, ...]]
+    wall_clock_metrics: ClassVar[tuple[str, ...]]
+
+    def trace_row(self, data: Any, observation: Any) -> dict[str, np.ndarray]: ...
+
+    def constants(self) -> dict[str, np.ndarray]:
+        """Per-run constants written once into the trace (bounds, rules) for the metrics."""
+        ...
+
+    @classmethod
+    def metrics(cls, trace: Mapping[str, np.ndarray]) -> dict: ...
+
+    @classmethod
+    def health(cls, metrics: dict) -> list[tuple[str, str]]:
+        """``(level, reason)`` pairs, level "degraded" or "failed": the robot's own criteria of a
+        run gone wrong, read from its metrics (README, "Run health")."""
+        ...
+
+
+class View(Protocol):
+    """How the sinks show the robot: the display (rerun panels, markers, cameras, overlay), a
+    controller's prediction as world points, fixed paths, and the run's figures."""
+
+    display: Display
+
+    def prediction_points(self, observation: Any, prediction: np.ndarray) -> np.ndarray:
+        """A controller's prediction as world points (n, 3) to draw."""
+        ...
+
+    def static_paths(self, duration: float) -> dict[str, np.ndarray]:
+        """Fixed world polylines to draw once (e.g. the reference path), by rerun path."""
+        ...
+
+    @classmethod
+    def figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]: ...
+
+
+class Analyses(Protocol):
+    """Optional analyses and the robustness battery. ``analyses`` names the analyses the robot
+    offers (``"workspace"``: ``cablesim workspace``, ``"train-fk"``: ``cablesim train-fk``);
+    ``robustness`` its battery's levels (None: no battery) and ``robustness_success(row)`` its
+    success criterion on a sweep row (its docstring is the criterion's text)."""
+
+    analyses: ClassVar[frozenset[str]]
+    robustness: ClassVar[RobustnessLevels | None]
+
+    @staticmethod
+    def robustness_success(row: dict) -> bool: ...
+
+    @classmethod
+    def workspace(
+        cls, model: Any, task: Any, duration: float, orientation: tuple[float, ...],
+        wrench: tuple[float, ...], resolution: int, out: Path, rerun: Path | None,
+    ) -> AnalysisReport: ...  # fmt: skip
+
+    @classmethod
+    def train_fk(cls, model: Any, task: Any, progress: Any, retrain: bool) -> AnalysisReport: ...
+
+
+class Robot(PlantBinding, Record, View, Analyses, Protocol):
+    """Robot plugin interface (entry-point group ``cablesim.robots``), in its parts above.
 
     A robot owns its model file, its ``Plant`` and ``Task`` settings dataclasses (``--set
-    plant.KEY`` / ``task.KEY``), the MjSpec edits they make, its analytic model, the adapter
-    between ``MjData`` and its controllers, its trace columns, its metrics and its display.
-    A robot that needs a hook after every physics step (a grasp supervisor) defines
-    ``after_physics_step(data) -> list[dict]`` returning the events of that step; one that
-    does not leaves it out, and the loop steps the physics in bulk. ``health(metrics)`` is
-    optional too (see below).
+    plant.KEY`` / ``task.KEY``), the MjSpec edits they make, its analytic model and its
+    scenarios. Subclass :class:`RobotBase` for the defaults of every optional hook.
 
     Constructor: ``Robot(model, task, plant=None, nominal=None, rng=None)``: ``model`` is the
     plant's compiled model, ``nominal`` the one the controller knows (the task's edits without
@@ -173,9 +294,8 @@ class Robot(Protocol):
     name: ClassVar[str]
     Plant: ClassVar[type]
     Task: ClassVar[type]
-    display: ClassVar[Display]
-    trace_schema: ClassVar[Mapping[str, str]]  # trace column -> meaning and unit
     scenarios: ClassVar[tuple[Scenario, ...]]
+    task: Any
 
     @classmethod
     def model_path(cls) -> Path: ...
@@ -183,35 +303,56 @@ class Robot(Protocol):
     @classmethod
     def edit_spec(cls, spec: Any, task: Any, plant: Any | None, rng: np.random.Generator) -> None:
         """Edit the MjSpec: the task's edits always, the plant's perturbations when given."""
+        ...
 
     @classmethod
     def analytic_model(cls, model: Any) -> Any: ...
 
-    def reset(self, data: Any) -> None: ...
 
-    def observe(self, data: Any) -> Any: ...
+class RobotBase:
+    """The defaults of every optional hook of :class:`Robot`: no per-step hook, no tick events,
+    nothing to push, no constants, paths or health criteria, no extra summary lines, no
+    analyses and no robustness battery."""
 
-    def apply(self, data: Any, command: np.ndarray) -> np.ndarray: ...
+    name: ClassVar[str]
+    plant: Any = None
+    per_physics_step: ClassVar[bool] = False
+    push_body: ClassVar[str | None] = None
+    push_axes: ClassVar[tuple[int, ...]] = (0, 1, 2)
+    summary_keys: ClassVar[tuple[str, ...]] = ()
+    sweep_metrics: ClassVar[tuple[str, ...]] = ()
+    wall_clock_metrics: ClassVar[tuple[str, ...]] = ()
+    analyses: ClassVar[frozenset[str]] = frozenset()
+    robustness: ClassVar[RobustnessLevels | None] = None
 
-    def trace_row(self, data: Any, observation: Any) -> dict[str, np.ndarray]: ...
+    def after_physics_step(self, data: Any) -> list[dict]:
+        return []
+
+    def tick_events(self) -> list[dict]:
+        return []
 
     def constants(self) -> dict[str, np.ndarray]:
-        """Per-run constants written once into the trace (bounds, rules) for the metrics."""
-
-    def prediction_points(self, observation: Any, prediction: np.ndarray) -> np.ndarray:
-        """A controller's prediction as world points (n, 3) to draw."""
+        return {}
 
     def static_paths(self, duration: float) -> dict[str, np.ndarray]:
-        """Fixed world polylines to draw once (e.g. the reference path), by rerun path."""
+        return {}
 
     @classmethod
-    def metrics(cls, trace: Mapping[str, np.ndarray]) -> dict: ...
+    def health(cls, metrics: dict) -> list[tuple[str, str]]:
+        return []
+
+    @staticmethod
+    def robustness_success(row: dict) -> bool:
+        """the run's health is ok."""
+        return row.get("health") == "ok"
 
     @classmethod
-    def figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]: ...
+    def workspace(cls, model, task, duration, orientation, wrench, resolution, out, rerun) -> AnalysisReport:
+        raise ScenarioError(f"the {cls.name} robot has no workspace analysis")
 
-    # Optional: ``health(metrics) -> list[(level, reason)]``, level "degraded" or "failed": the
-    # robot's own criteria of a run gone wrong, read from its metrics (README, "Run health").
+    @classmethod
+    def train_fk(cls, model, task, progress, retrain) -> AnalysisReport:
+        raise ScenarioError(f"the {cls.name} robot has no FK network")
 
 
 class Sink(Protocol):

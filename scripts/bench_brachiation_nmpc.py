@@ -23,7 +23,7 @@ import numpy as np
 from cablesim.loop import simulate
 from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
 CASES = {"paper": "brachiation-sim1", "swing": "brachiation-traverse"}
@@ -61,7 +61,9 @@ def closed_loop(scenario: str, sets: list[str], duration: float, record_every: i
 
         ctrl.step = recording
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
+    outcome = simulate(
+        run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink], run.disturbances
+    )
     a, m = sink.arrays, sink.metrics
     return (
         {

@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 from cablesim.loop import simulate  # noqa: E402
 from cablesim.robots.brachiation.dynamics import free_hand_position  # noqa: E402
 from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function  # noqa: E402
-from cablesim.scenarios import prepare  # noqa: E402
+from cablesim.runs import prepare  # noqa: E402
 from cablesim.sinks.trace import TraceSink  # noqa: E402
 from cablesim.sweeps.runner import RunRequest, execute  # noqa: E402
 from controllers.brachiation.nmpc_ocp import solver_options  # noqa: E402
@@ -100,7 +100,7 @@ def record_tracking_problems(duration: float, every: int):
 
         tracker.step = recording
     sink = TraceSink(None, run.info())
-    simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
+    simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink], run.disturbances)
     return recorded, float(np.median(sink.arrays["controller_wall_time_s"])), ctrl
 
 

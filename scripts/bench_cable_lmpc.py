@@ -22,7 +22,7 @@ prefer_one_blas_thread()  # as `cablesim run` does, before numpy loads
 import numpy as np  # noqa: E402
 
 from cablesim.loop import simulate  # noqa: E402
-from cablesim.scenarios import prepare  # noqa: E402
+from cablesim.runs import prepare  # noqa: E402
 from cablesim.sinks.trace import TraceSink  # noqa: E402
 from controllers.cable.lmpc_qp import NY, SlotMatrix  # noqa: E402
 from controllers.common.qp_seam import BACKENDS, QpOptions, QpSolver  # noqa: E402
@@ -55,7 +55,9 @@ def closed_loop(
     run = prepare("cable-seed", sets=sets)
     ctrl = Recording(run.controller, record_every)
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink])
+    outcome = simulate(
+        run.model, run.data, run.robot, ctrl, run.period, run.duration, [sink], run.disturbances
+    )
     recorded, ctrl = ctrl.recorded, ctrl.inner
     a = sink.arrays
     return (

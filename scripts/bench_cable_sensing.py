@@ -20,13 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cablesim.loop import simulate
 from cablesim.robots.cable import workspace as ws
 from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.fk_network import load_or_train
 from cablesim.robots.cable.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.rotations import rotation_from_euler
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
 METHODS = ("newton", "network", "network+newton")
@@ -40,7 +39,7 @@ DEGRADED_M = 5e-3
 def closed_loop(sets: list[str], seed: int = 0) -> dict:
     run = prepare("cable-seed", sets=sets, seed=seed)
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    outcome = run.simulate([sink])
     m = sink.metrics
     keys = (
         "position_rms_settled_m",

@@ -23,8 +23,7 @@ from pathlib import Path
 
 import mujoco
 
-from cablesim.loop import simulate
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
 LOOP_CASES = (  # scenario, controller, with the trace sink
@@ -55,7 +54,7 @@ def cablesim_loop_s(
     run = prepare(scenario, controller, seconds)
     sinks = [TraceSink(None, run.info())] if trace else []
     start = time.perf_counter()
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, sinks)
+    outcome = run.simulate(sinks)
     if outcome.error is not None:
         raise outcome.error
     return time.perf_counter() - start, run.model

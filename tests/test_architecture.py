@@ -141,7 +141,7 @@ def test_csv_reference_interpolates_and_holds(tmp_path):
 
 
 def test_brachiation_plant_perturbation_reaches_the_plant_only():
-    from cablesim.scenarios import prepare
+    from cablesim.runs import prepare
 
     run = prepare(
         "brachiation-sim1", sets=["plant.arm_mass=1.44", "plant.body_mass=3.3", "plant.friction=0.1"]

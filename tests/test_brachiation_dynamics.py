@@ -177,7 +177,7 @@ def test_paper_initial_conditions_put_both_hands_on_the_line(theta0):
 
 def test_start_pose_keeps_its_angles_in_controller_coordinates():
     """Paper sim 2 starts at theta1 = -pi: the controller sees -pi, not the wrapped +pi."""
-    from cablesim.scenarios import prepare
+    from cablesim.runs import prepare
 
     run = prepare("brachiation-sim2", None, 0.1)
     run.robot.reset(run.data)

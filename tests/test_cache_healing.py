@@ -15,7 +15,7 @@ from cablesim.codegen import compile_function, find_compiler
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.fk_network import cache_file, load_or_train, training_settings
 from cablesim.robots.cable.settings import CableTask
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from controllers.brachiation.swing_plan import PlannerSettings, plan_swing
 
 WARNING = "cablesim: warning: cache entry"

@@ -13,7 +13,7 @@ from cablesim.errors import ModelError, SimulationDiverged
 from cablesim.loop import simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots import available_robots, load_robot
-from cablesim.scenarios import all_scenarios, prepare
+from cablesim.runs import all_scenarios, prepare
 from cablesim.sinks.trace import TraceSink
 
 SCENARIOS = all_scenarios()

@@ -10,10 +10,9 @@ import numpy as np
 import pytest
 
 from cablesim.errors import ControllerError, SolverError
-from cablesim.loop import simulate
 from cablesim.protocol import Status
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 from controllers.brachiation.nmpc import NmpcSettings
 from controllers.common.solver_guard import GuardedSolver
@@ -151,7 +150,7 @@ def test_projected_impact_leaves_the_new_hand_at_rest():
 def closed_loop(scenario, *sets, duration=None):
     run = prepare(scenario, controller="nmpc", sets=list(sets), duration=duration)
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    outcome = run.simulate([sink])
     assert outcome.error is None, outcome.error
     return sink.metrics, sink.arrays
 
@@ -223,7 +222,7 @@ def test_a_controller_exception_stops_the_run_and_keeps_the_trace():
 
     run.controller.step = failing
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    outcome = run.simulate([sink])
     assert isinstance(outcome.error, ControllerError) and "ValueError" in str(outcome.error)
     assert sink.arrays["t"].size == 3
 
@@ -233,7 +232,7 @@ def test_grasp_events_are_in_the_trace_with_time_and_position():
     release, with the same times and positions as metrics.json's events."""
     run = prepare("brachiation-sim2", duration=1.0)
     sink = TraceSink(None, run.info())
-    simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    run.simulate([sink])
     a = sink.arrays
     assert list(a["event_kind"]) == ["grasp", "release"]
     assert list(a["event_hand"]) == [2, 1]
@@ -268,7 +267,7 @@ def test_warm_started_generated_sqpmethod_follows_ipopts_closed_loop():
     ):
         run = prepare("brachiation-sim1", controller="nmpc", sets=sets, duration=1.0)
         sink = TraceSink(None, run.info())
-        simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+        run.simulate([sink])
         assert sink.metrics["solver_failures"] == 0
         torques[solver] = sink.arrays["command"][:, 0]
     assert torques["generated"].size == 10

@@ -6,7 +6,7 @@ import pytest
 import scipy.sparse as sp
 
 from cablesim.loop import simulate
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from controllers.common.qp_seam import BACKENDS, QpOptions, QpSeamError, QpSolver, QpStatus
 
 TIGHT = QpOptions(eps=1e-9, max_iter=100000)
@@ -29,7 +29,7 @@ class Recording:
 def recorded():
     run = prepare("cable-seed", duration=1.0)
     ctrl = Recording(run.controller)
-    simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [])
+    simulate(run.model, run.data, run.robot, ctrl, run.period, run.duration, [], run.disturbances)
     return ctrl.inner, ctrl.recorded[::4]
 
 

@@ -16,7 +16,7 @@ from net_helpers import free_port, port_open, web_run
 from cablesim.errors import SettingsError
 from cablesim.loop import simulate
 from cablesim.robots.cable.reference import read_reference_csv
-from cablesim.scenarios import all_scenarios, prepare, resolve
+from cablesim.runs import all_scenarios, prepare, resolve
 from cablesim.sinks.trace import TraceSink, metrics_from_trace
 
 
@@ -82,7 +82,7 @@ def test_an_out_with_foreign_files_needs_force(tmp_path):
 def zero_tick_run(tmp_path):
     run = prepare("cable-seed", duration=0.1)
     sink = TraceSink(tmp_path, run.info())
-    simulate(run.model, run.data, run.robot, run.controller, run.period, 0.0, [sink])
+    simulate(run.model, run.data, run.robot, run.controller, run.period, 0.0, [sink], run.disturbances)
     return sink
 
 
@@ -98,7 +98,7 @@ def test_non_finite_figures_become_null_with_a_note(tmp_path):
     """A NaN in a trace column (here planted) gives null in metrics.json, named in a note."""
     run = prepare("cable-seed", duration=0.2)
     sink = TraceSink(None, run.info())
-    simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    run.simulate([sink])
     trace = dict(sink.arrays)
     trace["position_error"] = trace["position_error"].copy()
     trace["position_error"][3] = np.nan

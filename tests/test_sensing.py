@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from cablesim.cache import cache_key, model_hash
-from cablesim.loop import simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotParameters
@@ -20,7 +19,7 @@ from cablesim.robots.cable.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.fk_network import cache_file, load_or_train, training_settings
 from cablesim.robots.cable.kinematics import NewtonFk, cable_lengths_batch
 from cablesim.robots.cable.settings import CableTask
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
 # A small, fast network for the tests: the reference's first second, 3,000 poses.
@@ -159,7 +158,7 @@ def test_kalman_covariance_matches_the_simulated_error():
 def run_sensing(tmp_path, sets, duration=0.6, seed=0):
     run = prepare("cable-seed", None, duration, ["task.sensing=lengths", *sets], seed)
     sink = TraceSink(tmp_path, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    outcome = run.simulate([sink])
     assert outcome.error is None
     return sink
 
@@ -201,7 +200,7 @@ def test_state_sensing_is_the_default_and_unchanged(tmp_path):
     run = prepare("cable-seed", None, 0.2, [], 0)
     assert run.robot.sensing is None
     sink = TraceSink(tmp_path, run.info())
-    simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    run.simulate([sink])
     assert "pose_estimate" not in sink.arrays
     np.testing.assert_allclose(sink.arrays["pose"][:, :3], sink.arrays["qpos"][:, :3])
 

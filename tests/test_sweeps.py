@@ -20,8 +20,7 @@ import pytest
 from net_helpers import free_port
 
 from cablesim.errors import SettingsError
-from cablesim.loop import simulate
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 from cablesim.sweeps.runner import WALL_CLOCK_METRICS, RunRequest, execute
 from cablesim.sweeps.specs import expand, parse_vary
@@ -207,7 +206,7 @@ def test_ray_backend_against_a_local_head(tmp_path):
 def traced(sets, duration=1.0, scenario="cable-seed", seed=0, controller=None):
     run = prepare(scenario, controller, duration, sets, seed)
     sink = TraceSink(None, run.info())
-    outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    outcome = run.simulate([sink])
     return run, sink, outcome
 
 
@@ -263,7 +262,7 @@ def test_delay_inside_a_tick_shifts_by_physics_steps():
         def close(self, outcome):
             pass
 
-    simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [StepSink()])
+    run.simulate([StepSink()])
     ticks = [i for i, (kind, _) in enumerate(forces) if kind == "tick"]
     for i in ticks[1:5]:
         command = forces[i][1]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cablesim.robots.brachiation.dynamics import free_hand_position
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sweeps.runner import RunRequest, execute
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights, tracking_nlp
 from controllers.brachiation.swing_plan import PlannerSettings, plan_swing, post_grasp_state

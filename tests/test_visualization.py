@@ -21,7 +21,7 @@ from cablesim import rendering
 from cablesim.cli import main
 from cablesim.errors import RenderError
 from cablesim.loop import RunOutcome
-from cablesim.scenarios import prepare
+from cablesim.runs import prepare
 from cablesim.sinks.progress import ProgressSink
 from cablesim.sinks.video import VideoSettings, VideoSink
 
@@ -231,9 +231,8 @@ def test_progress_bar_shows_time_rate_and_eta():
     stream = FakeTerminal()
     sink = ProgressSink(stream, delay_s=0.0, every_s=0.0)
     run = prepare("cable-seed", duration=0.3)
-    from cablesim.loop import simulate
 
-    simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+    run.simulate([sink])
     text = stream.getvalue()
     assert "real time" in text and "ETA" in text and "0.30/0.30 s" in text
     assert ProgressSink.wanted(io.StringIO()) is False

@@ -33,7 +33,6 @@ from cablesim.sinks.rerun_scene import body_name, log_scene, tendon_paths, xyzw
 TRAIL_EVERY = 5  # ticks between trail updates
 SERIES_FLUSH = 25  # ticks of per-tick data sent together (one column batch per entity)
 TRAIL_POINTS = 600  # at most this many points per trail (older ones thinned)
-SLACK_N = 0.5  # a cable under this tension is drawn as slack
 SLACK_COLOR = (150, 150, 150)
 LOW, HIGH = np.array([50.0, 110.0, 240.0]), np.array([235.0, 50.0, 40.0])  # blue -> red
 COST_COLOR = (60, 180, 90)
@@ -55,9 +54,9 @@ class RerunTargets:
         return bool(self.save or self.spawn or self.connect or self.web)
 
 
-def tension_color(tension: float, umax: float) -> tuple[int, int, int]:
-    """Blue (0 N) -> red (umax), linearly; grey for a slack cable."""
-    if tension < SLACK_N:
+def tension_color(tension: float, umax: float, slack_below: float) -> tuple[int, int, int]:
+    """Blue (0 N) -> red (umax), linearly; grey for a slack tendon (under ``slack_below``)."""
+    if tension < slack_below:
         return SLACK_COLOR
     s = float(np.clip(tension / umax, 0.0, 1.0))
     return tuple(int(c) for c in np.round(LOW + s * (HIGH - LOW)))
@@ -337,10 +336,11 @@ class RerunSink:
         tension = np.ravel(tick.column(self.display.tendon_tension))
         umax = float(np.max(self.constants[self.display.tension_limit]))
         paths = tendon_paths(self.model, data)
-        colors = [tension_color(float(v), umax) for v in tension]
-        radii = [0.008 if v >= SLACK_N else 0.003 for v in tension]
+        slack = self.display.tendon_slack_below
+        colors = [tension_color(float(v), umax, slack) for v in tension]
+        radii = [0.008 if v >= slack else 0.003 for v in tension]
         self._queue(
-            "/world/cables",
+            self.display.tendon_path,
             tick.t,
             rr.LineStrips3D,
             per_row=len(paths),

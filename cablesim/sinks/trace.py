@@ -48,9 +48,10 @@ INTEGER_COLUMNS = {"eq_active": np.int8, "solver_iterations": np.int64, "solver_
 class TraceSink:
     """Collects the trace in memory; writes it (also after a failure) when the run closes."""
 
-    def __init__(self, out_dir: str | Path | None, info: dict):
+    def __init__(self, out_dir: str | Path | None, info: dict, model_xml: str = ""):
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.info = info
+        self.model_xml = model_xml  # written as model.xml beside the trace
         self.arrays: dict[str, np.ndarray] = {}
         self.metrics: dict = {}
         self.columns: dict[str, np.ndarray] | None = None
@@ -136,6 +137,8 @@ class TraceSink:
         np.savez_compressed(self.out_dir / "trace.npz", **a)
         with open(self.out_dir / "metrics.json", "w") as fh:
             json.dump(self.metrics, fh, indent=2, default=_json_default, allow_nan=False)
+        if self.model_xml:
+            (self.out_dir / "model.xml").write_text(self.model_xml)
 
 
 def events_from_trace(trace: Mapping[str, np.ndarray]) -> list[dict]:
@@ -164,7 +167,7 @@ def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
     if "t" in trace and trace["t"].size:
         out.update(robot.metrics(trace))
     out, nonfinite = _strict(out)
-    out["health"] = run_health(out, getattr(robot, "health", None))
+    out["health"] = run_health(out, robot.health)
     if nonfinite:
         out["nonfinite_as_null"] = nonfinite
     return out

@@ -32,21 +32,23 @@ class Case:
 def battery(robot_cls) -> list[Case]:
     """The robot's battery: its ``robustness`` description expanded into cases."""
     spec = robot_cls.robustness
+    if spec is None:
+        raise SettingsError(f"the {robot_cls.name} robot has no robustness battery")
     cases = []
-    for key, nominal in spec["model_parameters"].items():
+    for key, nominal in spec.model_parameters.items():
         for level in MISMATCH_LEVELS:
             values = [v * (1 + level) for v in (nominal if isinstance(nominal, tuple) else (nominal,))]
             text = ",".join(f"{v:.6g}" for v in values)
             cases.append(Case("model mismatch", f"{key} {level * 100:+.0f} %", (f"{key}={text}",)))
-    for std in spec["sensor_noise"]:
+    for std in spec.sensor_noise:
         cases.append(Case("sensor noise", f"sensor_noise {std:g}", (f"plant.sensor_noise={std:g}",)))
     for delay in DELAYS_S:
         cases.append(Case("delay", f"delay {delay * 1e3:g} ms", (f"plant.delay={delay:g}",)))
-    for force in spec["push_force"]:
-        sets = (f"plant.push_force={force:g}", f"plant.push_duration={spec['push_duration']:g}",
-                f"plant.push_interval={spec['push_interval']:g}")  # fmt: skip
+    for force in spec.push_force:
+        sets = (f"plant.push_force={force:g}", f"plant.push_duration={spec.push_duration:g}",
+                f"plant.push_interval={spec.push_interval:g}")  # fmt: skip
         cases.append(Case("pushes", f"push {force:g} N", sets))
-    for label, sets in spec.get("extra", {}).items():
+    for label, sets in spec.extra.items():
         category, _, name = label.partition(": ")
         cases.append(Case(category, name, tuple(sets)))
     return cases
@@ -64,21 +66,19 @@ def run_battery(
     address: str | None = None,
 ) -> dict:
     from cablesim.robots import load_robot
-    from cablesim.scenarios import get_scenario
+    from cablesim.runs import get_scenario
 
     robot_cls = load_robot(get_scenario(scenario).robot)
-    if not hasattr(robot_cls, "robustness"):
-        raise SettingsError(f"the {robot_cls.name} robot has no robustness battery")
-    spec = robot_cls.robustness
     cases = battery(robot_cls)
+    spec = robot_cls.robustness
     known = sorted({c.category for c in cases})
     if categories:
         unknown = [c for c in categories if c not in known]
         if unknown:
             raise SettingsError(f"unknown battery category {unknown[0]!r}; choose from: {', '.join(known)}")
         cases = [c for c in cases if c.category in categories]
-    controllers = controllers or list(spec["controllers"])
-    duration = spec["duration"] if duration is None else duration
+    controllers = controllers or list(spec.controllers)
+    duration = spec.duration if duration is None else duration
     scores: dict[str, dict[str, dict]] = {}
     per_case: dict[int, dict[str, tuple[int, int]]] = {}
     with interrupt.handle_signals():  # one stop request ends the whole battery

@@ -14,17 +14,21 @@ from pathlib import Path
 
 from cablesim.blas_threads import BLAS_THREAD_VARIABLES
 
-# Metrics that measure wall time and so differ between two runs of the same settings.
+# The loop's metrics that measure wall time and so differ between two runs of the same
+# settings; a robot adds its own (``wall_clock_metrics``).
 WALL_CLOCK_METRICS = (
     "wall_time_s",
     "real_time_factor",
     "controller_time_median_ms",
     "controller_time_p99_ms",
     "solver_own_time_median_ms",
-    "fk_time_median_ms",
-    "fk_time_p99_ms",
     "run_wall_s",
 )
+
+
+def wall_clock_metrics(robot_cls) -> tuple[str, ...]:
+    """Every wall-clock metric of a run of this robot: the loop's and the robot's."""
+    return (*WALL_CLOCK_METRICS, *robot_cls.wall_clock_metrics)
 
 
 @dataclass(frozen=True)
@@ -67,8 +71,7 @@ def _scalar(value) -> bool:
 def execute(request: RunRequest) -> dict:
     """Run it; never raises for the run's own failure: a failed run is a row with its error."""
     from cablesim.errors import CablesimError, RunInterrupted
-    from cablesim.loop import simulate
-    from cablesim.scenarios import prepare
+    from cablesim.runs import prepare
     from cablesim.sinks.trace import TraceSink
 
     start = time.perf_counter()
@@ -81,7 +84,7 @@ def execute(request: RunRequest) -> dict:
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
         sink = TraceSink(out, run.info())
-        outcome = simulate(run.model, run.data, run.robot, run.controller, run.period, run.duration, [sink])
+        outcome = run.simulate([sink])
         if isinstance(outcome.error, RunInterrupted):
             raise outcome.error  # not a finished run: no row
         metrics = sink.metrics

@@ -38,7 +38,7 @@ class SweepPlan:
     extra_columns: dict[int, dict] = field(default_factory=dict)  # case -> fixed columns (robustness)
 
     def requests(self, out: Path, cases: list[dict[str, str]] | None = None) -> list[RunRequest]:
-        from cablesim.scenarios import resolve
+        from cablesim.runs import resolve
 
         if self.seeds < 1:
             raise SettingsError(f"--seeds must be at least 1, got {self.seeds}")

@@ -42,7 +42,7 @@ from cablesim.robots.brachiation.dynamics import (
     wrap_angle,
 )
 from cablesim.robots.brachiation.dynamics_symbolic import NX
-from cablesim.settings import require, setting
+from cablesim.setting_fields import require, setting
 from controllers.brachiation.nmpc_ocp import OcpWeights, build_ocp, solver_options
 
 PRESETS = {

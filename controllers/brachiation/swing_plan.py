@@ -38,7 +38,7 @@ from cablesim.errors import SolverError
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, mass_matrix
 from cablesim.robots.brachiation.dynamics_symbolic import NX, hand_velocity, step_function
-from cablesim.settings import setting
+from cablesim.setting_fields import setting
 
 ca = lazy_module("casadi")
 

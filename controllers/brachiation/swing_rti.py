@@ -32,7 +32,7 @@ from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position
 from cablesim.robots.brachiation.dynamics_symbolic import NX
-from cablesim.settings import setting
+from cablesim.setting_fields import setting
 from controllers.brachiation import planner_worker
 from controllers.brachiation.planner_worker import ReplanRequest
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights

@@ -12,7 +12,7 @@ import numpy as np
 from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
-from cablesim.settings import setting
+from cablesim.setting_fields import setting
 from controllers.cable.cable_failure import any_failed, hold_what_it_can
 from controllers.cable.iol_pd import ErrorIntegral, PidSettings, loop_gains
 

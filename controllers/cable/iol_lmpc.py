@@ -16,7 +16,7 @@ import numpy as np
 
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
-from cablesim.settings import require, setting
+from cablesim.setting_fields import require, setting
 from controllers.cable.cable_failure import any_failed, hold_what_it_can
 from controllers.cable.horizon_map import HorizonMap
 from controllers.cable.lmpc_qp import (

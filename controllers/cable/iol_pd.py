@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cablesim.protocol import Status, StepResult
-from cablesim.settings import setting
+from cablesim.setting_fields import setting
 from controllers.cable.cable_failure import any_failed, hold_what_it_can
 
 

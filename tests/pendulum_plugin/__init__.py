@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from cablesim.figures import SIZE_IN, finish, plt
-from cablesim.protocol import Display, Marker, OverlayLine, Panel, Scenario, Series, StepResult
+from cablesim.protocol import Display, Marker, OverlayLine, Panel, RobotBase, Scenario, Series, StepResult
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class PendulumObservation:
     rate: float
 
 
-class PendulumRobot:
+class PendulumRobot(RobotBase):
     name = "pendulum"
     Plant = PendulumPlant
     Task = PendulumTask
@@ -53,16 +53,17 @@ class PendulumRobot:
     )
     scenarios = (
         Scenario(
-            "pendulum-hold",
-            "hold the pendulum where it starts",
-            "pendulum",
-            1.0,
-            "pendulum-hold",
-            0.01,
-            PendulumTask(),
-            PendulumPlant(),
+            name="pendulum-hold",
+            description="hold the pendulum where it starts",
+            robot="pendulum",
+            duration=1.0,
+            default_controller="pendulum-hold",
+            period=0.01,
+            task=PendulumTask(),
+            plant=PendulumPlant(),
         ),
     )
+    summary_keys = ("angle_drift_max_rad",)  # the run summary shows the robot's own metric
 
     @classmethod
     def model_path(cls) -> Path:
@@ -106,9 +107,6 @@ class PendulumRobot:
 
     def prediction_points(self, obs, prediction):
         return np.asarray(prediction)
-
-    def static_paths(self, duration: float) -> dict:
-        return {}
 
     @classmethod
     def metrics(cls, trace) -> dict:

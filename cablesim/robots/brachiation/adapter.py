@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
-from cablesim.protocol import Display, Marker, OverlayLine, Panel, Series
+from cablesim.protocol import Display, Marker, OverlayLine, Panel, RobotBase, RobustnessLevels, Series
 from cablesim.robots.brachiation.dynamics import (
     BrachiationModel,
     LinkChain,
@@ -115,7 +115,7 @@ class _Phase:
     grasps: int = 0
 
 
-class BrachiationRobot:
+class BrachiationRobot(RobotBase):
     """Adapter between MjData and a brachiation controller (one motor, joint theta2)."""
 
     name = "brachiation"
@@ -124,17 +124,22 @@ class BrachiationRobot:
     display = DISPLAY
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
-    robustness = {  # cablesim robustness: the battery's levels (cablesim/sweeps/robustness.py)
-        "controllers": ("swing-rti", "nmpc"),
-        "duration": 12.0,
-        "model_parameters": {"plant.arm_mass": 1.2, "plant.body_mass": 3.0, "plant.friction": 0.05},
-        "sensor_noise": (1e-3, 3e-3, 1e-2),
-        "push_force": (1.0, 3.0, 10.0),
-        "push_duration": 0.1,
-        "push_interval": 2.0,
-    }
+    robustness = RobustnessLevels(  # cablesim robustness (cablesim/sweeps/robustness.py)
+        controllers=("swing-rti", "nmpc"),
+        duration=12.0,
+        model_parameters={"plant.arm_mass": 1.2, "plant.body_mass": 3.0, "plant.friction": 0.05},
+        sensor_noise=(1e-3, 3e-3, 1e-2),
+        push_force=(1.0, 3.0, 10.0),
+        push_duration=0.1,
+        push_interval=2.0,
+    )
     push_body, push_axes = "body", (0, 2)  # plant.push_* pulses: the body, in the robot's plane
-    summary_metrics = (  # what a sweep's summary figures show
+    per_physics_step = True  # the grasp supervisor looks at every physics step
+    summary_keys = (
+        "grasps", "time_to_first_grasp_s", "forward_distance_m", "torque_max_abs_Nm",
+        "joint_limit_excess_max_rad", "hand_above_line_max_m", "energy_J",
+    )  # fmt: skip
+    sweep_metrics = (  # what a sweep's summary figures show
         "grasps",
         "forward_distance_m",
         "hand_above_line_max_m",

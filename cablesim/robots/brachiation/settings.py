@@ -10,7 +10,7 @@ import numpy as np
 
 from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
-from cablesim.settings import require, setting
+from cablesim.setting_fields import require, setting
 
 THETA_JOINTS = ("theta1", "theta2", "theta3")
 CATCH_RULE_KEYS = (

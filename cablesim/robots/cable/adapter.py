@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -13,7 +14,16 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
-from cablesim.protocol import Display, Marker, OverlayLine, Panel, Series
+from cablesim.protocol import (
+    AnalysisReport,
+    Display,
+    Marker,
+    OverlayLine,
+    Panel,
+    RobotBase,
+    RobustnessLevels,
+    Series,
+)
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
 from cablesim.robots.cable.estimation.faults import SensorFaults
 from cablesim.robots.cable.reference import make_reference
@@ -100,6 +110,8 @@ DISPLAY = Display(
     look_at=(0.0, 0.0, 1.2),
     tendon_tension="tension",
     tension_limit="const_umax",
+    tendon_path="/world/cables",
+    tendon_slack_below=0.5,  # N: a cable under this tension is drawn as slack
 )
 
 SENSING_DISPLAY = replace(
@@ -148,7 +160,7 @@ class CableObservation:
     failed_cables: np.ndarray | None = None  # cables detected slack (bool per cable)
 
 
-class CableRobot:
+class CableRobot(RobotBase):
     """Adapter between MjData and a cable-robot controller."""
 
     name = "cable"
@@ -157,24 +169,31 @@ class CableRobot:
     display = DISPLAY
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
-    robustness = {  # cablesim robustness: the battery's levels (cablesim/sweeps/robustness.py)
-        "controllers": ("iol-lmpc", "iol-pd", "ctc-tdqp"),
-        "duration": 5.0,
-        "model_parameters": {"plant.mass": 10.0, "plant.inertia": (0.42, 0.42, 0.83)},
-        "sensor_noise": (1e-4, 3e-4, 1e-3),
-        "push_force": (10.0, 30.0, 60.0),
-        "push_duration": 0.1,
-        "push_interval": 1.0,
-        "extra": {f"snapped cable: cable {i} at 2 s": (f"plant.cable_failure={i}@2",) for i in (1, 3, 5)},
-    }
+    robustness = RobustnessLevels(  # cablesim robustness (cablesim/sweeps/robustness.py)
+        controllers=("iol-lmpc", "iol-pd", "ctc-tdqp"),
+        duration=5.0,
+        model_parameters={"plant.mass": 10.0, "plant.inertia": (0.42, 0.42, 0.83)},
+        sensor_noise=(1e-4, 3e-4, 1e-3),
+        push_force=(10.0, 30.0, 60.0),
+        push_duration=0.1,
+        push_interval=1.0,
+        extra={f"snapped cable: cable {i} at 2 s": (f"plant.cable_failure={i}@2",) for i in (1, 3, 5)},
+    )
     push_body, push_axes = "platform", (0, 1, 2)  # plant.push_* pulses: the platform, any direction
-    summary_metrics = (  # what a sweep's summary figures show
+    summary_keys = (
+        "position_rms_m", "position_rms_settled_m", "position_max_settled_m", "orientation_rms_rad",
+        "tension_requested_min_N", "tension_requested_max_N", "tension_violation_ticks",
+        "tension_applied_min_N", "tension_applied_max_N",
+    )  # fmt: skip
+    sweep_metrics = (  # what a sweep's summary figures show
         "position_rms_settled_m",
         "position_max_settled_m",
         "orientation_rms_rad",
         "tension_violation_ticks",
         "controller_time_median_ms",
     )
+    wall_clock_metrics = ("fk_time_median_ms", "fk_time_p99_ms")
+    analyses = frozenset({"workspace", "train-fk"})
 
     @classmethod
     def model_path(cls) -> Path:
@@ -412,11 +431,11 @@ class CableRobot:
         return out
 
     @classmethod
-    def wrench_workspace(
+    def workspace(
         cls, model, task: CableTask, duration: float, orientation, wrench, resolution: int, out: Path, rerun
-    ) -> dict:
+    ) -> AnalysisReport:
         """``cablesim workspace``: workspace.json, its figures and an optional rerun recording
-        (see :mod:`cablesim.robots.cable.workspace`); returns the summary."""
+        (see :mod:`cablesim.robots.cable.workspace`); the summary and its lines."""
         from cablesim.robots.cable import workspace as ws
 
         grid, meta = ws.compute(model, orientation, wrench, resolution)
@@ -426,20 +445,46 @@ class CableRobot:
         summary["figures"] = [str(p) for p in ws.figures(out, grid, path)]
         if rerun is not None:
             ws.write_rerun(rerun, grid, path)
-        return summary
+        ref = summary["reference"]
+        if ref["inside"]:
+            where = (
+                f"inside (smallest margin {ref['min_margin_N']:.2f} N at t = {ref['min_margin_t_s']:.2f} s)"
+            )
+        else:
+            spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in ref["outside_intervals_s"])
+            where = f"leaves it at t = {ref['first_exit_t_s']:.2f} s (outside {spans})"
+        lines = [
+            ("feasible volume", f"{summary['volume_m3']:.4f} m^3 ({summary['feasible_cells']} cells)"),
+            ("reference", where),
+            ("written", f"{out / 'workspace.json'}, {', '.join(summary['figures'])}"),
+        ]
+        if rerun is not None:
+            lines.append(("rerun recording", str(rerun)))
+        return AnalysisReport(summary, tuple(lines))
 
     @classmethod
-    def train_forward_kinematics(cls, model, task: CableTask, progress, retrain: bool) -> dict:
+    def train_fk(cls, model, task: CableTask, progress, retrain: bool) -> AnalysisReport:
         """``cablesim train-fk``: train (or read from the cache) the FK network of the task's
-        workspace; returns its cache file, whether it was cached, and its held-out accuracy."""
+        workspace; its cache file, whether it was cached, and its held-out accuracy."""
         from cablesim.robots.cable import fk_network
 
+        start = time.perf_counter()
         _, hit, accuracy = fk_network.load_or_train(model, task, progress=progress, retrain=retrain)
-        return {
+        result = {
             "cache_file": str(fk_network.cache_file(model, fk_network.training_settings(task))),
             "cache_hit": hit,
             **accuracy,
         }
+        elapsed = time.perf_counter() - start
+        lines = (
+            ("network", f"{result['cache_file']} ({'cached' if hit else 'trained'}, {elapsed:.1f} s)"),
+            ("held-out poses", str(result["held_out_poses"])),
+            ("position RMS / max",
+             f"{result['position_rms_m'] * 1e3:.3f} / {result['position_max_m'] * 1e3:.3f} mm"),
+            ("orientation RMS / max", f"{math.degrees(result['orientation_rms_rad']):.4f} / "
+             f"{math.degrees(result['orientation_max_rad']):.4f} deg"),
+        )  # fmt: skip
+        return AnalysisReport(result, lines)
 
     @classmethod
     def figures(cls, trace, metrics: dict, out: Path) -> list[Path]:

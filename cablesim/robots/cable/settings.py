@@ -12,7 +12,7 @@ import numpy as np
 from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
 from cablesim.robots.cable.dynamics import N_CABLES
-from cablesim.settings import require, setting
+from cablesim.setting_fields import require, setting
 
 
 @dataclass(frozen=True)

@@ -12,11 +12,12 @@ import numpy as np
 
 from cablesim.disturbances import DisturbanceDriver
 from cablesim.errors import CablesimError, ControllerError, ScenarioError, SettingsError
+from cablesim.loop import RunOutcome, simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
 from cablesim.robots import available_robots, load_robot
-from cablesim.settings import apply_overrides, setting, split_assignments
+from cablesim.setting_fields import apply_overrides, setting, split_assignments
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,16 @@ class PreparedRun:
     period: float
     duration: float
     seed: int
+    disturbances: DisturbanceDriver | None = None  # the plant's delay and pushes
+    model_xml: str = ""  # the plant's compiled MJCF (task edits and perturbations applied)
+    settings: ResolvedSettings | None = None  # every settings section, resolved
+
+    def simulate(self, sinks: list) -> RunOutcome:
+        """The run in the loop, with these sinks."""
+        return simulate(
+            self.model, self.data, self.robot, self.controller, self.period, self.duration, sinks,
+            self.disturbances,
+        )  # fmt: skip
 
     def info(self) -> dict:
         return {
@@ -120,12 +131,18 @@ def resolve(name: str, controller: str | None = None, sets: list[str] | None = N
     return ResolvedSettings(scenario, robot_cls, cls, controller_name, settings, plant, task, run)
 
 
-def compile_model(robot_cls, task, plant, seed: int = 0) -> mujoco.MjModel:
+def compile_model_xml(robot_cls, task, plant, seed: int = 0) -> tuple[mujoco.MjModel, str]:
     """The robot's model with the task's MjSpec edits, and the plant's perturbations when
-    ``plant`` is given (None: the nominal model the controller knows)."""
+    ``plant`` is given (None: the nominal model the controller knows); with its MJCF."""
     spec = load_spec(robot_cls.model_path())
     robot_cls.edit_spec(spec, task, plant, np.random.default_rng(seed))
-    return compile_spec(spec)
+    model = compile_spec(spec)
+    return model, spec.to_xml()
+
+
+def compile_model(robot_cls, task, plant, seed: int = 0) -> mujoco.MjModel:
+    """:func:`compile_model_xml` without the MJCF."""
+    return compile_model_xml(robot_cls, task, plant, seed)[0]
 
 
 SECTIONS = ("controller", "plant", "task", "run")
@@ -151,13 +168,11 @@ def prepare(
         raise SettingsError(f"--duration {duration:g} s is shorter than one control period ({period:g} s)")
     robot_cls = r.robot_cls
     nominal = compile_model(robot_cls, r.task, None, seed)
-    model = compile_model(robot_cls, r.task, r.plant, seed)
+    model, model_xml = compile_model_xml(robot_cls, r.task, r.plant, seed)
     data = mujoco.MjData(model)
     sensor_seed, disturbance_seed = np.random.SeedSequence(seed).spawn(2)  # apart from the spec's stream
     robot = robot_cls(model, r.task, r.plant, nominal, np.random.default_rng(sensor_seed))
-    robot.disturbances = DisturbanceDriver.create(
-        model, robot, duration, np.random.default_rng(disturbance_seed)
-    )
+    disturbances = DisturbanceDriver.create(model, robot, duration, np.random.default_rng(disturbance_seed))
     try:
         ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
     except CablesimError:
@@ -167,5 +182,18 @@ def prepare(
             f"controller '{r.controller_name}' failed to start: {type(exc).__name__}: {exc}"
         ) from exc
     return PreparedRun(
-        r.scenario, model, data, robot, ctrl, r.controller_name, r.controller, r.plant, period, duration, seed
+        scenario=r.scenario,
+        model=model,
+        data=data,
+        robot=robot,
+        controller=ctrl,
+        controller_name=r.controller_name,
+        controller_settings=r.controller,
+        plant=r.plant,
+        period=period,
+        duration=duration,
+        seed=seed,
+        disturbances=disturbances,
+        model_xml=model_xml,
+        settings=r,
     )

@@ -1,0 +1,399 @@
+"""The Python API: everything the ``cablesim`` commands do, as functions that return objects.
+
+Each function raises the typed exceptions of :mod:`cablesim.errors` for bad input, before
+anything runs; a run that fails midway (a diverged simulation, a controller's error, an
+interrupt) is still a :class:`Run`, with its trace so far and the failure in ``Run.error``
+(``Run.check()`` raises it). Nothing is written unless an ``out`` folder is given.
+
+    import cablesim
+    r = cablesim.run("cable-seed", duration=2, settings={"plant.mass": 12})
+    print(r.metrics["position_rms_settled_m"], r.trace["t"].shape)
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cablesim import interrupt
+from cablesim.errors import CablesimError, ScenarioError, SettingsError
+from cablesim.protocol import AnalysisReport, Scenario, Sink
+from cablesim.runs import PreparedRun
+
+Place = Callable[[Path], Path]
+SinkFactory = Callable[[PreparedRun, Place], Sink | None]
+
+
+def assignments(settings: Mapping[str, Any] | None) -> list[str]:
+    """``{"section.key": value}`` as ``--set`` assignments; a tuple or list becomes a comma
+    list, a bool ``true``/``false``."""
+    out = []
+    for key, value in (settings or {}).items():
+        if not isinstance(key, str) or "." not in key:
+            raise SettingsError(f"a setting is named 'section.key', got {key!r}")
+        if isinstance(value, bool):
+            text = "true" if value else "false"
+        elif isinstance(value, list | tuple):
+            text = ",".join(str(v) for v in value)
+        else:
+            text = str(value)
+        out.append(f"{key}={text}")
+    return out
+
+
+def flat_settings(info: Mapping[str, Any]) -> dict[str, Any]:
+    """A run's resolved settings as ``{"section.key": value}`` from its description."""
+    out: dict[str, Any] = {}
+    for section, key in (("controller", "controller_settings"), ("plant", "plant"), ("task", "task")):
+        for name, value in (info.get(key) or {}).items():
+            out[f"{section}.{name}"] = value
+    if "period_s" in info:
+        out["run.period"] = info["period_s"]
+    return out
+
+
+@dataclass
+class Run:
+    """A run: its metrics (``metrics.json``), its trace (named arrays, the names of
+    ``trace.npz``), its resolved settings and, when it was written, its folder."""
+
+    metrics: dict
+    trace: dict[str, np.ndarray]
+    settings: dict[str, Any]
+    folder: Path | None = None
+    figures: list[Path] = field(default_factory=list)
+    error: CablesimError | None = None
+
+    @property
+    def health(self) -> dict:
+        """``{"status": ok | degraded | failed, "reasons": [...]}``."""
+        return self.metrics["health"]
+
+    @property
+    def info(self) -> dict:
+        """The run's description and outcome (scenario, robot, controller, seed, ...)."""
+        import json
+
+        return json.loads(str(self.trace["run_json"]))
+
+    def check(self) -> Run:
+        """Raise the failure that stopped the run midway, if any; else return the run."""
+        if self.error is not None:
+            raise self.error
+        return self
+
+
+def scenarios() -> dict[str, Scenario]:
+    """Every installed scenario, by name."""
+    from cablesim.runs import all_scenarios
+
+    return dict(all_scenarios())
+
+
+def controllers() -> dict[str, str]:
+    """Every installed controller and the robot it drives (an error text when it cannot load)."""
+    from cablesim.registry import available_controllers, load_controller_class
+
+    out = {}
+    for name in sorted(available_controllers()):
+        try:
+            out[name] = load_controller_class(name).robot
+        except CablesimError as exc:
+            out[name] = f"unavailable: {exc}"
+    return out
+
+
+def settings(scenario: str, controller: str | None = None, sets: Mapping[str, Any] | None = None) -> dict:
+    """Every ``section.key`` setting of a run: ``{"scenario", "robot", "controller", "rows"}``
+    with one row per setting (``section``, ``key``, ``value``, ``unit``, ``allowed``,
+    ``meaning``), as ``cablesim settings`` lists them."""
+    from cablesim.runs import resolve
+    from cablesim.setting_fields import describe
+
+    r = resolve(scenario, controller, assignments(sets))
+    rows = [
+        {"section": section, **row} for section, obj in r.sections().items() for row in describe(obj, section)
+    ]
+    return {
+        "scenario": r.scenario.name,
+        "robot": r.scenario.robot,
+        "controller": r.controller_name,
+        "rows": rows,
+    }
+
+
+def prepare(
+    scenario: str,
+    *,
+    controller: str | None = None,
+    duration: float | None = None,
+    settings: Mapping[str, Any] | None = None,
+    seed: int = 0,
+) -> PreparedRun:
+    """The plant, robot and controller of a run, built and warmed up, not yet run."""
+    from cablesim.runs import prepare as prepare_run
+
+    return prepare_run(scenario, controller, duration, assignments(settings), seed)
+
+
+def run(
+    scenario: str | PreparedRun,
+    *,
+    controller: str | None = None,
+    duration: float | None = None,
+    settings: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    out: str | Path | None = None,
+    sinks: Iterable[Sink | SinkFactory] = (),
+    progress: bool = False,
+    figures: bool = False,
+    force: bool = False,
+) -> Run:
+    """Run a scenario (a name, or a run from :func:`prepare`) headless and return it.
+
+    ``settings`` maps ``"section.key"`` to a value (``cablesim settings SCENARIO`` lists them).
+    With ``out`` the run folder gets ``trace.npz``, ``metrics.json``, ``model.xml`` (the
+    compiled MJCF it ran) and, with ``figures``, the figures; a failed run never replaces a good
+    one there (it goes to ``OUT.failed``) unless ``force``. ``sinks`` are extra sinks (rerun,
+    video), each a sink or a function ``(prepared_run, place) -> sink | None`` where ``place``
+    maps an output path inside ``out`` to the staging folder that becomes ``out``."""
+    from cablesim.outputs import RunFolder
+    from cablesim.sinks.progress import ProgressSink
+    from cablesim.sinks.trace import TraceSink
+
+    if isinstance(scenario, PreparedRun):
+        if controller is not None or duration is not None or settings or seed:
+            raise SettingsError("a prepared run takes no controller, duration, settings or seed")
+        prepared = scenario
+    else:
+        prepared = prepare(scenario, controller=controller, duration=duration, settings=settings, seed=seed)
+    folder = RunFolder(Path(out), force=force) if out is not None else None
+    place: Place = folder.place if folder is not None else Path
+    trace = TraceSink(folder.staging if folder else None, prepared.info(), prepared.model_xml)
+    extra = [s if hasattr(s, "on_tick") else s(prepared, place) for s in sinks]
+    run_sinks = [trace, *(s for s in extra if s is not None)]
+    if progress:
+        run_sinks.append(ProgressSink())
+    written: list[Path] = []
+    where = None
+    try:
+        with interrupt.handle_signals():
+            outcome = prepared.simulate(run_sinks)
+            if figures and folder is not None:
+                written = _figures(folder.staging, outcome.ticks)
+            if folder is not None:
+                good = outcome.error is None and trace.metrics["health"]["status"] != "failed"
+                where = folder.commit(good=good)
+    finally:
+        if folder is not None and folder.staging.exists():
+            folder.discard()
+    return Run(
+        metrics=trace.metrics,
+        trace=trace.arrays,
+        settings=flat_settings(prepared.info()),
+        folder=where,
+        figures=[where / "figures" / p.name for p in written] if where else [],
+        error=outcome.error,
+    )
+
+
+def _figures(folder: Path, ticks: int) -> list[Path]:
+    if ticks < 2:
+        print(f"cablesim: warning: no figures: the run has {ticks} tick(s), fewer than two", file=sys.stderr)
+        return []
+    from cablesim.figures import write_figures
+
+    return write_figures(folder)
+
+
+def load_run(path: str | Path) -> Run:
+    """A run folder (``trace.npz`` + ``metrics.json``) read back."""
+    import json
+
+    from cablesim.figures import load_run as read
+
+    trace, metrics = read(path)
+    info = json.loads(str(trace["run_json"]))
+    folder = Path(path)
+    figures = sorted((folder / "figures").glob("*.png")) if (folder / "figures").is_dir() else []
+    return Run(metrics=metrics, trace=trace, settings=flat_settings(info), folder=folder, figures=figures)
+
+
+def plot(path: str | Path, out: str | Path | None = None) -> list[Path]:
+    """The figures of a run folder as PNGs (in ``out``, default ``PATH/figures``)."""
+    from cablesim.figures import write_figures
+    from cablesim.outputs import check_dir
+
+    if out is not None:
+        check_dir(Path(out), "--out")
+    return write_figures(path, out)
+
+
+@dataclass
+class SweepResult:
+    """A sweep's summary (``sweep.json``), its rows (one per run, ``results.csv``) and figures."""
+
+    summary: dict
+    rows: list[dict]
+    figures: list[Path]
+
+
+def sweep(
+    scenario: str,
+    *,
+    vary: Mapping[str, str | Sequence[Any]],
+    out: str | Path,
+    controller: str | None = None,
+    duration: float | None = None,
+    settings: Mapping[str, Any] | None = None,
+    seeds: int = 1,
+    samples: int | None = None,
+    keep_traces: bool = False,
+    backend: str = "local",
+    workers: int = 1,
+    address: str | None = None,
+) -> SweepResult:
+    """Every case of the ``vary`` grid (``{"plant.mass": "8:12:5"}``, or a list of values) times
+    seeds 0..``seeds``-1, one row per run, resumable in ``out`` (README, "Sweeps")."""
+    from cablesim.outputs import check_dir
+    from cablesim.robots import load_robot
+    from cablesim.runs import get_scenario
+    from cablesim.sweeps.figures import summary_figures
+    from cablesim.sweeps.specs import parse_vary
+    from cablesim.sweeps.sweep import SweepPlan, run_sweep
+
+    out = check_dir(Path(out), "--out")
+    if not vary:
+        raise SettingsError("a sweep varies at least one setting")
+    specs = [
+        parse_vary(f"{key}={spec if isinstance(spec, str) else ','.join(str(v) for v in spec)}")
+        for key, spec in vary.items()
+    ]
+    plan = SweepPlan(
+        scenario, controller, duration, tuple(assignments(settings)), specs, seeds, samples, keep_traces
+    )
+    summary, rows = run_sweep(plan, out, backend, workers, address)
+    robot = load_robot(get_scenario(scenario).robot)
+    figures = summary_figures(rows, summary["varied"], list(robot.sweep_metrics), out)
+    return SweepResult(summary, rows, figures)
+
+
+def robustness(
+    scenario: str,
+    *,
+    out: str | Path,
+    controllers: Sequence[str] | None = None,
+    seeds: int = 2,
+    duration: float | None = None,
+    categories: Sequence[str] | None = None,
+    backend: str = "local",
+    workers: int = 1,
+    address: str | None = None,
+) -> dict:
+    """The robot's robustness battery for each controller, scored per category
+    (``robustness.json``, ``robustness.md``, ``robustness.png`` in ``out``)."""
+    from cablesim.outputs import check_dir
+    from cablesim.sweeps.robustness import run_battery
+
+    out = check_dir(Path(out), "--out")
+    return run_battery(
+        scenario, list(controllers) if controllers else None, out, seeds, duration,
+        list(categories) if categories else None, backend, workers, address,
+    )  # fmt: skip
+
+
+ANALYSES = {"workspace": "wrench-feasible workspace analysis", "train-fk": "FK network"}
+
+
+def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type]:
+    """The scenario named (or the first one whose robot offers ``analysis``) and its robot."""
+    from cablesim.robots import load_robot
+    from cablesim.runs import all_scenarios, get_scenario
+
+    if name is None:
+        offering = [s for s in all_scenarios().values() if analysis in load_robot(s.robot).analyses]
+        if not offering:
+            raise ScenarioError(f"no installed robot offers {ANALYSES[analysis]}")
+        scenario = offering[0]
+    else:
+        scenario = get_scenario(name)
+    robot_cls = load_robot(scenario.robot)
+    if analysis not in robot_cls.analyses:
+        raise ScenarioError(
+            f"the {scenario.robot} robot of scenario '{scenario.name}' has no {ANALYSES[analysis]}"
+        )
+    return scenario, robot_cls
+
+
+def _task_model(scenario: Scenario, robot_cls: type, settings: Mapping[str, Any] | None):
+    """The scenario's task with ``task.KEY`` settings and the model it compiles to."""
+    from cablesim.runs import compile_model
+    from cablesim.setting_fields import apply_overrides, split_assignments
+
+    groups = split_assignments(assignments(settings))
+    other = sorted(set(groups) - {"task"})
+    if other:
+        raise SettingsError(f"only task.KEY settings apply here, not {other[0]}.KEY")
+    task = apply_overrides(scenario.task, groups.get("task", {}), "task")
+    return task, compile_model(robot_cls, task, None)
+
+
+def workspace(
+    scenario: str | None = None,
+    *,
+    out: str | Path,
+    orientation: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    wrench: tuple[float, ...] = (0.0,) * 6,
+    resolution: int = 40,
+    settings: Mapping[str, Any] | None = None,
+    rerun: str | Path | None = None,
+) -> AnalysisReport:
+    """The robot's workspace analysis (the cable robot: its wrench-feasible workspace at a
+    fixed orientation), written to ``out``; ``scenario`` None takes the first that offers it."""
+    from cablesim.outputs import check_dir, check_file
+
+    found, robot_cls = analysis_scenario(scenario, "workspace")
+    if resolution < 2:
+        raise SettingsError(f"--resolution must be at least 2, got {resolution}")
+    task, model = _task_model(found, robot_cls, settings)
+    out = check_dir(Path(out), "--out")
+    if rerun is not None:
+        check_file(Path(rerun), "--rerun")
+    out.mkdir(parents=True, exist_ok=True)
+    return robot_cls.workspace(
+        model, task, found.duration, tuple(orientation), tuple(wrench), resolution, out,
+        Path(rerun) if rerun is not None else None,
+    )  # fmt: skip
+
+
+def train_fk(
+    scenario: str | None = None,
+    *,
+    settings: Mapping[str, Any] | None = None,
+    progress: Callable[[int, int, float], None] | None = None,
+    retrain: bool = False,
+) -> AnalysisReport:
+    """The robot's forward-kinematics network for the scenario's task, trained once and cached;
+    ``progress(done, total, loss)`` is called as it trains."""
+    found, robot_cls = analysis_scenario(scenario, "train-fk")
+    task, model = _task_model(found, robot_cls, settings)
+    return robot_cls.train_fk(model, task, progress, retrain)
+
+
+def register_controller(name: str, cls: type) -> None:
+    """Make ``cls`` a controller of this process under ``name``, without an entry point
+    (a sweep's worker processes do not see it: give them an entry point, or ``workers=1``)."""
+    from cablesim.registry import register
+
+    register(name, cls)
+
+
+__all__ = [
+    "Run", "SweepResult", "analysis_scenario", "controllers", "load_run", "plot", "prepare",
+    "register_controller", "robustness", "run", "scenarios", "settings", "sweep", "train_fk", "workspace",
+]  # fmt: skip
