@@ -72,7 +72,7 @@ class Controller(Protocol):
     def step(self, observation: Any) -> StepResult: ...
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Scenario:
     """A named run: robot, task and plant settings, duration, controller and its overrides.
 

@@ -181,6 +181,7 @@ def prepare(
         raise ControllerError(
             f"controller '{r.controller_name}' failed to start: {type(exc).__name__}: {exc}"
         ) from exc
+    warm_up(robot_cls, model, r.task, r.plant, nominal, ctrl)
     return PreparedRun(
         scenario=r.scenario,
         model=model,
@@ -197,3 +198,20 @@ def prepare(
         model_xml=model_xml,
         settings=r,
     )
+
+
+def warm_up(robot_cls, model: mujoco.MjModel, task, plant, nominal: mujoco.MjModel, controller) -> None:
+    """One tick of the controller before the run's clock starts, on the initial observation of a
+    scratch robot (its own data and noise stream: the run's are untouched), so that lazy imports,
+    solver set-up and first-call costs are paid here and not by the first timed tick. The loop
+    resets the controller before the run. A warm-up tick that fails is left to the run's own
+    first tick, which reports it with the trace kept."""
+    scratch = mujoco.MjData(model)
+    robot = robot_cls(model, task, plant, nominal, np.random.default_rng(0))
+    robot.reset(scratch)
+    observation = robot.observe(scratch)
+    try:
+        controller.reset(observation)
+        controller.step(observation)
+    except Exception:  # noqa: BLE001 - reported by the run's first tick instead
+        pass

@@ -2,7 +2,8 @@
 
 Each setting is declared with :func:`setting`: its default, meaning, unit and allowed range
 live beside it, ``cablesim settings`` lists them, and :func:`check_ranges` enforces them (every
-number finite, inside its range) whenever a value is set.
+number finite, inside its range) whenever a value is set. A field that is itself a settings
+dataclass (:func:`nested`) is a group: its keys read ``section.group.key``.
 """
 
 from __future__ import annotations
@@ -30,6 +31,16 @@ def setting(
     ``hi_open`` exclude an end). Every number, and every element of a tuple, is checked."""
     meta = {"help": help, "unit": unit, "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open}
     return dataclasses.field(default=default, metadata=meta)
+
+
+def nested(cls: type, help: str) -> Any:
+    """A field holding the settings dataclass ``cls`` (its defaults), set key by key as
+    ``section.NAME.key``."""
+    return dataclasses.field(default_factory=cls, metadata={"help": help, "group": True})
+
+
+def _is_group(f: dataclasses.Field) -> bool:
+    return bool(f.metadata.get("group"))
 
 
 def range_text(meta: Mapping[str, Any]) -> str:
@@ -65,6 +76,9 @@ def describe(obj: Any, section: str) -> list[dict[str, str]]:
     rows = []
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
+        if _is_group(f):
+            rows += describe(value, f"{section}.{f.name}")
+            continue
         if value is None:
             text = "none"
         elif isinstance(value, tuple):
@@ -97,6 +111,9 @@ def check_ranges(obj: Any, section: str) -> None:
     """Every numeric field of ``obj`` is finite and inside its declared range."""
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
+        if _is_group(f):
+            check_ranges(value, f"{section}.{f.name}")
+            continue
         for number in _numbers(value):
             if not math.isfinite(number):
                 raise SettingsError(f"{section}.{f.name}={number} is not finite")
@@ -163,8 +180,16 @@ def apply_overrides(obj: Any, assignments: dict[str, str], section: str) -> Any:
         return obj
     hints = get_type_hints(type(obj))
     names = field_names(obj)
-    parsed = {}
+    groups = {f.name for f in dataclasses.fields(obj) if _is_group(f)}
+    parsed: dict[str, Any] = {}
+    inner: dict[str, dict[str, str]] = {}
     for key, text in assignments.items():
+        group, dot, rest = key.partition(".")
+        if dot and group in groups:
+            inner.setdefault(group, {})[rest] = text
+            continue
+        if key in groups:
+            raise SettingsError(f"'{section}.{key}' is a group of settings: set {section}.{key}.KEY")
         if key not in names:
             if not names:
                 raise SettingsError(f"'{section}.{key}': this {section} has no settings")
@@ -173,6 +198,8 @@ def apply_overrides(obj: Any, assignments: dict[str, str], section: str) -> Any:
                 + ", ".join(f"{section}.{n}" for n in names)
             )
         parsed[key] = parse_value(text, hints[key], f"{section}.{key}")
+    for group, values in inner.items():
+        parsed[group] = apply_overrides(getattr(obj, group), values, f"{section}.{group}")
     try:
         out = dataclasses.replace(obj, **parsed)
     except (ValueError, TypeError) as exc:

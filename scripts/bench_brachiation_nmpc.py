@@ -119,7 +119,11 @@ def do_mpc_times(recorded, run):
     mpc.settings.store_full_solution = False
     mpc.settings.supress_ipopt_output()
     lterm = scale * (cfg.q * ca.sumsqr(err) + cfg.r * u**2) + soft
-    mterm = (cfg.q + cfg.q_terminal) * ca.sumsqr(err) + soft + cfg.q_terminal_velocity * ca.sumsqr(velocity)
+    mterm = (
+        (cfg.q + cfg.terminal_weight) * ca.sumsqr(err)
+        + soft
+        + cfg.terminal_velocity_weight * ca.sumsqr(velocity)
+    )
     mpc.set_objective(lterm=lterm, mterm=mterm)
     mpc.bounds["lower", "_u", "u"] = -ctrl.model.torque_max
     mpc.bounds["upper", "_u", "u"] = ctrl.model.torque_max

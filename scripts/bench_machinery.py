@@ -6,7 +6,10 @@
   ratio (>= 0.7 is the aim);
 * startup: ``cablesim list`` and ``cablesim run --help`` (the installed console script)
   against ``python -c "import mujoco, numpy"`` as whole processes (<= 1.3 is the aim). An
-  editable install (``pip install -e``) adds its import hook's ~12 ms.
+  editable install (``pip install -e``) adds its import hook's ~12 ms;
+* first tick: for every shipped controller, in a fresh process (lazy imports, solver set-up
+  and first calls not yet paid), the controller's wall time of the run's first tick against
+  the median tick (<= 3 is the aim: ``prepare`` warms every controller up before the clock).
 
 Writes ``OUT/machinery.json`` and prints a table.
 """
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -23,6 +27,7 @@ from pathlib import Path
 
 import mujoco
 
+from cablesim.blas_threads import BLAS_THREAD_VARIABLES
 from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
@@ -36,6 +41,33 @@ SCRIPT = Path(sys.executable).parent / "cablesim"  # the console script pip inst
 CLI = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "cablesim.cli"]
 STARTUP_CASES = {"cablesim list": [*CLI, "list"], "cablesim run --help": [*CLI, "run", "--help"]}
 BASELINE = [sys.executable, "-c", "import mujoco, numpy"]
+FIRST_TICK_CASES = (  # scenario, controller: every shipped controller
+    ("cable-seed", "hold"), ("cable-seed", "iol-lmpc"), ("cable-seed", "iol-pd"), ("cable-seed", "ctc-tdqp"),
+    ("brachiation-traverse", "zero"), ("brachiation-sim1", "nmpc"), ("brachiation-traverse", "nmpc"),
+    ("brachiation-traverse", "swing-rti"),
+)  # fmt: skip
+FIRST_TICK = """
+import json, sys
+import numpy as np
+import cablesim
+run = cablesim.run(sys.argv[1], controller=sys.argv[2], duration=1.0)
+wall = run.trace["controller_wall_time_s"]
+print(json.dumps({"first_ms": wall[0] * 1e3, "median_ms": float(np.median(wall)) * 1e3}))
+"""
+
+
+def first_tick(scenario: str, controller: str) -> dict:
+    """The first tick's and the median tick's controller wall time of a 1 s run in a fresh
+    process (one BLAS thread, as ``cablesim run``)."""
+    env = {**os.environ, **{name: "1" for name in BLAS_THREAD_VARIABLES}}
+    done = subprocess.run(
+        [sys.executable, "-c", FIRST_TICK, scenario, controller],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=True,
+    )
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def bare_loop_s(model: mujoco.MjModel, seconds: float) -> float:
@@ -72,7 +104,7 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per loop run")
     args = parser.parse_args()
-    results: dict = {"loop": {}, "startup": {}}
+    results: dict = {"loop": {}, "startup": {}, "first_tick": {}}
     for scenario, controller, trace in LOOP_CASES:
         cablesim_loop_s(scenario, controller, 0.5)  # warm up: lazy imports, first solves
         ratios, loop_times, bare_times = [], [], []
@@ -101,6 +133,13 @@ def main() -> int:
             "import_mujoco_numpy_s_median": statistics.median(base),
             "time_ratio_median": statistics.median(ratios),
         }
+    for scenario, controller in FIRST_TICK_CASES:
+        runs = [first_tick(scenario, controller) for _ in range(max(1, args.repeats // 2))]
+        results["first_tick"][f"{scenario} / {controller}"] = {
+            "first_tick_ms_median": statistics.median(r["first_ms"] for r in runs),
+            "median_tick_ms_median": statistics.median(r["median_ms"] for r in runs),
+            "ratio_median": statistics.median(r["first_ms"] / r["median_ms"] for r in runs),
+        }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "machinery.json").write_text(json.dumps(results, indent=2))
@@ -115,6 +154,12 @@ def main() -> int:
         print(
             f"  {name:42s} {r['time_ratio_median']:7.2f} {r['seconds_median']:8.3f} "
             f"{r['import_mujoco_numpy_s_median']:8.3f}"
+        )
+    print(f"{'first tick (x the median tick, aim <= 3)':44s} {'ratio':>7s} {'1st ms':>8s} {'med ms':>8s}")
+    for name, r in results["first_tick"].items():
+        print(
+            f"  {name:42s} {r['ratio_median']:7.2f} {r['first_tick_ms_median']:8.3f} "
+            f"{r['median_tick_ms_median']:8.3f}"
         )
     return 0
 

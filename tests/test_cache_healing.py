@@ -16,7 +16,8 @@ from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.fk_network import cache_file, load_or_train, training_settings
 from cablesim.robots.cable.settings import CableTask
 from cablesim.runs import prepare
-from controllers.brachiation.swing_plan import PlannerSettings, plan_swing
+from controllers.brachiation.swing_plan import plan_swing
+from controllers.brachiation.swing_rti import SwingRtiSettings
 
 WARNING = "cablesim: warning: cache entry"
 
@@ -88,10 +89,10 @@ def test_truncated_swing_plan_is_replanned(capsys):
     m = prepare(
         "brachiation-traverse", controller="swing-rti", sets=["controller.replan=off"]
     ).controller.model
-    args = (m.chains[1], 0.7, m.torque_max, m.theta_max, PlannerSettings())
+    args = (m.chains[1], 0.7, m.torque_max, m.theta_max, SwingRtiSettings().planner)
     plan = plan_swing(*args, kind="gait")
-    (path,) = [p for p in (cache_dir() / "swing-plans").glob("*.npz") if load_arrays(p) is not None][:1]
-    truncate(path)
+    for path in (cache_dir() / "swing-plans").glob("*.npz"):
+        truncate(path)  # the gait's entry among them: its call meets only its own
     capsys.readouterr()
     again = plan_swing(*args, kind="gait")
     assert not again.cache_hit and len(warnings_in(capsys.readouterr().err)) == 1

@@ -118,7 +118,9 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     """The same QP solved by CasADi's qpOASES (an active-set method): first tensions agree
     to 1e-4 of their size."""
     dyn = CableRobotDynamics.from_model(model)
-    ctrl = IolLmpcController(dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9, max_iter=20000), 0.01)
+    ctrl = IolLmpcController(
+        dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9, max_iter=20000, qp_solver="osqp"), 0.01
+    )
     obs = _observation(model)
     result = ctrl.step(obs)
     assert result.status == Status.OK and result.detail == "solved"
@@ -148,7 +150,7 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     sol = solver(h=qp.hessian, g=q, a=a, lba=lo, uba=hi)
     x_ref = np.asarray(sol["x"]).ravel()
     ctrl2 = IolLmpcController(
-        dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9, max_iter=20000), 0.01
+        dyn, IolLmpcSettings(horizon=5, mapping=mapping, eps=1e-9, max_iter=20000, qp_solver="osqp"), 0.01
     )
     res = ctrl2.step(obs)
     u_ref = tensions(drift[0], gain[0], x_ref[:6])

@@ -35,7 +35,7 @@ def first_tick(scenario, *sets):
 def test_paper_preset_is_the_paper_problem():
     cfg = NmpcSettings(preset="paper").resolved()
     assert (cfg.horizon, cfg.integrator, cfg.q, cfg.r) == (4, "euler", 30.0, 0.15)
-    assert cfg.q_terminal == 0 and cfg.q_terminal_velocity == 0 and cfg.limit_margin == 0
+    assert cfg.terminal_weight == 0 and cfg.terminal_velocity_weight == 0 and cfg.limit_margin == 0
     # an explicit setting wins over the preset
     assert NmpcSettings(preset="paper", horizon=8).resolved().horizon == 8
 
@@ -90,7 +90,7 @@ def test_unconverged_solve_falls_back_to_the_last_plan():
 
 
 def test_wall_time_cap_is_counted():
-    run, obs, _ = first_tick("brachiation-sim1", "controller.max_solve_time=1e-9")
+    run, obs, _ = first_tick("brachiation-sim1", "controller.wall_time_cap=1e-9")
     result = run.controller.step(obs)
     assert result.failed and result.status == Status.FALLBACK and "wall-time cap" in result.detail
     assert result.extra["fallback"] == 1.0
@@ -102,7 +102,7 @@ def robot_at(theta, task: BrachiationTask, time=1.0, model=None):
     data = mujoco.MjData(model)
     robot.task = task
     robot.reset(data)
-    data.qpos[robot._qadr] = theta
+    robot.set_joints(data, theta)
     data.time = time
     mujoco.mj_forward(model, data)
     return robot, data
@@ -130,13 +130,13 @@ def test_projected_impact_leaves_the_new_hand_at_rest():
     the next second (both pivots swapped, hand 1 released) it drifts less than 1 mm."""
     model = switchable_model()
     robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(), time=0.0, model=model)
-    data.qvel[robot._dadr] = [1.5, -2.0, 3.0]
+    robot.set_joints(data, dq=[1.5, -2.0, 3.0])
     mujoco.mj_forward(model, data)
     site = model.site("hand_2").id
     jac = np.zeros((3, model.nv))
     mujoco.mj_jacSite(model, data, jac, None, site)
     assert np.linalg.norm(jac @ data.qvel) > 0.5
-    robot._grasp(data, 2, release=1, project=True)
+    robot.grasp(data, 2, release=1, project=True)
     mujoco.mj_jacSite(model, data, jac, None, site)
     assert np.linalg.norm(jac @ data.qvel) < 1e-6
     grasp_point = data.site_xpos[site].copy()

@@ -259,9 +259,18 @@ def test_settings_lists_every_key(scenario):
     assert proc.returncode == 0, proc.stderr
     resolved = resolve(scenario)
     rows = {line.split()[0]: line for line in proc.stdout.splitlines()[2:]}
-    for section, obj in resolved.sections().items():
+
+    def keys(obj, prefix):
         for f in dataclasses.fields(obj):
-            assert f"{section}.{f.name}" in rows
+            value = getattr(obj, f.name)
+            if dataclasses.is_dataclass(value):  # a group: section.group.key
+                yield from keys(value, f"{prefix}.{f.name}")
+            else:
+                yield f"{prefix}.{f.name}"
+
+    for section, obj in resolved.sections().items():
+        for key in keys(obj, section):
+            assert key in rows
     if scenario.startswith("brachiation-sim"):
         assert rows["controller.preset"].split()[1] == "paper"
     assert rows["run.period"].split()[1] == f"{all_scenarios()[scenario].period:g}"

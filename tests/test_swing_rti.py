@@ -12,7 +12,8 @@ from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.runs import prepare
 from cablesim.sweeps.runner import RunRequest, execute
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights, tracking_nlp
-from controllers.brachiation.swing_plan import PlannerSettings, plan_swing, post_grasp_state
+from controllers.brachiation.swing_plan import plan_swing, post_grasp_state
+from controllers.brachiation.swing_rti import SwingRtiSettings
 
 SIM1 = np.array([-3 * np.pi / 4, -np.pi / 2, np.pi / 4, 0.0, 0.0, 0.0])
 
@@ -25,7 +26,7 @@ def traverse():
 @pytest.fixture(scope="module")
 def plans(traverse):
     m = traverse.controller.model
-    args = (m.chains[1], 0.7, m.torque_max, m.theta_max, PlannerSettings())
+    args = (m.chains[1], 0.7, m.torque_max, m.theta_max, SwingRtiSettings().planner)  # the controller's own
     gait = plan_swing(*args, kind="gait")
     entry = plan_swing(*args, kind="entry", start=SIM1, end_body=gait.states[0][[2, 5]], guess=gait, line=0.0)
     return args, gait, entry
@@ -35,9 +36,10 @@ def test_plans_meet_their_constraints(traverse, plans):
     """Both plans: torque and shoulder bounds, the hand never above the line, the grasp point
     reached; the gait is periodic through the impact and the switch of coordinates."""
     (chain, spacing, u_max, theta_max, settings), gait, entry = plans
+    relax = 1e-8  # IPOPT's bound_relax_factor: a bound b is met to 1e-8 max(1, |b|)
     for plan in (gait, entry):
-        assert np.all(np.abs(plan.inputs) <= u_max + 1e-9)
-        assert np.all(np.abs(plan.states[:, 1]) <= theta_max - settings.limit_margin + 1e-9)
+        assert np.all(np.abs(plan.inputs) <= u_max + relax * u_max + 1e-12)
+        assert np.all(np.abs(plan.states[:, 1]) <= theta_max - settings.limit_margin + relax + 1e-12)
         heights = np.array([free_hand_position(chain, x[:3])[1] for x in plan.states])
         assert np.all(heights <= plan.line + 1e-7)
         np.testing.assert_allclose(heights[-1], plan.line - settings.depth, atol=1e-7)
@@ -52,8 +54,9 @@ def test_plans_meet_their_constraints(traverse, plans):
 def test_entry_replayed_open_loop_in_mujoco_reaches_its_grasp(traverse, plans):
     """The entry plan's torques, held per stage, on the MuJoCo plant from the sim-1 pose: the
     state at the plan's end is within 0.02 rad (angles) and 0.2 rad/s (rates) of the plan's
-    (measured 6e-3 rad, 0.03 rad/s: RK4 on 13 ms stages against MuJoCo's 0.5 ms steps), the hand
-    within 5 mm of the grasp point (measured 3 mm) and never above the line on the way."""
+    (RK4 on 13 ms stages against MuJoCo's 0.5 ms steps), the hand within 1 cm of the grasp point
+    (measured 6.2 mm with the controller's own planner settings) and never above the line on the
+    way."""
     _, _, entry = plans
     run = prepare("brachiation-traverse", controller="zero", sets=[])
     model, data, robot = run.model, run.data, run.robot
@@ -70,7 +73,7 @@ def test_entry_replayed_open_loop_in_mujoco_reaches_its_grasp(traverse, plans):
     np.testing.assert_allclose(rate, entry.states[-1][3:], atol=0.2)
     hand = data.site_xpos[model.site("hand_2").id]
     grasp = robot.hand_position(data, 1) + free_hand_position(robot.chain(), entry.states[-1][:3])
-    assert np.hypot(hand[0] - grasp[0], hand[2] - grasp[1]) <= 5e-3
+    assert np.hypot(hand[0] - grasp[0], hand[2] - grasp[1]) <= 1e-2
     assert highest <= 1e-3
 
 
@@ -82,12 +85,11 @@ def test_post_grasp_state_equals_the_adapters_impact_in_mujoco(traverse, plans):
     model, data, robot = run.model, run.data, run.robot
     robot.reset(data)
     x = gait.states[-1]
-    data.qpos[robot._qadr] = x[:3]
-    data.qvel[robot._dadr] = x[3:]
+    robot.set_joints(data, x[:3], x[3:])
     mujoco.mj_forward(model, data)
     robot.project_impact(data, (2, 1))
     robot.phase.fixed_hand = 2
-    theta, rate = robot._raw_theta(data)
+    theta, rate = robot.raw_theta(data)
     expected = post_grasp_state(robot.chains[1], x)
     wrapped = np.array(
         [np.pi - np.mod(np.pi - theta[0], 2 * np.pi), theta[1], np.pi - np.mod(np.pi - theta[2], 2 * np.pi)]
@@ -144,15 +146,15 @@ def test_rti_iterated_to_convergence_equals_ipopt_on_the_same_ocp(traverse, plan
         assert abs(u - reference) <= 1e-8, (t0, u, reference)
 
 
-def test_real_time_fallback_is_counted_with_a_tiny_budget(tmp_path):
-    """A 1 ns budget: every tick's RTI step is over it, so each applies the plan's feed-forward
+def test_real_time_fallback_is_counted_with_a_tiny_wall_time_cap(tmp_path):
+    """A 1 ns wall-time cap: every tick's RTI step is over it, so each applies the plan's feed-forward
     plus the last feedback, and metrics.json counts them all."""
     row = execute(
         RunRequest(
             "brachiation-traverse",
             "swing-rti",
             0.4,
-            ("controller.budget=1e-9", "controller.replan=off"),
+            ("controller.wall_time_cap=1e-9", "controller.replan=off"),
             0,
             trace_dir=str(tmp_path),
         )

@@ -35,12 +35,12 @@ ca = lazy_module("casadi")
 @dataclass(frozen=True)
 class OcpWeights:
     """Cost weights. Stage cost (eq. 19) ``q |e_k|^2 + r u_{k-1}^2`` for k = 1..N, times dt
-    when ``time_weighted``; terminal ``q_terminal |e_N|^2 + q_terminal_velocity |e_N'|^2``."""
+    when ``time_weighted``; terminal ``terminal_weight |e_N|^2 + terminal_velocity_weight |e_N'|^2``."""
 
     q: float
     r: float
-    q_terminal: float = 0.0
-    q_terminal_velocity: float = 0.0
+    terminal_weight: float = 0.0
+    terminal_velocity_weight: float = 0.0
     time_weighted: bool = False
     soft_weight: float = 1e4  # on squared violations of the soft bounds
 
@@ -160,15 +160,23 @@ def gauss_newton_hessian(nlp: dict, residuals: ca.SX) -> ca.Function:
     )
 
 
+@dataclass(frozen=True)
+class OcpProblem:
+    """What shapes the NLP: the chain of the fixed hand, N stages, the weights, the prediction
+    model (integrator and its substeps per stage), the torque and joint bounds, the solver."""
+
+    chain: LinkChain
+    n: int
+    weights: OcpWeights
+    integrator: str
+    substeps: int
+    u_max: float
+    theta_max: float
+    solver: str
+
+
 def build_ocp(
-    chain: LinkChain,
-    n: int,
-    weights: OcpWeights,
-    integrator: str,
-    substeps: int,
-    u_max: float,
-    theta_max: float,
-    solver: str,
+    problem: OcpProblem,
     solver_options: dict,
     hessian: str = "exact",
     warm_options: dict | None = None,
@@ -176,6 +184,10 @@ def build_ocp(
     """The multiple-shooting NLP of eq. (9)-(13) with cost (19) and the soft bounds; its cost
     is a sum of squared residuals, so ``hessian="gauss-newton"`` can replace the exact one.
     ``warm_options``: a second solver of the same NLP, with these options, for warm starts."""
+    chain, n, weights, u_max, theta_max = (
+        problem.chain, problem.n, problem.weights, problem.u_max, problem.theta_max,
+    )  # fmt: skip
+    integrator, substeps, solver = problem.integrator, problem.substeps, problem.solver
     step = step_function(chain, integrator, substeps)
     p = ca.SX.sym("p", NX + 3)
     x_meas, target, dt = p[:NX], p[NX : NX + 2], p[NX + 2]
@@ -216,8 +228,8 @@ def build_ocp(
     ubw += [inf] * NX
     theta_n, rate_n = xs[n][:3], xs[n][3:]
     residuals += [
-        np.sqrt(weights.q_terminal) * (free_hand_position(chain, theta_n, ca) - target),
-        np.sqrt(weights.q_terminal_velocity) * hand_velocity(chain, theta_n, rate_n),
+        np.sqrt(weights.terminal_weight) * (free_hand_position(chain, theta_n, ca) - target),
+        np.sqrt(weights.terminal_velocity_weight) * hand_velocity(chain, theta_n, rate_n),
     ]
     res = ca.vertcat(*residuals)
     cost = ca.sumsqr(res)

@@ -57,7 +57,7 @@ class PlannerSettings:
     clearance: float = setting(
         0.05, "mid-swing depth of the free hand below the line (a sine from end to end)", "m", 0.0, 0.5
     )
-    end_weight: float = setting(100.0, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
+    end_weight: float = setting(1e4, "entry / replan: pull towards the gait's catch state", "", 0.0, 1e8)
     depth: float = setting(0.012, "the grasp point below the line (inside a 2 cm catch band)", "m", 0.0, 0.5)
     entry_approach_depth: float = setting(
         0.03, "the same for the opening's swings (larger motions, larger tracking errors)", "m", 0.0, 0.5
@@ -72,7 +72,7 @@ class PlannerSettings:
     entry_t_max: float = setting(6.0, "longest entry swing (from rest it may have to pump)", "s", 0.2, 30.0)
     tol: float = setting(1e-8, "IPOPT tolerance", "", 1e-12, 1e-2)
     max_iter: int = setting(3000, "IPOPT iterations", "", 10, 100000)
-    replan_wall_time: float = setting(0.3, "wall-time cap of a replan's IPOPT run", "s", 0.01, 600.0)
+    wall_time_cap: float = setting(0.3, "wall-time cap of a replan's IPOPT run", "s", 0.01, 600.0)
     replan_max_iter: int = setting(
         150, "IPOPT iterations of a replan (it must land within a swing)", "", 5, 100000
     )
@@ -304,7 +304,7 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
             "show_eval_warnings": False,  # a diverged iterate fails the solve, which is reported
             "ipopt.tol": settings.tol,
             "ipopt.max_iter": settings.replan_max_iter if kind == "replan" else settings.max_iter,
-            **({"ipopt.max_wall_time": settings.replan_wall_time} if kind == "replan" else {}),
+            **({"ipopt.max_wall_time": settings.wall_time_cap} if kind == "replan" else {}),
             "expand": True,
         },
     )

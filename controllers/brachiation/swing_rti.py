@@ -12,7 +12,7 @@ catch is ``late_after`` past the plan's end: in a worker process by default (``a
 tick keeps tracking the old plan and takes the new one at the first tick after it is ready,
 so when it lands depends on wall time), or blocking (``sync``: deterministic), or never.
 
-Real-time mode (``real_time``, on): a tick whose RTI step took longer than ``budget`` (default
+Real-time mode (``real_time``, on): a tick whose RTI step took longer than ``wall_time_cap`` (default
 the control period) applies the plan's feed-forward plus the last QP's feedback gain instead,
 as a robot would at its deadline; those ticks are counted (``extra_over_period``, metric
 ``ticks_over_period``).
@@ -32,7 +32,7 @@ from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position
 from cablesim.robots.brachiation.dynamics_symbolic import NX
-from cablesim.setting_fields import setting
+from cablesim.setting_fields import nested, setting
 from controllers.brachiation import planner_worker
 from controllers.brachiation.planner_worker import ReplanRequest
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights
@@ -58,13 +58,8 @@ class SwingRtiSettings:
     damping: float = setting(
         1.0, "Levenberg-Marquardt weight on each tick's change of the torque guess", "1/(N m)^2", 0.0, 1e8
     )
-    plan_stages: int = setting(60, "planner: shooting stages of a swing", "", 10, 400)
-    plan_time_weight: float = setting(5.0, "planner: weight on the swing time", "N^2 m^2", 0.0, 1e6)
-    plan_clearance: float = setting(0.05, "planner: mid-swing depth below the line", "m", 0.0, 0.5)
-    plan_body_rate_weight: float = setting(1.0, "planner: on the body's rate", "", 0.0, 1e6)
-    plan_end_weight: float = setting(1e4, "planner: entry / replan pull onto the gait's start", "", 0.0, 1e8)
-    real_time: bool = setting(True, "a tick over its budget applies feed-forward + the last feedback")
-    budget: float | None = setting(
+    real_time: bool = setting(True, "a tick over its wall-time cap applies feed-forward + the last feedback")
+    wall_time_cap: float | None = setting(
         None,
         "real-time mode: RTI time allowed per tick (none: the control period)",
         "s",
@@ -87,6 +82,9 @@ class SwingRtiSettings:
         0.35, "the next swing is planned this long before the catch, from the predicted grasp", "s", 0.0, 5.0
     )
     replan_interval: float = setting(0.3, "at least this long between two requests", "s", 0.0, 10.0)
+    planner: PlannerSettings = nested(
+        PlannerSettings, "the swing planner (controllers/brachiation/swing_plan.py)"
+    )
 
 
 def _turns(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
@@ -102,15 +100,8 @@ class SwingRtiController:
         if not isinstance(model, BrachiationModel):
             raise SolverError("swing-rti needs the brachiation robot's model")
         self.model, self.settings, self.period = model, settings, period
-        self.budget = settings.budget if settings.budget is not None else period
-        self.planner = replace(
-            PlannerSettings(),
-            stages=settings.plan_stages,
-            time_weight=settings.plan_time_weight,
-            clearance=settings.plan_clearance,
-            body_rate_weight=settings.plan_body_rate_weight,
-            end_weight=settings.plan_end_weight,
-        )
+        self.wall_time_cap = settings.wall_time_cap if settings.wall_time_cap is not None else period
+        self.planner = settings.planner
         weights = RtiWeights(
             settings.q_angle,
             settings.q_rate,
@@ -344,7 +335,7 @@ class SwingRtiController:
         if diverged:  # start again from the plan next tick
             self.fresh = True
         tracker.shift(x_ref[n + 1], float(u_ref[n]))
-        over = self.settings.real_time and wall > self.budget
+        over = self.settings.real_time and wall > self.wall_time_cap
         status, detail = Status.OK, "rti step"
         if over or diverged:  # no usable step in time: feed-forward + the last QP's feedback
             u = float(
@@ -352,8 +343,8 @@ class SwingRtiController:
                     u_ref[0] + feedback @ (x_meas - x_ref[0]), -self.model.torque_max, self.model.torque_max
                 )
             )
-            status = Status.FALLBACK if diverged else Status.OK
-            detail = "diverged step" if diverged else "over budget"
+            status = Status.FALLBACK
+            detail = "diverged step" if diverged else "over the wall-time cap"
             detail += ": plan feed-forward + last feedback"
         error = self._error(x_meas, x_ref[0])
         late = obs.t - self.t_plan > self.plan.duration + self.settings.late_after

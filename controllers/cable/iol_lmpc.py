@@ -49,7 +49,7 @@ class IolLmpcSettings:
     target: Literal["preview", "steady"] = setting("preview", "references along the horizon or eq. (15)")
     eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
-    qp_solver: Literal["osqp", "daqp"] = setting("osqp", "QP backend (controllers/common/qp_seam.py)")
+    qp_solver: Literal["osqp", "daqp"] = setting("daqp", "QP backend (controllers/common/qp_seam.py)")
     codegen: bool = setting(
         True, "evaluate the horizon's mapping from generated C code (cached; numpy without a compiler)"
     )

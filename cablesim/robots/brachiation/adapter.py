@@ -185,14 +185,22 @@ class BrachiationRobot(RobotBase):
         data.qpos[self._qadr] = self.task.initial_theta
         self.phase = _Phase()
         mujoco.mj_forward(self.model, data)
-        self._grasp(data, 1, release=None, project=False)
+        self.grasp(data, 1, release=None, project=False)
         self.phase.grasps = 0
         self.events = []
 
     def chain(self) -> LinkChain:
         return self.chains[self.phase.fixed_hand]
 
-    def _raw_theta(self, data) -> tuple[np.ndarray, np.ndarray]:
+    def set_joints(self, data, q=None, dq=None) -> None:
+        """Write MuJoCo's theta1..3 joint positions (hand 1's chain) and / or their rates."""
+        if q is not None:
+            data.qpos[self._qadr] = q
+        if dq is not None:
+            data.qvel[self._dadr] = dq
+
+    def raw_theta(self, data) -> tuple[np.ndarray, np.ndarray]:
+        """Paper coordinates of the fixed hand's chain and their rates, angles not wrapped."""
         q = data.qpos[self._qadr]
         dq = data.qvel[self._dadr]
         if self.phase.fixed_hand == 1:
@@ -201,7 +209,7 @@ class BrachiationRobot(RobotBase):
 
     def theta(self, data) -> tuple[np.ndarray, np.ndarray]:
         """Paper coordinates of the current fixed hand (eq. 1), continuous within a phase."""
-        raw, rate = self._raw_theta(data)
+        raw, rate = self.raw_theta(data)
         return raw + self.phase.offset, rate
 
     def hand_position(self, data, hand: int) -> np.ndarray:
@@ -265,7 +273,7 @@ class BrachiationRobot(RobotBase):
         if not self.catch_ready(data):
             return []
         before = len(self.events)
-        self._grasp(data, 3 - self.phase.fixed_hand, release=self.phase.fixed_hand, project=True)
+        self.grasp(data, 3 - self.phase.fixed_hand, release=self.phase.fixed_hand, project=True)
         return self.events[before:]
 
     def project_impact(self, data: mujoco.MjData, hands: tuple[int, ...]) -> None:
@@ -283,7 +291,9 @@ class BrachiationRobot(RobotBase):
         impulse = np.linalg.solve(jac @ m_inv_jt, jac @ data.qvel)
         data.qvel[:] = data.qvel - m_inv_jt @ impulse
 
-    def _grasp(self, data: mujoco.MjData, hand: int, release: int | None, project: bool) -> None:
+    def grasp(self, data: mujoco.MjData, hand: int, release: int | None, project: bool) -> None:
+        """``hand`` takes the line where it is (releasing ``release``), with the impact's
+        M-orthogonal projection of the velocities when ``project``."""
         m = self.model
         pos = data.site_xpos[self._site[hand]] - data.xpos[self._line]
         m.eq_data[self._eq[hand], 3:6] = pos
@@ -315,7 +325,7 @@ class BrachiationRobot(RobotBase):
         self.phase.fixed_hand = hand
         self.phase.last_switch = float(data.time)
         self._set_friction(hand)
-        raw, _ = self._raw_theta(data)
+        raw, _ = self.raw_theta(data)
         if release is None:  # the run's start: the task's angles as given (sim 2: theta1 = -pi)
             self.phase.offset = np.zeros(3)
         else:  # a switch: the new chain's angles wrapped to (-pi, pi]
