@@ -267,9 +267,9 @@ def sweep(
     from cablesim.sweeps.specs import parse_vary
     from cablesim.sweeps.sweep import SweepPlan, run_sweep
 
-    out = check_dir(Path(out), "--out")
     if not vary:
         raise SettingsError("a sweep varies at least one setting")
+    out = check_dir(Path(out), "--out")
     specs = [
         parse_vary(f"{key}={spec if isinstance(spec, str) else ','.join(str(v) for v in spec)}")
         for key, spec in vary.items()

@@ -478,18 +478,18 @@ def _cmd_robustness(args) -> int:
 def _cmd_train_fk(args) -> int:
     from cablesim import api
 
+    scenario, robot_cls = api.analysis_scenario(args.scenario, "train-fk")
+    options = robot_cls.analysis_options.get("train-fk", {})
     sets = list(args.sets)
-    for key, value in (
-        ("fk_samples", args.samples),
-        ("fk_layers", args.layers),
-        ("fk_seed", args.seed),
-        ("fk_iterations", args.iterations),
-    ):
+    for option in ("samples", "layers", "seed", "iterations"):
+        value = getattr(args, option)
         if value is not None:
-            sets.append(f"task.{key}={value}")
+            if option not in options:
+                raise SettingsError(f"--{option} does not apply to the {scenario.robot} robot's FK network")
+            sets.append(f"{options[option]}={value}")
     bar = None if args.quiet else _TrainingBar()
     report = api.train_fk(
-        args.scenario, settings=dict(a.split("=", 1) for a in _sets(sets)), progress=bar, retrain=args.retrain
+        scenario.name, settings=dict(a.split("=", 1) for a in _sets(sets)), progress=bar, retrain=args.retrain
     )
     if bar is not None:
         bar.close()

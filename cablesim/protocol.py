@@ -260,9 +260,12 @@ class Analyses(Protocol):
     """Optional analyses and the robustness battery. ``analyses`` names the analyses the robot
     offers (``"workspace"``: ``cablesim workspace``, ``"train-fk"``: ``cablesim train-fk``);
     ``robustness`` its battery's levels (None: no battery) and ``robustness_success(row)`` its
-    success criterion on a sweep row (its docstring is the criterion's text)."""
+    success criterion on a sweep row (its docstring is the criterion's text);
+    ``analysis_options`` the settings that an analysis command's options set (``cablesim
+    train-fk --samples`` sets ``task.fk_samples`` on the cable robot)."""
 
     analyses: ClassVar[frozenset[str]]
+    analysis_options: ClassVar[Mapping[str, Mapping[str, str]]]  # analysis -> CLI option -> setting
     robustness: ClassVar[RobustnessLevels | None]
 
     @staticmethod
@@ -323,6 +326,7 @@ class RobotBase:
     sweep_metrics: ClassVar[tuple[str, ...]] = ()
     wall_clock_metrics: ClassVar[tuple[str, ...]] = ()
     analyses: ClassVar[frozenset[str]] = frozenset()
+    analysis_options: ClassVar[Mapping[str, Mapping[str, str]]] = {}
     robustness: ClassVar[RobustnessLevels | None] = None
 
     def after_physics_step(self, data: Any) -> list[dict]:

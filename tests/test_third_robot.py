@@ -62,6 +62,7 @@ def test_runs_with_rerun_video_and_figures(plugin_path, tmp_path):
         "--plots",
     )
     assert proc.returncode == 0, proc.stderr
+    assert "angle_drift_max_rad" in proc.stdout  # the robot's own metric in its run summary
     trace = np.load(out / "trace.npz")
     metrics = json.loads((out / "metrics.json").read_text())
     assert str(trace["robot"]) == "pendulum" and trace["t"].size == 100

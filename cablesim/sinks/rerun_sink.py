@@ -91,7 +91,7 @@ def blueprint(display: Display) -> rrb.Blueprint:
     )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(view, rrb.TextLogView(origin="/events", name="events"), row_shares=[4, 1]),
+            rrb.Vertical(view, rrb.TextLogView(origin="/events", name="event log"), row_shares=[4, 1]),
             rrb.Vertical(*panels, row_shares=[2.8] * len(display.panels) + [0.9, 1.0, 0.7]),
             column_shares=[3, 2],
         ),
@@ -127,6 +127,11 @@ class RerunSink:
         exe = str(exe) if exe.exists() else shutil.which("rerun")
         if exe is None:
             raise SettingsError("--rerun-web needs the 'rerun' executable of rerun-sdk on PATH")
+        if port_open(t.grpc_port) or port_open(t.web_port):  # before the server: not its own ports
+            raise SettingsError(
+                f"port {t.grpc_port} or {t.web_port} is in use; choose others with "
+                "--rerun-grpc-port / --rerun-web-port"
+            )
         self.web_process = subprocess.Popen(
             [
                 exe,
@@ -143,12 +148,6 @@ class RerunSink:
             stderr=subprocess.DEVNULL,
             start_new_session=True,
         )
-        if port_open(t.grpc_port) or port_open(t.web_port):
-            self.shutdown()
-            raise SettingsError(
-                f"port {t.grpc_port} or {t.web_port} is in use; choose others with "
-                "--rerun-grpc-port / --rerun-web-port"
-            )
         deadline = time.monotonic() + 30.0
         while time.monotonic() < deadline:
             if self.web_process.poll() is not None:

@@ -194,6 +194,14 @@ class CableRobot(RobotBase):
     )
     wall_clock_metrics = ("fk_time_median_ms", "fk_time_p99_ms")
     analyses = frozenset({"workspace", "train-fk"})
+    analysis_options = {
+        "train-fk": {
+            "samples": "task.fk_samples",
+            "layers": "task.fk_layers",
+            "seed": "task.fk_seed",
+            "iterations": "task.fk_iterations",
+        }
+    }
 
     @classmethod
     def model_path(cls) -> Path:
