@@ -22,7 +22,7 @@ import numpy as np
 
 from cablesim import interrupt
 from cablesim.errors import CablesimError, ScenarioError, SettingsError
-from cablesim.protocol import AnalysisReport, Scenario, Sink
+from cablesim.protocol import AnalysisReport, Robot, Scenario, Sink
 from cablesim.runs import PreparedRun
 
 Place = Callable[[Path], Path]
@@ -310,7 +310,7 @@ def robustness(
 ANALYSES = {"workspace": "wrench-feasible workspace analysis", "train-fk": "FK network"}
 
 
-def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type]:
+def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type[Robot]]:
     """The scenario named (or the first one whose robot offers ``analysis``) and its robot."""
     from cablesim.robots import load_robot
     from cablesim.runs import all_scenarios, get_scenario
@@ -330,7 +330,7 @@ def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type]:
     return scenario, robot_cls
 
 
-def _task_model(scenario: Scenario, robot_cls: type, settings: Mapping[str, Any] | None):
+def _task_model(scenario: Scenario, robot_cls: type[Robot], settings: Mapping[str, Any] | None):
     """The scenario's task with ``task.KEY`` settings and the model it compiles to."""
     from cablesim.runs import compile_model
     from cablesim.setting_fields import apply_overrides, split_assignments

@@ -67,6 +67,8 @@ class Controller(Protocol):
     robot: ClassVar[str]
     Settings: ClassVar[type]
 
+    def __init__(self, model: Any, settings: Any, period: float) -> None: ...
+
     def reset(self, observation: Any) -> None: ...
 
     def step(self, observation: Any) -> StepResult: ...
@@ -299,6 +301,15 @@ class Robot(PlantBinding, Record, View, Analyses, Protocol):
     Task: ClassVar[type]
     scenarios: ClassVar[tuple[Scenario, ...]]
     task: Any
+
+    def __init__(
+        self,
+        model: Any,
+        task: Any,
+        plant: Any = None,
+        nominal: Any = None,
+        rng: np.random.Generator | None = None,
+    ) -> None: ...
 
     @classmethod
     def model_path(cls) -> Path: ...

@@ -5,12 +5,16 @@ from __future__ import annotations
 
 from functools import cache
 from importlib.metadata import entry_points
+from typing import TYPE_CHECKING
 
 from cablesim.errors import ControllerError
 
+if TYPE_CHECKING:
+    from cablesim.protocol import Controller
+
 GROUP = "cablesim.controllers"
 
-_registered: dict[str, type] = {}
+_registered: dict[str, type[Controller]] = {}
 
 
 @cache
@@ -24,7 +28,7 @@ def available_controllers() -> dict[str, object]:
     return {**_entry_points(), **_registered}
 
 
-def register(name: str, cls: type) -> None:
+def register(name: str, cls: type[Controller]) -> None:
     """``cls`` as the controller ``name`` of this process. It needs ``robot`` (the robot's
     name), ``Settings`` (a dataclass), ``__init__(model, settings, period)``, ``reset`` and
     ``step``; a name an entry point already uses is refused."""
@@ -38,7 +42,7 @@ def register(name: str, cls: type) -> None:
     _registered[name] = cls
 
 
-def load_controller_class(name: str) -> type:
+def load_controller_class(name: str) -> type[Controller]:
     eps = available_controllers()
     if name not in eps:
         raise ControllerError(

@@ -92,8 +92,8 @@ class ResolvedSettings:
     """Every settings section of a run, overrides applied and validated (nothing built yet)."""
 
     scenario: Scenario
-    robot_cls: type
-    controller_cls: type
+    robot_cls: type[Robot]
+    controller_cls: type[Controller]
     controller_name: str
     controller: Any
     plant: Any

@@ -72,9 +72,9 @@ def run_cli(*args):
         (["run", "cable-seed", "--duration", "-1"], "duration"),
     ],
 )
-def test_bad_input_exits_nonzero_with_one_line(args, needle, tmp_path):
+def test_bad_input_exits_2_with_one_line(args, needle, tmp_path):
     proc = run_cli(*args, "--out", str(tmp_path))
-    assert proc.returncode != 0
+    assert proc.returncode == 2
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, proc.stderr
     assert "Traceback" not in proc.stderr

@@ -161,12 +161,13 @@ def assert_plant_limits(metrics):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", ["brachiation-sim1", "brachiation-sim2"])
-def test_paper_preset_makes_a_first_grasp(scenario):
+@pytest.mark.parametrize(("scenario", "grasps"), [("brachiation-sim1", 1), ("brachiation-sim2", 3)])
+def test_paper_preset_makes_its_measured_grasps(scenario, grasps):
+    """The deterministic 20 s runs: exactly their measured grasps (1 and 3)."""
     metrics, trace = closed_loop(scenario)
     # the paper preset ran: N = 4 Euler stages of one control period (T = 0.1 s) each
     np.testing.assert_allclose(trace["extra_horizon_time_s"], 4 * 0.1, rtol=1e-12)
-    assert metrics["grasps"] >= 1
+    assert metrics["grasps"] == grasps
     grasp_z = trace["event_z"][trace["event_kind"] == "grasp"]
     assert np.all(np.abs(grasp_z - float(trace["const_line_height"])) <= 0.02 + 1e-9)
     assert_plant_limits(metrics)

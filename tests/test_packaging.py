@@ -29,18 +29,7 @@ def test_every_package_of_the_tree_is_listed():
     assert sorted(p.name for p in (ROOT / "models").glob("*.xml")) == ["brachiation.xml", "cable_robot.xml"]
 
 
-EVERY_SCENARIO = """
-import sys
-from pathlib import Path
-import cablesim
-assert Path(cablesim.__file__).is_relative_to(sys.argv[1]), cablesim.__file__
-from cablesim.robots import load_robot
-for name, scenario in cablesim.scenarios().items():
-    path = load_robot(scenario.robot).model_path()
-    assert Path(path).is_relative_to(sys.argv[1]), path
-    run = cablesim.run(name, duration=scenario.period).check()
-    print(name, run.metrics["ticks"])
-"""
+EVERY_SCENARIO = Path(__file__).parent / "every_scenario.py"
 
 
 @pytest.mark.slow
@@ -69,7 +58,7 @@ def test_the_wheel_holds_the_models_and_runs_every_scenario(tmp_path):
     assert installed.returncode == 0, installed.stderr[-2000:]
     env = dict(os.environ, PYTHONPATH=str(site))
     ran = subprocess.run(
-        [sys.executable, "-c", EVERY_SCENARIO, str(site)], capture_output=True, text=True, env=env,
+        [sys.executable, str(EVERY_SCENARIO), str(site)], capture_output=True, text=True, env=env,
         cwd=tmp_path, timeout=600,
     )  # fmt: skip
     assert ran.returncode == 0, ran.stderr[-3000:]

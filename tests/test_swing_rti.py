@@ -168,14 +168,15 @@ def test_real_time_fallback_is_counted_with_a_tiny_wall_time_cap(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("sets", "grasps", "above"),
-    [((), 25, 0.02), (("plant.body_mass=3.6",), 15, 0.05)],
+    [((), 88, 0.001), (("plant.body_mass=3.6",), 88, 0.001)],
     ids=["nominal", "body-mass+20%"],
 )
 def test_traverse_closed_loop(sets, grasps, above):
-    """60 s of brachiation-traverse with its default controller: the issue's targets (replans
-    off, so the run is deterministic)."""
+    """60 s of brachiation-traverse with its default controller, replans off (deterministic):
+    its measured 88 strict forward grasps exactly, the hand at most 1 mm above the line
+    (measured 0.22 mm and 2.5 um)."""
     row = execute(RunRequest("brachiation-traverse", None, 60.0, (*sets, "controller.replan=off"), 0))
     assert row["status"] == "ok"
-    assert row["grasps"] >= grasps and row["hand_above_line_max_m"] <= above
+    assert row["grasps"] == grasps and row["hand_above_line_max_m"] <= above
     assert row["joint_limit_excess_max_rad"] <= 1e-3 and row["torque_max_abs_Nm"] <= 30.0 + 1e-9
     assert row["ticks_over_period"] == 0

@@ -8,8 +8,12 @@ from __future__ import annotations
 
 from functools import cache
 from importlib.metadata import entry_points
+from typing import TYPE_CHECKING
 
 from cablesim.errors import ScenarioError
+
+if TYPE_CHECKING:
+    from cablesim.protocol import Robot
 
 GROUP = "cablesim.robots"
 
@@ -21,7 +25,7 @@ def available_robots() -> dict[str, object]:
 
 
 @cache
-def load_robot(name: str) -> type:
+def load_robot(name: str) -> type[Robot]:
     """The robot class registered as ``name``."""
     eps = available_robots()
     if name not in eps:
