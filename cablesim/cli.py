@@ -1,4 +1,6 @@
-"""``cablesim`` command line: list, run, plot, settings, workspace, train-fk.
+"""``cablesim`` command line: list, run, plot, settings, workspace, train-fk, sweep, robustness.
+Each command parses its arguments, calls one function of the Python API (:mod:`cablesim.api`)
+and prints.
 
 Exit statuses (README, "Exit statuses"): 0 done; 1 the run failed midway (its trace is kept);
 2 bad input or an output that cannot be written (nothing ran); 3 health ``failed``, or

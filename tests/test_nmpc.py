@@ -174,10 +174,11 @@ def test_paper_preset_makes_its_measured_grasps(scenario, grasps):
 
 
 @pytest.mark.slow
-def test_traverse_makes_five_strict_forward_grasps():
+def test_traverse_makes_its_strict_forward_grasps():
+    """nmpc (swing preset, IPOPT: deterministic) on the 60 s traverse: its measured 26 grasps."""
     metrics, _ = closed_loop("brachiation-traverse")
     assert metrics["catch_rule"]["catch_target_radius"] == 0.05
-    assert metrics["grasps"] >= 5
+    assert metrics["grasps"] == 26
     grasps = [e for e in metrics["events"] if e["kind"] == "grasp" and e["t"] > 0]
     xs = [e["x"] for e in grasps]
     assert all(b > a for a, b in zip(xs, xs[1:], strict=False))  # every grasp forward
