@@ -22,6 +22,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -60,13 +61,13 @@ def first_tick(scenario: str, controller: str) -> dict:
     """The first tick's and the median tick's controller wall time of a 1 s run in a fresh
     process (one BLAS thread, as ``cablesim run``)."""
     env = {**os.environ, **{name: "1" for name in BLAS_THREAD_VARIABLES}}
-    done = subprocess.run(
-        [sys.executable, "-c", FIRST_TICK, scenario, controller],
-        capture_output=True,
-        text=True,
-        env=env,
-        check=True,
-    )
+    with tempfile.TemporaryDirectory() as folder:  # the installed cablesim, not a source tree here
+        done = subprocess.run(
+            [sys.executable, "-c", FIRST_TICK, scenario, controller],
+            capture_output=True, text=True, env=env, cwd=folder,
+        )  # fmt: skip
+    if done.returncode != 0:
+        raise RuntimeError(f"{scenario} / {controller}: {done.stderr.strip().splitlines()[-1]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
