@@ -89,6 +89,54 @@ def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult,
     return result, time.perf_counter() - t0
 
 
+class Stepper:
+    """One tick of the loop after the controller has answered: apply its command, hand the
+    tick to the sinks, run the tick's physics interval (with the robot's per-step hook and the
+    disturbances), and check the state. ``simulate`` and the Gymnasium environments share it,
+    so an environment's step is exactly a tick of ``cablesim run``."""
+
+    def __init__(self, model, data, robot: Robot, period: float, sinks: list[Sink], disturbances=None):
+        self.model, self.data, self.robot, self.sinks = model, data, robot, sinks
+        self.n_sub = steps_per_tick(model, period)
+        self.driver = disturbances
+        self.hook = robot.after_physics_step if robot.per_physics_step else None
+        self.step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
+        self.bulk = self.hook is None and not self.step_sinks and self.driver is None
+        self.warnings = data.warning.number  # a live view of MuJoCo's warning counters
+        self.bad_before = _bad_state_count(self.warnings)
+
+    def advance(self, k: int, obs, result: StepResult, wall: float) -> Tick:
+        """Tick ``k``: ``result`` (the controller's answer to ``obs``) applied, the interval run."""
+        model, data, driver = self.model, self.data, self.driver
+        applied = self.robot.apply(data, result.command)
+        if driver is not None:
+            driver.commanded(data, float(data.time))
+            driver.before_step(data)
+        row = self.robot.trace_row(data, obs) if self.sinks else {}  # nobody records: no row
+        if driver is not None and self.sinks:
+            row.update(driver.row(data))
+        tick = Tick(k, float(data.time), obs, result, applied, wall, row)
+        tick.events.extend(self.robot.tick_events())
+        for sink in self.sinks:
+            sink.on_tick(tick, data)
+        if self.bulk:
+            mujoco.mj_step(model, data, self.n_sub)
+        else:
+            for i in range(self.n_sub):
+                if driver is not None and i > 0:
+                    driver.before_step(data)
+                mujoco.mj_step(model, data)
+                if self.hook is not None:
+                    tick.events.extend(self.hook(data))
+                for on_step in self.step_sinks:
+                    on_step(data)
+        if _bad_state_count(self.warnings) > self.bad_before:
+            raise SimulationDiverged(
+                f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; MuJoCo reset it)"
+            )
+        return tick
+
+
 def simulate(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -102,51 +150,19 @@ def simulate(
     """Run ``duration`` seconds; ``disturbances`` applies the plant's delay and pushes (None:
     neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
     and the error is returned in the outcome (not raised)."""
-    n_sub = steps_per_tick(model, period)
     n_ticks = int(round(duration / period))
     robot.reset(data)
     for sink in sinks:
         sink.open(model, data, robot, n_ticks, period)
+    stepper = Stepper(model, data, robot, period, sinks, disturbances)
     controller.reset(robot.observe(data))
     start = time.perf_counter()
     outcome = RunOutcome(0, 0.0, 0.0)
-    warnings = data.warning.number  # a live view of MuJoCo's warning counters
-    bad_before = _bad_state_count(warnings)
-    hook = robot.after_physics_step if robot.per_physics_step else None
-    step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
-    driver = disturbances
-    bulk = hook is None and not step_sinks and driver is None
     try:
         for k in range(n_ticks):
             obs = robot.observe(data)
             result, wall = _step_controller(controller, obs, data.time)
-            applied = robot.apply(data, result.command)
-            if driver is not None:
-                driver.commanded(data, float(data.time))
-                driver.before_step(data)
-            row = robot.trace_row(data, obs) if sinks else {}  # nobody records: no trace row
-            if driver is not None and sinks:
-                row.update(driver.row(data))
-            tick = Tick(k, float(data.time), obs, result, applied, wall, row)
-            tick.events.extend(robot.tick_events())
-            for sink in sinks:
-                sink.on_tick(tick, data)
-            if bulk:
-                mujoco.mj_step(model, data, n_sub)
-            else:
-                for i in range(n_sub):
-                    if driver is not None and i > 0:
-                        driver.before_step(data)
-                    mujoco.mj_step(model, data)
-                    if hook is not None:
-                        tick.events.extend(hook(data))
-                    for on_step in step_sinks:
-                        on_step(data)
-            if _bad_state_count(warnings) > bad_before:
-                raise SimulationDiverged(
-                    f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; "
-                    "MuJoCo reset it)"
-                )
+            stepper.advance(k, obs, result, wall)
             outcome.ticks = k + 1
             interrupt.check(data.time)  # SIGINT / SIGTERM: stop after this tick
     except CablesimError as exc:

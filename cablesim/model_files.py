@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 import mujoco
 
 from cablesim.errors import ModelError
+
+
+def shipped_model(name: str) -> Path:
+    """A model file of the top-level ``models/`` folder: installed as the package
+    ``cablesim.models`` (a wheel, an editable install), or beside the package in a source
+    checkout imported ahead of an installed copy (``python -m pytest`` from the checkout)."""
+    try:
+        folder = Path(str(resources.files("cablesim.models")))
+    except ModuleNotFoundError:
+        folder = Path(__file__).resolve().parents[1] / "models"
+    return folder / name
 
 
 def load_spec(path: str | Path) -> mujoco.MjSpec:

@@ -149,19 +149,29 @@ SECTIONS = ("controller", "plant", "task", "run")
 MAX_DURATION_S = 3600.0
 
 
-def prepare(
-    name: str,
-    controller: str | None = None,
-    duration: float | None = None,
-    sets: list[str] | None = None,
-    seed: int = 0,
-) -> PreparedRun:
-    """Validate everything and build the plant, robot adapter and controller of a run."""
+@dataclass
+class Plant:
+    """The plant of a run, built: its compiled model and data, the robot adapter, the nominal
+    model the controller knows, the disturbances, the resolved settings."""
+
+    settings: ResolvedSettings
+    model: mujoco.MjModel
+    model_xml: str
+    nominal: mujoco.MjModel
+    data: mujoco.MjData
+    robot: Robot
+    disturbances: DisturbanceDriver | None
+    period: float
+    duration: float
+    seed: int
+
+
+def build_plant(r: ResolvedSettings, duration: float | None = None, seed: int = 0) -> Plant:
+    """The plant of resolved settings (duration None: the scenario's), validated."""
     if duration is not None and not (0 < duration <= MAX_DURATION_S):
         raise SettingsError(f"--duration must be in (0, {MAX_DURATION_S:g}] s")
     if not 0 <= seed < 2**32:
         raise SettingsError(f"--seed must be in [0, 2^32), got {seed}")
-    r = resolve(name, controller, sets)
     period = r.run.period
     duration = r.scenario.duration if duration is None else duration
     if duration < period * (1 - 1e-9):
@@ -173,29 +183,48 @@ def prepare(
     sensor_seed, disturbance_seed = np.random.SeedSequence(seed).spawn(2)  # apart from the spec's stream
     robot = robot_cls(model, r.task, r.plant, nominal, np.random.default_rng(sensor_seed))
     disturbances = DisturbanceDriver.create(model, robot, duration, np.random.default_rng(disturbance_seed))
+    return Plant(r, model, model_xml, nominal, data, robot, disturbances, period, duration, seed)
+
+
+def build_controller(plant: Plant) -> Controller:
+    """The resolved controller on the plant's nominal model, warmed up (:func:`warm_up`)."""
+    r = plant.settings
     try:
-        ctrl = r.controller_cls(robot_cls.analytic_model(nominal), r.controller, period)
+        ctrl = r.controller_cls(r.robot_cls.analytic_model(plant.nominal), r.controller, plant.period)
     except CablesimError:
         raise
     except Exception as exc:  # a plugin's own bug: one line, not a traceback
         raise ControllerError(
             f"controller '{r.controller_name}' failed to start: {type(exc).__name__}: {exc}"
         ) from exc
-    warm_up(robot_cls, model, r.task, r.plant, nominal, ctrl)
+    warm_up(r.robot_cls, plant.model, r.task, r.plant, plant.nominal, ctrl)
+    return ctrl
+
+
+def prepare(
+    name: str,
+    controller: str | None = None,
+    duration: float | None = None,
+    sets: list[str] | None = None,
+    seed: int = 0,
+) -> PreparedRun:
+    """Validate everything and build the plant, robot adapter and controller of a run."""
+    r = resolve(name, controller, sets)
+    plant = build_plant(r, duration, seed)
     return PreparedRun(
         scenario=r.scenario,
-        model=model,
-        data=data,
-        robot=robot,
-        controller=ctrl,
+        model=plant.model,
+        data=plant.data,
+        robot=plant.robot,
+        controller=build_controller(plant),
         controller_name=r.controller_name,
         controller_settings=r.controller,
         plant=r.plant,
-        period=period,
-        duration=duration,
+        period=plant.period,
+        duration=plant.duration,
         seed=seed,
-        disturbances=disturbances,
-        model_xml=model_xml,
+        disturbances=plant.disturbances,
+        model_xml=plant.model_xml,
         settings=r,
     )
 

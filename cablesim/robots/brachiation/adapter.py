@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
+from cablesim.model_files import shipped_model
 from cablesim.protocol import Display, Marker, OverlayLine, Panel, RobotBase, RobustnessLevels, Series
 from cablesim.robots.brachiation.dynamics import (
     BrachiationModel,
@@ -149,7 +149,7 @@ class BrachiationRobot(RobotBase):
 
     @classmethod
     def model_path(cls) -> Path:
-        return Path(str(resources.files("cablesim.models").joinpath("brachiation.xml")))
+        return shipped_model("brachiation.xml")
 
     @classmethod
     def edit_spec(cls, spec, task: BrachiationTask, plant: BrachiationPlant | None, rng) -> None:

@@ -6,7 +6,6 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -14,6 +13,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ControllerError
+from cablesim.model_files import shipped_model
 from cablesim.protocol import (
     AnalysisReport,
     Display,
@@ -205,7 +205,7 @@ class CableRobot(RobotBase):
 
     @classmethod
     def model_path(cls) -> Path:
-        return Path(str(resources.files("cablesim.models").joinpath("cable_robot.xml")))
+        return shipped_model("cable_robot.xml")
 
     @classmethod
     def edit_spec(cls, spec, task: CableTask, plant: CablePlant | None, rng) -> None:
