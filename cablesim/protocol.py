@@ -300,6 +300,7 @@ class Robot(PlantBinding, Record, View, Analyses, Protocol):
     Plant: ClassVar[type]
     Task: ClassVar[type]
     scenarios: ClassVar[tuple[Scenario, ...]]
+    gym_tasks: ClassVar[Mapping[str, str]]  # Gymnasium id -> "module:Class" (cablesim.envs)
     task: Any
 
     def __init__(
@@ -329,6 +330,7 @@ class RobotBase:
     analyses and no robustness battery."""
 
     name: ClassVar[str]
+    gym_tasks: ClassVar[Mapping[str, str]] = {}
     plant: Any = None
     per_physics_step: ClassVar[bool] = False
     push_body: ClassVar[str | None] = None

@@ -18,7 +18,13 @@ def run_example(name: str, *args: str) -> str:
 
 
 def test_every_example_is_tested():
-    tested = {"run_and_figures.py", "custom_controller.py", "small_sweep.py", "read_saved_run.py"}
+    tested = {
+        "run_and_figures.py",
+        "custom_controller.py",
+        "small_sweep.py",
+        "read_saved_run.py",
+        "gym_expert.py",
+    }
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -44,3 +50,11 @@ def test_read_saved_run(tmp_path):
     out = run_example("read_saved_run.py", str(tmp_path / "saved"))
     assert "scenario brachiation-sim2, controller nmpc" in out and "events: [('grasp'" in out
     assert "model.xml:" in out
+
+
+def test_gym_expert():
+    pytest.importorskip("gymnasium", reason="the gym extra is not installed (pip install '.[gym]')")
+    out = run_example("gym_expert.py")
+    random_return = float(out.split("random policy return")[1].split()[0])
+    expert_return = float(out.split("iol-lmpc expert return")[1].split()[0])
+    assert expert_return > 10 * random_return  # returns are negative: the expert's 10x nearer 0

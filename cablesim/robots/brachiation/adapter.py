@@ -124,6 +124,7 @@ class BrachiationRobot(RobotBase):
     display = DISPLAY
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
+    gym_tasks = {"cablesim/Brachiation-v0": "cablesim.robots.brachiation.env_task:BrachiationTravelTask"}
     robustness = RobustnessLevels(  # cablesim robustness (cablesim/sweeps/robustness.py)
         controllers=("swing-rti", "nmpc"),
         duration=12.0,

@@ -169,6 +169,7 @@ class CableRobot(RobotBase):
     display = DISPLAY
     trace_schema = TRACE_SCHEMA
     scenarios = SCENARIOS
+    gym_tasks = {"cablesim/CableRobot-v0": "cablesim.robots.cable.env_task:CableTrackingTask"}
     robustness = RobustnessLevels(  # cablesim robustness (cablesim/sweeps/robustness.py)
         controllers=("iol-lmpc", "iol-pd", "ctc-tdqp"),
         duration=5.0,

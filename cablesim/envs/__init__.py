@@ -1,0 +1,56 @@
+"""Gymnasium environments of the installed robots (``pip install 'cablesim[gym]'``), registered
+on import: every robot's ``gym_tasks`` (``cablesim/CableRobot-v0``, ``cablesim/Brachiation-v0``),
+each a :class:`cablesim.envs.env.CablesimEnv` on the robot's task. :func:`expert` makes a
+controller plugin an expert policy of an environment."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import gymnasium as gym
+import numpy as np
+
+from cablesim.robots import available_robots, load_robot
+
+
+def _register() -> None:
+    for name in available_robots():
+        for env_id, task in load_robot(name).gym_tasks.items():
+            if env_id not in gym.registry:
+                gym.register(env_id, entry_point="cablesim.envs.env:CablesimEnv", kwargs={"task": task})
+
+
+_register()
+
+
+def expert(env: gym.Env, controller: str) -> Callable[[np.ndarray], np.ndarray]:
+    """``policy(obs) -> action``: the controller plugin's command for the environment's current
+    state, as a normalized action. The controller sees the robot's own observation (as in
+    ``cablesim run``: the observation vector is not used), is built on the nominal model and
+    warmed up as ``cablesim run`` does, and is reset at each new episode; it offers its whole
+    answer to the environment, so that an expert rollout's trace equals ``cablesim run``'s."""
+    from dataclasses import replace
+
+    from cablesim.runs import build_controller, resolve
+
+    base = env.unwrapped
+    settings = resolve(base.scenario, controller, base.sets)
+    ctrl = build_controller(replace(base.plant, settings=settings))
+    seen = {"episode": None}
+
+    def policy(observation: np.ndarray) -> np.ndarray:
+        if seen["episode"] != base.episode:
+            ctrl.reset(base.reset_observation)
+            seen["episode"] = base.episode
+        start = time.perf_counter()
+        result = ctrl.step(base.observation)
+        wall = time.perf_counter() - start
+        action = base.normalize(result.command)
+        base.offer(action, result, wall)
+        return action
+
+    return policy
+
+
+__all__ = ["expert"]

@@ -1,0 +1,224 @@
+"""The Gymnasium environment of a robot's task, on the same plant, robot adapter and loop as
+``cablesim run``: one ``step`` is one controller tick of the scenario's period
+(:class:`cablesim.loop.Stepper`), an episode lasts the scenario's duration (truncated), and the
+task ends it early (terminated).
+
+``gym.make(ID, scenario=..., duration=..., settings={...}, randomize={...})`` takes the
+scenario names, duration and ``"section.key"`` settings of :func:`cablesim.run`; ``randomize``
+maps settings to ``(low, high)`` ranges drawn uniformly at every ``reset`` from the episode's
+seeded generator (domain randomization on the plant settings that exist). The action, in
+[-1, 1] per actuator, maps linearly onto the actuators' ``ctrlrange`` read from the compiled
+model; an action outside is clipped (as Gymnasium's MuJoCo environments do) and counted in
+``info["clipped_actions"]``. ``record=True`` keeps the episode's trace (``env.trace()``,
+``env.metrics()``: the arrays and metrics of ``cablesim run``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from dataclasses import asdict
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from cablesim.api import assignments
+from cablesim.errors import ScenarioError, SettingsError
+from cablesim.loop import RunOutcome, Stepper
+from cablesim.protocol import StepResult
+from cablesim.runs import Plant, build_plant, resolve
+
+
+def load_task(path: str):
+    module, _, name = path.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+class CablesimEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        task: str,
+        scenario: str | None = None,
+        duration: float | None = None,
+        settings: Mapping[str, Any] | None = None,
+        randomize: Mapping[str, tuple[float, float]] | None = None,
+        render_mode: str | None = None,
+        record: bool = False,
+        width: int = 480,
+        height: int = 360,
+    ):
+        self.task = load_task(task)()
+        self.scenario = scenario or self.task.default_scenario
+        self.duration = duration
+        self.sets = assignments(settings)
+        self.randomize = dict(randomize or {})
+        for key, bounds in self.randomize.items():
+            low, high = (float(b) for b in bounds)
+            if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+                raise SettingsError(f"randomize {key}: ({low}, {high}) is not a finite range low <= high")
+        if render_mode not in (None, "rgb_array"):
+            raise SettingsError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
+        self.render_mode, self.width, self.height, self.record = render_mode, width, height, record
+        resolved = resolve(self.scenario, None, self.sets)  # the typed errors of cablesim.run
+        if resolved.scenario.robot != self.task.robot:
+            raise ScenarioError(
+                f"scenario '{self.scenario}' is of the {resolved.scenario.robot} robot; "
+                f"this environment drives the {self.task.robot} robot"
+            )
+        self.plant = self._build(self._draw(np.random.default_rng(0)), 0)
+        self.episode = 0
+        self._renderer = None
+        ctrl = self.plant.model.actuator_ctrlrange
+        self.low, self.high = ctrl[:, 0].copy(), ctrl[:, 1].copy()
+        n = len(self.low)
+        self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
+        low, high = self.task.observation_bounds(self)
+        self.observation_space = spaces.Box(
+            np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32), dtype=np.float32
+        )
+
+    # -- the plant -------------------------------------------------------------------------
+    def _draw(self, rng: np.random.Generator) -> list[str]:
+        drawn = [f"{key}={rng.uniform(low, high):.12g}" for key, (low, high) in self.randomize.items()]
+        return [*self.sets, *drawn]
+
+    def _build(self, sets: list[str], seed: int) -> Plant:
+        return build_plant(resolve(self.scenario, None, sets), self.duration, seed)
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.plant.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.plant.data
+
+    @property
+    def robot(self):
+        return self.plant.robot
+
+    def normalize(self, command: np.ndarray) -> np.ndarray:
+        """A command in the actuators' units as an action (outside [-1, 1] when out of range)."""
+        return (2.0 * (np.asarray(command, dtype=float) - self.low) / (self.high - self.low) - 1.0).astype(
+            np.float32
+        )
+
+    # -- gymnasium -------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        run_seed = seed if seed is not None else int(self.np_random.integers(2**32))
+        self.plant = self._build(self._draw(self.np_random), run_seed)
+        self.seed_used = run_seed
+        p = self.plant
+        self.n_ticks = int(round(p.duration / p.period))
+        p.robot.reset(p.data)
+        self.sink = None
+        if self.record:
+            from cablesim.sinks.trace import TraceSink
+
+            self.sink = TraceSink(None, self.info_dict())
+            self.sink.open(p.model, p.data, p.robot, self.n_ticks, p.period)
+        self.stepper = Stepper(
+            p.model, p.data, p.robot, p.period, [self.sink] if self.sink else [], p.disturbances
+        )
+        self.reset_observation = p.robot.observe(p.data)  # what the loop resets a controller with
+        self.observation = p.robot.observe(p.data)
+        self.k = 0
+        self.clipped = 0
+        self.offered: tuple[np.ndarray, StepResult, float] | None = None
+        self.episode += 1
+        self._closed = False
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self.task.reset(self)
+        return self.task.observe(self), {"t": float(p.data.time), "seed": run_seed}
+
+    def offer(self, action: np.ndarray, result: StepResult, wall: float) -> None:
+        """A controller's full answer for the next step (:func:`cablesim.envs.expert`): used as
+        the tick's result when the next action is exactly ``action``, so the trace equals
+        ``cablesim run``'s."""
+        self.offered = (np.array(action, dtype=np.float32), result, wall)
+
+    def step(self, action):
+        if self._closed:
+            raise gym.error.ResetNeeded("the episode has ended: call reset()")
+        a = np.asarray(action, dtype=np.float32).reshape(self.action_space.shape)
+        offered, self.offered = self.offered, None
+        outside = int(np.count_nonzero((a < -1.0) | (a > 1.0)))
+        self.clipped += outside
+        if offered is not None and np.array_equal(offered[0], a):
+            result, wall = offered[1], offered[2]
+        else:
+            clipped = np.clip(a.astype(float), -1.0, 1.0)
+            result, wall = StepResult(self.low + (clipped + 1.0) * 0.5 * (self.high - self.low)), 0.0
+        before = self.observation
+        tick = self.stepper.advance(self.k, before, result, wall)
+        self.k += 1
+        self.observation = self.robot.observe(self.data)
+        reward = float(self.task.reward(self, before, tick))
+        terminated = bool(self.task.terminated(self))
+        truncated = self.k >= self.n_ticks and not terminated
+        if terminated or truncated:
+            self._finish()
+        info = {"t": float(self.data.time), "clipped_actions": self.clipped, "events": tick.events}
+        return self.task.observe(self), reward, terminated, truncated, info
+
+    def _finish(self) -> None:
+        self._closed = True
+        if self.sink is not None:
+            self.sink.close(RunOutcome(self.k, self.k * self.plant.period, 0.0))
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from cablesim.rendering import choose_gl_backend
+
+            choose_gl_backend(announce=lambda m: None)
+            model = self.model
+            model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
+            model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
+            self._renderer = mujoco.Renderer(model, self.height, self.width)
+            names = [model.camera(i).name for i in range(model.ncam)]
+            camera = self.robot.display.video_camera
+            self._camera = camera if camera in names else -1
+        self._renderer.update_scene(self.data, camera=self._camera)
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- the episode as a run --------------------------------------------------------------
+    def info_dict(self) -> dict:
+        r, p = self.plant.settings, self.plant
+        return {
+            "scenario": r.scenario.name,
+            "robot": r.scenario.robot,
+            "controller": "gymnasium",
+            "controller_settings": {},
+            "plant": asdict(r.plant),
+            "task": asdict(r.task),
+            "period_s": p.period,
+            "timestep_s": float(p.model.opt.timestep),
+            "duration_s": p.duration,
+            "seed": self.seed_used,
+        }
+
+    def trace(self) -> dict[str, np.ndarray]:
+        """The ended episode's trace (``record=True``), the arrays of ``trace.npz``."""
+        if self.sink is None or not self._closed:
+            raise SettingsError("a trace needs record=True and an ended episode")
+        return self.sink.arrays
+
+    def metrics(self) -> dict:
+        """The ended episode's metrics (``record=True``), as ``metrics.json`` has them."""
+        self.trace()
+        return self.sink.metrics

@@ -1,0 +1,58 @@
+"""``cablesim/CableRobot-v0``: track the scenario's reference with the six cable tensions.
+
+Observation (30, float32): the pose error (reference - pose: x, y, z, roll, pitch, yaw; the pose
+the controllers see, so ``task.sensing`` applies), the twist (linear velocity, angular velocity,
+world frame) and a preview, the reference 0.1, 0.2 and 0.3 s ahead minus the pose. Reward per
+tick: ``-(W_POSITION |e_p|^2 + W_ORIENTATION |e_o|^2 + W_EFFORT |u / umax|^2)``. Terminated when
+the platform leaves the anchors' box (or the state is not finite); truncated at the duration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cablesim.robots.cable.dynamics import CableRobotParameters
+
+PREVIEW_S = (0.1, 0.2, 0.3)
+W_POSITION = 1e4  # 1 / m^2: 1 cm of error costs 1 a tick
+W_ORIENTATION = 1e3  # 1 / rad^2
+W_EFFORT = 1e-2  # on the tensions as fractions of umax
+
+
+class CableTrackingTask:
+    robot = "cable"
+    default_scenario = "cable-seed"
+
+    def observation_bounds(self, env) -> tuple[np.ndarray, np.ndarray]:
+        """Pose errors within 10 m and 4 pi rad, rates within 100 m/s and 100 rad/s."""
+        pose = np.r_[np.full(3, 10.0), np.full(3, 4 * np.pi)]
+        high = np.concatenate([pose, np.full(6, 100.0), np.tile(pose, len(PREVIEW_S))])
+        return -high, high
+
+    def reset(self, env) -> None:
+        params = CableRobotParameters.from_model(env.model)
+        self.low = np.r_[params.anchors[:, :2].min(axis=0), 0.0]
+        self.high = params.anchors.max(axis=0)
+        self.umax = params.tension_max
+
+    def observe(self, env) -> np.ndarray:
+        obs = env.observation
+        ahead, _, _ = obs.reference.sample(obs.t + np.array(PREVIEW_S))
+        return np.concatenate(
+            [obs.pose_ref - obs.pose, obs.velocity, obs.omega, (ahead - obs.pose).ravel()]
+        ).astype(np.float32)
+
+    def reward(self, env, before, tick) -> float:
+        error = before.pose_ref - before.true_pose
+        effort = np.asarray(tick.applied, dtype=float) / self.umax
+        return -float(
+            W_POSITION * error[:3] @ error[:3]
+            + W_ORIENTATION * error[3:] @ error[3:]
+            + W_EFFORT * effort @ effort
+        )
+
+    def terminated(self, env) -> bool:
+        position = env.observation.true_pose[:3]
+        if not np.all(np.isfinite(env.data.qpos)):
+            return True
+        return bool(np.any(position < self.low) or np.any(position > self.high))
