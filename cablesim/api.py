@@ -135,10 +135,17 @@ def prepare(
     settings: Mapping[str, Any] | None = None,
     seed: int = 0,
 ) -> PreparedRun:
-    """The plant, robot and controller of a run, built and warmed up, not yet run."""
+    """The plant, robot and controller of a run, built and warmed up, not yet run. A Ctrl+C
+    while it builds (swing plans, a warm-up solve) is held until it is done, so no solver is
+    left half-way; then it raises KeyboardInterrupt, unless a caller's own signal handling
+    (``cablesim run``) takes the request to the run."""
     from cablesim.runs import prepare as prepare_run
 
-    return prepare_run(scenario, controller, duration, assignments(settings), seed)
+    with interrupt.handle_signals():
+        prepared = prepare_run(scenario, controller, duration, assignments(settings), seed)
+        if interrupt.requested() is not None and not interrupt.nested():
+            raise KeyboardInterrupt
+    return prepared
 
 
 def run(

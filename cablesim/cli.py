@@ -354,12 +354,13 @@ def _cmd_run(args) -> int:
         if path:
             check_file(Path(path), flag)
     settings = dict(a.split("=", 1) for a in _sets(args.sets))
-    prepared = api.prepare(
-        args.scenario, controller=args.controller, duration=args.duration, settings=settings, seed=args.seed
-    )
     extra: dict = {}
     try:
-        with interrupt.handle_signals():
+        with interrupt.handle_signals():  # a stop while it prepares ends the run after its first tick
+            prepared = api.prepare(
+                args.scenario, controller=args.controller, duration=args.duration, settings=settings,
+                seed=args.seed,
+            )  # fmt: skip
             run = api.run(
                 prepared, out=out, sinks=_sink_factories(args, extra), figures=args.plots, force=args.force
             )

@@ -124,7 +124,8 @@ def _compile(source_file: Path, library: Path, compiler: str, name: str) -> None
         handle.write(f'\nconst char {KEY_SYMBOL}[] = "{library.stem}";\n')
     out = library.parent / f".tmp-{os.getpid()}-{library.name}"
     cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
+    # its own session: a Ctrl+C on the terminal is the run's to handle, not a half-written library
+    done = subprocess.run(cmd, capture_output=True, text=True, start_new_session=True)
     if done.returncode != 0:
         message = (done.stderr.strip().splitlines() or ["no output"])[-1]
         raise SolverError(f"compiling {name} with {compiler} failed: {message}")

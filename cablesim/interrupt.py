@@ -88,6 +88,11 @@ def reclaim() -> None:
             signal.signal(s, _handler)
 
 
+def nested() -> bool:
+    """Whether an outer :func:`handle_signals` decides what a stop request does."""
+    return _state.depth > 1
+
+
 def requested() -> int | None:
     """The signal that asked the run to stop, if any."""
     return _state.signum

@@ -155,10 +155,11 @@ def simulate(
     for sink in sinks:
         sink.open(model, data, robot, n_ticks, period)
     stepper = Stepper(model, data, robot, period, sinks, disturbances)
-    controller.reset(robot.observe(data))
-    start = time.perf_counter()
     outcome = RunOutcome(0, 0.0, 0.0)
+    start = time.perf_counter()
     try:
+        controller.reset(robot.observe(data))  # a stop request or an error here: 0 ticks, kept
+        start = time.perf_counter()
         for k in range(n_ticks):
             obs = robot.observe(data)
             result, wall = _step_controller(controller, obs, data.time)

@@ -10,8 +10,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from cablesim import interrupt
 from cablesim.disturbances import DisturbanceDriver
-from cablesim.errors import CablesimError, ControllerError, ScenarioError, SettingsError
+from cablesim.errors import CablesimError, ControllerError, RunInterrupted, ScenarioError, SettingsError
 from cablesim.loop import RunOutcome, simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Controller, Robot, Scenario
@@ -241,6 +242,9 @@ def warm_up(robot_cls, model: mujoco.MjModel, task, plant, nominal: mujoco.MjMod
     observation = robot.observe(scratch)
     try:
         controller.reset(observation)
-        controller.step(observation)
+        if interrupt.requested() is None:  # a stop request: no more warming
+            controller.step(observation)
+    except RunInterrupted:
+        return
     except Exception:  # noqa: BLE001 - reported by the run's first tick instead
         pass

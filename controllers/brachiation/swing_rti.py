@@ -132,7 +132,13 @@ class SwingRtiController:
         hits = []
         if spacing != self.spacing:
             self.spacing = spacing
-            self.gaits = {hand: plan_swing(*self._plan_args(hand), kind="gait") for hand in self.model.chains}
+            try:
+                self.gaits = {
+                    hand: plan_swing(*self._plan_args(hand), kind="gait") for hand in self.model.chains
+                }
+            except BaseException:
+                self.spacing = None  # no gaits for it: the next reset plans them again
+                raise
             hits += [g.cache_hit for g in self.gaits.values()]
         hand, start, line = (
             obs.fixed_hand,
