@@ -166,7 +166,7 @@ class CablesimEnv(gym.Env):
         truncated = self.k >= self.n_ticks and not terminated
         if terminated or truncated:
             self._finish()
-        info = {"t": float(self.data.time), "clipped_actions": self.clipped, "events": tick.events}
+        info = {"t": float(self.data.time), "clipped_actions": self.clipped, "tick_events": tick.events}
         return self.task.observe(self), reward, terminated, truncated, info
 
     def _finish(self) -> None:

@@ -9,6 +9,8 @@ the platform leaves the anchors' box (or the state is not finite); truncated at 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from cablesim.robots.cable.dynamics import CableRobotParameters
@@ -31,9 +33,9 @@ class CableTrackingTask:
 
     def reset(self, env) -> None:
         params = CableRobotParameters.from_model(env.model)
-        self.low = np.r_[params.anchors[:, :2].min(axis=0), 0.0]
-        self.high = params.anchors.max(axis=0)
-        self.umax = params.tension_max
+        self.low = [*params.anchors[:, :2].min(axis=0).tolist(), 0.0]
+        self.high = params.anchors.max(axis=0).tolist()
+        self.umax = params.tension_max.tolist()
 
     def observe(self, env) -> np.ndarray:
         obs = env.observation
@@ -43,16 +45,14 @@ class CableTrackingTask:
         ).astype(np.float32)
 
     def reward(self, env, before, tick) -> float:
-        error = before.pose_ref - before.true_pose
-        effort = np.asarray(tick.applied, dtype=float) / self.umax
-        return -float(
-            W_POSITION * error[:3] @ error[:3]
-            + W_ORIENTATION * error[3:] @ error[3:]
-            + W_EFFORT * effort @ effort
-        )
+        e = (before.pose_ref - before.true_pose).tolist()  # scalar math: a few microseconds
+        position = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+        orientation = e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
+        effort = sum((u / m) ** 2 for u, m in zip(tick.applied.tolist(), self.umax, strict=True))
+        return -(W_POSITION * position + W_ORIENTATION * orientation + W_EFFORT * effort)
 
     def terminated(self, env) -> bool:
-        position = env.observation.true_pose[:3]
-        if not np.all(np.isfinite(env.data.qpos)):
+        if not math.isfinite(env.data.qpos.sum()):
             return True
-        return bool(np.any(position < self.low) or np.any(position > self.high))
+        position = env.observation.true_pose[:3].tolist()
+        return any(p < lo or p > hi for p, lo, hi in zip(position, self.low, self.high, strict=True))
