@@ -36,10 +36,13 @@ class CableTrackingTask:
         self.low = [*params.anchors[:, :2].min(axis=0).tolist(), 0.0]
         self.high = params.anchors.max(axis=0).tolist()
         self.umax = params.tension_max.tolist()
+        obs = env.observation  # the preview of every tick of the episode, sampled once
+        times = obs.t + np.arange(env.n_ticks + 1)[:, None] * env.plant.period + np.array(PREVIEW_S)
+        self.previews = obs.reference.sample(times.ravel())[0].reshape(len(times), len(PREVIEW_S), 6)
 
     def observe(self, env) -> np.ndarray:
         obs = env.observation
-        ahead, _, _ = obs.reference.sample(obs.t + np.array(PREVIEW_S))
+        ahead = self.previews[min(env.k, len(self.previews) - 1)]
         return np.concatenate(
             [obs.pose_ref - obs.pose, obs.velocity, obs.omega, (ahead - obs.pose).ravel()]
         ).astype(np.float32)
