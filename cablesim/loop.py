@@ -89,6 +89,15 @@ def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult,
     return result, time.perf_counter() - t0
 
 
+def _reset_controller(controller: Controller, obs) -> None:
+    try:
+        controller.reset(obs)
+    except CablesimError:
+        raise
+    except Exception as exc:  # a plugin's own bug: stop cleanly, keep the (empty) trace
+        raise ControllerError(f"controller raised {type(exc).__name__} in reset: {exc}") from exc
+
+
 class Stepper:
     """One tick of the loop after the controller has answered: apply its command, hand the
     tick to the sinks, run the tick's physics interval (with the robot's per-step hook and the
@@ -158,7 +167,7 @@ def simulate(
     outcome = RunOutcome(0, 0.0, 0.0)
     start = time.perf_counter()
     try:
-        controller.reset(robot.observe(data))  # a stop request or an error here: 0 ticks, kept
+        _reset_controller(controller, robot.observe(data))  # a stop or an error here: 0 ticks, kept
         start = time.perf_counter()
         for k in range(n_ticks):
             obs = robot.observe(data)
