@@ -171,3 +171,30 @@ def test_a_controller_registered_in_the_process_runs():
     assert run.metrics["controller"] == "test-limp" and run.metrics["torque_max_abs_Nm"] == 0.0
     with pytest.raises(ControllerError):
         cablesim.register_controller("nmpc", Limp)
+
+
+def test_a_controller_whose_reset_raises_ends_the_run_cleanly(tmp_path):
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class Nothing:
+        pass
+
+    class Broken:
+        robot = "cable"
+        Settings = Nothing
+
+        def __init__(self, model, settings, period):
+            pass
+
+        def reset(self, observation):
+            raise ValueError("no reset today")
+
+        def step(self, observation):
+            raise AssertionError("never stepped")
+
+    cablesim.register_controller("test-broken-reset", Broken)
+    run = cablesim.run("cable-seed", controller="test-broken-reset", duration=0.5, out=tmp_path / "r")
+    assert isinstance(run.error, ControllerError) and "ValueError in reset: no reset today" in str(run.error)
+    assert run.metrics["ticks"] == 0 and run.health["status"] == "failed"
+    assert (tmp_path / "r" / "trace.npz").exists()  # no good run to protect there: the trace is kept
