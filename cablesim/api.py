@@ -266,7 +266,7 @@ def sweep(
     address: str | None = None,
 ) -> SweepResult:
     """Every case of the ``vary`` grid (``{"plant.mass": "8:12:5"}``, or a list of values) times
-    seeds 0..``seeds``-1, one row per run, resumable in ``out`` (README, "Sweeps")."""
+    seeds 0..``seeds``-1, one row per run, resumable in ``out`` (docs/sweeps.md)."""
     from cablesim.outputs import check_dir
     from cablesim.robots import load_robot
     from cablesim.runs import get_scenario

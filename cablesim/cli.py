@@ -2,7 +2,7 @@
 Each command parses its arguments, calls one function of the Python API (:mod:`cablesim.api`)
 and prints.
 
-Exit statuses (README, "Exit statuses"): 0 done; 1 the run failed midway (its trace is kept);
+Exit statuses (docs/reliability.md, "Exit statuses"): 0 done; 1 the run failed midway (its trace is kept);
 2 bad input or an output that cannot be written (nothing ran); 3 health ``failed``, or
 ``degraded`` with ``--strict``; 128 + N stopped by signal N (130 SIGINT, 143 SIGTERM).
 """

@@ -3,7 +3,7 @@
 
 * ``sensor_noise``: white noise of this standard deviation on every coordinate and rate the
   controller observes, in SI units (m, rad, m/s, rad/s); each robot says what it perturbs
-  (README, "Plant disturbances"). The trace keeps the true state.
+  (docs/sweeps.md, "Plant disturbances"). The trace keeps the true state.
 * ``delay``: the loop delay. A command reaches the actuators ``delay`` seconds after its tick
   (a whole number of physics steps); until the first one arrives, the first is held. For the
   loop this equals a measurement delay of the same length; the trace's state stays the true

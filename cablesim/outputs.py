@@ -1,6 +1,6 @@
 """Where a run's results go, checked before the run and written so that none is ever lost.
 
-Policy (README, "Outputs"):
+Policy (docs/reliability.md, "Outputs"):
 
 * every output path is checked before the simulation starts: a folder must be creatable and
   writable, a file's folder too, and a file path must not be a folder;

@@ -236,7 +236,7 @@ class Record(Protocol):
     @classmethod
     def health(cls, metrics: dict) -> list[tuple[str, str]]:
         """``(level, reason)`` pairs, level "degraded" or "failed": the robot's own criteria of a
-        run gone wrong, read from its metrics (README, "Run health")."""
+        run gone wrong, read from its metrics (docs/reliability.md, "Run health")."""
         ...
 
 

@@ -1,6 +1,6 @@
 """Trace sink: one row per controller tick -> ``trace.npz``; metrics -> ``metrics.json``.
 
-The trace layout, in one place (the README's "Trace" section lists the same):
+The trace layout, in one place (docs/cli.md, "Trace", lists the same):
 
 * loop columns, one row per tick: :data:`LOOP_SCHEMA`;
 * the robot's own columns and per-run constants (``const_*``): its ``trace_schema``;
@@ -174,7 +174,7 @@ def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
 
 
 def run_health(metrics: dict, robot_health=None) -> dict:
-    """``ok``, ``degraded`` or ``failed``, with the reasons (README, "Run health"): the loop's
+    """``ok``, ``degraded`` or ``failed``, with the reasons (docs/reliability.md, "Run health"): the loop's
     criteria (0 ticks, an error or interrupt, solver failures, non-finite figures) and the
     robot's own."""
     reasons: list[tuple[str, str]] = []

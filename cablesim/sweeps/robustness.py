@@ -1,7 +1,7 @@
 """``cablesim robustness``: a fixed battery of disturbances, run through the sweep machinery
 for each controller and scored per category as a success fraction (the RealAIGym way).
 
-The categories (each robot gives its levels and its success criterion, README "Robustness
+The categories (each robot gives its levels and its success criterion, docs/sweeps.md, "Robustness
 battery"): model mismatch (each model parameter of the plant at -30, -20, -10, +10, +20,
 +30 %), sensor noise (three levels of ``plant.sensor_noise``), delay (``plant.delay``, 10 to
 40 ms), pushes (three magnitudes of ``plant.push_force``) and, for the cable robot, a snapped

@@ -32,7 +32,14 @@ from controllers.common.qp_seam import QpOptions, QpSolver
 @dataclass(frozen=True)
 class IolLmpcSettings:
     horizon: int = setting(25, "N, prediction stages", "", 1, 200)
-    q: float = setting(100.0, "Q = q I on the outputs (the paper: 1, see README)", "", 0.0, 1e8, lo_open=True)
+    q: float = setting(
+        100.0,
+        "Q = q I on the outputs (the paper: 1, see docs/cable-controllers.md)",
+        "",
+        0.0,
+        1e8,
+        lo_open=True,
+    )
     r: float = setting(1.0, "R = r I on the input increments", "", 0.0, 1e8)
     s: float = setting(0.01, "S = s I on the input's distance to its target", "", 0.0, 1e8)
     qs: float = setting(
