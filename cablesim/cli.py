@@ -353,7 +353,7 @@ def _cmd_run(args) -> int:
     for flag, path in (("--video", args.video), ("--rerun", args.rerun)):
         if path:
             check_file(Path(path), flag)
-    settings = dict(a.split("=", 1) for a in _sets(args.sets))
+    settings = _settings(args.sets)
     extra: dict = {}
     try:
         with interrupt.handle_signals():  # a stop while it prepares ends the run after its first tick
@@ -389,12 +389,13 @@ def _cmd_run(args) -> int:
     return 0
 
 
-def _sets(items: list[str]) -> list[str]:
-    """``--set KEY=VALUE`` items; one without ``=`` is refused with the setting parser's words."""
+def _settings(items: list[str]) -> dict[str, str]:
+    """``--set KEY=VALUE`` items as the API's ``{"section.key": value}``; a malformed one is
+    refused with the setting parser's words."""
     from cablesim.setting_fields import split_assignments
 
     split_assignments(items)
-    return items
+    return dict(item.split("=", 1) for item in items)
 
 
 def _report(args, run, extra, where: Path) -> None:
@@ -421,7 +422,7 @@ def _cmd_workspace(args) -> int:
 
     scenario, _ = api.analysis_scenario(args.scenario, "workspace")
     start = time.perf_counter()
-    settings = dict(a.split("=", 1) for a in _sets(args.sets))
+    settings = _settings(args.sets)
     report = api.workspace(
         scenario.name, out=args.out, orientation=args.orientation, wrench=args.wrench,
         resolution=args.resolution, settings=settings, rerun=args.rerun,
@@ -445,7 +446,7 @@ def _cmd_sweep(args) -> int:
         vary[spec.key] = text.split("=", 1)[1]
     result = api.sweep(
         args.scenario, vary=vary, out=args.out, controller=args.controller, duration=args.duration,
-        settings=dict(a.split("=", 1) for a in _sets(args.sets)), seeds=args.seeds, samples=args.samples,
+        settings=_settings(args.sets), seeds=args.seeds, samples=args.samples,
         keep_traces=args.keep_traces, backend=args.backend, workers=args.workers, address=args.address,
     )  # fmt: skip
     _print_sweep(result.summary, Path(args.out), result.figures)
@@ -491,9 +492,7 @@ def _cmd_train_fk(args) -> int:
                 raise SettingsError(f"--{option} does not apply to the {scenario.robot} robot's FK network")
             sets.append(f"{options[option]}={value}")
     bar = None if args.quiet else _TrainingBar()
-    report = api.train_fk(
-        scenario.name, settings=dict(a.split("=", 1) for a in _sets(sets)), progress=bar, retrain=args.retrain
-    )
+    report = api.train_fk(scenario.name, settings=_settings(sets), progress=bar, retrain=args.retrain)
     if bar is not None:
         bar.close()
     _print_report(report)
