@@ -9,15 +9,31 @@ theme:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
-  - Command line: cli.md
+  - Command line:
+      - Overview: cli.md
+      - cablesim list: commands/list.md
+      - cablesim run: commands/run.md
+      - cablesim plot: commands/plot.md
+      - cablesim settings: commands/settings.md
+      - cablesim workspace: commands/workspace.md
+      - cablesim sweep: commands/sweep.md
+      - cablesim robustness: commands/robustness.md
+      - cablesim train-fk: commands/train-fk.md
   - Python API: api.md
   - API reference: reference.md
-  - The models: models.md
+  - Robots:
+      - The cable robot: robots/cable.md
+      - The brachiation robot: robots/brachiation.md
   - Controllers:
-      - Cable robot (iol-lmpc, iol-pd, ctc-tdqp, hold): cable-controllers.md
-      - Brachiation NMPC (nmpc): brachiation-nmpc.md
-      - Travelling controller (swing-rti): swing-rti.md
+      - iol-lmpc: controllers/iol-lmpc.md
+      - iol-pd: controllers/iol-pd.md
+      - ctc-tdqp: controllers/ctc-tdqp.md
+      - hold: controllers/hold.md
+      - nmpc: controllers/nmpc.md
+      - swing-rti: controllers/swing-rti.md
+      - zero: controllers/zero.md
       - Settings of every scenario: settings.md
+  - The trace and the metrics: trace.md
   - Seeing a run: seeing-a-run.md
   - Running reliably: reliability.md
   - Sweeps and robustness: sweeps.md
@@ -44,3 +60,4 @@ markdown_extensions:
   - admonition
 exclude_docs: |
   hooks/
+  benchmarks/

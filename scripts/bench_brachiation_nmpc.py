@@ -19,6 +19,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from bench_report import write_table
 
 from cablesim.loop import simulate
 from cablesim.robots.brachiation.dynamics import free_hand_position
@@ -200,7 +201,7 @@ def main():
         results[preset] = {"scenario": scenario, "rows": rows}
     (out / "bench_brachiation_nmpc.json").write_text(json.dumps(results, indent=2))
     lines = [
-        f"Machine: {results['machine']}. {args.duration:g} s of each scenario per solver.",
+        f"{args.duration:g} s of each scenario per solver.",
         "",
         "| preset (scenario) | solver | tick median (ms) | tick p99 (ms) | iterations (median) "
         "| failures | real-time factor | grasps | first control vs IPOPT (relative) |",
@@ -227,8 +228,7 @@ def main():
                 f"| {r['real_time_factor']:.2f} | {r['grasps']} "
                 f"| {r['first_control_diff_to_ipopt_rel']:.1e} |"
             )
-    (out / "bench_brachiation_nmpc.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    print(write_table("bench_brachiation_nmpc", lines, out, ("do-mpc",)))
 
 
 if __name__ == "__main__":

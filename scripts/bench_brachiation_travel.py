@@ -20,6 +20,8 @@ import time
 import warnings
 from pathlib import Path
 
+from bench_report import write_table
+
 from cablesim.blas_threads import prefer_one_blas_thread
 
 prefer_one_blas_thread()  # as `cablesim run` does, before numpy loads
@@ -287,7 +289,7 @@ def main():
     )
     header = " | ".join(key for key, _ in COLUMNS)
     lines = [
-        f"Machine: {machine}. brachiation-traverse, {args.duration:g} s each.",
+        f"brachiation-traverse, {args.duration:g} s each.",
         "",
         f"| controller | case | {header} | meets the targets |",
         "|" + "---|" * (len(COLUMNS) + 3),
@@ -301,8 +303,7 @@ def main():
         lines.append(f"| {row['controller']} | {row['case_name']} | {' | '.join(cells)} | {mark} |")
     if peers is not None:
         lines += peers_lines(peers)
-    (out / "bench_brachiation_travel.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    print(write_table("bench_brachiation_travel", lines, out, ("do-mpc",)))
 
 
 if __name__ == "__main__":

@@ -15,6 +15,8 @@ import platform
 import time
 from pathlib import Path
 
+from bench_report import write_table
+
 from cablesim.blas_threads import prefer_one_blas_thread
 
 prefer_one_blas_thread()  # as `cablesim run` does, before numpy loads
@@ -315,7 +317,7 @@ def main():
         )
     (out / "bench_cable_lmpc.json").write_text(json.dumps(results, indent=2))
     lines = [
-        f"Machine: {results['machine']}. cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
+        f"cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
         "",
         "| | tick median (ms) | tick p99 (ms) | QP solve median (ms) | QP update median (ms) "
         "| overhead over QP solve / update + solve | real-time factor |",
@@ -358,8 +360,7 @@ def main():
         f"Backends on the same {agree['qps']} recorded exact QPs, first input against OSQP at "
         f"eps = 1e-9: " + ", ".join(f"{k} {v:.1e}" for k, v in agree["max_rel_first_input_diff"].items()),
     ]
-    (out / "bench_cable_lmpc.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    print(write_table("bench_cable_lmpc", lines, out, ("cvxpy", "do-mpc")))
 
 
 if __name__ == "__main__":

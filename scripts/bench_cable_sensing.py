@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_report import write_table
 
 from cablesim.robots.cable import workspace as ws
 from cablesim.robots.cable.dynamics import CableRobotParameters
@@ -95,7 +96,7 @@ def workspace_figures() -> dict:
 def markdown(r: dict) -> str:
     net = r["network"]
     lines = [
-        f"Machine: {r['machine']}. Medians of {r['repeats']} runs where wall time enters.",
+        f"Medians of {r['repeats']} runs where wall time enters.",
         "",
         f"FK network ({net['train_note']}), {net['held_out_poses']} held-out poses: position RMS "
         f"{net['position_rms_m'] * 1e3:.3f} mm (max {net['position_max_m'] * 1e3:.2f}), orientation RMS "
@@ -196,7 +197,7 @@ def main() -> None:
         result["degrades_past_5mm"][filt] = degrades or f"none up to {NOISE_LEVELS[-1] * 1e3:g} mm"
     result["workspace"] = workspace_figures()
     (out / "bench_cable_sensing.json").write_text(json.dumps(result, indent=2))
-    (out / "bench_cable_sensing.md").write_text(markdown(result))
+    print(write_table("bench_cable_sensing", markdown(result).splitlines(), out))
     print(markdown(result))
 
 

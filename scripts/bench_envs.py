@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import sys
 import time
 from pathlib import Path
 
 import gymnasium as gym
+from bench_report import write_table
 
 import cablesim
 import cablesim.envs
@@ -68,10 +68,8 @@ def main() -> int:
             "loop_ticks_per_s": statistics.median(loops), "env_steps_per_s": statistics.median(envs),
             "env_cost_x_loop": statistics.median(ratios),
         })  # fmt: skip
-    machine = f"{platform.machine()}, {platform.system()}, Python {platform.python_version()}"
     lines = [
-        f"Machine: {machine}; cablesim {cablesim.__version__}, gymnasium {gym.__version__}; "
-        f"median of {args.repeats} interleaved repeats.",
+        f"Median of {args.repeats} interleaved repeats.",
         "",
         "| environment | scenario / controller | loop ticks/s | env steps/s | env cost (x loop) | aim |",
         "|---|---|---|---|---|---|",
@@ -84,8 +82,7 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_envs.json").write_text(json.dumps(rows, indent=2))
-    (out / "bench_envs.md").write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    print(write_table("bench_envs", lines, out, ("gymnasium",)))
     return 0
 
 

@@ -11,7 +11,7 @@
   and first calls not yet paid), the controller's wall time of the run's first tick against
   the median tick (<= 3 is the aim: ``prepare`` warms every controller up before the clock).
 
-Writes ``OUT/machinery.json`` and prints a table.
+Writes ``OUT/machinery.json`` and the tables (``bench_report``).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import mujoco
+from bench_report import write_table
 
 from cablesim.blas_threads import BLAS_THREAD_VARIABLES
 from cablesim.runs import prepare
@@ -93,6 +94,36 @@ def cablesim_loop_s(
     return time.perf_counter() - start, run.model
 
 
+def markdown(results: dict, repeats: int) -> list[str]:
+    """The three tables: loop speed, start-up time, first tick."""
+    lines = [
+        f"Medians of {repeats} interleaved pairs (first tick: of {max(1, repeats // 2)} fresh processes).",
+        "",
+        "| loop (scenario / controller) | loop / bare `mj_step` speed | aim | loop (s) | bare loop (s) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, r in results["loop"].items():
+        lines.append(
+            f"| {name} | {r['speed_ratio_median']:.2f} | >= 0.7 | {r['loop_s_median']:.3f} "
+            f"| {r['bare_mj_step_s_median']:.3f} |"
+        )
+    lines += ["", "| start-up (whole process) | time / `python -c \"import mujoco, numpy\"` | aim | time (s) "
+              "| baseline (s) |", "|---|---|---|---|---|"]  # fmt: skip
+    for name, r in results["startup"].items():
+        lines.append(
+            f"| `{name}` | {r['time_ratio_median']:.2f} | <= 1.3 | {r['seconds_median']:.3f} "
+            f"| {r['import_mujoco_numpy_s_median']:.3f} |"
+        )
+    lines += ["", "| first tick (scenario / controller) | first tick / median tick | aim | first tick (ms) "
+              "| median tick (ms) |", "|---|---|---|---|---|"]  # fmt: skip
+    for name, r in results["first_tick"].items():
+        lines.append(
+            f"| {name} | {r['ratio_median']:.2f} | <= 3 | {r['first_tick_ms_median']:.3f} "
+            f"| {r['median_tick_ms_median']:.3f} |"
+        )
+    return lines
+
+
 def process_s(cmd: list[str]) -> float:
     start = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -144,24 +175,7 @@ def main() -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "machinery.json").write_text(json.dumps(results, indent=2))
-    print(f"{'loop (x bare mj_step speed, aim >= 0.7)':44s} {'ratio':>7s} {'loop s':>8s} {'bare s':>8s}")
-    for name, r in results["loop"].items():
-        print(
-            f"  {name:42s} {r['speed_ratio_median']:7.2f} {r['loop_s_median']:8.3f} "
-            f"{r['bare_mj_step_s_median']:8.3f}"
-        )
-    print(f"{'startup (x import mujoco, numpy, aim <= 1.3)':44s} {'ratio':>7s} {'s':>8s} {'base s':>8s}")
-    for name, r in results["startup"].items():
-        print(
-            f"  {name:42s} {r['time_ratio_median']:7.2f} {r['seconds_median']:8.3f} "
-            f"{r['import_mujoco_numpy_s_median']:8.3f}"
-        )
-    print(f"{'first tick (x the median tick, aim <= 3)':44s} {'ratio':>7s} {'1st ms':>8s} {'med ms':>8s}")
-    for name, r in results["first_tick"].items():
-        print(
-            f"  {name:42s} {r['ratio_median']:7.2f} {r['first_tick_ms_median']:8.3f} "
-            f"{r['median_tick_ms_median']:8.3f}"
-        )
+    print(write_table("bench_machinery", markdown(results, args.repeats), out))
     return 0
 
 

@@ -21,6 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_report import write_table
+
 from cablesim.sweeps.runner import WALL_CLOCK_METRICS
 
 SWEEP = ["sweep", "cable-seed", "--vary", "plant.mass=8:12:5", "--seeds", "8"]
@@ -80,7 +82,7 @@ def main() -> None:
         shutil.rmtree(work, ignore_errors=True)
     (out / "bench_sweep.json").write_text(json.dumps(result, indent=2))
     md = markdown(result)
-    (out / "bench_sweep.md").write_text(md)
+    write_table("bench_sweep", md.splitlines(), out, ("ray",))
     print(md)
 
 
@@ -119,8 +121,7 @@ def run_ray(work: Path, workers: int, local: Path) -> dict:
 def markdown(r: dict) -> str:
     lo, ray = r["local"], r["ray"]
     lines = [
-        f"Machine: {r['machine']}; `cablesim sweep cable-seed --vary plant.mass=8:12:5 --seeds 8`, "
-        f"{r['workers']} workers.",
+        f"`cablesim sweep cable-seed --vary plant.mass=8:12:5 --seeds 8`, {r['workers']} workers.",
         "",
         "| backend | runs | wall (s) | the runs' own wall, summed (s) | parallel efficiency |",
         "|---|---|---|---|---|",

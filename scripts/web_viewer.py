@@ -141,7 +141,10 @@ def cable_view_faults(
     return faults
 
 
-def cable_colours(run_folder: Path) -> tuple[tuple[float, ...], list[tuple[int, int, int]], list[tuple[int, int, int]]]:
+RGB = tuple[int, int, int]
+
+
+def cable_colours(run_folder: Path) -> tuple[tuple[float, ...], list[RGB], list[RGB]]:
     """The colours a cable-robot recording should show: the platform's material (from the
     compiled model the run saved), the cables' tension colours at the last tick (from its
     trace), and the tension panel's series colours."""

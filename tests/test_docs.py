@@ -36,17 +36,35 @@ def cli(*args):
     return done.stdout
 
 
+def commands():
+    from cablesim.cli import _build_parser
+
+    sub = next(a for a in _build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
+    return list(sub.choices)
+
+
 def test_every_command_scenario_and_controller_has_its_place(site):
     everything = "\n".join(site.values())
-    for command in ("list", "run", "plot", "settings", "workspace", "sweep", "robustness", "train-fk"):
-        assert f"usage: cablesim {command}" in site["cli/index.html"], command
+    shipped = {"list", "run", "plot", "settings", "workspace", "sweep", "robustness", "train-fk"}
+    assert shipped <= set(commands())
+    for command in commands():
+        assert f"usage: cablesim {command}" in site[f"commands/{command}/index.html"], command
     listing = cli("list")
     names = re.findall(r"^  (\S+)\s+\[", listing, re.M)
     assert {"cable-seed", "brachiation-traverse", "iol-lmpc", "swing-rti", "nmpc"} <= set(names)
     for name in names:
         assert f"<code>{name}</code>" in everything, name
-    for page in ("cable-controllers", "brachiation-nmpc", "swing-rti"):
+    for scenario in cablesim.scenarios():
+        assert f"<td><code>{scenario}</code></td>" in site["cli/index.html"], scenario
+    for page in ("robots/cable", "robots/brachiation", "trace"):
         assert f"{page}/index.html" in site
+
+
+def rows_in(section: str, rows) -> None:
+    for row in rows:
+        key, value = row["key"], row["value"]
+        cell = f"<td><code>{value}</code></td>" if value else "<td></td>"
+        assert f"<td><code>{key}</code></td>\n{cell}" in section, (key, value)
 
 
 def test_the_settings_tables_equal_cablesim_settings_for_every_scenario(site):
@@ -56,7 +74,40 @@ def test_the_settings_tables_equal_cablesim_settings_for_every_scenario(site):
         keys = [line.split()[0] for line in cli("settings", scenario).splitlines()[2:]]
         rows = cablesim.settings(scenario)["rows"]  # what `cablesim settings` prints, as data
         assert keys and [row["key"] for row in rows] == keys
-        for row in rows:
-            key, value = row["key"], row["value"]
-            cell = f"<td><code>{value}</code></td>" if value else "<td></td>"
-            assert f"<td><code>{key}</code></td>\n{cell}" in section, (scenario, key, value)
+        rows_in(section, rows)
+
+
+def test_every_controller_has_a_page_with_its_settings(site):
+    for controller, robot in cablesim.controllers().items():
+        page = site[f"controllers/{controller}/index.html"]
+        for scenario, s in cablesim.scenarios().items():
+            if s.robot != robot:
+                continue
+            assert f"<code>{scenario}</code>" in page, (controller, scenario)
+            rows = cablesim.settings(scenario, controller)["rows"]
+            rows = [r for r in rows if r["section"] == "controller"]
+            table = page.split(f"<code>cablesim settings {scenario} --controller {controller}</code>):", 1)
+            if len(table) == 2:  # this scenario heads its table; others share an identical one
+                rows_in(table[1].split("</table>", 1)[0], rows)
+
+
+def test_every_benchmark_writes_the_table_the_benchmarks_page_shows(site):
+    page = site["benchmarks/index.html"]
+    scripts = sorted(p.stem for p in (ROOT / "scripts").glob("bench_*.py") if p.stem != "bench_report")
+    assert len(scripts) >= 7
+    for name in scripts:
+        table = (ROOT / "docs" / "benchmarks" / f"{name}.md").read_text()
+        first = table.splitlines()[0]
+        assert f"python scripts/{name}.py" in first and "cores" in first, name
+        for package in ("cablesim", "mujoco", "osqp", "daqp", "casadi"):
+            assert f"{package} " in first, (name, package)
+        assert f'write_table("{name}"' in (ROOT / "scripts" / f"{name}.py").read_text(), name
+        assert re.search(r"\d{4}-\d{2}-\d{2}", first), name
+        assert html.unescape(first.split(": ", 1)[1].split(";")[0]) in page, name
+
+
+def test_no_page_speaks_of_how_the_project_was_made(site):
+    for path, text in site.items():
+        body = re.sub(r"<[^>]+>", " ", text)
+        for word in ("issue", "session", "ticket"):
+            assert not re.search(rf"\b{word}s?\b", body, re.I), (path, word)
