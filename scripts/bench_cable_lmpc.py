@@ -1,10 +1,12 @@
 """Benchmark of the cable robot's iol-lmpc: per-tick controller time for the box and exact
 mappings, OSQP's own solve time beside it, the closed loop's real-time factor, and the same QPs
 (recorded from the closed loop) solved through cvxpy (parametrized, warm-started OSQP) and
-through do-mpc (the same OCP in multiple-shooting form, its default IPOPT setup) as ratios.
-Writes ``OUT/bench_cable_lmpc.json`` and ``OUT/bench_cable_lmpc.md``.
+through do-mpc (the same OCP in multiple-shooting form, its default IPOPT setup) as ratios;
+then the horizons: the tick of each QP form (``controller.qp_form``) at each N, interleaved, the
+ratio tick(200) / tick(25) of the default, and each form's first input against OSQP's (eps =
+1e-9) on QPs recorded at that N. Writes ``OUT/bench_cable_lmpc.json`` and the table.
 
-    python scripts/bench_cable_lmpc.py [--out runs/bench] [--repeats 3]
+    python scripts/bench_cable_lmpc.py [--out runs/bench] [--repeats 3] [--horizons 10,25,50,100,200]
 """
 
 from __future__ import annotations
@@ -49,9 +51,14 @@ class Recording:
 
 
 def closed_loop(
-    mapping: str, record_every: int = 0, qp_solver: str = "osqp", first: bool = True, codegen: bool = True
+    mapping: str,
+    record_every: int = 0,
+    qp_solver: str = "osqp",
+    first: bool = True,
+    codegen: bool = True,
+    extra: tuple[str, ...] = (),
 ):
-    sets = [f"controller.mapping={mapping}", f"controller.qp_solver={qp_solver}"]
+    sets = [f"controller.mapping={mapping}", f"controller.qp_solver={qp_solver}", *extra]
     sets += [f"controller.unconstrained_first={str(first).lower()}"]
     sets += [f"controller.codegen={str(codegen).lower()}"]
     run = prepare("cable-seed", sets=sets)
@@ -70,10 +77,112 @@ def closed_loop(
             "qp_p99_ms": float(np.percentile(a["solver_own_time_s"], 99) * 1e3),
             "qp_update_median_ms": float(np.median(a["extra_qp_update_time_s"]) * 1e3),
             "real_time_factor": outcome.real_time_factor,
+            "position_rms_settled_mm": float(outcome_metric(sink, "position_rms_settled_m") * 1e3),
+            "tension_violation_ticks": int(outcome_metric(sink, "tension_violation_ticks")),
         },
         recorded,
         ctrl,
     )
+
+
+def outcome_metric(sink, key: str) -> float:
+    from cablesim.sinks.trace import metrics_from_trace
+
+    return metrics_from_trace(sink.arrays)[key]
+
+
+FORMS = ("auto", "condensed", "working-set", "stagewise")
+
+
+def horizon_sweep(horizons: list[int], repeats: int) -> dict:
+    """Tick and tracking of every QP form at every horizon (DAQP, exact mapping), the repeats
+    interleaved; then each form's first input on QPs recorded at that N against OSQP's."""
+    runs: dict = {}
+    for _ in range(repeats):
+        for n in horizons:
+            for form in FORMS:
+                extra = (f"controller.horizon={n}", f"controller.qp_form={form}")
+                stats = closed_loop("exact", qp_solver="daqp", extra=extra)[0]
+                runs.setdefault(f"{n}/{form}", []).append(stats)
+    out: dict = {
+        "ticks": {k: {m: float(np.median([r[m] for r in v])) for m in v[0]} for k, v in runs.items()}
+    }
+    out["agreement"] = {}
+    for n in horizons:
+        _, recorded, ctrl = closed_loop(
+            "exact", record_every=5, qp_solver="daqp", extra=(f"controller.horizon={n}",)
+        )
+        out["agreement"][n] = form_agreement(recorded, ctrl)
+    return out
+
+
+def form_agreement(recorded, ctrl) -> dict:
+    """Each form's first input against OSQP's at eps = 1e-9, largest relative difference."""
+    from controllers.cable.iol_lmpc import WORKING_SET_ROWS
+    from controllers.cable.lmpc_stagewise import StagewiseLmpc
+    from controllers.common.qp_seam import KroneckerHessian
+
+    pattern = ctrl.problem["slots"].matrix
+    kron = KroneckerHessian(ctrl.qp.hessian1, NY)
+    reference = QpSolver("osqp", kron, pattern, QpOptions(eps=1e-9, max_iter=200000))
+    solvers = {
+        "condensed": QpSolver("daqp", kron, pattern, QpOptions()),
+        "working-set": QpSolver("daqp", kron, pattern, QpOptions(working_set=WORKING_SET_ROWS)),
+    }
+    stagewise = StagewiseLmpc(ctrl.qp, False, QpOptions(eps=1e-6, max_iter=200))  # tighter: HPIPM stalls
+    worst = dict.fromkeys([*solvers, "stagewise"], 0.0)
+    for rec in recorded:
+        q, _, values, lo, hi = recorded_qp(rec, ctrl)
+        reference.update(q=q, l=lo, u=hi, a_values=values)
+        ref = reference.solve().x[:NY]
+        scale = max(1.0, float(np.max(np.abs(ref))))
+        for name, solver in solvers.items():
+            solver.update(q=q, l=lo, u=hi, a_values=values)
+            worst[name] = max(worst[name], float(np.max(np.abs(solver.solve().x[:NY] - ref))) / scale)
+        stagewise.update(
+            rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"], rec["rows"], rec["lo"], rec["hi"]
+        )
+        worst["stagewise"] = max(
+            worst["stagewise"], float(np.max(np.abs(stagewise.solve().x[:NY] - ref))) / scale
+        )
+    return {"qps": len(recorded), "max_rel_first_input_diff_to_osqp": worst}
+
+
+def horizon_lines(sweep: dict, horizons: list[int], repeats: int) -> list[str]:
+    ticks, agree = sweep["ticks"], sweep["agreement"]
+    lines = [
+        "",
+        f"Horizons: cable-seed, DAQP, exact mapping, median of {repeats} interleaved runs per cell "
+        "(tick median / p99, ms; settled RMS, mm; tension violations).",
+        "",
+        "| N | " + " | ".join(f"`qp_form={f}`" for f in FORMS) + " | auto's first input vs OSQP (rel.) |",
+        "|---|" + "---|" * (len(FORMS) + 1),
+    ]
+    for n in horizons:
+        cells = []
+        for form in FORMS:
+            r = ticks[f"{n}/{form}"]
+            cells.append(
+                f"{r['tick_median_ms']:.3f} / {r['tick_p99_ms']:.2f}; {r['position_rms_settled_mm']:.3f} mm; "
+                f"{r['tension_violation_ticks']:.0f}"
+            )
+        worst = agree[n]["max_rel_first_input_diff_to_osqp"]
+        lines.append(
+            f"| {n} | " + " | ".join(cells) + f" | {max(worst['condensed'], worst['working-set']):.1e} |"
+        )
+    if 25 in horizons and 200 in horizons:
+        ratio = ticks["200/auto"]["tick_median_ms"] / ticks["25/auto"]["tick_median_ms"]
+        lines += ["", f"Default (`auto`) tick median, N = 200 against N = 25: {ratio:.2f}x."]
+    lines += [
+        "",
+        "First input against OSQP (eps = 1e-9) on QPs recorded every 5 ticks, largest relative difference:",
+    ]
+    for n in horizons:
+        worst = agree[n]["max_rel_first_input_diff_to_osqp"]
+        lines.append(
+            f"N = {n} ({agree[n]['qps']} QPs): " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()) + "."
+        )
+    return lines
 
 
 def recorded_qp(rec, ctrl):
@@ -277,7 +386,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="runs/bench")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--horizons", default="10,25,50,100,200", help="comma-separated N of the horizon table"
+    )
     args = parser.parse_args()
+    horizons = [int(h) for h in args.horizons.split(",") if h.strip()]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results = {
@@ -315,7 +428,8 @@ def main():
         r["overhead_over_qp_update_and_solve"] = (
             r["tick_median_ms"] / (r["qp_median_ms"] + r["qp_update_median_ms"]) - 1.0
         )
-    (out / "bench_cable_lmpc.json").write_text(json.dumps(results, indent=2))
+    results["horizons"] = horizon_sweep(horizons, args.repeats)
+    (out / "bench_cable_lmpc.json").write_text(json.dumps(results, indent=2, default=str))
     lines = [
         f"cable-seed, T = 10 ms, N = 25, median of {args.repeats} runs.",
         "",
@@ -360,6 +474,7 @@ def main():
         f"Backends on the same {agree['qps']} recorded exact QPs, first input against OSQP at "
         f"eps = 1e-9: " + ", ".join(f"{k} {v:.1e}" for k, v in agree["max_rel_first_input_diff"].items()),
     ]
+    lines += horizon_lines(results["horizons"], horizons, args.repeats)
     print(write_table("bench_cable_lmpc", lines, out, ("cvxpy", "do-mpc")))
 
 

@@ -77,8 +77,16 @@ def test_the_settings_tables_equal_cablesim_settings_for_every_scenario(site):
         rows_in(section, rows)
 
 
+def shipped_controllers() -> dict[str, str]:
+    """The installed controllers (entry points), not those a test registered in this process."""
+    from importlib.metadata import entry_points
+
+    names = {e.name for e in entry_points(group="cablesim.controllers")}
+    return {name: robot for name, robot in cablesim.controllers().items() if name in names}
+
+
 def test_every_controller_has_a_page_with_its_settings(site):
-    for controller, robot in cablesim.controllers().items():
+    for controller, robot in shipped_controllers().items():
         page = site[f"controllers/{controller}/index.html"]
         for scenario, s in cablesim.scenarios().items():
             if s.robot != robot:

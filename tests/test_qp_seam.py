@@ -7,9 +7,15 @@ import scipy.sparse as sp
 
 from cablesim.loop import simulate
 from cablesim.runs import prepare
-from controllers.common.qp_seam import BACKENDS, QpOptions, QpSeamError, QpSolver, QpStatus
+from controllers.common.qp_seam import BACKENDS, KroneckerHessian, QpOptions, QpSeamError, QpSolver, QpStatus
 
 TIGHT = QpOptions(eps=1e-9, max_iter=100000)
+GENERAL = sorted(b for b in BACKENDS if b != "hpipm")  # hpipm takes stage-wise QPs (test_lmpc_forms)
+VARIANTS = [(b, "dense", 0) for b in GENERAL] + [
+    ("daqp", "kron", 0),
+    ("daqp", "kron", 6),
+    ("osqp", "kron", 0),
+]
 
 
 class Recording:
@@ -40,13 +46,18 @@ def qp_data(ctrl, rec):
 
 
 @pytest.mark.parametrize("first", [False, True], ids=["backend", "unconstrained-first"])
-@pytest.mark.parametrize("backend", sorted(BACKENDS))
-def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, first):
+@pytest.mark.parametrize(("backend", "hessian", "working_set"), VARIANTS)
+def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, hessian, working_set, first):
+    """Every backend, with the Hessian dense or as kron(H_1, I_6), and DAQP on a working set
+    of 6 rows that has to grow, against OSQP on the dense problem."""
     ctrl, recs = recorded
     pattern = ctrl.problem["slots"].matrix
     reference = QpSolver("osqp", ctrl.qp.hessian, pattern, TIGHT)
-    options = QpOptions(eps=TIGHT.eps, max_iter=TIGHT.max_iter, unconstrained_first=first)
-    solver = QpSolver(backend, ctrl.qp.hessian, pattern, options)
+    options = QpOptions(
+        eps=TIGHT.eps, max_iter=TIGHT.max_iter, unconstrained_first=first, working_set=working_set
+    )
+    h = KroneckerHessian(ctrl.qp.hessian1, 6) if hessian == "kron" else ctrl.qp.hessian
+    solver = QpSolver(backend, h, pattern, options)
     shortcuts = 0
     for rec in recs:
         q, values, lo, hi = qp_data(ctrl, rec)
@@ -65,11 +76,11 @@ def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, first):
         assert np.all(ax >= lo - 1e-6) and np.all(ax <= hi + 1e-6)
     if first:  # the recording has ticks of both kinds: bounds active (the start) and not
         assert 0 < shortcuts < len(recs)
-    else:
+    elif not working_set:
         assert shortcuts == 0
 
 
-@pytest.mark.parametrize("backend", sorted(BACKENDS))
+@pytest.mark.parametrize("backend", GENERAL)
 def test_unconstrained_first_closed_form(backend):
     """min 0.5 x'x + q'x, -1 <= x <= 1: with q = (0.5, -0.2) the optimum -q is inside and is
     returned without the backend; with q = (2, 0) the bound binds and the backend answers."""
@@ -87,7 +98,7 @@ def test_unconstrained_first_closed_form(backend):
     np.testing.assert_allclose(bound.x, [-1.0, 0.0], atol=1e-6)
 
 
-@pytest.mark.parametrize("backend", sorted(BACKENDS))
+@pytest.mark.parametrize("backend", GENERAL)
 def test_an_update_that_changes_the_sparsity_is_refused(backend):
     pattern = sp.csc_matrix(np.array([[1.0, 0.0], [1.0, 1.0]]))
     solver = QpSolver(backend, np.eye(2), pattern)
@@ -107,3 +118,13 @@ def test_an_update_that_changes_the_sparsity_is_refused(backend):
 def test_unknown_backend_is_a_clear_error():
     with pytest.raises(QpSeamError, match="osqp"):
         QpSolver("nope", np.eye(2), sp.eye(2, format="csc"))
+
+
+def test_options_that_do_not_fit_the_backend_are_refused():
+    h, a = np.eye(2), sp.eye(2, format="csc")
+    with pytest.raises(QpSeamError, match="stage sizes"):
+        QpSolver("hpipm", h, a)
+    with pytest.raises(QpSeamError, match="working set"):
+        QpSolver("osqp", h, a, QpOptions(working_set=4))
+    with pytest.raises(QpSeamError, match="variable bounds"):
+        QpSolver("daqp", h, a).bound_variables(-np.ones(2), np.ones(2))

@@ -2,13 +2,15 @@
 
 Each tick: measure the pose y and its rate, evaluate y'' = P(X) + W(X) u along the horizon
 (§4, eq. 4) and map 0 <= u <= umax onto v (§5.1, ``mapping``) in one compiled call
-(controllers/cable/horizon_map.py), solve the condensed QP of eq. (10)-(14) through the QP seam
-(OSQP by default; built once, warm-started), and apply u = W^-1 (v_0 - P) (eq. 16).
+(controllers/cable/horizon_map.py), solve the QP of eq. (10)-(14) through the QP seam (DAQP by
+default; built once, warm-started; condensed, on a working set of its bound rows at long
+horizons, or stage-wise with HPIPM: ``qp_form``), and apply u = W^-1 (v_0 - P) (eq. 16).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Literal
 
@@ -26,7 +28,21 @@ from controllers.cable.lmpc_qp import (
     block_diagonal_slots,
     steady_state_target,
 )
-from controllers.common.qp_seam import QpOptions, QpSolver
+from controllers.cable.lmpc_stagewise import StagewiseLmpc
+from controllers.common.qp_seam import KroneckerHessian, QpOptions, QpSolver
+
+WORKING_SET_FROM = 50  # auto: the working-set form from this horizon on (the measured crossover)
+WORKING_SET_ROWS = 48  # the working set's first size (it doubles when the binding rows need more)
+
+
+def qp_form_for(settings: IolLmpcSettings) -> str:
+    """The form ``auto`` stands for: condensed below WORKING_SET_FROM stages, the working set
+    from there on (with DAQP). The stage-wise form is never chosen: measured slower than both
+    at every horizon up to 200 (docs/controllers/iol-lmpc.md)."""
+    if settings.qp_form != "auto":
+        return settings.qp_form
+    long = settings.horizon >= WORKING_SET_FROM and settings.qp_solver == "daqp"
+    return "working-set" if long else "condensed"
 
 
 @dataclass(frozen=True)
@@ -34,7 +50,7 @@ class IolLmpcSettings:
     horizon: int = setting(25, "N, prediction stages", "", 1, 200)
     q: float = setting(
         100.0,
-        "Q = q I on the outputs (the paper: 1, see docs/cable-controllers.md)",
+        "Q = q I on the outputs (the paper: 1, see docs/controllers/iol-lmpc.md)",
         "",
         0.0,
         1e8,
@@ -57,6 +73,11 @@ class IolLmpcSettings:
     eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
     qp_solver: Literal["osqp", "daqp"] = setting("daqp", "QP backend (controllers/common/qp_seam.py)")
+    qp_form: Literal["auto", "condensed", "working-set", "stagewise"] = setting(
+        "auto",
+        "the QP's form: condensed (every bound row to the backend), working-set (condensed, the rows given "
+        "to DAQP as they bind), stagewise (states and inputs per stage, HPIPM); auto: by the horizon",
+    )
     codegen: bool = setting(
         True, "evaluate the horizon's mapping from generated C code (cached; numpy without a compiler)"
     )
@@ -76,6 +97,10 @@ class IolLmpcSettings:
 
     def __post_init__(self):
         require(self.r + self.s > 0, "r + s must be > 0")
+        require(
+            self.qp_form != "working-set" or self.qp_solver == "daqp",
+            "qp_form=working-set needs qp_solver=daqp",
+        )
 
 
 class IolLmpcController:
@@ -93,6 +118,7 @@ class IolLmpcController:
             raise SolverError("margin leaves no room between the tension bounds")
         self.u_lo = np.full(umax.shape, margin)
         self.u_hi = umax - margin
+        self.qp_form = qp_form_for(settings)
         self.horizon_map = HorizonMap(model, n, settings.mapping, self.u_lo, self.u_hi, settings.codegen)
         soft_weight = settings.terminal_weight if settings.terminal == "soft" else 0.0
         self.qp = CondensedLmpc(period, n, settings.q, settings.r, settings.s, soft_weight)
@@ -129,18 +155,23 @@ class IolLmpcController:
         m = a_mat.shape[0]
         solver = QpSolver(
             self.settings.qp_solver,
-            qp.hessian,
+            KroneckerHessian(qp.hessian1, NY),
             a_mat,
             QpOptions(
                 eps=self.settings.eps,
                 max_iter=self.settings.max_iter,
                 unconstrained_first=self.settings.unconstrained_first,
+                working_set=WORKING_SET_ROWS if self.qp_form == "working-set" else 0,
             ),
         )
+        stagewise = None
+        if self.qp_form == "stagewise":
+            stagewise = StagewiseLmpc(qp, hard, QpOptions(eps=min(self.settings.eps, 1e-6), max_iter=200))
         box_values = np.ones(n * NY)
         return {
             "qp": qp,
             "solver": solver,
+            "stagewise": stagewise,
             "slots": slots,
             "extra": extra,
             "hard": hard,
@@ -247,6 +278,8 @@ class IolLmpcController:
             target = xi_ref[-1] - qp.a_pow_n @ xi0
             values = np.concatenate([values, problem["extra"].ravel()])
             lo, hi = np.concatenate([lo, target]), np.concatenate([hi, target])
+        if problem["stagewise"] is not None:
+            return self._solve_stagewise(problem, q, constant, values, lo, hi, xi0, xi_ref, v_ref, rows)
         solver = problem["solver"]
         a_values = problem["slots"].csc_values(values) if exact else None
         solver.update(q=q, l=lo, u=hi, a_values=a_values)
@@ -262,3 +295,29 @@ class IolLmpcController:
             "solve_time": res.solve_time_s,
             "update_time": res.update_time_s,
         }
+
+    def _solve_stagewise(self, problem, q, constant, values, lo, hi, xi0, xi_ref, v_ref, rows):
+        """The same QP in stage-wise form (HPIPM), after the condensed form's unconstrained
+        optimum where it meets every row; the cost is reported as the condensed form's."""
+        qp, start = problem["qp"], time.perf_counter()
+        x = qp.unconstrained(q)
+        detail, iterations = "unconstrained optimum meets the bounds", 0
+        ax = problem["slots"].with_values(values) @ x
+        if not (self.settings.unconstrained_first and (ax >= lo).all() and (ax <= hi).all()):
+            sw = problem["stagewise"]
+            box = rows if self.settings.mapping == "exact" else np.broadcast_to(np.eye(NY), rows.shape)
+            n = self.settings.horizon
+            target = xi_ref[-1] if problem["hard"] else None
+            sw.update(xi0, xi_ref, v_ref, self.v_prev, box, lo[: n * NY].reshape(n, NY),
+                      hi[: n * NY].reshape(n, NY), target)  # fmt: skip
+            if self.v_plan is not None:
+                sw.warm_start(self.v_plan, self.plan)
+            res = sw.solve()
+            if not res.solved:
+                return {"solved": False, "status": res.detail, "x": None, "iter": res.iterations,
+                        "cost": math.nan, "solve_time": res.solve_time_s, "update_time": 0.0}  # fmt: skip
+            x, detail, iterations = res.x, res.detail, res.iterations
+        vm = x.reshape(-1, NY)
+        cost = 0.5 * float(np.vdot(vm, qp.hessian1 @ vm)) + float(q @ x) + constant
+        return {"solved": True, "status": detail, "x": x, "iter": iterations, "cost": cost,
+                "solve_time": time.perf_counter() - start, "update_time": 0.0}  # fmt: skip

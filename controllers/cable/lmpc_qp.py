@@ -28,58 +28,112 @@ def double_integrator(period: float):
     return a, b
 
 
+def scalar_double_integrator(period: float):
+    """(a, b) of one output's chain [y; y_dot]: the 12-state model of eq. (6) is six of them."""
+    return np.array([[1.0, period], [0.0, 1.0]]), np.array([[0.5 * period**2], [period]])
+
+
 class CondensedLmpc:
-    """Matrices of the condensed problem for horizon ``n``."""
+    """Matrices of the condensed problem for horizon ``n``.
+
+    The six outputs are decoupled chains with the same weights (Q, R and S are multiples of
+    the identity), so every matrix is a Kronecker product with I_6 of one output's matrix:
+    with V = [v_0 .. v_{N-1}] stage-major, H = kron(H_1, I_6) and the linear term is H_1-sized
+    products on (N, 6) arrays. The per-tick work is then O(N^2 x 6) on matrices of one output
+    instead of O((6N)^2) on the whole problem (at N = 200: 0.3 MB instead of 23 MB a product)."""
 
     def __init__(self, period: float, n: int, q: float, r: float, s: float, terminal_weight: float):
         self.n = n
-        a, b = double_integrator(period)
-        nx = 2 * NY
-        self.a, self.b = a, b
-        self.phi = np.vstack([np.linalg.matrix_power(a, j) for j in range(1, n + 1)])
-        gamma = np.zeros((n * nx, n * NY))
-        for j in range(n):  # row block j: xi_{j+1}
+        self.a, self.b = double_integrator(period)
+        a1, b1 = scalar_double_integrator(period)
+        self.phi1 = np.vstack([np.linalg.matrix_power(a1, j) for j in range(1, n + 1)])  # (2n, 2)
+        gamma1 = np.zeros((2 * n, n))
+        for j in range(n):  # row pair j: [y; y_dot] at stage j + 1
             for i in range(j + 1):
-                gamma[j * nx : (j + 1) * nx, i * NY : (i + 1) * NY] = np.linalg.matrix_power(a, j - i) @ b
-        self.gamma = gamma
-        qx = np.zeros((nx, nx))
-        qx[:NY, :NY] = q * np.eye(NY)  # H' Q H: outputs only
-        self.terminal = np.zeros((nx, nx))
+                gamma1[2 * j : 2 * j + 2, i] = (np.linalg.matrix_power(a1, j - i) @ b1).ravel()
+        self.gamma1 = gamma1
+        q1 = np.diag([q, 0.0])  # H' Q H on one output: its position only
+        self.terminal1 = np.zeros((2, 2))
         if terminal_weight > 0:
-            self.terminal = terminal_weight * linalg.solve_discrete_are(
-                a, b, qx + 1e-9 * np.eye(nx), (s + r) * np.eye(NY)
-            )
-        qbar = np.kron(np.eye(n), qx)
-        qbar[-nx:, -nx:] += self.terminal
-        self.qbar = qbar
-        self.sbar = s * np.eye(n * NY)
+            riccati = linalg.solve_discrete_are(a1, b1, q1 + 1e-9 * np.eye(2), [[s + r]])
+            self.terminal1 = terminal_weight * riccati
+        self.terminal = np.kron(self.terminal1, np.eye(NY))  # the 12-state Riccati weight
+        qbar1 = np.kron(np.eye(n), q1)
+        qbar1[-2:, -2:] += self.terminal1
+        self.qbar1 = qbar1
         self._q, self._s, self._r = q, s, r
-        diff = np.eye(n * NY) - np.eye(n * NY, k=-NY)
-        self.diff = diff
-        self.rbar = r * np.eye(n * NY)
-        hess = gamma.T @ qbar @ gamma + self.sbar + diff.T @ self.rbar @ diff
-        self.hessian = 2.0 * 0.5 * (hess + hess.T)
-        self.last_rows = gamma[-nx:]  # xi_N = A^N xi_0 + last_rows V
-        self.a_pow_n = np.linalg.matrix_power(a, n)
-        # linear term q = Lx err0 - 2 s v_ref + Lp v_prev, err0 = Phi xi0 - xi_ref
-        self._lx = 2.0 * gamma.T @ qbar
-        self._lx_phi = self._lx @ self.phi
-        self._lp = -2.0 * (diff.T @ self.rbar)[:, :NY]
+        self.diff1 = np.eye(n) - np.eye(n, k=-1)
+        h1 = gamma1.T @ qbar1 @ gamma1 + s * np.eye(n) + r * self.diff1.T @ self.diff1
+        self.hessian1 = 2.0 * 0.5 * (h1 + h1.T)
+        self.hessian1_inv = np.linalg.inv(self.hessian1)
+        self.last_rows = np.kron(gamma1[-2:], np.eye(NY))  # xi_N = A^N xi_0 + last_rows V
+        self.a_pow_n = np.linalg.matrix_power(self.a, n)
+        self._lx1 = 2.0 * gamma1.T @ qbar1  # (n, 2n)
+
+    @property
+    def hessian(self) -> np.ndarray:
+        """H of 0.5 V'HV + q'V: kron(H_1, I_6)."""
+        return np.kron(self.hessian1, np.eye(NY))
+
+    def unconstrained(self, q: np.ndarray) -> np.ndarray:
+        """The unconstrained optimum -H^-1 q, through H_1^-1 on the (n, 6) array of q."""
+        return -(self.hessian1_inv @ q.reshape(self.n, NY)).ravel()
+
+    @property
+    def weights(self) -> tuple[float, float, float]:
+        """(q, r, s) of Q = q I, R = r I, S = s I."""
+        return self._q, self._r, self._s
+
+    # The whole problem's matrices, for the definition of eq. (11) (tests, benchmarks).
+    @property
+    def phi(self) -> np.ndarray:
+        return np.kron(self.phi1, np.eye(NY))
+
+    @property
+    def gamma(self) -> np.ndarray:
+        return np.kron(self.gamma1, np.eye(NY))
+
+    @property
+    def qbar(self) -> np.ndarray:
+        return np.kron(self.qbar1, np.eye(NY))
+
+    @property
+    def diff(self) -> np.ndarray:
+        return np.kron(self.diff1, np.eye(NY))
+
+    @property
+    def sbar(self) -> np.ndarray:
+        return self._s * np.eye(self.n * NY)
+
+    @property
+    def rbar(self) -> np.ndarray:
+        return self._r * np.eye(self.n * NY)
+
+    def _per_output(self, xi0, xi_ref):
+        """The initial state (2, 6) and the references (2n, 6) as rows [y; y_dot] per stage."""
+        x0 = np.asarray(xi0, float).reshape(2, NY)
+        ref = np.asarray(xi_ref, float).reshape(self.n * 2, NY)
+        return x0, ref
 
     def objective_terms(self, xi0, xi_ref, v_ref, v_prev) -> tuple[np.ndarray, float]:
         """q of 0.5 V'HV + q'V, and the constant rest of eq. (11) (OSQP's objective leaves it
-        out); xi_ref (n, 12) for j = 1..N, v_ref (n, 6). Qbar is block diagonal (Q on the
-        outputs, the terminal block last) and S, R are multiples of the identity."""
-        ref, v_ref = xi_ref.ravel(), v_ref.ravel()
-        err = (self.phi @ xi0 - ref).reshape(self.n, 2 * NY)
-        q = self._lx_phi @ xi0 - self._lx @ ref - (2.0 * self._s) * v_ref + self._lp @ v_prev
-        out = err[:, :NY]  # Q acts on the outputs only
-        constant = self._q * float(np.vdot(out, out)) + float(err[-1] @ self.terminal @ err[-1])
-        constant += self._s * float(v_ref @ v_ref) + self._r * float(v_prev @ v_prev)
-        return q, constant
+        out); xi_ref (n, 12) for j = 1..N, v_ref (n, 6)."""
+        x0, ref = self._per_output(xi0, xi_ref)
+        err = self.phi1 @ x0 - ref  # (2n, 6): the free response's error, [y; y_dot] per stage
+        v_ref = np.asarray(v_ref, float).reshape(self.n, NY)
+        q = self._lx1 @ err - (2.0 * self._s) * v_ref
+        q[0] -= (2.0 * self._r) * v_prev  # the first increment v_0 - v_prev
+        out = err[0::2]  # Q acts on the outputs only
+        last = err[-2:]
+        constant = self._q * float(np.vdot(out, out)) + float(np.vdot(last, self.terminal1 @ last))
+        constant += self._s * float(np.vdot(v_ref, v_ref)) + self._r * float(v_prev @ v_prev)
+        return q.ravel(), constant
 
     def predict(self, xi0, v):
-        return (self.phi @ xi0 + self.gamma @ v.ravel()).reshape(self.n, 2 * NY)
+        """[y; y_dot] at stages 1..n, (n, 12), for the inputs V."""
+        x0 = np.asarray(xi0, float).reshape(2, NY)
+        traj = self.phi1 @ x0 + self.gamma1 @ np.asarray(v, float).reshape(self.n, NY)  # (2n, 6)
+        return traj.reshape(self.n, 2 * NY)
 
 
 def steady_state_target(a, b, y_sp, u_des=None, qs: float = 1.0):
