@@ -29,7 +29,7 @@ from cablesim.loop import simulate  # noqa: E402
 from cablesim.runs import prepare  # noqa: E402
 from cablesim.sinks.trace import TraceSink  # noqa: E402
 from controllers.cable.lmpc_qp import NY, SlotMatrix  # noqa: E402
-from controllers.common.qp_seam import BACKENDS, QpOptions, QpSolver  # noqa: E402
+from controllers.common.qp_seam import QpOptions, QpSolver  # noqa: E402
 
 
 class Recording:
@@ -203,7 +203,7 @@ def backend_agreement(recorded, ctrl):
         q, _, values, lo, hi = recorded_qp(rec, ctrl)
         reference.update(q=q, l=lo, u=hi, a_values=values)
         firsts.append(reference.solve().x[:NY])
-    for backend in BACKENDS:
+    for backend in ("osqp", "daqp"):  # hpipm takes the stage-wise form: form_agreement
         solver = QpSolver(
             backend, ctrl.qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=1e-9, max_iter=100000)
         )

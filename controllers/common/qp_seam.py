@@ -319,6 +319,7 @@ class _Daqp:
         self.options = options
         self.model = self._model(self.capacity)
         self.slots: list[int | None] = [None] * self.capacity  # the row in each slot
+        self.every = list(range(a.shape[0]))
         self.q = np.zeros(self.n)
         self.l, self.u = -np.full(a.shape[0], BIG), np.full(a.shape[0], BIG)
         self.update_time = 0.0
@@ -358,8 +359,7 @@ class _Daqp:
         """Put these (slot, row) pairs' rows of A R^-1 and bounds into the block."""
         if slot_rows:
             slots, rows = (list(t) for t in zip(*slot_rows, strict=True))
-            every = len(rows) == self.a.shape[0]
-            self.block[slots] = self.factor.rows(self.a, None if every else np.asarray(rows))
+            self.block[slots] = self.factor.rows(self.a, np.asarray(rows))
             self.upper[slots], self.lower[slots] = self.u[rows], self.l[rows]
 
     def _solve_block(self, f: np.ndarray):
@@ -370,10 +370,8 @@ class _Daqp:
         start = time.perf_counter()
         f = self.factor.apply_t(self.q)
         if not self.options.working_set:  # every row, every tick
-            self.slots = list(range(self.a.shape[0]))
-            self.block, self.upper, self.lower = self._empty(len(self.slots))
-            self._place(list(enumerate(self.slots)))
-            return self._result(self._solve_block(f), self.slots, f, start)
+            self.block, self.upper, self.lower = self.factor.rows(self.a), self.u, self.l
+            return self._result(self._solve_block(f), self.every, f, start)
         slots = self.slots
         self.block, self.upper, self.lower = self._empty(len(slots))
         self._place([(k, r) for k, r in enumerate(slots) if r is not None])  # kept from the last tick
@@ -425,11 +423,14 @@ class _Daqp:
         if status != QpStatus.SOLVED:
             return QpResult(status, f"exitflag {int(exitflag)}", iterations, time.perf_counter() - start,
                             self.update_time, None, None, float(fval))  # fmt: skip
-        y = np.zeros(self.a.shape[0])
         lam = np.asarray(info["lam"], dtype=float)
-        for k, r in enumerate(slots):
-            if r is not None:
-                y[r] = lam[k]
+        if slots is self.every:
+            y = lam
+        else:
+            y = np.zeros(self.a.shape[0])
+            for k, r in enumerate(slots):
+                if r is not None:
+                    y[r] = lam[k]
         x = self.factor.apply(np.asarray(w, dtype=float))
         return QpResult(status, f"exitflag {int(exitflag)}", iterations, time.perf_counter() - start,
                         self.update_time, x, y, float(fval))  # fmt: skip
