@@ -8,6 +8,14 @@
   (a whole number of physics steps); until the first one arrives, the first is held. For the
   loop this equals a measurement delay of the same length; the trace's state stays the true
   state at the tick.
+* the actuators' response and noise (each robot names its own settings, ``plant.torque_*`` of
+  the brachiation robot, ``plant.tension_*`` of the cable robot, through
+  :meth:`PlantDisturbances.actuator`): per control tick the actuator's level follows the
+  (clamped) command as ``level_k = level_{k-1} + k (command_k - level_{k-1})`` (first-order for
+  0 < k < 1, overshooting for 1 < k <= 2, exact for k = 1; it starts at the first command), and
+  white noise of the given standard deviation is added to what it delivers, which is clamped to
+  the actuator's ``ctrlrange``. The trace keeps the command (``ctrl``) and what the actuator
+  delivered (``ctrl_actuator``); a delay then holds the latter back.
 * ``push_force``, ``push_duration``, ``push_interval``: force pulses of this magnitude, in a
   random direction (the robot's ``push_axes``), on the robot's main body (``push_body``) at
   its centre of mass, lasting ``push_duration``; the gaps between pulse starts are uniform in
@@ -40,6 +48,10 @@ class PlantDisturbances:
         1.0, "mean time between pulse starts (gaps uniform in [0.5, 1.5] of it)", "s", 0.0, 1e3, lo_open=True
     )
 
+    def actuator(self) -> tuple[float, float]:
+        """(noise std, response k) of the robot's actuators; (0, 1): ideal."""
+        return 0.0, 1.0
+
 
 @dataclass
 class Pulse:
@@ -68,7 +80,7 @@ class DisturbanceDriver:
         plant = robot.plant
         if not isinstance(plant, PlantDisturbances):
             return None
-        if plant.delay <= 0 and plant.push_force <= 0:
+        if plant.delay <= 0 and plant.push_force <= 0 and plant.actuator() == (0.0, 1.0):
             return None
         return cls(model, robot, plant, duration, rng)
 
@@ -82,6 +94,13 @@ class DisturbanceDriver:
             )
         self.delay = steps * dt
         self.queue: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (time due, ctrl)
+        self.noise, self.response = plant.actuator()
+        self.actuated = self.noise > 0 or self.response != 1.0
+        self.level: np.ndarray | None = None  # the actuators' noiseless level
+        self.rng = rng
+        limited = model.actuator_ctrllimited.astype(bool)
+        self.ctrl_lo = np.where(limited, model.actuator_ctrlrange[:, 0], -np.inf)
+        self.ctrl_hi = np.where(limited, model.actuator_ctrlrange[:, 1], np.inf)
         self.in_effect: np.ndarray | None = None
         self.pulses: list[Pulse] = []
         if plant.push_force > 0:
@@ -95,7 +114,14 @@ class DisturbanceDriver:
         self.pushing = False
 
     def commanded(self, data: mujoco.MjData, t: float) -> None:
-        """The robot has just written its command into ``data.ctrl``: delay it."""
+        """The robot has just written its command into ``data.ctrl``: the actuators respond to
+        it, then the delay holds it back."""
+        if self.actuated:
+            command = data.ctrl.copy()
+            level = command if self.level is None else self.level + self.response * (command - self.level)
+            self.level = level
+            noise = self.noise * self.rng.standard_normal(command.shape) if self.noise > 0 else 0.0
+            data.ctrl[:] = np.clip(level + noise, self.ctrl_lo, self.ctrl_hi)
         if self.delay <= 0:
             return
         ctrl = data.ctrl.copy()
@@ -133,6 +159,8 @@ class DisturbanceDriver:
 
     def row(self, data: mujoco.MjData) -> dict:
         out = {}
+        if self.actuated:
+            out["ctrl_actuator"] = (self.queue[-1][1] if self.delay > 0 else data.ctrl).copy()
         if self.delay > 0:
             out["ctrl_in_effect"] = data.ctrl.copy()
         if self.pulses:

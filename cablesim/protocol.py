@@ -163,7 +163,8 @@ class Display:
 class RobustnessLevels:
     """A robot's robustness battery (``cablesim robustness``; cablesim/sweeps/robustness.py):
     the controllers it scores by default, the run length, the nominal value of each model
-    parameter to mismatch, the levels of sensor noise and pushes, and extra cases by
+    parameter to mismatch, the levels of sensor noise, pushes and the actuators' noise and
+    response (with the robot's names of those settings), and extra cases by
     ``"category: case"`` label."""
 
     controllers: tuple[str, ...]
@@ -173,6 +174,8 @@ class RobustnessLevels:
     push_force: tuple[float, ...]
     push_duration: float
     push_interval: float
+    actuator_noise: tuple[str, tuple[float, ...]] = ("", ())  # (setting, levels)
+    actuator_response: tuple[str, tuple[float, ...]] = ("", ())  # (setting, levels of k)
     extra: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
 

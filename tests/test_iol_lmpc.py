@@ -127,7 +127,7 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     # rebuild the QP data exactly as the controller did on its first tick
     ctrl.reset(None)
     xi0 = np.concatenate([obs.pose, obs.pose_rate])
-    xi_ref, v_ref = ctrl._targets(obs)
+    xi_ref, v_ref = ctrl._targets(obs.t, obs.reference)
     states = ctrl._horizon_states(xi0)
     drift, gain = output_affine_batch(dyn, states[:, :6], states[:, 6:])
     qp = ctrl.qp
@@ -257,9 +257,9 @@ def test_disturbance_observer_converges_to_a_constant_disturbance(model):
     v = np.array([0.1, 0.0, -0.3, 0.0, 0.01, 0.0])
     ctrl.v_plan, ctrl.v_prev = np.zeros((25, 6)), v
     rate = np.zeros(6)
-    ctrl._update_disturbance(rate)  # the first call only records the rate
+    ctrl._update_disturbance(rate, v)  # the first call only records the rate
     for k in range(1, 40):
         rate = rate + 0.01 * (v + d - ctrl.d_hat)  # one tick of the disturbed chain
-        ctrl._update_disturbance(rate)
+        ctrl._update_disturbance(rate, v)
         np.testing.assert_allclose(ctrl.d_hat, d * (1 - 0.7**k), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(ctrl.d_hat, d, rtol=1e-5)

@@ -4,8 +4,10 @@ for each controller and scored per category as a success fraction (the RealAIGym
 The categories (each robot gives its levels and its success criterion, docs/sweeps.md, "Robustness
 battery"): model mismatch (each model parameter of the plant at -30, -20, -10, +10, +20,
 +30 %), sensor noise (three levels of ``plant.sensor_noise``), delay (``plant.delay``, 10 to
-40 ms), pushes (three magnitudes of ``plant.push_force``) and, for the cable robot, a snapped
-cable (``plant.cable_failure``)."""
+40 ms, compensated: ``controller.delay`` set to it where the controller has that setting;
+one uncompensated 40 ms case in its own category), pushes (three magnitudes of
+``plant.push_force``), the actuators' noise and response (the robot's settings and levels)
+and, for the cable robot, a snapped cable (``plant.cable_failure``)."""
 
 from __future__ import annotations
 
@@ -43,11 +45,18 @@ def battery(robot_cls) -> list[Case]:
     for std in spec.sensor_noise:
         cases.append(Case("sensor noise", f"sensor_noise {std:g}", (f"plant.sensor_noise={std:g}",)))
     for delay in DELAYS_S:
-        cases.append(Case("delay", f"delay {delay * 1e3:g} ms", (f"plant.delay={delay:g}",)))
+        sets = (f"plant.delay={delay:g}", f"controller.delay={delay:g}")
+        cases.append(Case("delay", f"delay {delay * 1e3:g} ms, compensated", sets))
+    worst = max(DELAYS_S)
+    cases.append(Case("delay uncompensated", f"delay {worst * 1e3:g} ms", (f"plant.delay={worst:g}",)))
     for force in spec.push_force:
         sets = (f"plant.push_force={force:g}", f"plant.push_duration={spec.push_duration:g}",
                 f"plant.push_interval={spec.push_interval:g}")  # fmt: skip
         cases.append(Case("pushes", f"push {force:g} N", sets))
+    for category, (key, levels) in (("actuator noise", spec.actuator_noise),
+                                    ("actuator response", spec.actuator_response)):  # fmt: skip
+        for level in levels:
+            cases.append(Case(category, f"{key.partition('.')[2]} {level:g}", (f"{key}={level:g}",)))
     for label, sets in spec.extra.items():
         category, _, name = label.partition(": ")
         cases.append(Case(category, name, tuple(sets)))
@@ -86,7 +95,7 @@ def run_battery(
             plan = SweepPlan(scenario, controller, duration, (), [], seeds)
             labels = {i: {"category": c.category, "case_label": c.label} for i, c in enumerate(cases)}
             plan.extra_columns = labels
-            case_sets = [dict(s.split("=", 1) for s in c.sets) for c in cases]
+            case_sets = [_for_controller(controller, dict(s.split("=", 1) for s in c.sets)) for c in cases]
             try:
                 _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=case_sets)
             except SweepInterrupted as exc:
@@ -127,6 +136,17 @@ def run_battery(
     (out / "robustness.md").write_text(markdown(result))
     result["figure"] = str(figure(result, out))
     return result
+
+
+def _for_controller(controller: str, sets: dict) -> dict:
+    """A case's settings less the ``controller.*`` ones this controller does not have (a
+    compensated delay case runs uncompensated with a controller that cannot compensate)."""
+    from dataclasses import fields
+
+    from cablesim.registry import load_controller_class
+
+    names = {f.name for f in fields(load_controller_class(controller).Settings)}
+    return {k: v for k, v in sets.items() if not k.startswith("controller.") or k.split(".", 1)[1] in names}
 
 
 def _successes(robot_cls, rows: list[dict]) -> int:

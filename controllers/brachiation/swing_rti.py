@@ -30,13 +30,16 @@ import numpy as np
 
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
-from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position
+from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position, state_derivative
 from cablesim.robots.brachiation.dynamics_symbolic import NX
 from cablesim.setting_fields import nested, setting
 from controllers.brachiation import planner_worker
 from controllers.brachiation.planner_worker import ReplanRequest
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights
 from controllers.brachiation.swing_plan import PlannerSettings, SwingPlan, plan_swing, post_grasp_state
+from controllers.common.delay import InFlight
+
+PREDICTION_STEP = 1e-3  # s: RK4 steps of the delay's prediction
 
 TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # theta1 and theta3 wind; theta2 has stops
 
@@ -82,6 +85,10 @@ class SwingRtiSettings:
         0.35, "the next swing is planned this long before the catch, from the predicted grasp", "s", 0.0, 5.0
     )
     replan_interval: float = setting(0.3, "at least this long between two requests", "s", 0.0, 10.0)
+    delay: float = setting(
+        0.0, "loop delay to compensate: the state is predicted this far ahead (controllers/common/delay.py)",
+        "s", 0.0, 1.0,
+    )  # fmt: skip
     planner: PlannerSettings = nested(
         PlannerSettings, "the swing planner (controllers/brachiation/swing_plan.py)"
     )
@@ -115,6 +122,7 @@ class SwingRtiController:
             for hand, chain in model.chains.items()
         }
         self.weights = np.array([settings.q_angle] * 3 + [settings.q_rate] * 3)
+        self.in_flight = InFlight(settings.delay, period, PREDICTION_STEP)  # motor torques (data.ctrl's sign)
         self.gaits: dict[int, SwingPlan] = {}
         self.spacing: float | None = None
         self.reset(None)
@@ -286,6 +294,7 @@ class SwingRtiController:
         self.replans = 0
         self.cache_hit = False
         self.fresh = True
+        self.in_flight.reset()
         if observation is not None:
             self._prepare_plans(observation)
 
@@ -308,19 +317,29 @@ class SwingRtiController:
         e = x - x_ref
         return float(np.sqrt(e @ (self.weights * e) / self.settings.q_angle))
 
+    def _predicted(self, obs, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """(t + delay, the state then) under the torques in flight, in this phase's chain (a
+        motor torque m is m on theta2 while hand 1 holds, -m while hand 2 does)."""
+        if self.in_flight.delay <= 0 or not self.in_flight.sent:
+            return obs.t, x
+        chain, sign = self.model.chains[obs.fixed_hand], 1.0 if obs.fixed_hand == 1 else -1.0
+        x = self.in_flight.predict(x, obs.t, lambda q, m: state_derivative(chain, q, sign * float(m[0])))
+        return obs.t + self.in_flight.delay, x
+
     def step(self, obs) -> StepResult:
         x_meas = np.concatenate([obs.theta, obs.theta_dot])
         if (obs.fixed_hand, obs.grasps) != self.phase_key:
             self._start_phase(obs, x_meas)
         entered = time.perf_counter()
         self._poll_replan(0.0)
+        t, x_meas = self._predicted(obs, x_meas)
         n = self.settings.horizon
-        x_ref, u_ref = self._reference(obs.t)
+        x_ref, u_ref = self._reference(t)
         tracker = self.trackers[obs.fixed_hand]
         if self.fresh:  # a new plan: start from it
             tracker.warm_start(x_ref[: n + 1], u_ref[:n])
             self.fresh = False
-        into = obs.t - self.t_plan
+        into = t - self.t_plan
         goal_stage = int(
             np.clip(round((self.plan.duration - into) / self.period), self.settings.min_catch_stages, n)
         )
@@ -353,11 +372,12 @@ class SwingRtiController:
             detail = "diverged step" if diverged else "over the wall-time cap"
             detail += ": plan feed-forward + last feedback"
         error = self._error(x_meas, x_ref[0])
-        late = obs.t - self.t_plan > self.plan.duration + self.settings.late_after
+        late = t - self.t_plan > self.plan.duration + self.settings.late_after
         if error > self.settings.replan_error or late:
             self._request_replan(obs, x_meas, None if diverged else tracker)
         if self.plan.duration - into <= self.settings.plan_ahead and not diverged:
             self._plan_next_phase(obs, tracker, goal_stage - 1)  # the guess was shifted by a stage
+        self.in_flight.record(obs.t, [u if obs.fixed_hand == 1 else -u])
         self._pace(0.8 * self.period - (time.perf_counter() - entered))
         chain = self.model.chains[obs.fixed_hand]
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.x_bar])
@@ -372,7 +392,7 @@ class SwingRtiController:
             extra={
                 "over_period": float(over),
                 "plan_error": error,
-                "plan_time_s": obs.t - self.t_plan,
+                "plan_time_s": t - self.t_plan,
                 "replans": float(self.replans),
                 "plan_cache_hit": float(self.cache_hit),
             },

@@ -14,6 +14,7 @@ from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.setting_fields import setting
 from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.in_flight import predicted_observation, tension_in_flight
 from controllers.cable.iol_pd import ErrorIntegral, PidSettings, loop_gains
 
 optimize = lazy_module("scipy.optimize")
@@ -47,13 +48,16 @@ class CtcTdqpController:
         self.integral = ErrorIntegral(6, settings.integral_band, period)
         umax = model.params.tension_max
         self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
+        self.in_flight = tension_in_flight(settings.delay, period)
 
     def reset(self, observation) -> None:
         self.integral.reset()
+        self.in_flight.reset()
 
     def step(self, obs) -> StepResult:
         if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
+        t_tick, obs = obs.t, predicted_observation(self.dyn, self.in_flight, obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         rot_ref = rotation_from_euler(pose[3:])
         e_ref = euler_rate_matrix(pose[3:])
@@ -69,6 +73,7 @@ class CtcTdqpController:
         jac = self.dyn.structure_matrix(obs.position, obs.rotation)
         sol = optimize.lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
         residual = float(np.linalg.norm(jac @ sol.x - wrench))
+        self.in_flight.record(t_tick, sol.x)
         return StepResult(
             command=sol.x,
             cost=residual,

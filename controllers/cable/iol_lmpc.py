@@ -29,6 +29,7 @@ from controllers.cable.lmpc_qp import (
     steady_state_target,
 )
 from controllers.cable.lmpc_stagewise import StagewiseLmpc
+from controllers.common.delay import InFlight
 from controllers.common.qp_seam import KroneckerHessian, QpOptions, QpSolver
 
 WORKING_SET_FROM = 50  # auto: the working-set form from this horizon on (the measured crossover)
@@ -86,6 +87,10 @@ class IolLmpcSettings:
         "skip the QP backend when the unconstrained optimum meets every bound (then it is the solution)",
     )
     offset_free: bool = setting(True, "estimate a constant output-acceleration disturbance and cancel it")
+    delay: float = setting(
+        0.0, "loop delay to compensate: the state is predicted this far ahead (controllers/common/delay.py)",
+        "s", 0.0, 1.0,
+    )  # fmt: skip
     observer_gain: float = setting(
         0.3,
         "offset-free: share of each tick's acceleration residual taken into the estimate (Luenberger gain)",
@@ -127,6 +132,7 @@ class IolLmpcController:
             if settings.terminal == "hard"
             else None
         )
+        self.in_flight = InFlight(settings.delay, period, period)  # v: exact steps of the double integrator
         self.problem = self._build(self.qp, hard=settings.terminal == "hard")
         self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
         self.reset(None)
@@ -187,13 +193,14 @@ class IolLmpcController:
         self.d_hat = np.zeros(NY)  # estimated disturbance on y'' (offset-free)
         self.last_rate: np.ndarray | None = None  # y_dot at the previous tick
         self._states = np.zeros((self.settings.horizon, 2 * NY))
+        self.in_flight.reset()
 
-    def _targets(self, obs):
+    def _targets(self, t: float, reference):
         n, dt = self.settings.horizon, self.period
         if self.settings.target == "preview":
-            pose, rate, acc = obs.reference.sample(obs.t + dt * np.arange(n + 1))
+            pose, rate, acc = reference.sample(t + dt * np.arange(n + 1))
             return np.hstack([pose[1:], rate[1:]]), acc[:n]
-        pose, _, _ = obs.reference.sample(obs.t)
+        pose, _, _ = reference.sample(t)
         xi_d, v_d = steady_state_target(self.qp.a, self.qp.b, pose[0], qs=self.settings.qs)
         return np.tile(xi_d, (n, 1)), np.tile(v_d, (n, 1))
 
@@ -209,10 +216,17 @@ class IolLmpcController:
         if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
         xi0 = np.concatenate([obs.pose, obs.pose_rate])
-        xi_ref, v_ref = self._targets(obs)
+        t = obs.t
+        if self.in_flight.delay > 0:  # the state when this tick's v starts to act, under the v's in flight
+            acting = self.in_flight.mean_command(t - self.period, t)  # over the last interval
+            xi0 = self.in_flight.predict(xi0, t, lambda x, v: np.concatenate([x[NY:], v]))
+            t += self.in_flight.delay
+        else:
+            acting = self.v_prev
+        xi_ref, v_ref = self._targets(t, obs.reference)
         states = self._horizon_states(xi0)
         if self.settings.offset_free:
-            self._update_disturbance(obs.pose_rate)
+            self._update_disturbance(obs.pose_rate, self.v_prev if acting is None else acting)
         # u = W^-1 (v - P - d_hat): the mapped bounds use the disturbance estimate
         drift, rows, lo, hi = self.horizon_map(states, self.d_hat)
         self.last_qp = {
@@ -241,6 +255,7 @@ class IolLmpcController:
         u = rows[0] @ (v[0] - drift[0])  # eq. (16), W^-1 from the mapping
         self.v_plan = v
         self.v_prev = v[0]
+        self.in_flight.record(obs.t, v[0])
         self.plan = self.qp.predict(xi0, v)
         return StepResult(
             command=u,
@@ -257,13 +272,14 @@ class IolLmpcController:
             },
         )
 
-    def _update_disturbance(self, rate: np.ndarray) -> None:
+    def _update_disturbance(self, rate: np.ndarray, acting: np.ndarray) -> None:
         """Luenberger observer of a constant disturbance d on y'' = P + W u + d: with
         u = W^-1 (v - P - d_hat) the plant gives y'' = v + d - d_hat, so the residual of the
-        measured acceleration over the last tick, r = (y_dot_k - y_dot_k-1) / T - v_k-1, is
-        d - d_hat; d_hat <- d_hat + L r, L = observer_gain (error decays as (1 - L)^k)."""
+        measured acceleration over the last tick, r = (y_dot_k - y_dot_k-1) / T - v, is
+        d - d_hat, with v what acted over that tick (v_k-1, or with a delay the v's that
+        arrived then); d_hat <- d_hat + L r, L = observer_gain (error decays as (1 - L)^k)."""
         if self.last_rate is not None and self.v_plan is not None:
-            residual = (rate - self.last_rate) / self.period - self.v_prev
+            residual = (rate - self.last_rate) / self.period - acting
             self.d_hat = self.d_hat + self.settings.observer_gain * residual
         self.last_rate = np.array(rate, dtype=float)
 

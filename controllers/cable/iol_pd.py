@@ -11,6 +11,7 @@ import numpy as np
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import setting
 from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.in_flight import predicted_observation, tension_in_flight
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,10 @@ class PidSettings:
         10.0,
         lo_open=True,
     )
+    delay: float = setting(
+        0.0, "loop delay to compensate: the state is predicted this far ahead (controllers/common/delay.py)",
+        "s", 0.0, 1.0,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -83,13 +88,16 @@ class IolPdController:
         self.period = period
         self.kp, self.kd, self.ki = loop_gains(settings)
         self.integral = ErrorIntegral(6, settings.integral_band, period)
+        self.in_flight = tension_in_flight(settings.delay, period)
 
     def reset(self, observation) -> None:
         self.integral.reset()
+        self.in_flight.reset()
 
     def step(self, obs) -> StepResult:
         if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
+        t_tick, obs = obs.t, predicted_observation(self.dyn, self.in_flight, obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         error = pose - obs.pose
         integral = self.integral.add(error)
@@ -97,6 +105,7 @@ class IolPdController:
         drift, gain = self.dyn.output_affine(obs.pose, obs.pose_rate)
         raw = np.linalg.solve(gain, v - drift)
         u = np.clip(raw, 0.0, self.dyn.params.tension_max)
+        self.in_flight.record(t_tick, u)
         clipped = bool(np.any(u != raw))
         return StepResult(
             command=u, status=Status.CLIPPED if clipped else Status.OK, extra={"clipped": float(clipped)}

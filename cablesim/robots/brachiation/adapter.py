@@ -133,6 +133,8 @@ class BrachiationRobot(RobotBase):
         push_force=(1.0, 3.0, 10.0),
         push_duration=0.1,
         push_interval=2.0,
+        actuator_noise=("plant.torque_noise", (0.3, 0.6, 1.1)),  # N m, up to RealAIGym's 1.1
+        actuator_response=("plant.torque_response", (0.1, 0.5, 1.5, 2.0)),  # RealAIGym's range of k
     )
     push_body, push_axes = "body", (0, 2)  # plant.push_* pulses: the body, in the robot's plane
     per_physics_step = True  # the grasp supervisor looks at every physics step

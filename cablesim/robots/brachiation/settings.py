@@ -39,6 +39,20 @@ class BrachiationPlant(PlantDisturbances):
         0.0,
         10.0,
     )
+    torque_noise: float = setting(
+        0.0, "std of white noise on the torque the motor delivers, per tick (seeded)", "N m", 0.0, 1e3
+    )
+    torque_response: float = setting(
+        1.0,
+        "motor response k per tick: level += k (command - level) (1: exact; below: lag; above: overshoot)",
+        "",
+        0.0,
+        2.0,
+        lo_open=True,
+    )
+
+    def actuator(self) -> tuple[float, float]:
+        return self.torque_noise, self.torque_response
 
 
 @dataclass(frozen=True)

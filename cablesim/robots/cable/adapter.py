@@ -178,6 +178,8 @@ class CableRobot(RobotBase):
         push_force=(10.0, 30.0, 60.0),
         push_duration=0.1,
         push_interval=1.0,
+        actuator_noise=("plant.tension_noise", (0.5, 1.0, 2.0)),  # N, against tensions of 20-60 N
+        actuator_response=("plant.tension_response", (0.1, 0.5, 1.5, 2.0)),
         extra={f"snapped cable: cable {i} at 2 s": (f"plant.cable_failure={i}@2",) for i in (1, 3, 5)},
     )
     push_body, push_axes = "platform", (0, 1, 2)  # plant.push_* pulses: the platform, any direction

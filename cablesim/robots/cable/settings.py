@@ -34,6 +34,20 @@ class CablePlant(PlantDisturbances):
         0.0, "quantization step of the measured cable lengths (0: none)", "m", 0.0, 0.1
     )
     cable_failure: str = setting("", "I@T: cable I (1-6) goes slack at time T s (empty: none)")
+    tension_noise: float = setting(
+        0.0, "std of white noise on the tension each winch delivers, per tick (seeded)", "N", 0.0, 1e4
+    )
+    tension_response: float = setting(
+        1.0,
+        "winch response k per tick: level += k (command - level) (1: exact; below: lag; above: overshoot)",
+        "",
+        0.0,
+        2.0,
+        lo_open=True,
+    )
+
+    def actuator(self) -> tuple[float, float]:
+        return self.tension_noise, self.tension_response
 
     def __post_init__(self):
         require(self.inertia is None or len(self.inertia) == 3, "inertia needs three principal moments")

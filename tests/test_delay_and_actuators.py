@@ -1,0 +1,116 @@
+"""Loop-delay compensation (``controller.delay``) against closed forms, the actuators' response
+and noise (``plant.torque_*``, ``plant.tension_*``) against their recurrence, and the bad input
+of both."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import cablesim
+from controllers.common.delay import InFlight
+
+
+def double_integrator(x, u):
+    return np.concatenate([x[1:], u])
+
+
+def test_the_prediction_of_a_double_integrator_over_its_delay_is_exact():
+    """Commands u_j sent at t_j = j T act from t_j + d: the state at t + d from the pieces of
+    constant acceleration, y += v h + a h^2 / 2, v += a h, against the predictor."""
+    period, delay = 0.01, 0.025  # 2.5 ticks in flight
+    in_flight = InFlight(delay, period, max_step=period)
+    sent = {0: 1.0, 1: -2.0, 2: 0.5, 3: 3.0, 4: -1.0}
+    for j, u in sent.items():
+        in_flight.record(j * period, [u])
+    t, x = 5 * period, np.array([0.3, -0.7])
+    # over [t, t + d) = [0.05, 0.075): u_2 until 0.045 + ... : arrivals t_j + d = 0.025 + j T
+    pieces = [(0.055 - 0.05, sent[2]), (0.065 - 0.055, sent[3]), (0.075 - 0.065, sent[4])]
+    y, v = x
+    for h, a in pieces:
+        y, v = y + v * h + 0.5 * a * h * h, v + a * h
+    np.testing.assert_allclose(in_flight.predict(x, t, double_integrator), [y, v], atol=1e-15)
+    assert [(round(h, 12), float(u[0])) for h, u in in_flight.segments(t, t + delay)] == [
+        (round(h, 12), a) for h, a in pieces
+    ]
+
+
+def test_the_first_command_is_held_until_it_arrives_and_nothing_predicts_the_first_tick():
+    in_flight = InFlight(0.03, 0.01, 0.01)
+    x = np.array([1.0, 2.0])
+    np.testing.assert_array_equal(in_flight.predict(x, 0.0, double_integrator), x)  # nothing sent yet
+    in_flight.record(0.0, [4.0])  # arrives at 0.03; the plant holds it from the start
+    pieces = in_flight.segments(0.01, 0.04)
+    assert sum(h for h, _ in pieces) == pytest.approx(0.03) and all(u[0] == 4.0 for _, u in pieces)
+    assert InFlight(0.0, 0.01, 0.01).segments(0.0, 0.0) == []
+
+
+def run_trace(scenario, *sets, seed=0, duration=0.5):
+    return cablesim.run(
+        scenario, duration=duration, seed=seed, settings=dict(s.split("=", 1) for s in sets)
+    ).trace
+
+
+def motor_command(trace) -> np.ndarray:
+    """The command in the actuators' own units (data.ctrl): the brachiation motor's sign flips
+    against the paper's theta2 while hand 2 holds the line."""
+    if "fixed_hand" not in trace:
+        return trace["ctrl"]
+    return trace["ctrl"] * np.where(trace["fixed_hand"] == 1, 1.0, -1.0).reshape(-1, 1)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "prefix", "k"), [("brachiation-traverse", "torque", 0.4), ("cable-seed", "tension", 1.6)]
+)
+def test_the_actuator_response_follows_its_recurrence(scenario, prefix, k):
+    """level_0 = command_0, level_j = level_{j-1} + k (command_j - level_{j-1}), clamped to the
+    actuators' range; the trace keeps both."""
+    trace = run_trace(scenario, f"plant.{prefix}_response={k}", duration=3.0)
+    command, delivered = motor_command(trace), trace["ctrl_actuator"]
+    level = command[0].copy()
+    lo, hi = (-30.0, 30.0) if prefix == "torque" else (0.0, 100.0)
+    for j in range(len(command)):
+        if j:
+            level = level + k * (command[j] - level)
+        np.testing.assert_allclose(delivered[j], np.clip(level, lo, hi), atol=1e-9)
+    assert np.max(np.abs(delivered - command)) > 0.1  # it does lag (or overshoot)
+
+
+def test_the_actuator_noise_is_seeded():
+    a, b, c = (
+        run_trace("brachiation-sim1", "plant.torque_noise=1.1", seed=s, duration=10.0) for s in (3, 3, 4)
+    )
+    np.testing.assert_array_equal(a["ctrl_actuator"], b["ctrl_actuator"])
+    assert not np.array_equal(a["ctrl_actuator"], c["ctrl_actuator"])
+    noise = a["ctrl_actuator"] - motor_command(a)
+    inside = np.abs(a["ctrl"]) < 25  # away from the clamp
+    assert inside.sum() > 50 and 0.8 < float(np.std(noise[inside])) < 1.4
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["run", "cable-seed", "--set", "controller.delay=-0.01"], "controller.delay"),
+        (["run", "brachiation-sim1", "--set", "plant.torque_response=0"], "torque_response"),
+        (["run", "brachiation-sim1", "--set", "plant.torque_response=2.5"], "torque_response"),
+        (["run", "cable-seed", "--set", "plant.tension_noise=-1"], "tension_noise"),
+        (["run", "cable-seed", "--set", "plant.torque_noise=1"], "torque_noise"),
+    ],
+)
+def test_bad_fault_settings_are_one_line_and_exit_2(args, words):
+    done = subprocess.run([sys.executable, "-m", "cablesim.cli", *args], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert words in done.stderr and len(done.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("controller", ["iol-lmpc", "iol-pd", "ctc-tdqp"])
+def test_compensating_the_loop_delay_tracks_better(controller):
+    """cable-seed with a 40 ms loop delay: the settled error with controller.delay = 0.04 is
+    smaller than without, and no tension request leaves its bounds."""
+    plain = cablesim.run("cable-seed", controller=controller, settings={"plant.delay": 0.04}).metrics
+    kept = cablesim.run(
+        "cable-seed", controller=controller, settings={"plant.delay": 0.04, "controller.delay": 0.04}
+    ).metrics
+    assert kept["completed"]
+    assert kept["position_rms_settled_m"] < 0.5 * plain["position_rms_settled_m"] or not plain["completed"]
