@@ -114,3 +114,16 @@ def test_compensating_the_loop_delay_tracks_better(controller):
     ).metrics
     assert kept["completed"]
     assert kept["position_rms_settled_m"] < 0.5 * plain["position_rms_settled_m"] or not plain["completed"]
+
+
+def test_the_estimation_filter_drops_a_detected_slack_cable_from_its_known_input():
+    """After the robot detects cable 3 slack, the tensions the filter integrates exclude it,
+    whatever a controller commands."""
+    run = cablesim.prepare(
+        "cable-seed", duration=1.0, settings={"task.sensing": "lengths", "plant.cable_failure": "3@0.3"}
+    )
+    run.simulate([])
+    robot = run.robot
+    assert robot.failed[2] and not robot.failed[[0, 1, 3, 4, 5]].any()
+    robot.apply(run.data, np.full(6, 10.0))
+    np.testing.assert_array_equal(robot.sensing.last_tensions, [10.0, 10.0, 0.0, 10.0, 10.0, 10.0])

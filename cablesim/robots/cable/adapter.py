@@ -333,8 +333,8 @@ class CableRobot(RobotBase):
             self.model.actuator_gainprm[cable, 0] = 0.0  # plant.cable_failure: its motor pulls no more
             self._failed_in_plant = True
             self._events.append({"t": float(data.time), "kind": "cable_failure", "cable": cable + 1})
-        if self.sensing is not None:
-            self.sensing.applied(applied)
+        if self.sensing is not None:  # the filter's known input: the cables not detected slack
+            self.sensing.applied(np.where(self.failed, 0.0, applied))
         return applied
 
     def tick_events(self) -> list[dict]:
