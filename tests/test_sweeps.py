@@ -301,29 +301,45 @@ def test_sensor_noise_perturbs_the_observation_not_the_truth():
 
 def test_robustness_battery_table(tmp_path):
     out = tmp_path / "rb"
-    proc = cli("robustness", "cable-seed", "--controller", "iol-lmpc", "--seeds", "1", "--duration", "3",
+    proc = cli("robustness", "cable-seed", "--controller", "iol-lmpc", "--seeds", "1", "--duration", "3.5",
                "--categories", "delay,snapped cable", "--workers", "2", "--out", str(out))  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     result = json.loads((out / "robustness.json").read_text())
     scores = result["scores"]["iol-lmpc"]
     assert list(scores) == ["delay", "snapped cable"]
-    assert scores["delay"]["runs"] == 4 and scores["snapped cable"]["runs"] == 3
-    assert scores["snapped cable"]["score"] == 0.0  # five cables cannot hold the reference
+    assert (
+        scores["delay"]["runs"] == 4 and scores["snapped cable"]["runs"] == 24
+    )  # 6 cables x 2 times x 2 refs
+    assert scores["snapped cable"]["score"] == 0.0  # no controller recovers yet
     rows = list(csv.DictReader(open(out / "iol-lmpc" / "results.csv")))
     from cablesim.robots.cable import CableRobot
+
+    def number(text):
+        return None if text in ("", None) else float(text)
 
     for category, per in scores.items():
         mine = [r for r in rows if r["category"] == category]
         wins = sum(
             CableRobot.robustness_success(
                 {
-                    "position_rms_settled_m": float(r["position_rms_settled_m"] or "nan"),
+                    "category": r["category"],
+                    "position_rms_settled_m": number(r["position_rms_settled_m"]),
                     "tension_violation_ticks": int(float(r["tension_violation_ticks"] or -1)),
+                    "failure_lost": {"True": True, "False": False}.get(r.get("failure_lost", "")),
+                    "failure_excursion_max_m": number(r.get("failure_excursion_max_m")),
+                    "failure_tilt_max_deg": number(r.get("failure_tilt_max_deg")),
+                    "failure_time_to_rest_s": number(r.get("failure_time_to_rest_s")),
+                    "failure_intact_tension_violation_ticks": number(
+                        r.get("failure_intact_tension_violation_ticks")
+                    ),
                 }  # fmt: skip
             )
             for r in mine
         )
         assert wins == per["successes"]
+    assert all(
+        r["failure_detection_delay_s"] not in ("", None) for r in rows if r["category"] == "snapped cable"
+    )
     table = (out / "robustness.md").read_text()
     assert "| iol-lmpc | " in table and f"({scores['delay']['successes']}/4)" in table
     assert (out / "robustness.png").stat().st_size > 1000

@@ -63,7 +63,9 @@ TRACE_SCHEMA = {
     "fk_time_s": "wall time of the tick's forward kinematics (s)",
     "fk_error_norm": "position part of fk_error, its length (m)",
     "estimate_error_norm": "position part of estimate_error, its length (m)",
+    "failed_cables": "with plant.cable_failure: the cables the robot has detected slack (1 each)",
     "const_umax": "upper tension bound of each cable (N), the motors' ctrlrange",
+    "const_anchor_box": "the anchors' bounding box, rows min and max of x, y, z (m)",
     "const_settle_time": "settled metrics count from this time on (s)",
 }
 
@@ -160,6 +162,18 @@ class CableObservation:
     failed_cables: np.ndarray | None = None  # cables detected slack (bool per cable)
 
 
+SNAPPED_CABLE_CASES = {  # every cable, early and late, on the paper's reference and the shipped circle
+    f"snapped cable: cable {i} at {t:g} s, {name}": (f"plant.cable_failure={i}@{t:g}", *sets)
+    for name, sets in (
+        ("paper", ()),
+        ("circle", ("task.reference=circle", "task.initial_pose=0,0,1.2,0,0,0")),
+    )
+    for t in (1.5, 3.0)
+    for i in range(1, N_CABLES + 1)
+}
+RECOVERY = {"excursion_m": 0.2, "tilt_deg": 15.0, "rest_s": 3.0}  # the snapped-cable category's criteria
+
+
 class CableRobot(RobotBase):
     """Adapter between MjData and a cable-robot controller."""
 
@@ -180,7 +194,7 @@ class CableRobot(RobotBase):
         push_interval=1.0,
         actuator_noise=("plant.tension_noise", (0.5, 1.0, 2.0)),  # N, against tensions of 20-60 N
         actuator_response=("plant.tension_response", (0.1, 0.5, 1.5, 2.0)),
-        extra={f"snapped cable: cable {i} at 2 s": (f"plant.cable_failure={i}@2",) for i in (1, 3, 5)},
+        extra=SNAPPED_CABLE_CASES,
     )
     push_body, push_axes = "platform", (0, 1, 2)  # plant.push_* pulses: the platform, any direction
     summary_keys = (
@@ -232,7 +246,8 @@ class CableRobot(RobotBase):
         self.task = task
         self.plant = plant or CablePlant()
         self.reference = make_reference(task.reference)
-        self.umax = CableRobotDynamics.from_model(model).params.tension_max
+        params = CableRobotDynamics.from_model(model).params
+        self.umax, self.anchors = params.tension_max, params.anchors
         self._tension = _sensor_slice(model, "tension")
         self._length = _sensor_slice(model, "length")
         p = self.plant
@@ -354,6 +369,8 @@ class CableRobot(RobotBase):
         }
         if obs.lengths is not None:
             row["lengths"] = obs.lengths
+        if obs.failed_cables is not None:
+            row["failed_cables"] = obs.failed_cables.astype(float)
         est = obs.estimate
         if est is not None:
             fk_error = pose_difference(est.fk.pose, truth)
@@ -372,7 +389,12 @@ class CableRobot(RobotBase):
         return row
 
     def constants(self) -> dict[str, np.ndarray]:
-        return {"const_umax": self.umax.copy(), "const_settle_time": np.asarray(float(self.task.settle_time))}
+        anchors = self.anchors
+        return {
+            "const_umax": self.umax.copy(),
+            "const_settle_time": np.asarray(float(self.task.settle_time)),
+            "const_anchor_box": np.array([anchors.min(axis=0), anchors.max(axis=0)]),
+        }
 
     def prediction_points(self, obs: CableObservation, prediction: np.ndarray) -> np.ndarray:
         """The predicted poses' positions."""
@@ -406,11 +428,24 @@ class CableRobot(RobotBase):
             if "event_kind" in trace
             else 0,
             **_sensing_metrics(trace),
+            **failure_metrics(trace),
         }
 
     @staticmethod
     def robustness_success(row: dict) -> bool:
-        """settled position RMS <= 5 mm and no tension request outside [0, umax]."""
+        """settled position RMS <= 5 mm and no tension request outside [0, umax]; for a snapped
+        cable, the recovery: not lost, excursion <= 0.2 m and tilt <= 15 deg after the
+        failure, at rest within 3 s of it, no intact cable's request outside [0, umax]."""
+        if row.get("category") == "snapped cable":
+            rest = row.get("failure_time_to_rest_s")
+            return (
+                row.get("failure_lost") is False
+                and (row.get("failure_excursion_max_m") or np.inf) <= RECOVERY["excursion_m"]
+                and (row.get("failure_tilt_max_deg") or np.inf) <= RECOVERY["tilt_deg"]
+                and rest is not None
+                and rest <= RECOVERY["rest_s"]
+                and row.get("failure_intact_tension_violation_ticks") == 0
+            )
         settled = row.get("position_rms_settled_m")
         return settled is not None and settled <= 5e-3 and row.get("tension_violation_ticks") == 0
 
@@ -508,6 +543,67 @@ def reference_positions(reference, duration: float) -> np.ndarray:
     """The reference's positions over [0, duration], 400 samples (n, 3)."""
     pose, _, _ = reference.sample(np.linspace(0.0, duration, 400))
     return pose[:, :3]
+
+
+REST_SPEED = 0.01  # m/s: "at rest" after a cable failure, with REST_ANGULAR_SPEED, for REST_HOLD
+REST_ANGULAR_SPEED = 0.05  # rad/s
+REST_HOLD = 0.5  # s
+LOST_TILT_DEG = 30.0
+
+
+def tilt_deg(pose: np.ndarray) -> np.ndarray:
+    """The angle between the platform's z axis and the vertical: cos = cos(roll) cos(pitch)."""
+    return np.degrees(np.arccos(np.clip(np.cos(pose[:, 3]) * np.cos(pose[:, 4]), -1.0, 1.0)))
+
+
+def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
+    """After ``plant.cable_failure``: the detection delay, the largest excursion from the
+    position at the failure and tilt, the time to rest (linear speed < 1 cm/s and angular speed
+    < 0.05 rad/s, held 0.5 s), the intact cables' requests outside [0, umax], whether the
+    platform is lost (tilt > 30 deg, out of the anchors' box, or a non-finite state) and the
+    position RMS from rest to the end. Empty without a failure."""
+    kinds = trace.get("event_kind")
+    if kinds is None or not np.any(kinds == "cable_failure"):
+        return {}
+    k = int(np.flatnonzero(kinds == "cable_failure")[0])
+    t_fail, cable = float(trace["event_t"][k]), int(trace["event_cable"][k]) - 1
+    t, pose = trace["t"], trace["pose"]
+    after = t >= t_fail - 1e-9
+    out: dict = {"failure_time_s": t_fail, "failure_cable": cable + 1}
+    detected = (
+        np.flatnonzero(after & (trace["failed_cables"][:, cable] > 0)) if "failed_cables" in trace else []
+    )
+    out["failure_detection_delay_s"] = float(t[detected[0]] - t_fail) if len(detected) else None
+    if not after.any():
+        return out
+    p, start = pose[after], pose[after][0, :3]
+    tilt = tilt_deg(p)
+    box = np.asarray(trace["const_anchor_box"]).reshape(2, 3)
+    finite = bool(np.isfinite(p).all())
+    out["failure_excursion_max_m"] = float(np.max(np.linalg.norm(p[:, :3] - start, axis=1)))
+    out["failure_tilt_max_deg"] = float(np.max(tilt))
+    intact = np.delete(trace["command"][after], cable, axis=1)
+    umax = np.delete(np.asarray(trace["const_umax"]), cable)
+    out["failure_intact_tension_violation_ticks"] = int(
+        np.any((intact < -1e-6) | (intact > umax + 1e-6), axis=1).sum()
+    )
+    outside = np.any((p[:, :3] < box[0]) | (p[:, :3] > box[1]))
+    out["failure_lost"] = bool(not finite or np.max(tilt) > LOST_TILT_DEG or outside)
+    qvel = trace["qvel"][after]
+    still = (np.linalg.norm(qvel[:, :3], axis=1) < REST_SPEED) & (
+        np.linalg.norm(qvel[:, 3:6], axis=1) < REST_ANGULAR_SPEED
+    )
+    ta = t[after]
+    rest = None
+    for i in np.flatnonzero(still):
+        later = ta >= ta[i] + REST_HOLD - 1e-9
+        if later.any() and still[i : int(np.argmax(later)) + 1].all():
+            rest = i
+            break
+    out["failure_time_to_rest_s"] = float(ta[rest] - t_fail) if rest is not None else None
+    errors = trace["position_error"][after][rest:] if rest is not None else None
+    out["post_failure_position_rms_m"] = _rms(errors) if errors is not None and errors.size else None
+    return out
 
 
 def _sensing_metrics(trace: Mapping[str, np.ndarray]) -> dict:

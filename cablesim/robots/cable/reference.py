@@ -109,6 +109,15 @@ class CsvReference:
         return self.sample(t)[0][0]
 
 
+SHIPPED = {"circle": "cable_reference_circle.csv"}  # task.reference names of shipped CSVs (models/)
+
+
 def make_reference(source: str):
-    """``"paper"`` or a CSV path."""
-    return PaperReference() if source == "paper" else CsvReference(source)
+    """``"paper"``, the name of a shipped reference (``SHIPPED``) or a CSV path."""
+    if source == "paper":
+        return PaperReference()
+    if source in SHIPPED:
+        from cablesim.model_files import shipped_model
+
+        return CsvReference(str(shipped_model(SHIPPED[source])))
+    return CsvReference(source)

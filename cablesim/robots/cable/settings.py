@@ -82,7 +82,9 @@ class CableTask:
         10.0,
     )
     reference: str = setting(
-        "paper", "'paper' (paper 000 section 6) or a CSV file (docs/reliability.md, 'Reference CSV')"
+        "paper",
+        "'paper' (paper 000 section 6), 'circle' (shipped: a 0.25 m circle, 6 s) or a CSV file "
+        "(docs/reliability.md, 'Reference CSV')",
     )
     settle_time: float = setting(1.5, "the 'settled' metrics count from this time on", "s", 0.0, 3600.0)
     umax: float | None = setting(
