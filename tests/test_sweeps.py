@@ -377,7 +377,9 @@ def marked_processes(mark: str) -> list[int]:
 
 
 SWEEP_120 = ["sweep", "cable-seed", "--vary", "plant.mass=8:12:15", "--seeds", "8", "--duration", "1"]
-BATTERY_150 = ["robustness", "cable-seed", "--seeds", "2", "--duration", "1"]
+# 22 cases x 2 seeds x 3 controllers
+BATTERY_132 = ["robustness", "cable-seed", "--seeds", "2", "--duration", "1",
+               "--categories", "model mismatch,sensor noise,delay,pushes"]  # fmt: skip
 
 
 @pytest.mark.slow
@@ -388,8 +390,8 @@ BATTERY_150 = ["robustness", "cable-seed", "--seeds", "2", "--duration", "1"]
         (SWEEP_120, "local", signal.SIGTERM, False),
         (SWEEP_120, "ray", signal.SIGINT, True),
         (SWEEP_120, "ray", signal.SIGTERM, False),
-        (BATTERY_150, "local", signal.SIGTERM, False),
-        (BATTERY_150, "ray", signal.SIGINT, True),
+        (BATTERY_132, "local", signal.SIGTERM, False),
+        (BATTERY_132, "ray", signal.SIGINT, True),
     ],
 )
 def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
@@ -418,7 +420,7 @@ def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
     assert stopped_s <= 5.0
     assert len(lines) == 1 and "the same command resumes" in lines[0] and "Traceback" not in err, err
     kept = list(out.rglob("rows/*.json"))
-    total = 120 if command is SWEEP_120 else 150
+    total = 120 if command is SWEEP_120 else 132
     assert 0 < len(kept) < total and f"after {len(kept)} of {total} runs" in lines[0]
     deadline = time.time() + 10
     while marked_processes(mark) and time.time() < deadline:

@@ -174,9 +174,8 @@ def test_real_time_fallback_is_counted_with_a_tiny_wall_time_cap(tmp_path):
 def test_traverse_closed_loop(sets, grasps, above):
     """60 s of brachiation-traverse with its default controller, replans off (deterministic):
     its measured 88 strict forward grasps exactly, the hand at most 1 mm above the line
-    (measured 0.22 mm and 2.5 um)."""
+    (measured 0.22 mm and 2.5 um). Ticks over the period are wall time: the benchmark's."""
     row = execute(RunRequest("brachiation-traverse", None, 60.0, (*sets, "controller.replan=off"), 0))
     assert row["status"] == "ok"
     assert row["grasps"] == grasps and row["hand_above_line_max_m"] <= above
     assert row["joint_limit_excess_max_rad"] <= 1e-3 and row["torque_max_abs_Nm"] <= 30.0 + 1e-9
-    assert row["ticks_over_period"] == 0
