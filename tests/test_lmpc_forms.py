@@ -5,6 +5,7 @@ inactive, soft and hard terminal), ``auto`` chooses by the horizon, and a long h
 
 import numpy as np
 import pytest
+from recording import Recording
 
 import cablesim
 from cablesim.errors import SettingsError
@@ -16,19 +17,6 @@ from controllers.cable.lmpc_stagewise import StagewiseLmpc
 from controllers.common.qp_seam import KroneckerHessian, QpOptions, QpSolver
 
 TIGHT = QpOptions(eps=1e-9, max_iter=100000)
-
-
-class Recording:
-    def __init__(self, inner):
-        self.inner, self.robot, self.Settings, self.recorded = inner, inner.robot, inner.Settings, []
-
-    def reset(self, observation):
-        self.inner.reset(observation)
-
-    def step(self, observation):
-        result = self.inner.step(observation)
-        self.recorded.append(dict(self.inner.last_qp))
-        return result
 
 
 def record(horizon: int, duration: float, *sets: str):

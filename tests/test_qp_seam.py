@@ -4,6 +4,7 @@ fixed sparsity is enforced."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from recording import Recording
 
 from cablesim.loop import simulate
 from cablesim.runs import prepare
@@ -16,19 +17,6 @@ VARIANTS = [(b, "dense", 0) for b in GENERAL] + [
     ("daqp", "kron", 6),
     ("osqp", "kron", 0),
 ]
-
-
-class Recording:
-    def __init__(self, inner):
-        self.inner, self.robot, self.Settings, self.recorded = inner, inner.robot, inner.Settings, []
-
-    def reset(self, observation):
-        self.inner.reset(observation)
-
-    def step(self, observation):
-        result = self.inner.step(observation)
-        self.recorded.append(dict(self.inner.last_qp))
-        return result
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,7 @@ from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.setting_fields import setting
 from controllers.cable.cable_failure import any_failed, hold_what_it_can
-from controllers.cable.in_flight import predicted_observation, tension_in_flight
-from controllers.cable.iol_pd import ErrorIntegral, PidSettings, loop_gains
+from controllers.cable.iol_pd import PidBaseline, PidSettings
 
 optimize = lazy_module("scipy.optimize")
 
@@ -37,27 +36,18 @@ def _rotation_vector(rot: np.ndarray) -> np.ndarray:
     return angle / (2 * np.sin(angle)) * skew
 
 
-class CtcTdqpController:
-    robot = "cable"
+class CtcTdqpController(PidBaseline):
     Settings = CtcTdqpSettings
 
     def __init__(self, model, settings: CtcTdqpSettings, period: float):
-        self.dyn = model
-        self.period = period
-        self.kp, self.kd, self.ki = loop_gains(settings)
-        self.integral = ErrorIntegral(6, settings.integral_band, period)
+        super().__init__(model, settings, period)
         umax = model.params.tension_max
         self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
-        self.in_flight = tension_in_flight(settings.delay, period)
-
-    def reset(self, observation) -> None:
-        self.integral.reset()
-        self.in_flight.reset()
 
     def step(self, obs) -> StepResult:
         if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
-        t_tick, obs = obs.t, predicted_observation(self.dyn, self.in_flight, obs)
+        t_tick, obs = self.predicted(obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         rot_ref = rotation_from_euler(pose[3:])
         e_ref = euler_rate_matrix(pose[3:])

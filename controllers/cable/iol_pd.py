@@ -79,11 +79,13 @@ class ErrorIntegral:
         return self.value
 
 
-class IolPdController:
-    robot = "cable"
-    Settings = IolPdSettings
+class PidBaseline:
+    """What both cable baselines share: the gains, the error integral and the loop-delay
+    prediction (``controller.delay``, controllers/cable/in_flight.py)."""
 
-    def __init__(self, model, settings: IolPdSettings, period: float):
+    robot = "cable"
+
+    def __init__(self, model, settings: PidSettings, period: float):
         self.dyn = model
         self.period = period
         self.kp, self.kd, self.ki = loop_gains(settings)
@@ -94,10 +96,18 @@ class IolPdController:
         self.integral.reset()
         self.in_flight.reset()
 
+    def predicted(self, obs):
+        """(the tick's time, the observation at t + delay)."""
+        return obs.t, predicted_observation(self.dyn, self.in_flight, obs)
+
+
+class IolPdController(PidBaseline):
+    Settings = IolPdSettings
+
     def step(self, obs) -> StepResult:
         if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
             return hold_what_it_can(self.dyn, obs)
-        t_tick, obs = obs.t, predicted_observation(self.dyn, self.in_flight, obs)
+        t_tick, obs = self.predicted(obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         error = pose - obs.pose
         integral = self.integral.add(error)
