@@ -432,3 +432,18 @@ def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
         assert resumed.returncode == 0, resumed.stderr[-2000:]
         done_before = sum(int(n) for n in re.findall(r"(\d+) of \d+ runs already done", resumed.stderr))
         assert done_before == len(kept) and len(list(out.rglob("rows/*.json"))) == total
+
+
+def test_a_case_that_repeats_another_for_a_controller_is_run_once():
+    """nmpc has no controller.delay: its delay cases run uncompensated, so the uncompensated
+    case repeats the 40 ms one and is left out (no score); swing-rti runs both."""
+    from cablesim.robots.brachiation import BrachiationRobot
+    from cablesim.sweeps.robustness import _distinct_cases, battery
+
+    cases = battery(BrachiationRobot)
+    uncompensated = next(i for i, c in enumerate(cases) if c.category == "delay uncompensated")
+    nmpc = dict(_distinct_cases("nmpc", cases))
+    rti = dict(_distinct_cases("swing-rti", cases))
+    assert uncompensated not in nmpc and uncompensated in rti
+    assert len(rti) == len(cases) and len(nmpc) == len(cases) - 1
+    assert all("controller.delay" not in sets for sets in nmpc.values())

@@ -90,17 +90,22 @@ def run_battery(
     duration = spec.duration if duration is None else duration
     scores: dict[str, dict[str, dict]] = {}
     per_case: dict[int, dict[str, tuple[int, int]]] = {}
+    runnable = {c: _distinct_cases(c, cases) for c in controllers}
     with interrupt.handle_signals():  # one stop request ends the whole battery
         for controller in controllers:
             plan = SweepPlan(scenario, controller, duration, (), [], seeds)
-            labels = {i: {"category": c.category, "case_label": c.label} for i, c in enumerate(cases)}
-            plan.extra_columns = labels
-            case_sets = [_for_controller(controller, dict(s.split("=", 1) for s in c.sets)) for c in cases]
+            kept = runnable[controller]  # (case index, its settings for this controller)
+            plan.extra_columns = {
+                j: {"category": cases[i].category, "case_label": cases[i].label}
+                for j, (i, _) in enumerate(kept)
+            }
             try:
-                _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=case_sets)
+                _, rows = run_sweep(
+                    plan, out / controller, backend, workers, address, cases=[s for _, s in kept]
+                )
             except SweepInterrupted as exc:
                 done = sum(len(list((out / c / "rows").glob("*.json"))) for c in controllers)
-                total = len(cases) * seeds * len(controllers)
+                total = sum(len(k) for k in runnable.values()) * seeds
                 raise SweepInterrupted(
                     f"interrupted by {signal.Signals(exc.signum).name} after {done} of {total} runs "
                     f"(rows kept in {out}); the same command resumes",
@@ -116,8 +121,9 @@ def run_battery(
                     "score": wins / len(mine) if mine else None,
                 }
             scores[controller] = per
+            index = {j: i for j, (i, _) in enumerate(kept)}
             for i in range(len(cases)):
-                mine = [r for r in rows if r["case"] == i]
+                mine = [r for r in rows if index[r["case"]] == i]
                 wins = _successes(robot_cls, mine)
                 per_case.setdefault(i, {})[controller] = (wins, len(mine))
     result = {
@@ -136,6 +142,21 @@ def run_battery(
     (out / "robustness.md").write_text(markdown(result))
     result["figure"] = str(figure(result, out))
     return result
+
+
+def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]]:
+    """(index, settings) of the cases this controller runs: each case's settings less what it
+    cannot take, without a case that then repeats an earlier one (a controller with no
+    ``controller.delay`` runs its delay cases uncompensated, so the uncompensated case is
+    theirs already and it gets no score of its own)."""
+    seen, kept = set(), []
+    for i, case in enumerate(cases):
+        sets = _for_controller(controller, dict(s.split("=", 1) for s in case.sets))
+        key = tuple(sorted(sets.items()))
+        if key not in seen:
+            seen.add(key)
+            kept.append((i, sets))
+    return kept
 
 
 def _for_controller(controller: str, sets: dict) -> dict:
@@ -164,7 +185,10 @@ def markdown(result: dict) -> str:
         "|---|" + "---|" * len(categories),
     ]
     for controller, per in result["scores"].items():
-        cells = [f"{per[c]['score']:.2f} ({per[c]['successes']}/{per[c]['runs']})" for c in categories]
+        cells = [
+            f"{per[c]['score']:.2f} ({per[c]['successes']}/{per[c]['runs']})" if per[c]["runs"] else "–"
+            for c in categories
+        ]
         lines.append(f"| {controller} | " + " | ".join(cells) + " |")
     controllers = list(result["scores"])
     lines += [
@@ -175,7 +199,7 @@ def markdown(result: dict) -> str:
         "|---|---|" + "---|" * len(controllers),
     ]
     for case in result["per_case"]:
-        cells = [f"{case[c][0]}/{case[c][1]}" for c in controllers]
+        cells = [f"{case[c][0]}/{case[c][1]}" if case[c][1] else "–" for c in controllers]
         lines.append(f"| {case['category']} | {case['label']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
