@@ -96,32 +96,34 @@ def cablesim_loop_s(
 
 def markdown(results: dict, repeats: int) -> list[str]:
     """The three tables: loop speed, start-up time, first tick."""
-    lines = [
+
+    def table(columns: list[str], rows: list[list[str]]) -> list[str]:
+        return ["", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)] + [
+            "| " + " | ".join(row) + " |" for row in rows
+        ]
+
+    loop, startup, first = results["loop"], results["startup"], results["first_tick"]
+    return [
         f"Medians of {repeats} interleaved pairs (first tick: of {max(1, repeats // 2)} fresh processes).",
-        "",
-        "| loop (scenario / controller) | loop / bare `mj_step` speed | aim | loop (s) | bare loop (s) |",
-        "|---|---|---|---|---|",
-    ]
-    for name, r in results["loop"].items():
-        lines.append(
-            f"| {name} | {r['speed_ratio_median']:.2f} | >= 0.7 | {r['loop_s_median']:.3f} "
-            f"| {r['bare_mj_step_s_median']:.3f} |"
-        )
-    lines += ["", "| start-up (whole process) | time / `python -c \"import mujoco, numpy\"` | aim | time (s) "
-              "| baseline (s) |", "|---|---|---|---|---|"]  # fmt: skip
-    for name, r in results["startup"].items():
-        lines.append(
-            f"| `{name}` | {r['time_ratio_median']:.2f} | <= 1.3 | {r['seconds_median']:.3f} "
-            f"| {r['import_mujoco_numpy_s_median']:.3f} |"
-        )
-    lines += ["", "| first tick (scenario / controller) | first tick / median tick | aim | first tick (ms) "
-              "| median tick (ms) |", "|---|---|---|---|---|"]  # fmt: skip
-    for name, r in results["first_tick"].items():
-        lines.append(
-            f"| {name} | {r['ratio_median']:.2f} | <= 3 | {r['first_tick_ms_median']:.3f} "
-            f"| {r['median_tick_ms_median']:.3f} |"
-        )
-    return lines
+        *table(
+            ["loop (scenario / controller)", "loop / bare `mj_step` speed", "aim", "loop (s)",
+             "bare loop (s)"],
+            [[k, f"{r['speed_ratio_median']:.2f}", ">= 0.7", f"{r['loop_s_median']:.3f}",
+              f"{r['bare_mj_step_s_median']:.3f}"] for k, r in loop.items()],
+        ),
+        *table(
+            ["start-up (whole process)", 'time / `python -c "import mujoco, numpy"`', "aim", "time (s)",
+             "baseline (s)"],
+            [[f"`{k}`", f"{r['time_ratio_median']:.2f}", "<= 1.3", f"{r['seconds_median']:.3f}",
+              f"{r['import_mujoco_numpy_s_median']:.3f}"] for k, r in startup.items()],
+        ),
+        *table(
+            ["first tick (scenario / controller)", "first tick / median tick", "aim", "first tick (ms)",
+             "median tick (ms)"],
+            [[k, f"{r['ratio_median']:.2f}", "<= 3", f"{r['first_tick_ms_median']:.3f}",
+              f"{r['median_tick_ms_median']:.3f}"] for k, r in first.items()],
+        ),
+    ]  # fmt: skip
 
 
 def process_s(cmd: list[str]) -> float:
