@@ -145,29 +145,24 @@ def run_battery(
 
 
 def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]]:
-    """(index, settings) of the cases this controller runs: each case's settings less what it
-    cannot take, without a case that then repeats an earlier one (a controller with no
-    ``controller.delay`` runs its delay cases uncompensated, so the uncompensated case is
-    theirs already and it gets no score of its own)."""
-    seen, kept = set(), []
-    for i, case in enumerate(cases):
-        sets = _for_controller(controller, dict(s.split("=", 1) for s in case.sets))
-        key = tuple(sorted(sets.items()))
-        if key not in seen:
-            seen.add(key)
-            kept.append((i, sets))
-    return kept
-
-
-def _for_controller(controller: str, sets: dict) -> dict:
-    """A case's settings less the ``controller.*`` ones this controller does not have (a
-    compensated delay case runs uncompensated with a controller that cannot compensate)."""
+    """(index, settings) of the cases this controller runs: each case's settings less the
+    ``controller.*`` ones it does not have, without a case that then repeats an earlier one (a
+    controller with no ``controller.delay`` runs its delay cases uncompensated, so the
+    uncompensated case is theirs already and it gets no score of its own)."""
     from dataclasses import fields
 
     from cablesim.registry import load_controller_class
 
     names = {f.name for f in fields(load_controller_class(controller).Settings)}
-    return {k: v for k, v in sets.items() if not k.startswith("controller.") or k.split(".", 1)[1] in names}
+    seen, kept = set(), []
+    for i, case in enumerate(cases):
+        pairs = (s.split("=", 1) for s in case.sets)
+        sets = {k: v for k, v in pairs if not k.startswith("controller.") or k.split(".", 1)[1] in names}
+        key = tuple(sorted(sets.items()))
+        if key not in seen:
+            seen.add(key)
+            kept.append((i, sets))
+    return kept
 
 
 def _successes(robot_cls, rows: list[dict]) -> int:
