@@ -1,22 +1,66 @@
-"""What every cable controller does once a cable has gone slack (``observation.failed_cables``,
-detected by the robot from the tension sensors): with five cables for six degrees of freedom
-the input-output map ``y'' = P + W u`` loses rank, so no controller can place all six
-accelerations. Each falls back to holding what it can: the PD output ``v`` of the reference
-(Kp = w^2, Kd = 2 w, w = 2 rad/s) and the tensions of the remaining cables that come closest
-to it in least squares within their bounds,
+"""What every cable controller hands over to once a cable has gone slack
+(``observation.failed_cables``, detected by the robot from the tension sensors).
 
-    min_u |W_r u_r - (v - P)|^2,  0 <= u_r <= umax   (scipy's bounded least squares),
+With five cables for six degrees of freedom the input-output map ``y'' = P + W u`` of §4 loses
+rank: no controller can place all six accelerations, and input-output linearization of five
+outputs would leave the sixth as undamped zero dynamics. A level platform cannot rest on five
+cables at all; it rests only at orientations where the weight lies in the span of the five
+remaining columns of J (cablesim/robots/cable/five_cable_statics.py), typically 50-60 deg of
+yaw away. So the recovery sees the full state and lets the platform turn:
 
-the failed cables commanded 0. The status is ``softened`` (a relaxed problem, solved: not a
-solver failure), its detail names the cables."""
+1. **Target.** At detection, the resting orientation at the position of the failure with the
+   least rotation from the current one plus ``TILT_COST`` times its tilt, among those with
+   tilt <= ``TARGET_TILT_MAX`` and the five tensions within ``TENSION_MARGIN`` of their bounds.
+2. **Hold.** A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
+   step a tick; ``FIRST_ITERATIONS`` on the first, from a guess that turns to the target over
+   ``TURN_TIME`` and brakes): states x = [y; y'] and tensions per stage of ``STEP`` s over
+   ``HORIZON`` stages, multiple shooting with one RK4 step a stage and its exact Jacobians
+   (controllers/cable/five_cable_step.py), the defects condensed, the cost
+   sum |x_k - x_target|^2_Q + R |u_k - u_target|^2 with the Riccati solution at the target as
+   the terminal weight, 0 <= u <= umax as bounds and the tilt <= ``TILT_MAX`` linearized per
+   stage (DAQP). The failed cables are commanded 0.
+3. **Track.** Once at rest (speeds below 1 cm/s and 0.05 rad/s for 0.5 s), the position
+   target moves towards the reference at ``APPROACH_SPEED`` and then follows it, wherever the
+   platform can rest there within the tilt bound (the orientation target continued from the
+   last one); elsewhere it holds the last such point.
+
+The status is ``softened`` (a relaxed task, not a solver failure); the detail names the cables.
+"""
 
 from __future__ import annotations
 
+import math
+import time
+
+import daqp
 import numpy as np
+from scipy.linalg import solve_discrete_are
 
+from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
+from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid
+from controllers.cable.five_cable_step import Rk4Step
 
-FALLBACK_NATURAL_FREQUENCY = 2.0  # rad/s: gentle, five cables cannot place six accelerations
+TILT_MAX = math.radians(14.5)  # the MPC's bound (the recovery criterion is 15 deg)
+TARGET_TILT_MAX = math.radians(13.0)  # the resting orientations searched: 2 deg kept for the transient
+TILT_STEP = math.radians(2.5)  # their (roll, pitch) grid
+TILT_COST = 2.0  # a target's score: its rotation from the current orientation plus this times its tilt
+TENSION_MARGIN = 2.0  # N kept from each tension bound at the target
+HORIZON = 30  # MPC stages
+STEP = 0.05  # s per stage (a 1.5 s horizon)
+Q = np.diag([3e3] * 3 + [3e3, 3e3, 100.0] + [1e3] * 3 + [30.0] * 3)  # position, roll, pitch, yaw, rates
+R = 1e-3  # on the tensions' distance to the target's
+STEP_WEIGHT = 1e-4  # on each iteration's correction of the plan's tensions
+TURN_TIME = 0.3  # s: the first guess's turn to the target orientation, for turns up to TURN_ANGLE
+TURN_ANGLE = math.radians(60.0)  # (longer turns take proportionally longer)
+FIRST_ITERATIONS = 10  # real-time iterations on the first tick (from the first guess)
+HOLD_SHIFT_MAX = 0.1  # m: how far from the failure the held position may be chosen
+HOLD_SHIFTS = [np.zeros(3)] + [sign * size * axis for size in (0.05, HOLD_SHIFT_MAX)
+                               for axis in np.eye(3) for sign in (1, -1)]  # fmt: skip
+SHIFT_COST = 5.0  # rad per m of shift in a target's score (0.1 m weighs as 29 deg of rotation)
+APPROACH_SPEED = 0.2  # m/s: the tracking target's speed towards the reference
+RETARGET_TICKS = 5  # the tracking target moves every this many ticks
+REST_SPEED, REST_ANGULAR_SPEED, REST_HOLD = 0.01, 0.05, 0.5  # the metrics' "at rest"
 
 
 def any_failed(obs) -> bool:
@@ -24,29 +68,267 @@ def any_failed(obs) -> bool:
     return failed is not None and bool(failed.any())
 
 
-def hold_what_it_can(dyn, obs) -> StepResult:
-    from scipy.optimize import lsq_linear
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
 
-    failed = np.asarray(obs.failed_cables, dtype=bool)
-    pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
-    w = FALLBACK_NATURAL_FREQUENCY
-    v = acc + 2 * w * (rate - obs.pose_rate) + w * w * (pose - obs.pose)
-    drift, gain = dyn.output_affine(obs.pose, obs.pose_rate)
-    keep = ~failed
-    umax = dyn.params.tension_max
-    u = np.zeros(failed.size)
-    if keep.any():
-        solution = lsq_linear(
-            gain[:, keep], v - drift, bounds=(np.zeros(keep.sum()), umax[keep]), method="bvls"
+
+class FiveCableRecovery:
+    """The recovery of the module docstring: one per failure, created on detection."""
+
+    def __init__(self, dyn, period: float, failed: np.ndarray, obs, step: Rk4Step):
+        self.dyn = dyn
+        self.period = period
+        self.step_function = step
+        self.failed = np.asarray(failed, bool).copy()
+        self.keep = np.flatnonzero(~self.failed)
+        self.umax = dyn.params.tension_max
+        self.rest_since: float | None = None
+        self.tracking = False
+        self.position, self.eta, self.u_eq = self._hold_target(obs.pose)
+        if self.eta is None:
+            raise SolverError(
+                f"cable {self._names()} failed where five cables cannot hold the platform within "
+                f"{HOLD_SHIFT_MAX:g} m with tilt <= {math.degrees(TARGET_TILT_MAX):.0f} deg and tensions "
+                f"{TENSION_MARGIN:g} N inside their bounds"
+            )
+        self.terminal_root = np.linalg.cholesky(self._terminal()).T  # P = root' root
+        self.plan = np.tile(self.u_eq, (HORIZON, 1))  # the tensions of each stage, kept between ticks
+        self.states = self._first_guess(np.concatenate([obs.pose, obs.pose_rate]))
+        self.plan_time = obs.t  # the time of the plan's first stage
+        self.first = True
+        self.ticks = 0
+
+    def _names(self) -> str:
+        return ", ".join(str(i + 1) for i in np.flatnonzero(self.failed))
+
+    # -- targets -------------------------------------------------------------------------
+    def _target(self, position, eta_now, pairs, yaw_range):
+        lo, hi = TENSION_MARGIN, self.umax - TENSION_MARGIN
+        kwargs = {} if yaw_range is None else {"yaw_range": yaw_range, "yaw_samples": 12}
+        eq = resting_orientations(self.dyn, position, self.failed, pairs, lo, hi, **kwargs)
+        if not len(eq):
+            return None, None
+        i = eq.nearest(eta_now, TILT_COST)
+        eta = eq.eta[i].copy()
+        eta[2] = eta_now[2] + _wrap(eta[2] - eta_now[2])  # the yaw nearest the current one
+        return eta, eq.tensions[i, self.keep]
+
+    def _hold_target(self, pose: np.ndarray):
+        """The resting pose to hold: at the position of the failure or up to HOLD_SHIFT_MAX from
+        it, the best by rotation + TILT_COST tilt + SHIFT_COST shift (resting orientations with
+        yaw within 90 deg of the current; the far side of the turn only when none is nearer)."""
+        pairs = tilt_grid(TARGET_TILT_MAX, TILT_STEP)
+        best = (math.inf, None, None, None)
+        for near in (True, False):
+            for offset in HOLD_SHIFTS:
+                position = pose[:3] + offset
+                yaw_range = (pose[5] - math.pi / 2, pose[5] + math.pi / 2) if near else (-math.pi, math.pi)
+                hi = self.umax - TENSION_MARGIN
+                eq = resting_orientations(
+                    self.dyn, position, self.failed, pairs, TENSION_MARGIN, hi, yaw_range, 36 if near else 72
+                )
+                if not len(eq):
+                    continue
+                scores = eq.scores(pose[3:], TILT_COST) + SHIFT_COST * float(np.linalg.norm(offset))
+                i = int(np.argmin(scores))
+                if scores[i] < best[0]:
+                    eta = eq.eta[i].copy()
+                    eta[2] = pose[5] + _wrap(eta[2] - pose[5])  # the yaw nearest the current one
+                    best = (scores[i], position, eta, eq.tensions[i, self.keep])
+            if best[1] is not None:
+                break
+        return best[1:]
+
+    def _continue_target(self, position) -> bool:
+        """Move the target to ``position`` with the orientation continued from the last one."""
+        pairs = tilt_grid(TARGET_TILT_MAX, TILT_STEP / 2, centre=self.eta[:2], span=TILT_STEP)
+        yaw = self.eta[2]
+        eta, u_eq = self._target(position, self.eta, pairs, (yaw - 0.2, yaw + 0.2))
+        if eta is None:
+            return False
+        self.position, self.eta, self.u_eq = np.array(position, float), eta, u_eq
+        return True
+
+    def _approach(self, obs) -> None:
+        """Track: move the target towards the reference's position at APPROACH_SPEED, as far
+        as the platform can rest on the way."""
+        goal = obs.reference.sample(obs.t)[0][0, :3]
+        gap = goal - self.position
+        distance = float(np.linalg.norm(gap))
+        if distance < 1e-9:
+            return
+        reach = APPROACH_SPEED * self.period * RETARGET_TICKS
+        self._continue_target(goal if distance <= reach else self.position + gap * (reach / distance))
+
+    # -- the plan ------------------------------------------------------------------------
+    def _first_guess(self, x0: np.ndarray) -> np.ndarray:
+        """The plan's states before the first iteration: the orientation turns to the target's
+        along a smoothstep (over TURN_TIME per TURN_ANGLE) while the velocity brakes linearly."""
+        turn = self.eta - x0[3:6]
+        turn[2] = _wrap(turn[2])
+        duration = TURN_TIME * max(1.0, float(np.max(np.abs(turn))) / TURN_ANGLE)
+        tau = np.minimum(STEP * np.arange(HORIZON + 1), duration)[:, None]
+        share = tau / duration
+        smooth, smooth_rate = 3 * share**2 - 2 * share**3, (6 * share - 6 * share**2) / duration
+        states = np.empty((HORIZON + 1, 12))
+        states[:, :3] = x0[:3] + x0[6:9] * (tau - tau**2 / (2 * duration))
+        states[:, 3:6] = x0[3:6] + smooth * turn
+        states[:, 6:9] = x0[6:9] * (1 - share)
+        states[:, 9:] = smooth_rate * turn
+        return states
+
+    def _shift(self, t: float) -> None:
+        """Re-time the plan to start at ``t``: states interpolated, tensions held per stage."""
+        offset = (t - self.plan_time) / STEP
+        if offset <= 0:
+            return
+        grid = np.arange(HORIZON + 1) + offset
+        old = np.arange(HORIZON + 1)
+        self.states = np.stack([np.interp(grid, old, column) for column in self.states.T], axis=1)
+        self.plan = self.plan[np.minimum(np.floor(grid[:-1]).astype(int), HORIZON - 1)]
+        self.plan_time = t
+
+    def _full(self, tensions: np.ndarray) -> np.ndarray:
+        """Five-cable tensions (n, 5) as six (the failed ones 0)."""
+        full = np.zeros((tensions.shape[0], self.failed.size))
+        full[:, self.keep] = tensions
+        return full
+
+    def _terminal(self) -> np.ndarray:
+        """The discrete Riccati solution at the target, linearized there."""
+        x = np.concatenate([self.position, self.eta, np.zeros(6)])
+        _, ad, bd = self.step_function(x[None], self._full(self.u_eq[None]))
+        try:
+            return solve_discrete_are(ad[0], bd[0][:, self.keep], Q * STEP, R * STEP * np.eye(self.keep.size))
+        except (np.linalg.LinAlgError, ValueError):
+            return 10.0 * Q
+
+    # -- the tick ------------------------------------------------------------------------
+    def _at_rest(self, obs) -> bool:
+        still = np.linalg.norm(obs.velocity) < REST_SPEED and np.linalg.norm(obs.omega) < REST_ANGULAR_SPEED
+        if not still:
+            self.rest_since = None
+            return False
+        self.rest_since = obs.t if self.rest_since is None else self.rest_since
+        return obs.t - self.rest_since >= REST_HOLD - 1e-9
+
+    def step(self, obs) -> StepResult:
+        start = time.perf_counter()
+        if not self.tracking and self._at_rest(obs):
+            self.tracking = True
+        if self.tracking and self.ticks % RETARGET_TICKS == 0:
+            self._approach(obs)
+        self.ticks += 1
+        positions = np.tile(self.position, (HORIZON, 1))
+        x = np.concatenate([obs.pose, obs.pose_rate])
+        self._shift(obs.t)
+        for _ in range(FIRST_ITERATIONS if self.first else 1):
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverging iteration is caught below
+                u_keep = self._iterate(x, positions)
+            if not (np.isfinite(self.states).all() and np.isfinite(u_keep).all()):
+                # the iteration diverged: start again from a plan that stays here
+                self.states, self.plan = np.tile(x, (HORIZON + 1, 1)), np.tile(self.u_eq, (HORIZON, 1))
+                u_keep = self._iterate(x, positions)
+                if not np.isfinite(u_keep).all():
+                    raise SolverError(f"five-cable recovery diverged (cable {self._names()})")
+        self.first = False
+        command = np.zeros(self.failed.size)
+        command[self.keep] = u_keep
+        return StepResult(
+            command=command,
+            status=Status.SOFTENED,
+            detail=f"cable {self._names()} slack: five-cable recovery "
+            + ("tracking" if self.tracking else "holding the position at the failure"),
+            solver_time_s=time.perf_counter() - start,
+            prediction=self.states[1:, :6],
+            extra={
+                "fallback": 1.0,
+                "recovery_tracking": float(self.tracking),
+                "recovery_target_yaw": float(self.eta[2]),
+            },
         )
-        u[keep] = solution.x
-        residual = float(np.linalg.norm(gain[:, keep] @ solution.x - (v - drift)))
-    else:
-        residual = float(np.linalg.norm(v - drift))
-    names = ", ".join(str(i + 1) for i in np.flatnonzero(failed))
-    return StepResult(
-        command=u,
-        status=Status.SOFTENED,
-        detail=f"cable {names} slack: bounded least-squares tensions on the others",
-        extra={"fallback": 1.0, "acceleration_residual": residual},
-    )
+
+    def _iterate(self, x: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """One real-time iteration (module docstring, 2.): linearize at the plan's states and
+        tensions, condense the corrections with the defects d_k = F(x_k, u_k) - x_(k+1), solve
+        the QP on the tension corrections, keep the corrected plan; the first stage's tensions."""
+        n, m = HORIZON, self.keep.size
+        states, plan = self.states, self.plan
+        states[0] = x
+        moved, ad, bd = self.step_function(states[:-1], self._full(plan))
+        bd = bd[:, :, self.keep]
+        defects = moved - states[1:]
+        sens = np.zeros((n, 12, n * m))  # d x_(k+1) / d u, stage by stage
+        offset = np.zeros((n, 12))  # x_(k+1) with its correction at du = 0
+        previous, shift = np.zeros((12, n * m)), np.zeros(12)
+        for k in range(n):
+            previous = ad[k] @ previous
+            previous[:, k * m : (k + 1) * m] += bd[k]
+            shift = ad[k] @ shift + defects[k]
+            sens[k], offset[k] = previous, states[k + 1] + shift
+        reference = np.zeros((n, 12))
+        reference[:, :3] = positions
+        reference[:, 3:6] = self.eta
+        error = offset - reference
+        error[:, 3:6] = _wrap(error[:, 3:6])
+        root = np.sqrt(np.diag(Q))
+        stages = (root[:, None] * sens[:-1]).reshape(-1, n * m)
+        scaled = np.concatenate([stages, self.terminal_root @ sens[-1]])
+        residual = np.concatenate([(root * error[:-1]).ravel(), self.terminal_root @ error[-1]])
+        hessian = scaled.T @ scaled + (R + STEP_WEIGHT) * np.eye(n * m)
+        linear = scaled.T @ residual + R * (plan - self.u_eq).ravel()
+        upper, lower = (self.umax[self.keep] - plan).ravel(), -plan.ravel()
+        # tilt <= TILT_MAX: cos(roll) cos(pitch) >= cos(TILT_MAX), linearized at each stage
+        roll, pitch = offset[:, 3], offset[:, 4]
+        gradient = np.stack([-np.sin(roll) * np.cos(pitch), -np.cos(roll) * np.sin(pitch)], axis=1)
+        rows = np.einsum("kj,kjv->kv", gradient, sens[:, 3:5])
+        headroom = np.cos(roll) * np.cos(pitch) - math.cos(TILT_MAX)  # rows @ du >= -headroom
+        no_limit = np.full(n, 1e30)
+        du, _, flag, _ = daqp.solve(
+            hessian, linear, rows, np.concatenate([upper, no_limit]), np.concatenate([lower, -headroom])
+        )
+        if flag == -1:  # the tilt bound cannot be met from here: the best without it
+            du, _, flag, _ = daqp.solve(hessian, linear, np.zeros((0, n * m)), upper, lower)
+        if flag < 1:
+            raise SolverError(f"five-cable recovery: DAQP exit flag {flag}")
+        du = np.asarray(du)
+        self.states[1:] = offset + sens @ du
+        self.plan = np.clip(plan + du.reshape(n, m), 0.0, self.umax[self.keep])
+        return self.plan[0].copy()
+
+
+class RecoveryHandover:
+    """What a cable controller holds: ``step(obs)`` runs the recovery from the first tick that
+    reports a failed cable (a new one when another cable fails); ``reset`` forgets it. The RK4
+    step's compiled code is built (or loaded from the cache) on the first observation that
+    carries ``failed_cables`` at all: the run's warm-up tick when the robot watches for
+    failures."""
+
+    def __init__(self, dyn, period: float):
+        self.dyn, self.period = dyn, period
+        self.recovery: FiveCableRecovery | None = None
+        self.step_function: Rk4Step | None = None
+
+    def reset(self) -> None:
+        self.recovery = None
+
+    def watch(self, obs) -> None:
+        """Prepare for a failure when the observation says the robot watches for one."""
+        if self.step_function is None and getattr(obs, "failed_cables", None) is not None:
+            self.step_function = Rk4Step(self.dyn, HORIZON, STEP)
+
+    def engaged(self, obs) -> bool:
+        """Whether this tick is the recovery's: a cable has been detected slack."""
+        self.watch(obs)
+        return any_failed(obs)
+
+    def step(self, obs) -> StepResult:
+        failed = np.asarray(obs.failed_cables, bool)
+        if self.recovery is None or not np.array_equal(failed, self.recovery.failed):
+            if failed.sum() > 1:
+                raise SolverError(
+                    f"cables {', '.join(str(i + 1) for i in np.flatnonzero(failed))} failed: "
+                    "the five-cable recovery handles one"
+                )
+            self.recovery = FiveCableRecovery(self.dyn, self.period, failed, obs, self.step_function)
+        return self.recovery.step(obs)

@@ -13,7 +13,6 @@ from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.setting_fields import setting
-from controllers.cable.cable_failure import any_failed, hold_what_it_can
 from controllers.cable.iol_pd import PidBaseline, PidSettings
 
 optimize = lazy_module("scipy.optimize")
@@ -45,8 +44,8 @@ class CtcTdqpController(PidBaseline):
         self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
-            return hold_what_it_can(self.dyn, obs)
+        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
+            return self.recovery.step(obs)
         t_tick, obs = self.predicted(obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         rot_ref = rotation_from_euler(pose[3:])

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from cablesim.protocol import StepResult
 from cablesim.robots.cable.dynamics import solve_small
-from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.cable_failure import RecoveryHandover
 
 
 @dataclass(frozen=True)
@@ -22,13 +22,14 @@ class HoldController:
     def __init__(self, model, settings: HoldSettings, period: float):
         self.model = model
         self.period = period
+        self.recovery = RecoveryHandover(model, period)
 
     def reset(self, observation) -> None:
-        pass
+        self.recovery.reset()
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
-            return hold_what_it_can(self.model, obs)
+        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
+            return self.recovery.step(obs)
         jac = self.model.structure_matrix(obs.position, obs.rotation)
         u = solve_small(jac, self.model.bias(obs.rotation, obs.omega))
         return StepResult(command=u)

@@ -19,7 +19,7 @@ import numpy as np
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import require, setting
-from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.cable_failure import RecoveryHandover
 from controllers.cable.horizon_map import HorizonMap
 from controllers.cable.lmpc_qp import (
     NY,
@@ -133,6 +133,7 @@ class IolLmpcController:
             else None
         )
         self.in_flight = InFlight(settings.delay, period, period)  # v: exact steps of the double integrator
+        self.recovery = RecoveryHandover(model, period)
         self.problem = self._build(self.qp, hard=settings.terminal == "hard")
         self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
         self.reset(None)
@@ -194,6 +195,7 @@ class IolLmpcController:
         self.last_rate: np.ndarray | None = None  # y_dot at the previous tick
         self._states = np.zeros((self.settings.horizon, 2 * NY))
         self.in_flight.reset()
+        self.recovery.reset()
 
     def _targets(self, t: float, reference):
         n, dt = self.settings.horizon, self.period
@@ -213,8 +215,8 @@ class IolLmpcController:
         return states
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
-            return hold_what_it_can(self.dyn, obs)
+        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
+            return self.recovery.step(obs)
         xi0 = np.concatenate([obs.pose, obs.pose_rate])
         t = obs.t
         if self.in_flight.delay > 0:  # the state when this tick's v starts to act, under the v's in flight

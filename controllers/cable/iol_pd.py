@@ -10,7 +10,7 @@ import numpy as np
 
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import setting
-from controllers.cable.cable_failure import any_failed, hold_what_it_can
+from controllers.cable.cable_failure import RecoveryHandover
 from controllers.cable.in_flight import predicted_observation, tension_in_flight
 
 
@@ -91,10 +91,12 @@ class PidBaseline:
         self.kp, self.kd, self.ki = loop_gains(settings)
         self.integral = ErrorIntegral(6, settings.integral_band, period)
         self.in_flight = tension_in_flight(settings.delay, period)
+        self.recovery = RecoveryHandover(model, period)
 
     def reset(self, observation) -> None:
         self.integral.reset()
         self.in_flight.reset()
+        self.recovery.reset()
 
     def predicted(self, obs):
         """(the tick's time, the observation at t + delay)."""
@@ -105,8 +107,8 @@ class IolPdController(PidBaseline):
     Settings = IolPdSettings
 
     def step(self, obs) -> StepResult:
-        if any_failed(obs):  # a slack cable: hold what the others can (controllers/cable/cable_failure.py)
-            return hold_what_it_can(self.dyn, obs)
+        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
+            return self.recovery.step(obs)
         t_tick, obs = self.predicted(obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         error = pose - obs.pose

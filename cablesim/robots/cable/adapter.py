@@ -65,7 +65,7 @@ TRACE_SCHEMA = {
     "estimate_error_norm": "position part of estimate_error, its length (m)",
     "failed_cables": "with plant.cable_failure: the cables the robot has detected slack (1 each)",
     "const_umax": "upper tension bound of each cable (N), the motors' ctrlrange",
-    "const_anchor_box": "the anchors' bounding box, rows min and max of x, y, z (m)",
+    "const_anchor_box": "the anchors' box, rows min and max of x, y, z (m): z from the floor (0) up",
     "const_settle_time": "settled metrics count from this time on (s)",
 }
 
@@ -393,7 +393,7 @@ class CableRobot(RobotBase):
         return {
             "const_umax": self.umax.copy(),
             "const_settle_time": np.asarray(float(self.task.settle_time)),
-            "const_anchor_box": np.array([anchors.min(axis=0), anchors.max(axis=0)]),
+            "const_anchor_box": anchor_box(anchors),
         }
 
     def prediction_points(self, obs: CableObservation, prediction: np.ndarray) -> np.ndarray:
@@ -549,6 +549,14 @@ REST_SPEED = 0.01  # m/s: "at rest" after a cable failure, with REST_ANGULAR_SPE
 REST_ANGULAR_SPEED = 0.05  # rad/s
 REST_HOLD = 0.5  # s
 LOST_TILT_DEG = 30.0
+
+
+def anchor_box(anchors: np.ndarray) -> np.ndarray:
+    """Rows min and max of x, y, z: the anchors' bounding box, reaching down to the floor
+    (z = 0) since the platform hangs below the anchors."""
+    low, high = anchors.min(axis=0), anchors.max(axis=0)
+    low[2] = min(low[2], 0.0)
+    return np.array([low, high])
 
 
 def tilt_deg(pose: np.ndarray) -> np.ndarray:

@@ -1,0 +1,135 @@
+"""Static equilibria of the platform on five cables (one cable failed).
+
+With cable k gone, the platform rests at pose (c, eta) when the gravity wrench ``w = J u``
+(eq. 2 at rest: ``w = -D = [-m g; 0]``) lies in the cone of the five remaining columns of
+``J(c, eta)`` with tensions in [lo, hi]. Five columns span a hyperplane of the six wrenches,
+so the first condition is one equation on the orientation,
+
+    det [J_r(c, eta) | w] = 0,
+
+and at a fixed position the resting orientations form a surface in (roll, pitch, yaw). For
+each (roll, pitch) of a grid within the tilt bound this module scans the yaw for sign changes
+of that determinant, refines each root by bisection, solves the five tensions exactly and
+keeps the roots whose tensions lie in [lo, hi]. Tilt is the angle between the platform's z
+axis and the vertical, ``cos(tilt) = cos(roll) cos(pitch)`` (Z-Y-X angles).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_batch
+from cablesim.rotations import rotation_from_euler
+
+YAW_TOLERANCE = 1e-8  # rad: the yaw roots are bisected to this
+
+
+@dataclass(frozen=True)
+class Equilibria:
+    """Resting orientations at one position: ``eta`` (n, 3) and the tensions (n, 6), the
+    failed cables' entries 0."""
+
+    eta: np.ndarray
+    tensions: np.ndarray
+
+    def __len__(self) -> int:
+        return self.eta.shape[0]
+
+    def scores(self, eta_now: np.ndarray, tilt_cost: float = 0.0) -> np.ndarray:
+        """Each equilibrium's rotation angle from ``eta_now`` plus ``tilt_cost`` times its tilt
+        (rad)."""
+        r_now = rotation_from_euler(np.asarray(eta_now, float))
+        cos = (np.einsum("ij,nij->n", r_now, rotation_from_euler(self.eta)) - 1.0) / 2.0
+        return np.arccos(np.clip(cos, -1.0, 1.0)) + tilt_cost * tilt_of(self.eta)
+
+    def nearest(self, eta_now: np.ndarray, tilt_cost: float = 0.0) -> int:
+        """The index of the equilibrium with the least :meth:`scores`."""
+        return int(np.argmin(self.scores(eta_now, tilt_cost)))
+
+
+def tilt_of(eta: np.ndarray) -> np.ndarray:
+    """Tilt (rad) of Z-Y-X angles, any leading shape."""
+    eta = np.asarray(eta, float)
+    return np.arccos(np.clip(np.cos(eta[..., 0]) * np.cos(eta[..., 1]), -1.0, 1.0))
+
+
+def tilt_grid(tilt_max: float, step: float, centre=(0.0, 0.0), span: float | None = None) -> np.ndarray:
+    """(roll, pitch) pairs on a square grid of ``step`` around ``centre`` (within ``span`` of
+    it, default the whole tilt bound) whose tilt is at most ``tilt_max``: (n, 2)."""
+    span = tilt_max if span is None else span
+    count = int(math.floor(span / step + 1e-9))
+    offsets = step * np.arange(-count, count + 1)
+    roll, pitch = np.meshgrid(centre[0] + offsets, centre[1] + offsets, indexing="ij")
+    pairs = np.stack([roll.ravel(), pitch.ravel()], axis=1)
+    return pairs[tilt_of(np.column_stack([pairs, np.zeros(len(pairs))])) <= tilt_max + 1e-12]
+
+
+def _structure(dyn: CableRobotDynamics, position, eta: np.ndarray) -> np.ndarray:
+    """J (eq. 2) at one position for orientations (n, 3): (n, 6, 6)."""
+    positions = np.broadcast_to(position, (len(eta), 3))
+    return structure_matrix_batch(dyn.params, positions, rotation_from_euler(eta))
+
+
+def _determinant(dyn: CableRobotDynamics, position, keep, eta: np.ndarray) -> np.ndarray:
+    """det [J_r | w] for orientations (n, 3) at one position; w's only non-zero entry is the
+    weight, so this is the weight times the 5 x 5 minor of J_r without its z-force row."""
+    jac = _structure(dyn, position, eta)
+    minor = jac[:, [0, 1, 3, 4, 5]][:, :, keep]
+    return np.linalg.det(minor)
+
+
+def resting_orientations(
+    dyn: CableRobotDynamics,
+    position: np.ndarray,
+    failed: np.ndarray,
+    pairs: np.ndarray,
+    lo: float,
+    hi: np.ndarray,
+    yaw_range: tuple[float, float] = (-math.pi, math.pi),
+    yaw_samples: int = 144,
+) -> Equilibria:
+    """Every resting orientation with (roll, pitch) in ``pairs`` and yaw in ``yaw_range``
+    whose five tensions lie in [lo, hi] (module docstring)."""
+    failed = np.asarray(failed, bool)
+    keep = np.flatnonzero(~failed)
+    position = np.asarray(position, float)
+    yaw = np.linspace(yaw_range[0], yaw_range[1], yaw_samples + 1)
+    grid = np.empty((len(pairs), yaw.size, 3))
+    grid[:, :, :2] = pairs[:, None, :]
+    grid[:, :, 2] = yaw[None, :]
+    det = _determinant(dyn, position, keep, grid.reshape(-1, 3)).reshape(len(pairs), yaw.size)
+    rows, cols = np.nonzero(np.sign(det[:, :-1]) * np.sign(det[:, 1:]) < 0)
+    if rows.size == 0:
+        return Equilibria(np.zeros((0, 3)), np.zeros((0, failed.size)))
+    a, b = yaw[cols].copy(), yaw[cols + 1].copy()
+    fa = det[rows, cols].copy()
+    base = pairs[rows]
+    for _ in range(int(math.ceil(math.log2(max((yaw[1] - yaw[0]) / YAW_TOLERANCE, 1.0))))):
+        mid = 0.5 * (a + b)
+        fm = _determinant(dyn, position, keep, np.column_stack([base, mid]))
+        left = np.sign(fm) == np.sign(fa)
+        a = np.where(left, mid, a)
+        fa = np.where(left, fm, fa)
+        b = np.where(left, b, mid)
+    eta = np.column_stack([base, 0.5 * (a + b)])
+    jac = _structure(dyn, position, eta)
+    weight = dyn.bias(np.eye(3), np.zeros(3))
+    reduced = jac[:, :, keep]
+    normal = np.transpose(reduced, (0, 2, 1))
+    u_keep = np.linalg.solve(normal @ reduced, (normal @ weight)[:, :, None])[:, :, 0]  # w in span: exact
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", reduced, u_keep) - weight, axis=1)
+    hi_keep = np.asarray(hi, float)[keep]
+    in_bounds = (u_keep >= lo).all(axis=1) & (u_keep <= hi_keep).all(axis=1)
+    ok = (residual < 1e-6 * np.linalg.norm(weight)) & in_bounds
+    tensions = np.zeros((int(ok.sum()), failed.size))
+    tensions[:, keep] = u_keep[ok]
+    return Equilibria(eta[ok], tensions)
+
+
+def can_rest(dyn: CableRobotDynamics, position, failed, pairs, lo: float, hi, yaw_samples: int = 72) -> bool:
+    """Whether the platform can rest at ``position`` on the intact cables at some orientation
+    with (roll, pitch) in ``pairs`` (the post-failure workspace's test)."""
+    return len(resting_orientations(dyn, position, failed, pairs, lo, hi, yaw_samples=yaw_samples)) > 0

@@ -1,0 +1,126 @@
+"""The five-cable recovery after a snapped cable (controllers/cable/cable_failure.py) and its
+statics (cablesim/robots/cable/five_cable_statics.py), against MuJoCo's own computation."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import cablesim
+from cablesim.model_files import compile_spec, load_spec
+from cablesim.robots.cable import CableRobot
+from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_batch
+from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid, tilt_of
+from cablesim.rotations import quat_from_euler, rotation_from_euler, rotation_from_quat
+from controllers.cable.five_cable_step import Rk4Step, numpy_step
+from tests.test_cable_dynamics import frame_map, random_states, rel_err
+
+FAILED = 2  # cable 3, from 0
+
+
+@pytest.fixture(scope="module")
+def model():
+    return compile_spec(load_spec(CableRobot.model_path()))
+
+
+@pytest.fixture(scope="module")
+def five_cable_model():
+    """The robot with the failed cable's actuator (and the sensors that read it) deleted."""
+    spec = load_spec(CableRobot.model_path())
+    name = f"tension_{FAILED + 1}"
+    for sensor in [s for s in spec.sensors if s.objname == name]:
+        spec.delete(sensor)
+    spec.delete(spec.actuator(name))
+    return compile_spec(spec)
+
+
+def test_the_five_cable_structure_matrix_is_mujocos_moments_without_the_failed_actuator(
+    model, five_cable_model
+):
+    assert five_cable_model.nu == 5
+    keep = [i for i in range(6) if i != FAILED]
+    worst = 0.0
+    for data in random_states(five_cable_model):
+        rot = rotation_from_quat(data.qpos[3:7])
+        moment = np.zeros((five_cable_model.nu, five_cable_model.nv))
+        mujoco.mju_sparse2dense(
+            moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+        )
+        jac = structure_matrix_batch(CableRobotDynamics.from_model(model).params, data.qpos[None, :3], rot)[0]
+        worst = max(worst, rel_err(frame_map(rot).T @ jac[:, keep], moment.T))
+    assert worst < 1e-9
+
+
+def test_every_resting_orientation_found_is_at_rest_in_mujoco(five_cable_model, model):
+    """MuJoCo's accelerations at the pose with the tensions found, the failed actuator gone."""
+    dyn = CableRobotDynamics.from_model(model)
+    failed = np.zeros(6, bool)
+    failed[FAILED] = True
+    umax = dyn.params.tension_max
+    pairs = tilt_grid(math.radians(15), math.radians(5))
+    eq = resting_orientations(dyn, np.array([0.1, -0.2, 1.3]), failed, pairs, 1.0, umax)
+    assert len(eq) > 0
+    assert np.all(np.degrees(tilt_of(eq.eta)) <= 15 + 1e-9)
+    data = mujoco.MjData(five_cable_model)
+    worst = 0.0
+    for eta, tensions in zip(eq.eta, eq.tensions, strict=True):
+        assert tensions[FAILED] == 0 and np.all(np.delete(tensions, FAILED) >= 1.0 - 1e-9)
+        data.qpos[:3], data.qpos[3:7], data.qvel[:] = [0.1, -0.2, 1.3], quat_from_euler(eta), 0.0
+        data.ctrl[:] = np.delete(tensions, FAILED)
+        mujoco.mj_forward(five_cable_model, data)
+        worst = max(worst, float(np.abs(data.qacc).max()))
+    assert worst < 1e-6
+
+
+def test_a_level_platform_cannot_rest_on_five_cables(model):
+    dyn = CableRobotDynamics.from_model(model)
+    for cable in range(6):
+        failed = np.zeros(6, bool)
+        failed[cable] = True
+        level = resting_orientations(dyn, np.array([0.0, 0.0, 1.2]), failed, np.zeros((1, 2)), 0.0,
+                                     dyn.params.tension_max, (-0.05, 0.05), 4)  # fmt: skip
+        assert len(level) == 0
+
+
+def test_the_compiled_rk4_step_equals_its_numpy_form_and_its_jacobians_differences(model):
+    dyn = CableRobotDynamics.from_model(model)
+    rng = np.random.default_rng(3)
+    states = np.tile([0.1, 0.2, 1.2, 0.05, -0.1, 0.3, 0.1, 0.2, 0.3, 0.1, 0.2, -0.3], (4, 1))
+    states += 0.05 * rng.standard_normal(states.shape)
+    inputs = 30 + 10 * rng.standard_normal((4, 6))
+    compiled = Rk4Step(dyn, 4, 0.05)
+    assert compiled.compiled is not None
+    for got, want in zip(compiled(states, inputs), numpy_step(dyn, states, inputs, 0.05), strict=True):
+        assert np.abs(got - want).max() < 1e-7 * max(1.0, np.abs(want).max())
+
+
+def test_after_a_failure_the_intact_tensions_stay_in_bounds_and_the_failed_one_is_zero():
+    run = cablesim.run("cable-seed", duration=1.6, settings={"plant.cable_failure": "2@1"})
+    trace = run.trace
+    after = trace["failed_cables"][:, 1] > 0
+    assert after.sum() > 50
+    command, umax = trace["command"][after], trace["const_umax"]
+    assert np.all(command[:, 1] == 0.0)
+    assert np.all((command >= 0.0) & (command <= umax))
+    assert np.all(np.char.find(trace["status_detail"][after].astype(str), "five-cable recovery") >= 0)
+    assert run.metrics["failure_intact_tension_violation_ticks"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["2@1", "6@1.5"])
+def test_a_snapped_cable_closed_loop_meets_the_recovery_criteria(case):
+    metrics = cablesim.run("cable-seed", duration=5.0, settings={"plant.cable_failure": case}).metrics
+    assert metrics["failure_lost"] is False
+    assert metrics["failure_excursion_max_m"] <= 0.2
+    assert metrics["failure_tilt_max_deg"] <= 15.0
+    assert metrics["failure_time_to_rest_s"] is not None and metrics["failure_time_to_rest_s"] <= 3.0
+    assert metrics["failure_intact_tension_violation_ticks"] == 0
+
+
+def test_the_equilibrium_rotation_is_what_mujoco_compiles(model):
+    """The rotation the statics use for Z-Y-X angles is MuJoCo's for the same quaternion."""
+    eta = np.array([0.1, -0.2, 0.9])
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, quat_from_euler(eta))
+    assert np.allclose(mat.reshape(3, 3), rotation_from_euler(eta), atol=1e-12)
