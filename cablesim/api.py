@@ -359,9 +359,13 @@ def workspace(
     resolution: int = 40,
     settings: Mapping[str, Any] | None = None,
     rerun: str | Path | None = None,
+    failed_cable: int | None = None,
+    max_tilt_deg: float = 15.0,
 ) -> AnalysisReport:
     """The robot's workspace analysis (the cable robot: its wrench-feasible workspace at a
-    fixed orientation), written to ``out``; ``scenario`` None takes the first that offers it."""
+    fixed orientation; with ``failed_cable`` the positions where the other cables hold it at
+    rest at some orientation tilted at most ``max_tilt_deg``), written to ``out``; ``scenario``
+    None takes the first that offers it."""
     from cablesim.outputs import check_dir, check_file
 
     found, robot_cls = analysis_scenario(scenario, "workspace")
@@ -374,7 +378,7 @@ def workspace(
     out.mkdir(parents=True, exist_ok=True)
     return robot_cls.workspace(
         model, task, found.duration, tuple(orientation), tuple(wrench), resolution, out,
-        Path(rerun) if rerun is not None else None,
+        Path(rerun) if rerun is not None else None, failed_cable, max_tilt_deg,
     )  # fmt: skip
 
 

@@ -146,7 +146,17 @@ def _build_parser() -> argparse.ArgumentParser:
         metavar="FX,FY,FZ,MX,MY,MZ",
         help="extra external wrench on the platform besides gravity (N, N m)",
     )
-    ws.add_argument("--resolution", type=int, default=40, metavar="M", help="M x M x M grid cells (40)")
+    ws.add_argument(
+        "--resolution", type=int, metavar="M", help="M x M x M grid cells (40; 16 with --failed-cable)"
+    )
+    ws.add_argument(
+        "--failed-cable", type=int, metavar="I",
+        help="the post-failure workspace: where the other cables can hold the platform at rest",
+    )  # fmt: skip
+    ws.add_argument(
+        "--max-tilt", type=float, default=15.0, metavar="DEG",
+        help="with --failed-cable: the largest tilt of those orientations (15 deg)",
+    )  # fmt: skip
     _set_option(ws, "override a task setting (e.g. task.umax=50)")
     ws.add_argument("--rerun", metavar="FILE.rrd", help="also save the feasible cells as a rerun recording")
     ws.add_argument("--out", required=True, help="output folder (workspace.json and figures)")
@@ -423,11 +433,14 @@ def _cmd_workspace(args) -> int:
     scenario, _ = api.analysis_scenario(args.scenario, "workspace")
     start = time.perf_counter()
     settings = _settings(args.sets)
+    if args.failed_cable is not None and args.orientation != (0.0, 0.0, 0.0):
+        raise SettingsError("--failed-cable takes no --orientation: the platform rests at whichever it can")
+    n = args.resolution if args.resolution is not None else (40 if args.failed_cable is None else 16)
     report = api.workspace(
         scenario.name, out=args.out, orientation=args.orientation, wrench=args.wrench,
-        resolution=args.resolution, settings=settings, rerun=args.rerun,
+        resolution=n, settings=settings, rerun=args.rerun, failed_cable=args.failed_cable,
+        max_tilt_deg=args.max_tilt,
     )  # fmt: skip
-    n = args.resolution
     print(f"  {'scenario':28s} {scenario.name}")
     print(f"  {'grid':28s} {n} x {n} x {n} cells ({time.perf_counter() - start:.2f} s)")
     _print_report(report)

@@ -280,6 +280,7 @@ class Analyses(Protocol):
     def workspace(
         cls, model: Any, task: Any, duration: float, orientation: tuple[float, ...],
         wrench: tuple[float, ...], resolution: int, out: Path, rerun: Path | None,
+        failed_cable: int | None = None, max_tilt_deg: float = 15.0,
     ) -> AnalysisReport: ...  # fmt: skip
 
     @classmethod
@@ -367,7 +368,10 @@ class RobotBase:
         return row.get("health") == "ok"
 
     @classmethod
-    def workspace(cls, model, task, duration, orientation, wrench, resolution, out, rerun) -> AnalysisReport:
+    def workspace(
+        cls, model, task, duration, orientation, wrench, resolution, out, rerun,
+        failed_cable=None, max_tilt_deg=15.0,
+    ) -> AnalysisReport:  # fmt: skip
         raise ScenarioError(f"the {cls.name} robot has no workspace analysis")
 
     @classmethod

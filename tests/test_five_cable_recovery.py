@@ -1,6 +1,7 @@
 """The five-cable recovery after a snapped cable (controllers/cable/cable_failure.py) and its
 statics (cablesim/robots/cable/five_cable_statics.py), against MuJoCo's own computation."""
 
+import json
 import math
 
 import mujoco
@@ -11,10 +12,11 @@ import cablesim
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_batch
-from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid, tilt_of
+from cablesim.robots.cable.five_cable_statics import rest_margins, resting_orientations, tilt_grid, tilt_of
 from cablesim.rotations import quat_from_euler, rotation_from_euler, rotation_from_quat
 from controllers.cable.five_cable_step import Rk4Step, numpy_step
 from tests.test_cable_dynamics import frame_map, random_states, rel_err
+from tests.test_workspace import cli
 
 FAILED = 2  # cable 3, from 0
 
@@ -124,3 +126,54 @@ def test_the_equilibrium_rotation_is_what_mujoco_compiles(model):
     mat = np.zeros(9)
     mujoco.mju_quat2Mat(mat, quat_from_euler(eta))
     assert np.allclose(mat.reshape(3, 3), rotation_from_euler(eta), atol=1e-12)
+
+
+def test_the_batched_rest_margins_equal_the_per_position_search(model):
+    """rest_margins (batched, secant-refined) against resting_orientations (bisected) at random
+    positions: the best tension margin over the resting orientations, or none at both."""
+    dyn = CableRobotDynamics.from_model(model)
+    umax = dyn.params.tension_max
+    pairs = tilt_grid(math.radians(15), math.radians(5))
+    points = np.random.default_rng(0).uniform([-1, -1, 0.5], [1, 1, 2.5], (24, 3))
+    failed = np.zeros(6, bool)
+    failed[FAILED] = True
+    margins = rest_margins(dyn, points, failed, pairs, umax)
+    assert 0 < np.isfinite(margins).sum() < len(points)  # some positions in, some out
+    for point, margin in zip(points, margins, strict=True):
+        eq = resting_orientations(dyn, point, failed, pairs, 0.0, umax, yaw_samples=72)
+        best = max((np.minimum(np.delete(u, FAILED), np.delete(umax - u, FAILED)).min() for u in eq.tensions),
+                   default=-np.inf)  # fmt: skip
+        assert (np.isinf(best) and np.isinf(margin)) or best == pytest.approx(margin, abs=1e-6)
+
+
+def test_the_post_failure_workspace_command(tmp_path):
+    out = tmp_path / "ws"
+    proc = cli("workspace", "cable-seed", "--failed-cable", "3", "--resolution", "5", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((out / "workspace.json").read_text())
+    feasible = np.array(doc["feasible"], dtype=bool)
+    assert doc["failed_cable"] == 3 and doc["max_tilt_deg"] == 15.0 and feasible.shape == (5, 5, 5)
+    assert 0 < feasible.sum() < feasible.size
+    assert doc["volume_m3"] == pytest.approx(feasible.sum() * doc["cell_volume_m3"])
+    assert 0.0 <= doc["reference"]["fraction_inside"] <= 1.0
+    assert (out / "workspace_slices.png").stat().st_size > 1000
+    assert "failed cable" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--failed-cable", "7"], "1..6"),
+        (["--failed-cable", "0"], "1..6"),
+        (["--failed-cable", "2", "--max-tilt", "0"], "(0, 60]"),
+        (["--failed-cable", "2", "--max-tilt", "nan"], "(0, 60]"),
+        (["--failed-cable", "2", "--orientation", "0,0,0.5"], "no --orientation"),
+        (["--failed-cable", "2", "--wrench", "0,0,5,0,0,0"], "no --wrench"),
+        (["--failed-cable", "2", "--resolution", "100"], "2..60"),
+    ],
+)
+def test_the_post_failure_workspace_refuses_bad_input(tmp_path, args, needle):
+    proc = cli("workspace", "cable-seed", "--out", str(tmp_path / "w"), *args)
+    assert proc.returncode == 2
+    assert needle in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

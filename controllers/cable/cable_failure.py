@@ -84,6 +84,7 @@ class FiveCableRecovery:
         self.umax = dyn.params.tension_max
         self.rest_since: float | None = None
         self.tracking = False
+        self.on_reference = False  # tracking, and the target has reached the reference
         self.position, self.eta, self.u_eq = self._hold_target(obs.pose)
         if self.eta is None:
             raise SolverError(
@@ -158,7 +159,9 @@ class FiveCableRecovery:
         if distance < 1e-9:
             return
         reach = APPROACH_SPEED * self.period * RETARGET_TICKS
-        self._continue_target(goal if distance <= reach else self.position + gap * (reach / distance))
+        arrived = distance <= reach
+        moved = self._continue_target(goal if arrived else self.position + gap * (reach / distance))
+        self.on_reference = arrived and moved
 
     # -- the plan ------------------------------------------------------------------------
     def _first_guess(self, x0: np.ndarray) -> np.ndarray:
@@ -217,18 +220,23 @@ class FiveCableRecovery:
         if not self.tracking and self._at_rest(obs):
             self.tracking = True
         if self.tracking and self.ticks % RETARGET_TICKS == 0:
-            self._approach(obs)
+            self._approach(obs)  # every RETARGET_TICKS ticks: the statics search of the target
         self.ticks += 1
-        positions = np.tile(self.position, (HORIZON, 1))
+        velocities = np.zeros((HORIZON, 3))
+        if self.on_reference:  # the reference's positions and velocities along the horizon
+            pose, rate, _ = obs.reference.sample(obs.t + STEP * np.arange(1, HORIZON + 1))
+            positions, velocities = pose[:, :3], rate[:, :3]
+        else:
+            positions = np.tile(self.position, (HORIZON, 1))
         x = np.concatenate([obs.pose, obs.pose_rate])
         self._shift(obs.t)
         for _ in range(FIRST_ITERATIONS if self.first else 1):
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging iteration is caught below
-                u_keep = self._iterate(x, positions)
+                u_keep = self._iterate(x, positions, velocities)
             if not (np.isfinite(self.states).all() and np.isfinite(u_keep).all()):
                 # the iteration diverged: start again from a plan that stays here
                 self.states, self.plan = np.tile(x, (HORIZON + 1, 1)), np.tile(self.u_eq, (HORIZON, 1))
-                u_keep = self._iterate(x, positions)
+                u_keep = self._iterate(x, positions, velocities)
                 if not np.isfinite(u_keep).all():
                     raise SolverError(f"five-cable recovery diverged (cable {self._names()})")
         self.first = False
@@ -244,11 +252,12 @@ class FiveCableRecovery:
             extra={
                 "fallback": 1.0,
                 "recovery_tracking": float(self.tracking),
+                "recovery_on_reference": float(self.on_reference),
                 "recovery_target_yaw": float(self.eta[2]),
             },
         )
 
-    def _iterate(self, x: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    def _iterate(self, x: np.ndarray, positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
         """One real-time iteration (module docstring, 2.): linearize at the plan's states and
         tensions, condense the corrections with the defects d_k = F(x_k, u_k) - x_(k+1), solve
         the QP on the tension corrections, keep the corrected plan; the first stage's tensions."""
@@ -267,7 +276,7 @@ class FiveCableRecovery:
             shift = ad[k] @ shift + defects[k]
             sens[k], offset[k] = previous, states[k + 1] + shift
         reference = np.zeros((n, 12))
-        reference[:, :3] = positions
+        reference[:, :3], reference[:, 6:9] = positions, velocities
         reference[:, 3:6] = self.eta
         error = offset - reference
         error[:, 3:6] = _wrap(error[:, 3:6])

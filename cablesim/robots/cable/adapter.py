@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from cablesim.errors import ControllerError
+from cablesim.errors import ControllerError, SettingsError
 from cablesim.model_files import shipped_model
 from cablesim.protocol import (
     AnalysisReport,
@@ -168,7 +168,7 @@ SNAPPED_CABLE_CASES = {  # every cable, early and late, on the paper's reference
         ("paper", ()),
         ("circle", ("task.reference=circle", "task.initial_pose=0,0,1.2,0,0,0")),
     )
-    for t in (1.5, 3.0)
+    for t in (1.0, 1.5)  # the battery runs 5 s: 3.5 s or more left to come to rest
     for i in range(1, N_CABLES + 1)
 }
 RECOVERY = {"excursion_m": 0.2, "tilt_deg": 15.0, "rest_s": 3.0}  # the snapped-cable category's criteria
@@ -478,12 +478,17 @@ class CableRobot(RobotBase):
 
     @classmethod
     def workspace(
-        cls, model, task: CableTask, duration: float, orientation, wrench, resolution: int, out: Path, rerun
-    ) -> AnalysisReport:
+        cls, model, task: CableTask, duration: float, orientation, wrench, resolution: int, out: Path, rerun,
+        failed_cable: int | None = None, max_tilt_deg: float = 15.0,
+    ) -> AnalysisReport:  # fmt: skip
         """``cablesim workspace``: workspace.json, its figures and an optional rerun recording
-        (see :mod:`cablesim.robots.cable.workspace`); the summary and its lines."""
+        (see :mod:`cablesim.robots.cable.workspace`); with ``failed_cable`` the post-failure
+        workspace (:mod:`cablesim.robots.cable.failure_workspace`); the summary and its lines."""
         from cablesim.robots.cable import workspace as ws
 
+        if failed_cable is not None:
+            return cls._failure_workspace(model, task, duration, wrench, resolution, out, rerun, failed_cable,
+                                          max_tilt_deg)  # fmt: skip
         grid, meta = ws.compute(model, orientation, wrench, resolution)
         reference = ws.reference_check(model, task, duration, wrench)
         summary = ws.write(out, grid, meta, reference, resolution)
@@ -502,6 +507,31 @@ class CableRobot(RobotBase):
         lines = [
             ("feasible volume", f"{summary['volume_m3']:.4f} m^3 ({summary['feasible_cells']} cells)"),
             ("reference", where),
+            ("written", f"{out / 'workspace.json'}, {', '.join(summary['figures'])}"),
+        ]
+        if rerun is not None:
+            lines.append(("rerun recording", str(rerun)))
+        return AnalysisReport(summary, tuple(lines))
+
+    @classmethod
+    def _failure_workspace(cls, model, task, duration, wrench, resolution, out, rerun, cable, max_tilt_deg):
+        from cablesim.robots.cable import failure_workspace as fws
+        from cablesim.robots.cable import workspace as ws
+
+        if np.any(np.asarray(wrench, float) != 0):
+            raise SettingsError("--failed-cable takes no --wrench (the platform holds its weight only)")
+        grid, meta = fws.compute(model, cable, max_tilt_deg, resolution)
+        reference = fws.reference_check(model, task, duration, cable, max_tilt_deg)
+        summary = ws.write(out, grid, meta, reference, resolution)
+        path = reference_positions(make_reference(task.reference), duration)
+        title = f"Post-failure workspace, cable {cable} failed, tilt <= {max_tilt_deg:g} deg"
+        summary["figures"] = [str(p) for p in ws.figures(out, grid, path, title)]
+        if rerun is not None:
+            ws.write_rerun(rerun, grid, path)
+        lines = [
+            ("failed cable", f"{cable} (resting orientations with tilt <= {max_tilt_deg:g} deg)"),
+            ("feasible volume", f"{summary['volume_m3']:.4f} m^3 ({summary['feasible_cells']} cells)"),
+            ("reference inside", f"{100 * reference['fraction_inside']:.1f} % of {reference['samples']}"),
             ("written", f"{out / 'workspace.json'}, {', '.join(summary['figures'])}"),
         ]
         if rerun is not None:
@@ -549,6 +579,7 @@ REST_SPEED = 0.01  # m/s: "at rest" after a cable failure, with REST_ANGULAR_SPE
 REST_ANGULAR_SPEED = 0.05  # rad/s
 REST_HOLD = 0.5  # s
 LOST_TILT_DEG = 30.0
+REACQUIRED_M = 0.01  # the reference is re-acquired after a failure once the platform is this close
 
 
 def anchor_box(anchors: np.ndarray) -> np.ndarray:
@@ -565,11 +596,15 @@ def tilt_deg(pose: np.ndarray) -> np.ndarray:
 
 
 def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
-    """After ``plant.cable_failure``: the detection delay, the largest excursion from the
-    position at the failure and tilt, the time to rest (linear speed < 1 cm/s and angular speed
-    < 0.05 rad/s, held 0.5 s), the intact cables' requests outside [0, umax], whether the
-    platform is lost (tilt > 30 deg, out of the anchors' box, or a non-finite state) and the
-    position RMS from rest to the end. Empty without a failure."""
+    """After ``plant.cable_failure``: the detection delay; the largest excursion from the
+    position at the failure until at rest (to the end if never); the largest tilt; the time to
+    rest (linear speed < 1 cm/s and angular speed < 0.05 rad/s, held 0.5 s); the intact cables'
+    requests outside [0, umax]; whether the platform is lost (tilt > 30 deg, out of the anchors'
+    box, or a non-finite state); the position RMS from rest to the end; and, when the controller
+    reports the ticks it tracks the reference itself (``extra_recovery_on_reference``), the time
+    until the platform is first within 1 cm of it there (``post_failure_reacquired_s``) and the
+    position RMS of those ticks from then on (``post_failure_tracking_rms_m``). Empty without a
+    failure."""
     kinds = trace.get("event_kind")
     if kinds is None or not np.any(kinds == "cable_failure"):
         return {}
@@ -588,7 +623,6 @@ def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     tilt = tilt_deg(p)
     box = np.asarray(trace["const_anchor_box"]).reshape(2, 3)
     finite = bool(np.isfinite(p).all())
-    out["failure_excursion_max_m"] = float(np.max(np.linalg.norm(p[:, :3] - start, axis=1)))
     out["failure_tilt_max_deg"] = float(np.max(tilt))
     intact = np.delete(trace["command"][after], cable, axis=1)
     umax = np.delete(np.asarray(trace["const_umax"]), cable)
@@ -609,8 +643,16 @@ def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
             rest = i
             break
     out["failure_time_to_rest_s"] = float(ta[rest] - t_fail) if rest is not None else None
+    until = slice(None) if rest is None else slice(0, rest + 1)  # the failure's excursion: until rest
+    out["failure_excursion_max_m"] = float(np.max(np.linalg.norm(p[until, :3] - start, axis=1)))
     errors = trace["position_error"][after][rest:] if rest is not None else None
     out["post_failure_position_rms_m"] = _rms(errors) if errors is not None and errors.size else None
+    if "extra_recovery_on_reference" in trace:  # tracking the reference itself again, from within 1 cm
+        on = after & (np.nan_to_num(trace["extra_recovery_on_reference"]) > 0)
+        near = np.flatnonzero(on & (trace["position_error"] <= REACQUIRED_M))
+        out["post_failure_reacquired_s"] = float(t[near[0]] - t_fail) if near.size else None
+        later = on & (t >= t[near[0]]) if near.size else None
+        out["post_failure_tracking_rms_m"] = _rms(trace["position_error"][later]) if near.size else None
     return out
 
 

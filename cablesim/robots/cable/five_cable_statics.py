@@ -133,3 +133,74 @@ def can_rest(dyn: CableRobotDynamics, position, failed, pairs, lo: float, hi, ya
     """Whether the platform can rest at ``position`` on the intact cables at some orientation
     with (roll, pitch) in ``pairs`` (the post-failure workspace's test)."""
     return len(resting_orientations(dyn, position, failed, pairs, lo, hi, yaw_samples=yaw_samples)) > 0
+
+
+def rest_margins(
+    dyn: CableRobotDynamics,
+    positions: np.ndarray,
+    failed: np.ndarray,
+    pairs: np.ndarray,
+    hi: np.ndarray,
+    yaw_samples: int = 72,
+    chunk: int = 64,
+) -> np.ndarray:
+    """For each position (n, 3), the best tension margin min_i min(u_i, hi_i - u_i) (N) over
+    the resting orientations with (roll, pitch) in ``pairs`` and any yaw (the scan of the
+    module docstring, batched over positions); -inf where the platform cannot rest there."""
+    failed = np.asarray(failed, bool)
+    keep = np.flatnonzero(~failed)
+    hi_keep = np.asarray(hi, float)[keep]
+    weight = dyn.bias(np.eye(3), np.zeros(3))
+    yaw = np.linspace(-math.pi, math.pi, yaw_samples + 1)
+    out = np.full(len(positions), -np.inf)
+    for start in range(0, len(positions), chunk):
+        block = np.asarray(positions[start : start + chunk], float)
+        p, k, y = len(block), len(pairs), yaw.size
+        eta = np.empty((p, k, y, 3))
+        eta[..., :2] = pairs[None, :, None, :]
+        eta[..., 2] = yaw
+        where = np.broadcast_to(block[:, None, None, :], (p, k, y, 3)).reshape(-1, 3)
+        det = _minor_det(dyn, where, keep, eta.reshape(-1, 3)).reshape(p, k, y)
+        ip, ik, iy = np.nonzero(np.sign(det[..., :-1]) * np.sign(det[..., 1:]) < 0)
+        if ip.size == 0:
+            continue
+        base, at = pairs[ik], block[ip]
+
+        def f(z, at=at, base=base):
+            return _minor_det(dyn, at, keep, np.column_stack([base, z]))
+
+        root = _refine(f, yaw[iy], yaw[iy + 1], det[ip, ik, iy], det[ip, ik, iy + 1])
+        jac = structure_matrix_batch(dyn.params, at, rotation_from_euler(np.column_stack([base, root])))
+        reduced = jac[:, :, keep]
+        normal = np.transpose(reduced, (0, 2, 1))
+        u = np.linalg.solve(normal @ reduced, (normal @ weight)[:, :, None])[:, :, 0]
+        residual = np.linalg.norm(np.einsum("nij,nj->ni", reduced, u) - weight, axis=1)
+        exact = residual < 1e-6 * np.linalg.norm(weight)
+        margin = np.where(exact, np.minimum(u, hi_keep - u).min(axis=1), -np.inf)
+        np.maximum.at(out, start + ip, margin)
+    return np.where(out >= 0, out, -np.inf)
+
+
+def _minor_det(dyn: CableRobotDynamics, positions: np.ndarray, keep, eta: np.ndarray) -> np.ndarray:
+    """det [J_r | w] / weight for one position per orientation (n, 3) each."""
+    jac = structure_matrix_batch(dyn.params, positions, rotation_from_euler(eta))
+    return np.linalg.det(jac[:, [0, 1, 3, 4, 5]][:, :, keep])
+
+
+def _refine(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
+    """Roots of ``f`` bracketed by [a, b] (opposite signs): eight bisections, then secant
+    steps kept inside the bracket (to about YAW_TOLERANCE)."""
+    for _ in range(8):
+        mid = 0.5 * (a + b)
+        fm = f(mid)
+        left = np.sign(fm) == np.sign(fa)
+        a, fa = np.where(left, mid, a), np.where(left, fm, fa)
+        b, fb = np.where(left, b, mid), np.where(left, fb, fm)
+    x = 0.5 * (a + b)
+    for _ in range(4):
+        x = np.clip(b - fb * (b - a) / np.where(fb != fa, fb - fa, 1.0), np.minimum(a, b), np.maximum(a, b))
+        fx = f(x)
+        left = np.sign(fx) == np.sign(fa)
+        a, fa = np.where(left, x, a), np.where(left, fx, fa)
+        b, fb = np.where(left, b, x), np.where(left, fb, fx)
+    return x

@@ -138,7 +138,9 @@ def write(out: Path, ws: Workspace, meta: dict, reference: dict, resolution: int
     return summary
 
 
-def figures(out: Path, ws: Workspace, reference_path: np.ndarray) -> list[Path]:
+def figures(
+    out: Path, ws: Workspace, reference_path: np.ndarray, title: str = "Wrench-feasible workspace"
+) -> list[Path]:
     """Three orthogonal slices of the tension margin through the reference's mean position,
     the feasible boundary drawn, the reference projected; and a 3-D view of the feasible cells."""
     from cablesim.figures import plt, save
@@ -165,7 +167,7 @@ def figures(out: Path, ws: Workspace, reference_path: np.ndarray) -> list[Path]:
         ax.set_aspect("equal")
     fig.colorbar(image, ax=axes, label="tension margin (N); black: the feasible boundary")
     axes[0].legend(loc="upper right")
-    fig.suptitle(f"Wrench-feasible workspace: slices (volume {ws.volume:.3f} m^3)")
+    fig.suptitle(f"{title}: slices (volume {ws.volume:.3f} m^3)")
     paths = [save(fig, out / "workspace_slices.png")]
 
     fig = plt.figure(figsize=(8.0, 7.0), constrained_layout=True)
@@ -180,7 +182,7 @@ def figures(out: Path, ws: Workspace, reference_path: np.ndarray) -> list[Path]:
     ax.set_zlabel("z (m)")
     ax.legend(loc="upper left")
     fig.colorbar(cloud, ax=ax, shrink=0.6, label="tension margin (N)")
-    fig.suptitle("Wrench-feasible workspace: feasible cells")
+    fig.suptitle(f"{title}: feasible cells")
     paths.append(save(fig, out / "workspace_3d.png"))
     return paths
 
