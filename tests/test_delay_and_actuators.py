@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import cablesim
+from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
 
 
@@ -96,6 +97,18 @@ def test_the_actuator_noise_is_seeded():
         (["run", "brachiation-sim1", "--set", "plant.torque_response=2.5"], "torque_response"),
         (["run", "cable-seed", "--set", "plant.tension_noise=-1"], "tension_noise"),
         (["run", "cable-seed", "--set", "plant.torque_noise=1"], "torque_noise"),
+        (["run", "cable-seed", "--set", "controller.actuator_response=0"], "actuator_response"),
+        (
+            [
+                "run",
+                "brachiation-sim1",
+                "--controller",
+                "swing-rti",
+                "--set",
+                "controller.actuator_response=3",
+            ],
+            "actuator_response",
+        ),
     ],
 )
 def test_bad_fault_settings_are_one_line_and_exit_2(args, words):
@@ -127,3 +140,34 @@ def test_the_estimation_filter_drops_a_detected_slack_cable_from_its_known_input
     assert robot.failed[2] and not robot.failed[[0, 1, 3, 4, 5]].any()
     robot.apply(run.data, np.full(6, 10.0))
     np.testing.assert_array_equal(robot.sensing.last_tensions, [10.0, 10.0, 0.0, 10.0, 10.0, 10.0])
+
+
+@pytest.mark.parametrize("k", [0.1, 0.5, 1.5, 2.0])
+def test_the_actuator_inverse_brings_the_plants_level_to_what_is_wanted(k):
+    """The inverse's commands through the plant's recurrence level_k = level_(k-1) + k (c_k -
+    level_(k-1)): the level equals the wanted value whenever the command is not clamped (always
+    for k >= 1), and the inverse follows the level exactly."""
+    rng = np.random.default_rng(0)
+    inverse = ActuatorInverse(k, 0.0, 100.0)
+    level = None
+    clamped = 0
+    for wanted in 50 + 20 * np.sin(0.05 * np.arange(300)) + rng.normal(0, 0.5, 300):
+        sent = inverse.command([wanted])
+        level = sent.copy() if level is None else level + k * (np.clip(sent, 0, 100) - level)
+        assert inverse.level is None or np.allclose(inverse.level, level, atol=1e-12)
+        if 0.0 < sent[0] < 100.0:
+            assert level[0] == pytest.approx(wanted, abs=1e-9)
+        else:
+            clamped += 1
+    assert clamped == 0 or k < 1
+
+
+@pytest.mark.parametrize("k", [0.1, 2.0])
+def test_compensating_the_actuator_response_tracks_better(k):
+    """cable-seed with slow (k = 0.1) and overshooting (k = 2) winches: iol-lmpc's settled error
+    with controller.actuator_response = k is below 0.1 mm, without it over 1 cm."""
+    sets = {"plant.tension_response": k}
+    plain = cablesim.run("cable-seed", settings=sets).metrics
+    kept = cablesim.run("cable-seed", settings={**sets, "controller.actuator_response": k}).metrics
+    assert kept["position_rms_settled_m"] < 1e-4 < 1e-2 < plain["position_rms_settled_m"]
+    assert kept["tension_violation_ticks"] == 0

@@ -310,7 +310,10 @@ def test_robustness_battery_table(tmp_path):
     assert (
         scores["delay"]["runs"] == 4 and scores["snapped cable"]["runs"] == 24
     )  # 6 cables x 2 times x 2 refs
-    assert scores["snapped cable"]["score"] == 0.0  # no controller recovers yet
+    snapped = [
+        r for r in csv.DictReader(open(out / "iol-lmpc" / "results.csv")) if r["category"] == "snapped cable"
+    ]
+    assert all(r["failure_lost"] == "False" for r in snapped)  # the five-cable recovery loses none
     rows = list(csv.DictReader(open(out / "iol-lmpc" / "results.csv")))
     from cablesim.robots.cable import CableRobot
 
@@ -435,15 +438,20 @@ def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
 
 
 def test_a_case_that_repeats_another_for_a_controller_is_run_once():
-    """nmpc has no controller.delay: its delay cases run uncompensated, so the uncompensated
-    case repeats the 40 ms one and is left out (no score); swing-rti runs both."""
+    """nmpc has no controller.delay nor controller.actuator_response: its delay and response
+    cases run uncompensated, so each uncompensated case repeats one of them and is left out (no
+    score); swing-rti runs them all."""
     from cablesim.robots.brachiation import BrachiationRobot
     from cablesim.sweeps.robustness import _distinct_cases, battery
 
     cases = battery(BrachiationRobot)
-    uncompensated = next(i for i, c in enumerate(cases) if c.category == "delay uncompensated")
+    uncompensated = [i for i, c in enumerate(cases) if c.category.endswith(" uncompensated")]
     nmpc = dict(_distinct_cases("nmpc", cases))
     rti = dict(_distinct_cases("swing-rti", cases))
-    assert uncompensated not in nmpc and uncompensated in rti
-    assert len(rti) == len(cases) and len(nmpc) == len(cases) - 1
-    assert all("controller.delay" not in sets for sets in nmpc.values())
+    assert len(uncompensated) == 2
+    assert all(i not in nmpc and i in rti for i in uncompensated)
+    assert len(rti) == len(cases) and len(nmpc) == len(cases) - 2
+    assert all(
+        "controller.delay" not in sets and "controller.actuator_response" not in sets
+        for sets in nmpc.values()
+    )

@@ -6,8 +6,10 @@ battery"): model mismatch (each model parameter of the plant at -30, -20, -10, +
 +30 %), sensor noise (three levels of ``plant.sensor_noise``), delay (``plant.delay``, 10 to
 40 ms, compensated: ``controller.delay`` set to it where the controller has that setting;
 one uncompensated 40 ms case in its own category), pushes (three magnitudes of
-``plant.push_force``), the actuators' noise and response (the robot's settings and levels)
-and, for the cable robot, a snapped cable (``plant.cable_failure``)."""
+``plant.push_force``), the actuators' noise and response (the robot's settings and levels;
+the response compensated: ``controller.actuator_response`` set to it where the controller has
+that setting, and the slowest response once uncompensated in its own category) and, for the
+cable robot, a snapped cable (``plant.cable_failure``)."""
 
 from __future__ import annotations
 
@@ -53,10 +55,16 @@ def battery(robot_cls) -> list[Case]:
         sets = (f"plant.push_force={force:g}", f"plant.push_duration={spec.push_duration:g}",
                 f"plant.push_interval={spec.push_interval:g}")  # fmt: skip
         cases.append(Case("pushes", f"push {force:g} N", sets))
-    for category, (key, levels) in (("actuator noise", spec.actuator_noise),
-                                    ("actuator response", spec.actuator_response)):  # fmt: skip
-        for level in levels:
-            cases.append(Case(category, f"{key.partition('.')[2]} {level:g}", (f"{key}={level:g}",)))
+    key, levels = spec.actuator_noise
+    for level in levels:
+        cases.append(Case("actuator noise", f"{key.partition('.')[2]} {level:g}", (f"{key}={level:g}",)))
+    key, levels = spec.actuator_response
+    for level in levels:
+        sets = (f"{key}={level:g}", f"controller.actuator_response={level:g}")
+        cases.append(Case("actuator response", f"{key.partition('.')[2]} {level:g}, compensated", sets))
+    slowest = min(levels)
+    name = f"{key.partition('.')[2]} {slowest:g}"
+    cases.append(Case("actuator response uncompensated", name, (f"{key}={slowest:g}",)))
     for label, sets in spec.extra.items():
         category, _, name = label.partition(": ")
         cases.append(Case(category, name, tuple(sets)))

@@ -37,6 +37,7 @@ from controllers.brachiation import planner_worker
 from controllers.brachiation.planner_worker import ReplanRequest
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights
 from controllers.brachiation.swing_plan import PlannerSettings, SwingPlan, plan_swing, post_grasp_state
+from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
 
 PREDICTION_STEP = 1e-3  # s: RK4 steps of the delay's prediction
@@ -89,6 +90,10 @@ class SwingRtiSettings:
         0.0, "loop delay to compensate: the state is predicted this far ahead (controllers/common/delay.py)",
         "s", 0.0, 1.0,
     )  # fmt: skip
+    actuator_response: float = setting(
+        1.0, "the shoulder motor's response k to compensate (controllers/common/actuator.py); 1: ideal",
+        "", 0.0, 2.0, lo_open=True,
+    )  # fmt: skip
     planner: PlannerSettings = nested(
         PlannerSettings, "the swing planner (controllers/brachiation/swing_plan.py)"
     )
@@ -123,6 +128,7 @@ class SwingRtiController:
         }
         self.weights = np.array([settings.q_angle] * 3 + [settings.q_rate] * 3)
         self.in_flight = InFlight(settings.delay, period, PREDICTION_STEP)  # motor torques (data.ctrl's sign)
+        self.actuator = ActuatorInverse(settings.actuator_response, -model.torque_max, model.torque_max)
         self.gaits: dict[int, SwingPlan] = {}
         self.spacing: float | None = None
         self.reset(None)
@@ -295,6 +301,7 @@ class SwingRtiController:
         self.cache_hit = False
         self.fresh = True
         self.in_flight.reset()
+        self.actuator.reset()
         if observation is not None:
             self._prepare_plans(observation)
 
@@ -378,11 +385,13 @@ class SwingRtiController:
         if self.plan.duration - into <= self.settings.plan_ahead and not diverged:
             self._plan_next_phase(obs, tracker, goal_stage - 1)  # the guess was shifted by a stage
         self.in_flight.record(obs.t, [u if obs.fixed_hand == 1 else -u])
+        sign = 1.0 if obs.fixed_hand == 1 else -1.0  # the motor's level is followed in its own sign
+        sent = sign * float(self.actuator.command([sign * u])[0])
         self._pace(0.8 * self.period - (time.perf_counter() - entered))
         chain = self.model.chains[obs.fixed_hand]
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.x_bar])
         return StepResult(
-            command=np.array([u]),
+            command=np.array([sent]),
             cost=cost,
             status=status,
             detail=detail,

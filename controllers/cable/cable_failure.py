@@ -18,7 +18,9 @@ yaw away. So the recovery sees the full state and lets the platform turn:
    (controllers/cable/five_cable_step.py), the defects condensed, the cost
    sum |x_k - x_target|^2_Q + R |u_k - u_target|^2 with the Riccati solution at the target as
    the terminal weight, 0 <= u <= umax as bounds and the tilt <= ``TILT_MAX`` linearized per
-   stage (DAQP). The failed cables are commanded 0.
+   stage (DAQP; after a QP it cannot solve, or a diverging iteration, the plan starts again
+   from one that stays where the platform is; a second failure keeps it: status ``fallback``).
+   The failed cables are commanded 0.
 3. **Track.** Once at rest (speeds below 1 cm/s and 0.05 rad/s for 0.5 s), the position
    target moves towards the reference at ``APPROACH_SPEED`` and then follows it, wherever the
    platform can rest there within the tilt bound (the orientation target continued from the
@@ -98,6 +100,7 @@ class FiveCableRecovery:
         self.plan_time = obs.t  # the time of the plan's first stage
         self.first = True
         self.ticks = 0
+        self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
 
     def _names(self) -> str:
         return ", ".join(str(i + 1) for i in np.flatnonzero(self.failed))
@@ -233,18 +236,21 @@ class FiveCableRecovery:
         for _ in range(FIRST_ITERATIONS if self.first else 1):
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging iteration is caught below
                 u_keep = self._iterate(x, positions, velocities)
-            if not (np.isfinite(self.states).all() and np.isfinite(u_keep).all()):
-                # the iteration diverged: start again from a plan that stays here
+            if not (self.solved and np.isfinite(self.states).all() and np.isfinite(u_keep).all()):
+                # the iteration diverged or its QP failed: start again from a plan that stays here
                 self.states, self.plan = np.tile(x, (HORIZON + 1, 1)), np.tile(self.u_eq, (HORIZON, 1))
-                u_keep = self._iterate(x, positions, velocities)
+                with np.errstate(over="ignore", invalid="ignore"):
+                    u_keep = self._iterate(x, positions, velocities)
                 if not np.isfinite(u_keep).all():
                     raise SolverError(f"five-cable recovery diverged (cable {self._names()})")
         self.first = False
+        if not self.solved:
+            self.unsolved += 1
         command = np.zeros(self.failed.size)
         command[self.keep] = u_keep
         return StepResult(
             command=command,
-            status=Status.SOFTENED,
+            status=Status.SOFTENED if self.solved else Status.FALLBACK,
             detail=f"cable {self._names()} slack: five-cable recovery "
             + ("tracking" if self.tracking else "holding the position at the failure"),
             solver_time_s=time.perf_counter() - start,
@@ -254,6 +260,7 @@ class FiveCableRecovery:
                 "recovery_tracking": float(self.tracking),
                 "recovery_on_reference": float(self.on_reference),
                 "recovery_target_yaw": float(self.eta[2]),
+                "recovery_unsolved_ticks": float(self.unsolved),
             },
         )
 
@@ -298,8 +305,14 @@ class FiveCableRecovery:
         )
         if flag == -1:  # the tilt bound cannot be met from here: the best without it
             du, _, flag, _ = daqp.solve(hessian, linear, np.zeros((0, n * m)), upper, lower)
-        if flag < 1:
-            raise SolverError(f"five-cable recovery: DAQP exit flag {flag}")
+        if flag < 1:  # ill-conditioned (a far linearization): once more, more strongly regularized
+            damping = 1e-6 * float(np.trace(hessian)) / (n * m)
+            du, _, flag, _ = daqp.solve(
+                hessian + damping * np.eye(n * m), linear, np.zeros((0, n * m)), upper, lower
+            )
+        self.solved = flag >= 1
+        if not self.solved:  # keep the plan: its next tensions
+            return self.plan[0].copy()
         du = np.asarray(du)
         self.states[1:] = offset + sens @ du
         self.plan = np.clip(plan + du.reshape(n, m), 0.0, self.umax[self.keep])

@@ -64,7 +64,7 @@ class CtcTdqpController(PidBaseline):
         residual = float(np.linalg.norm(jac @ sol.x - wrench))
         self.in_flight.record(t_tick, sol.x)
         return StepResult(
-            command=sol.x,
+            command=self.actuator.command(sol.x),
             cost=residual,
             status=Status.OK if sol.success else Status.FAILED,
             detail=str(sol.message),

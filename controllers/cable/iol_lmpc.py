@@ -29,6 +29,7 @@ from controllers.cable.lmpc_qp import (
     steady_state_target,
 )
 from controllers.cable.lmpc_stagewise import StagewiseLmpc
+from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
 from controllers.common.qp_seam import KroneckerHessian, QpOptions, QpSolver
 
@@ -91,6 +92,10 @@ class IolLmpcSettings:
         0.0, "loop delay to compensate: the state is predicted this far ahead (controllers/common/delay.py)",
         "s", 0.0, 1.0,
     )  # fmt: skip
+    actuator_response: float = setting(
+        1.0, "the actuators' response k to compensate (controllers/common/actuator.py); 1: ideal",
+        "", 0.0, 2.0, lo_open=True,
+    )  # fmt: skip
     observer_gain: float = setting(
         0.3,
         "offset-free: share of each tick's acceleration residual taken into the estimate (Luenberger gain)",
@@ -134,6 +139,7 @@ class IolLmpcController:
         )
         self.in_flight = InFlight(settings.delay, period, period)  # v: exact steps of the double integrator
         self.recovery = RecoveryHandover(model, period)
+        self.actuator = ActuatorInverse(settings.actuator_response, 0.0, umax)
         self.problem = self._build(self.qp, hard=settings.terminal == "hard")
         self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
         self.reset(None)
@@ -196,6 +202,7 @@ class IolLmpcController:
         self._states = np.zeros((self.settings.horizon, 2 * NY))
         self.in_flight.reset()
         self.recovery.reset()
+        self.actuator.reset()
 
     def _targets(self, t: float, reference):
         n, dt = self.settings.horizon, self.period
@@ -260,7 +267,7 @@ class IolLmpcController:
         self.in_flight.record(obs.t, v[0])
         self.plan = self.qp.predict(xi0, v)
         return StepResult(
-            command=u,
+            command=self.actuator.command(u),
             cost=result["cost"],
             status=status,
             detail=result["status"],

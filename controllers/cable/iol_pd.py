@@ -12,6 +12,7 @@ from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import setting
 from controllers.cable.cable_failure import RecoveryHandover
 from controllers.cable.in_flight import predicted_observation, tension_in_flight
+from controllers.common.actuator import ActuatorInverse
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,10 @@ class PidSettings:
     delay: float = setting(
         0.0, "loop delay to compensate: the state is predicted this far ahead (controllers/common/delay.py)",
         "s", 0.0, 1.0,
+    )  # fmt: skip
+    actuator_response: float = setting(
+        1.0, "the actuators' response k to compensate (controllers/common/actuator.py); 1: ideal",
+        "", 0.0, 2.0, lo_open=True,
     )  # fmt: skip
 
 
@@ -92,11 +97,13 @@ class PidBaseline:
         self.integral = ErrorIntegral(6, settings.integral_band, period)
         self.in_flight = tension_in_flight(settings.delay, period)
         self.recovery = RecoveryHandover(model, period)
+        self.actuator = ActuatorInverse(settings.actuator_response, 0.0, model.params.tension_max)
 
     def reset(self, observation) -> None:
         self.integral.reset()
         self.in_flight.reset()
         self.recovery.reset()
+        self.actuator.reset()
 
     def predicted(self, obs):
         """(the tick's time, the observation at t + delay)."""
@@ -120,5 +127,7 @@ class IolPdController(PidBaseline):
         self.in_flight.record(t_tick, u)
         clipped = bool(np.any(u != raw))
         return StepResult(
-            command=u, status=Status.CLIPPED if clipped else Status.OK, extra={"clipped": float(clipped)}
+            command=self.actuator.command(u),
+            status=Status.CLIPPED if clipped else Status.OK,
+            extra={"clipped": float(clipped)},
         )

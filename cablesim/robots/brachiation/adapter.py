@@ -126,7 +126,7 @@ class BrachiationRobot(RobotBase):
     scenarios = SCENARIOS
     gym_tasks = {"cablesim/Brachiation-v0": "cablesim.robots.brachiation.env_task:BrachiationTravelTask"}
     robustness = RobustnessLevels(  # cablesim robustness (cablesim/sweeps/robustness.py)
-        controllers=("swing-rti", "nmpc"),
+        controllers=("swing-rti",),  # nmpc by --controller (about ten minutes: docs/sweeps.md)
         duration=12.0,
         model_parameters={"plant.arm_mass": 1.2, "plant.body_mass": 3.0, "plant.friction": 0.05},
         sensor_noise=(1e-3, 3e-3, 1e-2),
