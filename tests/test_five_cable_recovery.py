@@ -177,3 +177,27 @@ def test_the_post_failure_workspace_refuses_bad_input(tmp_path, args, needle):
     assert proc.returncode == 2
     assert needle in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_every_mode_is_controllable_from_the_five_cables_at_resting_poses(model):
+    """PBH at resting poses the recovery targets: for every eigenvalue z of the RK4 step's
+    Jacobian A (50 ms), [A - z I, B_r] has full rank 12 with B_r the five intact columns."""
+    dyn = CableRobotDynamics.from_model(model)
+    step = Rk4Step(dyn, 1, 0.05, codegen=False)
+    pairs = tilt_grid(math.radians(13), math.radians(2.5))
+    checked = 0
+    for cable in range(6):
+        failed = np.zeros(6, bool)
+        failed[cable] = True
+        eq = resting_orientations(
+            dyn, np.array([0.1, 0.2, 1.2]), failed, pairs, 2.0, dyn.params.tension_max - 2
+        )
+        for i in np.linspace(0, len(eq) - 1, min(3, len(eq))).astype(int):
+            x = np.concatenate([[0.1, 0.2, 1.2], eq.eta[i], np.zeros(6)])
+            _, a, b = step(x[None], eq.tensions[i][None])
+            b_r = np.delete(b[0], cable, axis=1)
+            for z in np.linalg.eigvals(a[0]):
+                pbh = np.hstack([a[0] - z * np.eye(12), b_r])
+                assert np.linalg.matrix_rank(pbh, tol=1e-8 * np.abs(pbh).max()) == 12
+            checked += 1
+    assert checked >= 12

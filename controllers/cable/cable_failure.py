@@ -11,7 +11,10 @@ yaw away. So the recovery sees the full state and lets the platform turn:
 1. **Target.** At detection, the resting orientation at the position of the failure with the
    least rotation from the current one plus ``TILT_COST`` times its tilt, among those with
    tilt <= ``TARGET_TILT_MAX`` and the five tensions within ``TENSION_MARGIN`` of their bounds.
-2. **Hold.** A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
+2. **Hold.** Once the turn has ended (speeds below ``STOP_SPEED`` and ``STOP_ANGULAR_SPEED``,
+   at least ``TURN_TIME`` after detection), the held position moves to where the platform
+   then is (the orientation target continued there): coming back to the failure's position
+   would cost a slow creep. A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
    step a tick; ``FIRST_ITERATIONS`` on the first, from a guess that turns to the target over
    ``TURN_TIME`` and brakes): states x = [y; y'] and tensions per stage of ``STEP`` s over
    ``HORIZON`` stages, multiple shooting with one RK4 step a stage and its exact Jacobians
@@ -50,7 +53,7 @@ TILT_COST = 2.0  # a target's score: its rotation from the current orientation p
 TENSION_MARGIN = 2.0  # N kept from each tension bound at the target
 HORIZON = 30  # MPC stages
 STEP = 0.05  # s per stage (a 1.5 s horizon)
-Q = np.diag([3e3] * 3 + [3e3, 3e3, 100.0] + [1e3] * 3 + [30.0] * 3)  # position, roll, pitch, yaw, rates
+Q = np.diag([3e3] * 3 + [3e3, 3e3, 500.0] + [1e3] * 3 + [30.0] * 3)  # position, roll, pitch, yaw, rates
 R = 1e-3  # on the tensions' distance to the target's
 STEP_WEIGHT = 1e-4  # on each iteration's correction of the plan's tensions
 TURN_TIME = 0.3  # s: the first guess's turn to the target orientation, for turns up to TURN_ANGLE
@@ -62,6 +65,7 @@ HOLD_SHIFTS = [np.zeros(3)] + [sign * size * axis for size in (0.05, HOLD_SHIFT_
 SHIFT_COST = 5.0  # rad per m of shift in a target's score (0.1 m weighs as 29 deg of rotation)
 APPROACH_SPEED = 0.2  # m/s: the tracking target's speed towards the reference
 RETARGET_TICKS = 5  # the tracking target moves every this many ticks
+STOP_SPEED, STOP_ANGULAR_SPEED = 0.03, 0.15  # m/s, rad/s: the turn has ended (after TURN_TIME)
 REST_SPEED, REST_ANGULAR_SPEED, REST_HOLD = 0.01, 0.05, 0.5  # the metrics' "at rest"
 
 
@@ -100,6 +104,7 @@ class FiveCableRecovery:
         self.plan_time = obs.t  # the time of the plan's first stage
         self.first = True
         self.ticks = 0
+        self.stopped, self.t_detected = False, obs.t  # the hold moved to where the turn ended
         self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
 
     def _names(self) -> str:
@@ -210,6 +215,10 @@ class FiveCableRecovery:
             return 10.0 * Q
 
     # -- the tick ------------------------------------------------------------------------
+    @staticmethod
+    def _slow(obs) -> bool:
+        return np.linalg.norm(obs.velocity) < STOP_SPEED and np.linalg.norm(obs.omega) < STOP_ANGULAR_SPEED
+
     def _at_rest(self, obs) -> bool:
         still = np.linalg.norm(obs.velocity) < REST_SPEED and np.linalg.norm(obs.omega) < REST_ANGULAR_SPEED
         if not still:
@@ -222,6 +231,8 @@ class FiveCableRecovery:
         start = time.perf_counter()
         if not self.tracking and self._at_rest(obs):
             self.tracking = True
+        if not (self.stopped or self.tracking) and obs.t > self.t_detected + TURN_TIME and self._slow(obs):
+            self.stopped = self._continue_target(np.array(obs.pose[:3]))  # hold where the turn ends
         if self.tracking and self.ticks % RETARGET_TICKS == 0:
             self._approach(obs)  # every RETARGET_TICKS ticks: the statics search of the target
         self.ticks += 1
