@@ -171,3 +171,16 @@ def test_compensating_the_actuator_response_tracks_better(k):
     kept = cablesim.run("cable-seed", settings={**sets, "controller.actuator_response": k}).metrics
     assert kept["position_rms_settled_m"] < 1e-4 < 1e-2 < plain["position_rms_settled_m"]
     assert kept["tension_violation_ticks"] == 0
+
+
+def test_the_fast_observer_gain_takes_in_a_push_faster():
+    """cable-seed under 60 N pushes (the battery's case, seed 0): iol-lmpc's settled error with
+    the fast gain for large residuals meets the battery's 5 mm; with it switched off
+    (observer_fast_above = 1e6: one gain) it does not; nominal tracking is the same."""
+    sets = {"plant.push_force": 60, "plant.push_duration": 0.1, "plant.push_interval": 1.0}
+    fast = cablesim.run("cable-seed", settings=sets).metrics
+    one = cablesim.run("cable-seed", settings={**sets, "controller.observer_fast_above": 1e6}).metrics
+    assert fast["position_rms_settled_m"] < 5e-3 < one["position_rms_settled_m"]
+    nominal = cablesim.run("cable-seed").metrics["position_rms_settled_m"]
+    plain = cablesim.run("cable-seed", settings={"controller.observer_fast_above": 1e6}).metrics
+    assert nominal == pytest.approx(plain["position_rms_settled_m"], rel=1e-9)

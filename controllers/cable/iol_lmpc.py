@@ -105,6 +105,15 @@ class IolLmpcSettings:
         lo_open=True,
     )
 
+    observer_fast_gain: float = setting(
+        0.6, "offset-free: the gain for an output whose residual exceeds observer_fast_above", "", 0.0, 1.0,
+        lo_open=True,
+    )  # fmt: skip
+    observer_fast_above: float = setting(
+        1.0, "offset-free: the residual (m/s^2, rad/s^2) above which observer_fast_gain applies (1e6: never)",
+        "", 0.0, 1e6,
+    )  # fmt: skip
+
     def __post_init__(self):
         require(self.r + self.s > 0, "r + s must be > 0")
         require(
@@ -286,10 +295,15 @@ class IolLmpcController:
         u = W^-1 (v - P - d_hat) the plant gives y'' = v + d - d_hat, so the residual of the
         measured acceleration over the last tick, r = (y_dot_k - y_dot_k-1) / T - v, is
         d - d_hat, with v what acted over that tick (v_k-1, or with a delay the v's that
-        arrived then); d_hat <- d_hat + L r, L = observer_gain (error decays as (1 - L)^k)."""
+        arrived then); d_hat <- d_hat + L r, L = observer_gain (error decays as (1 - L)^k), or
+        observer_fast_gain for an output whose residual exceeds observer_fast_above (a sudden
+        force such as a push: taken in faster, while the small residuals of noise and model
+        error keep the slower gain that a loop delay needs)."""
         if self.last_rate is not None and self.v_plan is not None:
             residual = (rate - self.last_rate) / self.period - acting
-            self.d_hat = self.d_hat + self.settings.observer_gain * residual
+            sudden = np.abs(residual) > self.settings.observer_fast_above
+            gain = np.where(sudden, self.settings.observer_fast_gain, self.settings.observer_gain)
+            self.d_hat = self.d_hat + gain * residual
         self.last_rate = np.array(rate, dtype=float)
 
     def _solve(self, problem, xi0, xi_ref, v_ref, rows, lo, hi):
