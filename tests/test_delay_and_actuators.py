@@ -184,3 +184,20 @@ def test_the_fast_observer_gain_takes_in_a_push_faster():
     nominal = cablesim.run("cable-seed").metrics["position_rms_settled_m"]
     plain = cablesim.run("cable-seed", settings={"controller.observer_fast_above": 1e6}).metrics
     assert nominal == pytest.approx(plain["position_rms_settled_m"], rel=1e-9)
+
+
+def test_the_rti_tracker_plans_only_torques_a_slow_motor_can_reach():
+    """swing-rti with a motor of response k = 0.1 told to it plans only torques reachable from
+    the motor's level by a command in range, |u_k - (1 - k) u_(k-1)| <= k u_max: the motor
+    follows the plant's recurrence and the robot still brachiates (a grasp per 4 s, the hand
+    below the line), where the exact inverse alone let the hand rise 0.12 m above it."""
+    k = 0.1
+    run = cablesim.run(
+        "brachiation-traverse", duration=8.0,
+        settings={"plant.torque_response": k, "controller.actuator_response": k},
+    )  # fmt: skip
+    sent = motor_command(run.trace)[:, 0]  # the command in the motor's sign (data.ctrl)
+    level = run.trace["ctrl_actuator"][:, 0]
+    recurrence = level[:-1] + k * (np.clip(sent[1:], -30.0, 30.0) - level[:-1])
+    np.testing.assert_allclose(level[1:], recurrence, atol=1e-9)
+    assert run.metrics["grasps"] >= 2 and run.metrics["hand_above_line_max_m"] <= 0.05

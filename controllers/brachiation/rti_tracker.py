@@ -64,8 +64,19 @@ def linearization(chain: LinkChain, n: int, substeps: int):
 class RtiTracker:
     """The swing OCP of one chain; ``step`` does one RTI iteration."""
 
-    def __init__(self, chain: LinkChain, n: int, substeps: int, u_max: float, weights: RtiWeights):
+    def __init__(
+        self,
+        chain: LinkChain,
+        n: int,
+        substeps: int,
+        u_max: float,
+        weights: RtiWeights,
+        response: float = 1.0,
+    ):
         self.n, self.u_max, self.weights = n, u_max, weights
+        self.response = float(response)  # the motor's response k (controllers/common/actuator.py)
+        if self.response < 1.0:  # the torque a motor of response k can reach from the last one
+            self.rate_rows = np.eye(n) - (1.0 - self.response) * np.eye(n, k=-1)
         fn = linearization(chain, n, substeps)
         self.compiled = compile_function(fn)
         self.interpreted = fn if self.compiled is None else None
@@ -97,6 +108,20 @@ class RtiTracker:
         a = a.reshape(NX, n, NX).transpose(1, 0, 2)
         return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, NX).transpose(1, 0, 2)
 
+    def _reachable(self, level: float | None):
+        """Rows R and bounds of R du for |u_k - (1 - k) u_(k-1)| <= k u_max (none for k >= 1)."""
+        n = self.n
+        if self.response >= 1.0:
+            return np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        k, reach = self.response, self.response * self.u_max
+        moved = self.rate_rows @ self.u_bar
+        if level is None:  # the first stage is free
+            rows, moved = self.rate_rows[1:], moved[1:]
+        else:
+            rows = self.rate_rows
+            moved = moved - np.eye(n)[0] * (1.0 - k) * level
+        return rows, -reach - moved, reach - moved
+
     def warm_start(self, x_guess: np.ndarray, u_guess: np.ndarray) -> None:
         self.x_bar[:] = x_guess
         self.u_bar[:] = np.clip(u_guess, -self.u_max, self.u_max)
@@ -108,10 +133,14 @@ class RtiTracker:
         self.u_bar[:-1] = self.u_bar[1:]
         self.u_bar[-1] = np.clip(u_next, -self.u_max, self.u_max)
 
-    def step(self, x_meas, x_ref, u_ref, dt: float, goal: np.ndarray, goal_stage: int, tracked: np.ndarray):
+    def step(self, x_meas, x_ref, u_ref, dt: float, goal: np.ndarray, goal_stage: int, tracked: np.ndarray,
+             level: float | None = None):  # fmt: skip
         """One RTI iteration; x_ref (N+1, 6), u_ref (N,); the free hand at ``goal`` at stage
         ``goal_stage`` (1..N); ``tracked`` (N,) the weight of each stage's state residual (0 past
-        the plan's grasp, where it has no state to follow). Returns (u_0, QP iterations, cost)."""
+        the plan's grasp, where it has no state to follow). With a slow motor (response k < 1)
+        each stage's torque must be reachable from the last by a command in range,
+        |u_k - (1 - k) u_(k-1)| <= k u_max, u_(-1) = ``level`` (the motor's now, when known).
+        Returns (u_0, QP iterations, cost)."""
         n = self.n
         self.x_bar[0] = x_meas
         f, a, b, heights, grads, res, jac = self._linearize(dt, goal)
@@ -148,10 +177,15 @@ class RtiTracker:
             track @ (q * track) + self.w_line * line_r @ line_r + end_r @ end_r + self.r * u_err @ u_err
         )
         lo, hi = -self.u_max - self.u_bar, self.u_max - self.u_bar
+        rows, row_lo, row_hi = self._reachable(level)
         du = -np.linalg.solve(hess, grad)
         iterations = 0
-        if np.any(du < lo) or np.any(du > hi):
-            du, _, _, info = daqp.solve(hess, grad, np.zeros((0, n)), hi, lo)
+        moves = rows @ du
+        if np.any(du < lo) or np.any(du > hi) or np.any(moves < row_lo) or np.any(moves > row_hi):
+            upper, lower = np.concatenate([hi, row_hi]), np.concatenate([lo, row_lo])
+            du, _, flag, info = daqp.solve(hess, grad, rows, upper, lower)
+            if flag < 1:  # the reachable set and the plan part ways (a fresh plan): the box alone
+                du, _, _, info = daqp.solve(hess, grad, np.zeros((0, n)), hi, lo)
             du, iterations = np.asarray(du, dtype=float), int(info.get("iterations", 0))
         # d grad / d x_0 of this QP: its feedback gain, for a tick whose step comes too late
         sens = qg.T @ phi.reshape(n * NX, NX) + end_g.T @ (self.end_weight * jac[k] @ phi[k])

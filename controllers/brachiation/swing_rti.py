@@ -123,7 +123,14 @@ class SwingRtiController:
             settings.damping,
         )
         self.trackers = {
-            hand: RtiTracker(chain, settings.horizon, settings.substeps, model.torque_max, weights)
+            hand: RtiTracker(
+                chain,
+                settings.horizon,
+                settings.substeps,
+                model.torque_max,
+                weights,
+                settings.actuator_response,
+            )
             for hand, chain in model.chains.items()
         }
         self.weights = np.array([settings.q_angle] * 3 + [settings.q_rate] * 3)
@@ -333,6 +340,11 @@ class SwingRtiController:
         x = self.in_flight.predict(x, obs.t, lambda q, m: state_derivative(chain, q, sign * float(m[0])))
         return obs.t + self.in_flight.delay, x
 
+    def _motor_level(self, obs) -> float | None:
+        """The shoulder motor's level as a torque on theta2 (followed by the actuator inverse)."""
+        level = self.actuator.level
+        return None if level is None else float(level[0]) * (1.0 if obs.fixed_hand == 1 else -1.0)
+
     def step(self, obs) -> StepResult:
         x_meas = np.concatenate([obs.theta, obs.theta_dot])
         if (obs.fixed_hand, obs.grasps) != self.phase_key:
@@ -358,7 +370,14 @@ class SwingRtiController:
         try:
             with np.errstate(all="ignore"):  # a diverging guess is caught below, not warned about
                 u, iterations, cost = tracker.step(
-                    x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked
+                    x_meas,
+                    x_ref[: n + 1],
+                    u_ref[:n],
+                    self.period,
+                    goal,
+                    goal_stage,
+                    tracked,
+                    self._motor_level(obs),
                 )
         except np.linalg.LinAlgError:  # a singular step (a non-finite guess): the fallback
             u, iterations, cost = float("nan"), 0, float("nan")
