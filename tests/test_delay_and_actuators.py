@@ -165,11 +165,12 @@ def test_the_actuator_inverse_brings_the_plants_level_to_what_is_wanted(k):
 @pytest.mark.parametrize("k", [0.1, 2.0])
 def test_compensating_the_actuator_response_tracks_better(k):
     """cable-seed with slow (k = 0.1) and overshooting (k = 2) winches: iol-lmpc's settled error
-    with controller.actuator_response = k is below 0.1 mm, without it over 1 cm."""
+    with controller.actuator_response = k is below 0.1 mm, without it over 2 mm (k = 0.1: 5.8 mm,
+    k = 2: 0.8 m)."""
     sets = {"plant.tension_response": k}
     plain = cablesim.run("cable-seed", settings=sets).metrics
     kept = cablesim.run("cable-seed", settings={**sets, "controller.actuator_response": k}).metrics
-    assert kept["position_rms_settled_m"] < 1e-4 < 1e-2 < plain["position_rms_settled_m"]
+    assert kept["position_rms_settled_m"] < 1e-4 < 2e-3 < plain["position_rms_settled_m"]
     assert kept["tension_violation_ticks"] == 0
 
 

@@ -110,7 +110,7 @@ class IolLmpcSettings:
         lo_open=True,
     )  # fmt: skip
     observer_fast_above: float = setting(
-        1.0, "offset-free: the residual (m/s^2, rad/s^2) above which observer_fast_gain applies (1e6: never)",
+        3.0, "offset-free: the residual (m/s^2, rad/s^2) above which observer_fast_gain applies (1e6: never)",
         "", 0.0, 1e6,
     )  # fmt: skip
 
