@@ -65,7 +65,7 @@ HOLD_SHIFTS = [np.zeros(3)] + [sign * size * axis for size in (0.05, HOLD_SHIFT_
 SHIFT_COST = 5.0  # rad per m of shift in a target's score (0.1 m weighs as 29 deg of rotation)
 APPROACH_SPEED = 0.2  # m/s: the tracking target's speed towards the reference
 RETARGET_TICKS = 5  # the tracking target moves every this many ticks
-STOP_SPEED, STOP_ANGULAR_SPEED = 0.03, 0.15  # m/s, rad/s: the turn has ended (after TURN_TIME)
+STOP_SPEED, STOP_ANGULAR_SPEED = 0.04, 0.25  # m/s, rad/s: the turn has ended (after TURN_TIME)
 REST_SPEED, REST_ANGULAR_SPEED, REST_HOLD = 0.01, 0.05, 0.5  # the metrics' "at rest"
 
 
