@@ -42,6 +42,15 @@ def frame_map(rot):
     return t
 
 
+def actuator_moments(model, data) -> np.ndarray:
+    """MuJoCo's actuator moments as a dense (nu, nv) matrix."""
+    moment = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(
+        moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
+    )
+    return moment
+
+
 def rel_err(a, b):
     return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-12)
 
@@ -51,12 +60,8 @@ def test_structure_matrix_matches_actuator_moments(model):
     worst = 0.0
     for data in random_states(model):
         rot = rotation_from_quat(data.qpos[3:7])
-        moment = np.zeros((model.nu, model.nv))
-        mujoco.mju_sparse2dense(
-            moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
-        )
         # generalized force of unit tensions in qvel coordinates = T^T J
-        expected = moment.T
+        expected = actuator_moments(model, data).T
         got = frame_map(rot).T @ dyn.structure_matrix(data.qpos[:3], rot)
         worst = max(worst, rel_err(got, expected))
     assert worst < RTOL

@@ -15,7 +15,7 @@ from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_
 from cablesim.robots.cable.five_cable_statics import rest_margins, resting_orientations, tilt_grid, tilt_of
 from cablesim.rotations import quat_from_euler, rotation_from_euler, rotation_from_quat
 from controllers.cable.five_cable_step import Rk4Step, numpy_step
-from tests.test_cable_dynamics import frame_map, random_states, rel_err
+from tests.test_cable_dynamics import actuator_moments, frame_map, random_states, rel_err
 from tests.test_workspace import cli
 
 FAILED = 2  # cable 3, from 0
@@ -45,10 +45,7 @@ def test_the_five_cable_structure_matrix_is_mujocos_moments_without_the_failed_a
     worst = 0.0
     for data in random_states(five_cable_model):
         rot = rotation_from_quat(data.qpos[3:7])
-        moment = np.zeros((five_cable_model.nu, five_cable_model.nv))
-        mujoco.mju_sparse2dense(
-            moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind
-        )
+        moment = actuator_moments(five_cable_model, data)
         jac = structure_matrix_batch(CableRobotDynamics.from_model(model).params, data.qpos[None, :3], rot)[0]
         worst = max(worst, rel_err(frame_map(rot).T @ jac[:, keep], moment.T))
     assert worst < 1e-9

@@ -67,20 +67,6 @@ def tilt_grid(tilt_max: float, step: float, centre=(0.0, 0.0), span: float | Non
     return pairs[tilt_of(np.column_stack([pairs, np.zeros(len(pairs))])) <= tilt_max + 1e-12]
 
 
-def _structure(dyn: CableRobotDynamics, position, eta: np.ndarray) -> np.ndarray:
-    """J (eq. 2) at one position for orientations (n, 3): (n, 6, 6)."""
-    positions = np.broadcast_to(position, (len(eta), 3))
-    return structure_matrix_batch(dyn.params, positions, rotation_from_euler(eta))
-
-
-def _determinant(dyn: CableRobotDynamics, position, keep, eta: np.ndarray) -> np.ndarray:
-    """det [J_r | w] for orientations (n, 3) at one position; w's only non-zero entry is the
-    weight, so this is the weight times the 5 x 5 minor of J_r without its z-force row."""
-    jac = _structure(dyn, position, eta)
-    minor = jac[:, [0, 1, 3, 4, 5]][:, :, keep]
-    return np.linalg.det(minor)
-
-
 def resting_orientations(
     dyn: CableRobotDynamics,
     position: np.ndarray,
@@ -100,7 +86,8 @@ def resting_orientations(
     grid = np.empty((len(pairs), yaw.size, 3))
     grid[:, :, :2] = pairs[:, None, :]
     grid[:, :, 2] = yaw[None, :]
-    det = _determinant(dyn, position, keep, grid.reshape(-1, 3)).reshape(len(pairs), yaw.size)
+    det = _minor_det(dyn, np.broadcast_to(position, (grid[..., 0].size, 3)), keep, grid.reshape(-1, 3))
+    det = det.reshape(len(pairs), yaw.size)
     rows, cols = np.nonzero(np.sign(det[:, :-1]) * np.sign(det[:, 1:]) < 0)
     if rows.size == 0:
         return Equilibria(np.zeros((0, 3)), np.zeros((0, failed.size)))
@@ -109,30 +96,18 @@ def resting_orientations(
     base = pairs[rows]
     for _ in range(int(math.ceil(math.log2(max((yaw[1] - yaw[0]) / YAW_TOLERANCE, 1.0))))):
         mid = 0.5 * (a + b)
-        fm = _determinant(dyn, position, keep, np.column_stack([base, mid]))
+        fm = _minor_det(dyn, np.broadcast_to(position, (len(mid), 3)), keep, np.column_stack([base, mid]))
         left = np.sign(fm) == np.sign(fa)
         a = np.where(left, mid, a)
         fa = np.where(left, fm, fa)
         b = np.where(left, b, mid)
     eta = np.column_stack([base, 0.5 * (a + b)])
-    jac = _structure(dyn, position, eta)
-    weight = dyn.bias(np.eye(3), np.zeros(3))
-    reduced = jac[:, :, keep]
-    normal = np.transpose(reduced, (0, 2, 1))
-    u_keep = np.linalg.solve(normal @ reduced, (normal @ weight)[:, :, None])[:, :, 0]  # w in span: exact
-    residual = np.linalg.norm(np.einsum("nij,nj->ni", reduced, u_keep) - weight, axis=1)
+    u_keep, exact = _five_tensions(dyn, np.broadcast_to(position, (len(eta), 3)), keep, eta)
     hi_keep = np.asarray(hi, float)[keep]
-    in_bounds = (u_keep >= lo).all(axis=1) & (u_keep <= hi_keep).all(axis=1)
-    ok = (residual < 1e-6 * np.linalg.norm(weight)) & in_bounds
+    ok = exact & (u_keep >= lo).all(axis=1) & (u_keep <= hi_keep).all(axis=1)
     tensions = np.zeros((int(ok.sum()), failed.size))
     tensions[:, keep] = u_keep[ok]
     return Equilibria(eta[ok], tensions)
-
-
-def can_rest(dyn: CableRobotDynamics, position, failed, pairs, lo: float, hi, yaw_samples: int = 72) -> bool:
-    """Whether the platform can rest at ``position`` on the intact cables at some orientation
-    with (roll, pitch) in ``pairs`` (the post-failure workspace's test)."""
-    return len(resting_orientations(dyn, position, failed, pairs, lo, hi, yaw_samples=yaw_samples)) > 0
 
 
 def rest_margins(
@@ -150,7 +125,6 @@ def rest_margins(
     failed = np.asarray(failed, bool)
     keep = np.flatnonzero(~failed)
     hi_keep = np.asarray(hi, float)[keep]
-    weight = dyn.bias(np.eye(3), np.zeros(3))
     yaw = np.linspace(-math.pi, math.pi, yaw_samples + 1)
     out = np.full(len(positions), -np.inf)
     for start in range(0, len(positions), chunk):
@@ -170,12 +144,7 @@ def rest_margins(
             return _minor_det(dyn, at, keep, np.column_stack([base, z]))
 
         root = _refine(f, yaw[iy], yaw[iy + 1], det[ip, ik, iy], det[ip, ik, iy + 1])
-        jac = structure_matrix_batch(dyn.params, at, rotation_from_euler(np.column_stack([base, root])))
-        reduced = jac[:, :, keep]
-        normal = np.transpose(reduced, (0, 2, 1))
-        u = np.linalg.solve(normal @ reduced, (normal @ weight)[:, :, None])[:, :, 0]
-        residual = np.linalg.norm(np.einsum("nij,nj->ni", reduced, u) - weight, axis=1)
-        exact = residual < 1e-6 * np.linalg.norm(weight)
+        u, exact = _five_tensions(dyn, at, keep, np.column_stack([base, root]))
         margin = np.where(exact, np.minimum(u, hi_keep - u).min(axis=1), -np.inf)
         np.maximum.at(out, start + ip, margin)
     return np.where(out >= 0, out, -np.inf)
@@ -185,6 +154,18 @@ def _minor_det(dyn: CableRobotDynamics, positions: np.ndarray, keep, eta: np.nda
     """det [J_r | w] / weight for one position per orientation (n, 3) each."""
     jac = structure_matrix_batch(dyn.params, positions, rotation_from_euler(eta))
     return np.linalg.det(jac[:, [0, 1, 3, 4, 5]][:, :, keep])
+
+
+def _five_tensions(dyn: CableRobotDynamics, positions: np.ndarray, keep, eta: np.ndarray):
+    """The intact cables' tensions J_r u = w at each (position, orientation), by the normal
+    equations (w lies in the span at a root: exact), and whether they hold it exactly."""
+    jac = structure_matrix_batch(dyn.params, positions, rotation_from_euler(eta))
+    weight = dyn.bias(np.eye(3), np.zeros(3))
+    reduced = jac[:, :, keep]
+    normal = np.transpose(reduced, (0, 2, 1))
+    u = np.linalg.solve(normal @ reduced, (normal @ weight)[:, :, None])[:, :, 0]
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", reduced, u) - weight, axis=1)
+    return u, residual < 1e-6 * np.linalg.norm(weight)
 
 
 def _refine(f, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
