@@ -231,14 +231,16 @@ def load_run(path: str | Path) -> Run:
     return Run(metrics=metrics, trace=trace, settings=flat_settings(info), folder=folder, figures=figures)
 
 
-def plot(path: str | Path, out: str | Path | None = None) -> list[Path]:
-    """The figures of a run folder as PNGs (in ``out``, default ``PATH/figures``)."""
+def plot(path: str | Path, out: str | Path | None = None, paper: bool = False) -> list[Path]:
+    """The figures of a run folder as PNGs (in ``out``, default ``PATH/figures``); with
+    ``paper``, the run drawn as its paper's figures (the brachiation robot: paper 001's Figs.
+    3-9)."""
     from cablesim.figures import write_figures
     from cablesim.outputs import check_dir
 
     if out is not None:
         check_dir(Path(out), "--out")
-    return write_figures(path, out)
+    return write_figures(path, out, paper)
 
 
 @dataclass

@@ -120,6 +120,11 @@ def _build_parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="write the figures of a run folder as PNGs")
     plot.add_argument("run_dir", help="a folder with trace.npz and metrics.json")
     plot.add_argument("--out", default=None, help="figure folder (default: RUN_DIR/figures)")
+    plot.add_argument(
+        "--paper",
+        action="store_true",
+        help="draw the run as its paper's figures (brachiation: paper 001 Figs. 3-9, switches marked)",
+    )
 
     settings = sub.add_parser("settings", help="list every --set key of a scenario's run")
     settings.add_argument("scenario")
@@ -544,7 +549,7 @@ class _TrainingBar:
 def _cmd_plot(args) -> int:
     from cablesim import api
 
-    for path in api.plot(args.run_dir, args.out):
+    for path in api.plot(args.run_dir, args.out, args.paper):
         print(path)
     return 0
 

@@ -65,7 +65,8 @@ def finish(fig, ax, metrics: dict, xlabel: str, ylabel: str, what: str, path: Pa
     return save(fig, path)
 
 
-def write_figures(run_dir: str | Path, out_dir: str | Path | None = None) -> list[Path]:
+def write_figures(run_dir: str | Path, out_dir: str | Path | None = None, paper: bool = False) -> list[Path]:
+    """The robot's figures of a run folder, or with ``paper`` its paper's figures."""
     trace, metrics = load_run(run_dir)
     if trace["t"].size < 2:
         raise ScenarioError(f"{run_dir}: the trace has fewer than two ticks, nothing to plot")
@@ -74,4 +75,4 @@ def write_figures(run_dir: str | Path, out_dir: str | Path | None = None) -> lis
     robot = load_robot(str(trace["robot"]))
     out = Path(out_dir) if out_dir is not None else Path(run_dir) / "figures"
     out.mkdir(parents=True, exist_ok=True)
-    return robot.figures(trace, metrics, out)
+    return robot.paper_figures(trace, metrics, out) if paper else robot.figures(trace, metrics, out)

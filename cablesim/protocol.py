@@ -260,6 +260,11 @@ class View(Protocol):
     @classmethod
     def figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]: ...
 
+    @classmethod
+    def paper_figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]:
+        """The run drawn as its paper's figures (``cablesim plot --paper``)."""
+        ...
+
 
 class Analyses(Protocol):
     """Optional analyses and the robustness battery. ``analyses`` names the analyses the robot
@@ -317,7 +322,10 @@ class Robot(PlantBinding, Record, View, Analyses, Protocol):
     ) -> None: ...
 
     @classmethod
-    def model_path(cls) -> Path: ...
+    def model_path(cls, task: Any = None) -> Path:
+        """The MJCF of ``task`` (None: the robot's default model); a task may pick one of the
+        robot's shipped variants."""
+        ...
 
     @classmethod
     def edit_spec(cls, spec: Any, task: Any, plant: Any | None, rng: np.random.Generator) -> None:
@@ -377,6 +385,10 @@ class RobotBase:
     @classmethod
     def train_fk(cls, model, task, progress, retrain) -> AnalysisReport:
         raise ScenarioError(f"the {cls.name} robot has no FK network")
+
+    @classmethod
+    def paper_figures(cls, trace, metrics, out) -> list[Path]:
+        raise ScenarioError(f"the {cls.name} robot has no paper figures")
 
 
 class Sink(Protocol):

@@ -135,7 +135,7 @@ def resolve(name: str, controller: str | None = None, sets: list[str] | None = N
 def compile_model_xml(robot_cls, task, plant, seed: int = 0) -> tuple[mujoco.MjModel, str]:
     """The robot's model with the task's MjSpec edits, and the plant's perturbations when
     ``plant`` is given (None: the nominal model the controller knows); with its MJCF."""
-    spec = load_spec(robot_cls.model_path())
+    spec = load_spec(robot_cls.model_path(task))
     robot_cls.edit_spec(spec, task, plant, np.random.default_rng(seed))
     model = compile_spec(spec)
     return model, spec.to_xml()

@@ -1,8 +1,9 @@
 """Benchmark of the brachiation nmpc: per-tick time (median, p99) of each NLP solver on the
-paper preset (``brachiation-sim1``) and on the default swing preset
-(``brachiation-traverse``; the generated sqpmethod on the paper preset only), the closed
-loop's real-time factor and grasps, the first control against IPOPT's, and the same OCP in
-do-mpc (its default IPOPT setup) on states recorded from the IPOPT run, as a ratio. Writes
+paper preset as written (``brachiation-sim1`` on the default robot, Euler, T = 0.1 s) and on
+the default swing preset (``brachiation-traverse``; the generated sqpmethod on the paper
+preset only), the closed loop's real-time factor and grasps, the first control against
+IPOPT's, and the same OCP in do-mpc (its default IPOPT setup) on states recorded from the
+IPOPT run, as a ratio. Writes
 ``OUT/bench_brachiation_nmpc.json`` and ``OUT/bench_brachiation_nmpc.md``.
 
     python scripts/bench_brachiation_nmpc.py [--out runs/bench] [--duration 20]
@@ -28,6 +29,12 @@ from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
 CASES = {"paper": "brachiation-sim1", "swing": "brachiation-traverse"}
+# The paper preset as written (Euler, T = 0.1 s) on the default robot: the problem these figures
+# have always measured (the sim scenarios' own defaults are the paper-like robot, T = 0.4 s).
+AS_WRITTEN = [
+    "task.robot_model=default", "task.grasp_step=0.7", "run.period=0.1",
+    "controller.sample_time=0.1", "controller.integrator=euler", "controller.substeps=1",
+]  # fmt: skip
 SOLVERS = {  # row label: the controller's settings
     "ipopt": ["controller.solver=ipopt"],
     "fatrop": ["controller.solver=fatrop"],
@@ -170,7 +177,8 @@ def main():
                 continue  # generated C for the paper's small OCP only (30 RK4 stages compile slowly)
             every = (2 if preset == "paper" else 10) if solver == "ipopt" else 0
             start = time.perf_counter()
-            stats, recorded, run = closed_loop(scenario, sets, args.duration, record_every=every)
+            case_sets = AS_WRITTEN + sets if preset == "paper" else sets
+            stats, recorded, run = closed_loop(scenario, case_sets, args.duration, record_every=every)
             stats["first_control_diff_to_ipopt_rel"] = abs(
                 stats["first_control_Nm"] - rows.get("ipopt", stats)["first_control_Nm"]
             ) / max(1.0, abs(stats["first_control_Nm"]))

@@ -48,11 +48,26 @@ FIRST_TICK_CASES = (  # scenario, controller: every shipped controller
     ("brachiation-traverse", "zero"), ("brachiation-sim1", "nmpc"), ("brachiation-traverse", "nmpc"),
     ("brachiation-traverse", "swing-rti"),
 )  # fmt: skip
+# brachiation-sim1 as these figures have always measured it: the default robot, T = 0.1 s, a
+# solve every tick (the scenario's own defaults hold the torque over T = 0.4 s between solves).
+AS_WRITTEN = {
+    "task.robot_model": "default", "task.grasp_step": 0.7, "run.period": 0.1,
+    "controller.sample_time": 0.1, "controller.integrator": "euler", "controller.substeps": 1,
+}  # fmt: skip
+ZERO_AS_WRITTEN = {k: v for k, v in AS_WRITTEN.items() if not k.startswith("controller.")}
+
+
+def case_settings(scenario: str, controller: str) -> dict:
+    if scenario != "brachiation-sim1":
+        return {}
+    return AS_WRITTEN if controller == "nmpc" else ZERO_AS_WRITTEN
+
+
 FIRST_TICK = """
 import json, sys
 import numpy as np
 import cablesim
-run = cablesim.run(sys.argv[1], controller=sys.argv[2], duration=1.0)
+run = cablesim.run(sys.argv[1], controller=sys.argv[2], duration=1.0, settings=json.loads(sys.argv[3]))
 wall = run.trace["controller_wall_time_s"]
 print(json.dumps({"first_ms": wall[0] * 1e3, "median_ms": float(np.median(wall)) * 1e3}))
 """
@@ -64,7 +79,8 @@ def first_tick(scenario: str, controller: str) -> dict:
     env = {**os.environ, **{name: "1" for name in BLAS_THREAD_VARIABLES}}
     with tempfile.TemporaryDirectory() as folder:  # the installed cablesim, not a source tree here
         done = subprocess.run(
-            [sys.executable, "-c", FIRST_TICK, scenario, controller],
+            [sys.executable, "-c", FIRST_TICK, scenario, controller,
+             json.dumps(case_settings(scenario, controller))],
             capture_output=True, text=True, env=env, cwd=folder,
         )  # fmt: skip
     if done.returncode != 0:
@@ -85,7 +101,8 @@ def cablesim_loop_s(
     scenario: str, controller: str, seconds: float, trace: bool = True
 ) -> tuple[float, object]:
     """The loop as ``cablesim run`` drives it: with the trace sink (kept in memory), or alone."""
-    run = prepare(scenario, controller, seconds)
+    sets = [f"{k}={v}" for k, v in case_settings(scenario, controller).items()]
+    run = prepare(scenario, controller, seconds, sets=sets)
     sinks = [TraceSink(None, run.info())] if trace else []
     start = time.perf_counter()
     outcome = run.simulate(sinks)

@@ -25,9 +25,18 @@ def run_cli(tmp_path, *args):
     return np.load(out / "trace.npz"), json.loads((out / "metrics.json").read_text())
 
 
+SIM_AS_WRITTEN = [  # the paper scenario as written on the default robot: a grasp at 0.606 s
+    f"--set={s}"
+    for s in (
+        "task.robot_model=default", "task.grasp_step=0.7", "run.period=0.1", "controller.sample_time=0.1",
+        "controller.integrator=euler", "controller.substeps=1",
+    )
+]  # fmt: skip
+
+
 def test_last_interval_event_reaches_the_trace(tmp_path):
     """The sim-2 grasp at 0.606 s happens in the last control interval of a 0.7 s run."""
-    trace, metrics = run_cli(tmp_path, "brachiation-sim2", "--duration", "0.7")
+    trace, metrics = run_cli(tmp_path, "brachiation-sim2", "--duration", "0.7", *SIM_AS_WRITTEN)
     grasp_t = [e["t"] for e in metrics["events"] if e["kind"] == "grasp" and e["t"] > 0]
     assert grasp_t and abs(grasp_t[0] - 0.606) < 0.01
     kinds = list(trace["event_kind"])
@@ -88,7 +97,8 @@ def test_hold_keeps_the_platform_at_rest(tmp_path):
 def test_zero_torque_swing_loses_energy_to_friction(tmp_path):
     trace, metrics = run_cli(tmp_path, "brachiation-sim1", "--controller", "zero", "--duration", "2")
     assert metrics["grasps"] == 0 and np.all(trace["ctrl"] == 0.0)
-    model = compile_spec(load_spec(load_robot("brachiation").model_path()))
+    robot = load_robot("brachiation")
+    model = compile_spec(load_spec(robot.model_path(robot.Task(robot_model="paper"))))  # sim 1's robot
     chain = chain_from_model(model, 1)
     e = np.array([energy(chain, th, dth) for th, dth in zip(trace["theta"], trace["theta_dot"], strict=True)])
     assert e[-1] < e[0] - 1e-3
@@ -144,7 +154,7 @@ def test_brachiation_plant_perturbation_reaches_the_plant_only():
     from cablesim.runs import prepare
 
     run = prepare(
-        "brachiation-sim1", sets=["plant.arm_mass=1.44", "plant.body_mass=3.3", "plant.friction=0.1"]
+        "brachiation-traverse", sets=["plant.arm_mass=1.44", "plant.body_mass=3.3", "plant.friction=0.1"]
     )
     m = run.model
     assert m.body("arm_1").mass[0] == 1.44 and m.body("arm_2").mass[0] == 1.44

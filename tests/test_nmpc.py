@@ -3,13 +3,14 @@ the grasp supervisor's catch rule and impact projection, and closed-loop runs.""
 
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from cablesim.errors import ControllerError, SolverError
+from cablesim.errors import ControllerError, SettingsError, SolverError
 from cablesim.protocol import Status
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
 from cablesim.runs import prepare
@@ -24,8 +25,20 @@ SIM1 = (-3 * np.pi / 4, -np.pi / 2, np.pi / 4)
 MIRRORED_SIM1 = (-np.pi / 4, np.pi / 2, -np.pi / 4)  # hand 2 on the line 0.707 m ahead
 
 
+# The paper's problem as written on the default robot (the paper scenarios' defaults moved to
+# the paper-like robot, T = 0.4 s and RK4): the machinery tests below keep measuring it.
+AS_WRITTEN = (
+    "task.robot_model=default", "task.grasp_step=0.7", "run.period=0.1",
+    "controller.sample_time=0.1", "controller.integrator=euler", "controller.substeps=1",
+)  # fmt: skip
+
+
+def as_written(scenario, sets=()):
+    return [*AS_WRITTEN, *sets] if scenario in ("brachiation-sim1", "brachiation-sim2") else list(sets)
+
+
 def first_tick(scenario, *sets):
-    run = prepare(scenario, controller="nmpc", sets=list(sets))
+    run = prepare(scenario, controller="nmpc", sets=as_written(scenario, sets))
     run.robot.reset(run.data)
     obs = run.robot.observe(run.data)
     run.controller.reset(obs)
@@ -84,16 +97,32 @@ def test_unconverged_solve_falls_back_to_the_last_plan():
     feasible plan, each counted as failed with the fallback in the status."""
     run, obs, first = first_tick("brachiation-sim1", "controller.max_iter=1")
     assert first.failed and first.status == Status.UNCONVERGED
-    second = run.controller.step(obs)
+    second = run.controller.step(replace(obs, t=obs.t + run.period))
     assert second.failed and second.status == Status.FALLBACK and "last plan" in second.detail
     assert run.controller.fallbacks == 1
 
 
 def test_wall_time_cap_is_counted():
     run, obs, _ = first_tick("brachiation-sim1", "controller.wall_time_cap=1e-9")
-    result = run.controller.step(obs)
+    result = run.controller.step(replace(obs, t=obs.t + run.period))
     assert result.failed and result.status == Status.FALLBACK and "wall-time cap" in result.detail
     assert result.extra["fallback"] == 1.0
+
+
+def test_sample_time_holds_the_torque_and_a_grasp_starts_a_new_sample():
+    """controller.sample_time = 4 periods: ticks between samples repeat the last solve's torque
+    (status ok, "held", no iterations); a switch solves at once; a non-multiple is refused."""
+    run, obs, first = first_tick("brachiation-sim1", "run.period=0.1", "controller.sample_time=0.4")
+    assert first.detail != "held" and first.solver_iterations > 0
+    for k in (1, 2, 3):
+        held = run.controller.step(replace(obs, t=obs.t + 0.1 * k))
+        assert held.detail == "held" and held.solver_iterations == 0 and held.status == Status.OK
+        assert held.command[0] == first.command[0]
+    assert run.controller.step(replace(obs, t=obs.t + 0.4)).detail != "held"
+    switched = run.controller.step(replace(obs, t=obs.t + 0.5, grasps=1))
+    assert switched.detail != "held"
+    with pytest.raises(SettingsError, match="not a multiple of the run period"):
+        first_tick("brachiation-sim1", "run.period=0.1", "controller.sample_time=0.25")
 
 
 def robot_at(theta, task: BrachiationTask, time=1.0, model=None):
@@ -148,7 +177,7 @@ def test_projected_impact_leaves_the_new_hand_at_rest():
 
 
 def closed_loop(scenario, *sets, duration=None):
-    run = prepare(scenario, controller="nmpc", sets=list(sets), duration=duration)
+    run = prepare(scenario, controller="nmpc", sets=as_written(scenario, sets), duration=duration)
     sink = TraceSink(None, run.info())
     outcome = run.simulate([sink])
     assert outcome.error is None, outcome.error
@@ -163,8 +192,9 @@ def assert_plant_limits(metrics):
 @pytest.mark.slow
 @pytest.mark.parametrize(("scenario", "grasps"), [("brachiation-sim1", 1), ("brachiation-sim2", 3)])
 def test_paper_preset_makes_its_measured_grasps(scenario, grasps):
-    """The deterministic 20 s runs: exactly their measured grasps (1 and 3)."""
-    metrics, trace = closed_loop(scenario)
+    """The paper as written on the default robot, deterministic 20 s runs: exactly their
+    measured grasps (1 and 3)."""
+    metrics, trace = closed_loop(scenario, duration=20.0)
     # the paper preset ran: N = 4 Euler stages of one control period (T = 0.1 s) each
     np.testing.assert_allclose(trace["extra_horizon_time_s"], 4 * 0.1, rtol=1e-12)
     assert metrics["grasps"] == grasps
@@ -212,7 +242,7 @@ def test_solver_guard_kills_a_hanging_call_and_recovers():
 
 
 def test_a_controller_exception_stops_the_run_and_keeps_the_trace():
-    run = prepare("brachiation-sim1", duration=1.0)
+    run = prepare("brachiation-sim1", sets=as_written("brachiation-sim1"), duration=1.0)
     original = run.controller.step
     calls = {"n": 0}
 
@@ -232,7 +262,7 @@ def test_a_controller_exception_stops_the_run_and_keeps_the_trace():
 def test_grasp_events_are_in_the_trace_with_time_and_position():
     """brachiation-sim2 grasps with hand 2 at 0.61 s: the trace holds the grasp and the
     release, with the same times and positions as metrics.json's events."""
-    run = prepare("brachiation-sim2", duration=1.0)
+    run = prepare("brachiation-sim2", sets=as_written("brachiation-sim2"), duration=1.0)
     sink = TraceSink(None, run.info())
     run.simulate([sink])
     a = sink.arrays
@@ -267,7 +297,9 @@ def test_warm_started_generated_sqpmethod_follows_ipopts_closed_loop():
         ("ipopt", []),
         ("generated", ["controller.solver=sqpmethod", "controller.codegen=true"]),
     ):
-        run = prepare("brachiation-sim1", controller="nmpc", sets=sets, duration=1.0)
+        run = prepare(
+            "brachiation-sim1", controller="nmpc", sets=as_written("brachiation-sim1", sets), duration=1.0
+        )
         sink = TraceSink(None, run.info())
         run.simulate([sink])
         assert sink.metrics["solver_failures"] == 0
@@ -279,7 +311,11 @@ def test_warm_started_generated_sqpmethod_follows_ipopts_closed_loop():
 def test_sqpmethod_warm_starts_skip_the_convexification():
     """convexify=cold-start (the paper preset's): a warm start goes to the second solver, built
     without convexification; the swing preset convexifies every solve (one solver)."""
-    paper = prepare("brachiation-sim1", controller="nmpc", sets=["controller.solver=sqpmethod"])
+    paper = prepare(
+        "brachiation-sim1",
+        controller="nmpc",
+        sets=as_written("brachiation-sim1", ["controller.solver=sqpmethod"]),
+    )
     ocp = paper.controller.ocps[1]
     assert paper.controller.cfg.convexify == "cold-start"
     assert ocp.warm_solver is not None and ocp.warm_solver.name() == "nmpc_warm"
@@ -293,7 +329,9 @@ def test_a_failed_warm_solve_is_solved_again_convexified():
     as converged, with the warm solver's answer to 1e-6."""
     _, obs, _ = first_tick("brachiation-sim1")
     run = prepare(
-        "brachiation-sim1", controller="nmpc", sets=["controller.solver=sqpmethod", "controller.codegen=true"]
+        "brachiation-sim1",
+        controller="nmpc",
+        sets=as_written("brachiation-sim1", ["controller.solver=sqpmethod", "controller.codegen=true"]),
     )
     ctrl = run.controller
     ocp = ctrl.ocps[1]

@@ -26,7 +26,11 @@ def test_every_package_of_the_tree_is_listed():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
     assert set(config["packages"]) == tree_packages()
     assert config["package-dir"] == {"cablesim.models": "models"}
-    assert sorted(p.name for p in (ROOT / "models").glob("*.xml")) == ["brachiation.xml", "cable_robot.xml"]
+    assert sorted(p.name for p in (ROOT / "models").glob("*.xml")) == [
+        "brachiation.xml",
+        "brachiation_paper.xml",
+        "cable_robot.xml",
+    ]
 
 
 EVERY_SCENARIO = Path(__file__).parent / "every_scenario.py"
@@ -46,7 +50,11 @@ def test_the_wheel_holds_the_models_and_runs_every_scenario(tmp_path):
     assert built.returncode == 0, built.stderr[-2000:]
     (wheel,) = (tmp_path / "dist").glob("cablesim-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
-    assert {"cablesim/models/cable_robot.xml", "cablesim/models/brachiation.xml"} <= names
+    assert {
+        "cablesim/models/cable_robot.xml",
+        "cablesim/models/brachiation.xml",
+        "cablesim/models/brachiation_paper.xml",
+    } <= names
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     for package in tree_packages():
         assert package.replace(".", "/") + "/__init__.py" in names, package

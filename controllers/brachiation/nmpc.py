@@ -3,8 +3,9 @@
 Two presets of one multiple-shooting OCP (:mod:`controllers.brachiation.nmpc_ocp`):
 
 * ``paper``: the paper's problem as written: explicit Euler (eq. 18), N = 4 stages of one
-  control period, cost (19) with Q = 30 I, R = 0.15 on the free hand's position error to the
-  target grasp point, |u| <= 30 N m, |theta_i| <= 4 pi / 3.
+  sampling interval T (``sample_time``, default the control period), cost (19) with
+  Q = 30 I, R = 0.15 on the free hand's position error to the target grasp point,
+  |u| <= 30 N m, |theta_i| <= 4 pi / 3. The paper scenarios set T = 0.4 s and RK4.
 * ``swing`` (default): one whole swing per phase. After each grasp a catch time
   ``swing_time`` ahead is planned; the N stages (RK4) span the time left to it (never less
   than ``min_horizon_time``), the cost weighs torque and the hand error along the way and, at
@@ -33,7 +34,7 @@ from typing import Literal
 
 import numpy as np
 
-from cablesim.errors import SolverError
+from cablesim.errors import SettingsError, SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import (
     BrachiationModel,
@@ -96,6 +97,15 @@ class NmpcSettings:
     )
     limit_margin: float | None = setting(
         None, "kept from the joint bound theta_max in predictions", "rad", 0.0, 1.0, hi_open=True
+    )
+    sample_time: float | None = setting(
+        None,
+        "the sampling interval T (eq. 18; the paper preset's stage length), a multiple of the run "
+        "period: a solve every T and at each grasp, the torque held between (none: the run period)",
+        "s",
+        0.0,
+        10.0,
+        lo_open=True,
     )
     swing_time: float = setting(2.5, "swing preset: catch planned this long after a grasp", "s", 0.1, 10.0)
     min_horizon_time: float = setting(
@@ -184,6 +194,13 @@ class NmpcController:
         self.cfg = settings.resolved()
         self.period = period
         cfg = self.cfg
+        self.sample_time = period if cfg.sample_time is None else cfg.sample_time
+        ratio = self.sample_time / period
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise SettingsError(
+                f"controller.sample_time={self.sample_time:g} s is not a multiple of the run "
+                f"period {period:g} s"
+            )
         weights = OcpWeights(
             cfg.q,
             cfg.r,
@@ -225,6 +242,7 @@ class NmpcController:
         self.fallbacks = 0
         self.failed_in_a_row = 0
         self.replans = 0
+        self.held = None  # (phase, the last solve's result, when the next sample is due)
         # The first tick's solve is a cold start (5x a warm tick on brachiation-traverse): it is
         # made here, from the initial observation, before the run's clock starts, and used by
         # the first step if that step sees the same observation.
@@ -233,7 +251,7 @@ class NmpcController:
     # -- horizon ---------------------------------------------------------------------------
     def _stage_length(self, obs) -> float:
         if self.cfg.preset == "paper":
-            return self.period
+            return self.sample_time
         remaining = self.catch_time - obs.t
         if remaining < -self.cfg.retry_after:  # the catch was missed: plan a new swing, cold
             self._replan(obs.t)
@@ -284,6 +302,18 @@ class NmpcController:
         return ocp, x_meas, dt, sol, stats, time.perf_counter() - t0
 
     def step(self, obs) -> StepResult:
+        """A new solve at each sample instant and at each switch; between them the last
+        command is held (eq. 16-17: h is constant over the sampling interval)."""
+        phase = (obs.fixed_hand, obs.grasps)
+        if self.held is not None and self.held[0] == phase and obs.t < self.held[2] - 1e-9:
+            return replace(
+                self.held[1], status=Status.OK, detail="held", solver_iterations=0, solver_time_s=0.0
+            )
+        result = self._solved_step(obs)
+        self.held = (phase, result, obs.t + self.sample_time)
+        return result
+
+    def _solved_step(self, obs) -> StepResult:
         first, self.first = self.first, None
         if first is not None and first[0] == _fingerprint(obs):
             ocp, x_meas, dt, sol, stats, wall = first[1]

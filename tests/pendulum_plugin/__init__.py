@@ -66,7 +66,7 @@ class PendulumRobot(RobotBase):
     summary_keys = ("angle_drift_max_rad",)  # the run summary shows the robot's own metric
 
     @classmethod
-    def model_path(cls) -> Path:
+    def model_path(cls, task=None) -> Path:
         return Path(__file__).with_name("pendulum.xml")
 
     @classmethod

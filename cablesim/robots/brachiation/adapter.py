@@ -10,7 +10,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from cablesim.errors import ControllerError
+from cablesim.errors import ControllerError, SettingsError
 from cablesim.model_files import shipped_model
 from cablesim.protocol import Display, Marker, OverlayLine, Panel, RobotBase, RobustnessLevels, Series
 from cablesim.robots.brachiation.dynamics import (
@@ -22,6 +22,7 @@ from cablesim.robots.brachiation.dynamics import (
     wrap_angle,
 )
 from cablesim.robots.brachiation.settings import (
+    ROBOT_MODELS,
     SCENARIOS,
     THETA_JOINTS,
     BrachiationPlant,
@@ -32,6 +33,7 @@ from cablesim.robots.brachiation.settings import (
 ABOVE_LINE_DEGRADED_M = 0.05  # run health: a hand this far above the line is "degraded"
 ABOVE_LINE_FAILED_M = 0.25  # and this far "failed"
 JOINT_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90))
+IMPACT_RATE_KEYS = tuple(f"rate{i}_{when}" for when in ("before", "after") for i in (1, 2, 3))
 
 TRACE_SCHEMA = {
     "theta": "paper coordinates theta1..3 of the fixed hand's chain (rad), eq. (1)",
@@ -56,6 +58,12 @@ TRACE_SCHEMA = {
     "event_hand": "the hand of each grasp / release event",
     "event_x": "its x position (m)",
     "event_z": "its height (m)",
+    **{
+        f"event_rate{i}_{when}": f"grasp: theta{i} rate of the {chain} chain {when} the impact (rad/s), "
+        "NaN on a release"
+        for i in (1, 2, 3)
+        for when, chain in (("before", "old"), ("after", "new"))
+    },
 }
 
 DISPLAY = Display(
@@ -151,8 +159,8 @@ class BrachiationRobot(RobotBase):
     )
 
     @classmethod
-    def model_path(cls) -> Path:
-        return shipped_model("brachiation.xml")
+    def model_path(cls, task: BrachiationTask | None = None) -> Path:
+        return shipped_model(ROBOT_MODELS[(task or BrachiationTask()).robot_model])
 
     @classmethod
     def edit_spec(cls, spec, task: BrachiationTask, plant: BrachiationPlant | None, rng) -> None:
@@ -169,6 +177,12 @@ class BrachiationRobot(RobotBase):
         self.model = model
         self.task = task
         self.chains = {1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}
+        reach = self.chains[1].l1 + self.chains[1].l2
+        if task.grasp_step >= reach:
+            raise SettingsError(
+                f"task.grasp_step={task.grasp_step:g} m is beyond the {task.robot_model} robot's "
+                f"reach of {reach:g} m"
+            )
         self._qadr = np.array([model.joint(n).qposadr[0] for n in THETA_JOINTS])
         self._dadr = np.array([model.joint(n).dofadr[0] for n in THETA_JOINTS])
         self._eq = {1: model.equality("grasp_1").id, 2: model.equality("grasp_2").id}
@@ -300,18 +314,18 @@ class BrachiationRobot(RobotBase):
         m = self.model
         pos = data.site_xpos[self._site[hand]] - data.xpos[self._line]
         m.eq_data[self._eq[hand], 3:6] = pos
+        _, rate_before = self.theta(data)  # the old chain's rates, before the impact
         if project:
             self.project_impact(data, (hand,) if release is None else (hand, release))
         data.eq_active[self._eq[hand]] = 1
-        self.events.append(
-            {
-                "t": float(data.time),
-                "kind": "grasp",
-                "hand": hand,
-                "x": float(pos[0]),
-                "z": float(data.site_xpos[self._site[hand]][2]),
-            }
-        )
+        grasp_event = {
+            "t": float(data.time),
+            "kind": "grasp",
+            "hand": hand,
+            "x": float(pos[0]),
+            "z": float(data.site_xpos[self._site[hand]][2]),
+        }
+        self.events.append(grasp_event)
         if release is not None:
             data.eq_active[self._eq[release]] = 0
             rp = data.site_xpos[self._site[release]]
@@ -322,6 +336,7 @@ class BrachiationRobot(RobotBase):
                     "hand": release,
                     "x": float(rp[0]),
                     "z": float(rp[2]),
+                    **{key: np.nan for key in IMPACT_RATE_KEYS},
                 }
             )
             self.phase.grasps += 1
@@ -334,6 +349,10 @@ class BrachiationRobot(RobotBase):
         else:  # a switch: the new chain's angles wrapped to (-pi, pi]
             wrapped = np.array([wrap_angle(raw[0]), raw[1], wrap_angle(raw[2])])
             self.phase.offset = wrapped - raw
+        _, rate_after = self.theta(data)  # the new chain's rates, after the impact
+        for i in range(3):
+            grasp_event[f"rate{i + 1}_before"] = float(rate_before[i])
+            grasp_event[f"rate{i + 1}_after"] = float(rate_after[i])
         mujoco.mj_forward(m, data)
 
     def _set_friction(self, hand: int) -> None:
@@ -424,3 +443,9 @@ class BrachiationRobot(RobotBase):
         from cablesim.robots.brachiation.figures import brachiation_figures
 
         return brachiation_figures(trace, metrics, out)
+
+    @classmethod
+    def paper_figures(cls, trace, metrics: dict, out: Path) -> list[Path]:
+        from cablesim.robots.brachiation.figures import paper_figures
+
+        return paper_figures(trace, metrics, out)

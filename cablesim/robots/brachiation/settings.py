@@ -4,6 +4,7 @@ and its scenarios (paper 001, section V)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -55,10 +56,18 @@ class BrachiationPlant(PlantDisturbances):
         return self.torque_noise, self.torque_response
 
 
+ROBOT_MODELS = {"default": "brachiation.xml", "paper": "brachiation_paper.xml"}
+
+
 @dataclass(frozen=True)
 class BrachiationTask:
-    """Initial pose, target and catch rule of a brachiation run."""
+    """The robot, its initial pose, target and catch rule of a brachiation run."""
 
+    robot_model: Literal["default", "paper"] = setting(
+        "default",
+        "the robot: default (models/brachiation.xml) or paper, the heavier paper-like robot of "
+        "the section V scenarios (models/brachiation_paper.xml); the plant and the controller's model",
+    )
     initial_theta: tuple[float, ...] = setting(
         (-3 * np.pi / 4, -np.pi / 2, np.pi / 4),
         "initial theta1..3 (hand 1 grasping)",
@@ -67,7 +76,7 @@ class BrachiationTask:
         2 * np.pi,
     )
     grasp_step: float = setting(
-        0.7, "target grasp point ahead of the fixed hand along the line", "m", 0.0, 1.0, lo_open=True
+        0.7, "target grasp point ahead of the fixed hand along the line", "m", 0.0, 3.0, lo_open=True
     )
     catch_line_tolerance: float = setting(
         0.02, "catch rule: free hand at most this far from the line", "m", 0.0, 0.5, lo_open=True
@@ -105,28 +114,43 @@ def edit_plant(spec: mujoco.MjSpec, plant: BrachiationPlant) -> None:
 SIM1_THETA = (-3 * np.pi / 4, -np.pi / 2, np.pi / 4)
 SIM2_THETA = (-np.pi, 0.0, np.pi / 2)
 
+# What the paper leaves out and its section V experiments need (docs/robots/brachiation.md,
+# "Paper 001's section V"): the sampling time T = 0.4 s, a solve every 20 ticks and at each
+# switch (N = 4 stages then span 1.6 s, three quarters of the hanging robot's slowest period,
+# 2.2 s); RK4 in 4 steps a stage in the prediction model (eq. 18's explicit Euler at that T
+# misses the swing); and the target after each grasp 1.6 arm lengths ahead of the fixed hand
+# ("in a position as far as possible", short of the 1.8 m reach).
+PAPER_PERIOD = 0.02  # the loop's tick, which the trace records; the NMPC solves every T
+PAPER_GRASP_STEP = 1.44
+PAPER_CONTROLLER = {"preset": "paper", "sample_time": "0.4", "integrator": "rk4", "substeps": "4"}
+
 SCENARIOS = (
     Scenario(
         name="brachiation-sim1",
-        description="paper 001 section V, simulation 1: theta = (-3pi/4, -pi/2, pi/4), paper NMPC",
+        description=(
+            "paper 001 section V, simulation 1: theta = (-3pi/4, -pi/2, pi/4), paper NMPC, paper-like robot"
+        ),
         robot="brachiation",
-        duration=20.0,
+        duration=60.0,
         default_controller="nmpc",
-        period=0.1,
-        task=BrachiationTask(initial_theta=SIM1_THETA),
+        period=PAPER_PERIOD,
+        task=BrachiationTask(robot_model="paper", initial_theta=SIM1_THETA, grasp_step=PAPER_GRASP_STEP),
         plant=BrachiationPlant(),
-        controller_overrides={"preset": "paper"},
+        controller_overrides=PAPER_CONTROLLER,
     ),
     Scenario(
         name="brachiation-sim2",
-        description="paper 001 section V, simulation 2: stretched, theta = (-pi, 0, pi/2), paper NMPC",
+        description=(
+            "paper 001 section V, simulation 2: stretched, theta = (-pi, 0, pi/2), paper NMPC, "
+            "paper-like robot"
+        ),
         robot="brachiation",
-        duration=20.0,
+        duration=60.0,
         default_controller="nmpc",
-        period=0.1,
-        task=BrachiationTask(initial_theta=SIM2_THETA),
+        period=PAPER_PERIOD,
+        task=BrachiationTask(robot_model="paper", initial_theta=SIM2_THETA, grasp_step=PAPER_GRASP_STEP),
         plant=BrachiationPlant(),
-        controller_overrides={"preset": "paper"},
+        controller_overrides=PAPER_CONTROLLER,
     ),
     Scenario(
         name="brachiation-traverse",

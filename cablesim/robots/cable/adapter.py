@@ -221,7 +221,7 @@ class CableRobot(RobotBase):
     }
 
     @classmethod
-    def model_path(cls) -> Path:
+    def model_path(cls, task=None) -> Path:
         return shipped_model("cable_robot.xml")
 
     @classmethod
