@@ -33,7 +33,6 @@ from cablesim.robots.brachiation.settings import (
 ABOVE_LINE_DEGRADED_M = 0.05  # run health: a hand this far above the line is "degraded"
 ABOVE_LINE_FAILED_M = 0.25  # and this far "failed"
 JOINT_COLORS = ((70, 140, 230), (245, 140, 40), (60, 180, 90))
-IMPACT_RATE_KEYS = tuple(f"rate{i}_{when}" for when in ("before", "after") for i in (1, 2, 3))
 
 TRACE_SCHEMA = {
     "theta": "paper coordinates theta1..3 of the fixed hand's chain (rad), eq. (1)",
@@ -59,8 +58,8 @@ TRACE_SCHEMA = {
     "event_x": "its x position (m)",
     "event_z": "its height (m)",
     **{
-        f"event_rate{i}_{when}": f"grasp: theta{i} rate of the {chain} chain {when} the impact (rad/s), "
-        "NaN on a release"
+        f"event_rate{i}_{when}": f"theta{i} rate of the {chain} chain {when} the switch's impact (rad/s); "
+        "a grasp and its release share it"
         for i in (1, 2, 3)
         for when, chain in (("before", "old"), ("after", "new"))
     },
@@ -326,19 +325,13 @@ class BrachiationRobot(RobotBase):
             "z": float(data.site_xpos[self._site[hand]][2]),
         }
         self.events.append(grasp_event)
+        switch_events = [grasp_event]
         if release is not None:
             data.eq_active[self._eq[release]] = 0
             rp = data.site_xpos[self._site[release]]
-            self.events.append(
-                {
-                    "t": float(data.time),
-                    "kind": "release",
-                    "hand": release,
-                    "x": float(rp[0]),
-                    "z": float(rp[2]),
-                    **{key: np.nan for key in IMPACT_RATE_KEYS},
-                }
-            )
+            release_event = {"t": float(data.time), "kind": "release", "hand": release}
+            switch_events.append(release_event | {"x": float(rp[0]), "z": float(rp[2])})
+            self.events.append(switch_events[-1])
             self.phase.grasps += 1
         self.phase.fixed_hand = hand
         self.phase.last_switch = float(data.time)
@@ -350,9 +343,10 @@ class BrachiationRobot(RobotBase):
             wrapped = np.array([wrap_angle(raw[0]), raw[1], wrap_angle(raw[2])])
             self.phase.offset = wrapped - raw
         _, rate_after = self.theta(data)  # the new chain's rates, after the impact
-        for i in range(3):
-            grasp_event[f"rate{i + 1}_before"] = float(rate_before[i])
-            grasp_event[f"rate{i + 1}_after"] = float(rate_after[i])
+        for event in switch_events:  # a grasp and its release share the impact
+            for i in range(3):
+                event[f"rate{i + 1}_before"] = float(rate_before[i])
+                event[f"rate{i + 1}_after"] = float(rate_after[i])
         mujoco.mj_forward(m, data)
 
     def _set_friction(self, hand: int) -> None:
