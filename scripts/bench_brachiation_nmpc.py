@@ -22,19 +22,18 @@ from pathlib import Path
 import numpy as np
 from bench_report import write_table
 
+from cablesim.api import assignments
 from cablesim.loop import simulate
 from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
+from cablesim.robots.brachiation.settings import PAPER_AS_WRITTEN
 from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
 CASES = {"paper": "brachiation-sim1", "swing": "brachiation-traverse"}
 # The paper preset as written (Euler, T = 0.1 s) on the default robot: the problem these figures
 # have always measured (the sim scenarios' own defaults are the paper-like robot, T = 0.4 s).
-AS_WRITTEN = [
-    "task.robot_model=default", "task.grasp_step=0.7", "run.period=0.1",
-    "controller.sample_time=0.1", "controller.integrator=euler", "controller.substeps=1",
-]  # fmt: skip
+AS_WRITTEN = assignments(PAPER_AS_WRITTEN)
 SOLVERS = {  # row label: the controller's settings
     "ipopt": ["controller.solver=ipopt"],
     "fatrop": ["controller.solver=fatrop"],

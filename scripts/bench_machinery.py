@@ -29,7 +29,9 @@ from pathlib import Path
 import mujoco
 from bench_report import write_table
 
+from cablesim.api import assignments
 from cablesim.blas_threads import BLAS_THREAD_VARIABLES
+from cablesim.robots.brachiation.settings import PAPER_AS_WRITTEN
 from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 
@@ -50,17 +52,13 @@ FIRST_TICK_CASES = (  # scenario, controller: every shipped controller
 )  # fmt: skip
 # brachiation-sim1 as these figures have always measured it: the default robot, T = 0.1 s, a
 # solve every tick (the scenario's own defaults hold the torque over T = 0.4 s between solves).
-AS_WRITTEN = {
-    "task.robot_model": "default", "task.grasp_step": 0.7, "run.period": 0.1,
-    "controller.sample_time": 0.1, "controller.integrator": "euler", "controller.substeps": 1,
-}  # fmt: skip
-ZERO_AS_WRITTEN = {k: v for k, v in AS_WRITTEN.items() if not k.startswith("controller.")}
+ZERO_AS_WRITTEN = {k: v for k, v in PAPER_AS_WRITTEN.items() if not k.startswith("controller.")}
 
 
 def case_settings(scenario: str, controller: str) -> dict:
     if scenario != "brachiation-sim1":
         return {}
-    return AS_WRITTEN if controller == "nmpc" else ZERO_AS_WRITTEN
+    return PAPER_AS_WRITTEN if controller == "nmpc" else ZERO_AS_WRITTEN
 
 
 FIRST_TICK = """
@@ -101,7 +99,7 @@ def cablesim_loop_s(
     scenario: str, controller: str, seconds: float, trace: bool = True
 ) -> tuple[float, object]:
     """The loop as ``cablesim run`` drives it: with the trace sink (kept in memory), or alone."""
-    sets = [f"{k}={v}" for k, v in case_settings(scenario, controller).items()]
+    sets = assignments(case_settings(scenario, controller))
     run = prepare(scenario, controller, seconds, sets=sets)
     sinks = [TraceSink(None, run.info())] if trace else []
     start = time.perf_counter()

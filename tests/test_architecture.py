@@ -9,11 +9,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from cablesim.api import assignments
 from cablesim.cli import main
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Status
 from cablesim.robots import available_robots, load_robot
 from cablesim.robots.brachiation.dynamics import chain_from_model, energy
+from cablesim.robots.brachiation.settings import PAPER_AS_WRITTEN
 from cablesim.robots.cable.reference import CsvReference, PaperReference
 from cablesim.sinks.trace import metrics_from_trace
 from controllers.cable.lmpc_qp import double_integrator, steady_state_target
@@ -25,13 +27,8 @@ def run_cli(tmp_path, *args):
     return np.load(out / "trace.npz"), json.loads((out / "metrics.json").read_text())
 
 
-SIM_AS_WRITTEN = [  # the paper scenario as written on the default robot: a grasp at 0.606 s
-    f"--set={s}"
-    for s in (
-        "task.robot_model=default", "task.grasp_step=0.7", "run.period=0.1", "controller.sample_time=0.1",
-        "controller.integrator=euler", "controller.substeps=1",
-    )
-]  # fmt: skip
+# the paper scenario as written on the default robot: a grasp at 0.606 s
+SIM_AS_WRITTEN = [f"--set={s}" for s in assignments(PAPER_AS_WRITTEN)]
 
 
 def test_last_interval_event_reaches_the_trace(tmp_path):

@@ -10,9 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from cablesim.api import assignments
 from cablesim.errors import ControllerError, SettingsError, SolverError
 from cablesim.protocol import Status
 from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
+from cablesim.robots.brachiation.settings import PAPER_AS_WRITTEN
 from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
 from controllers.brachiation.nmpc import NmpcSettings
@@ -27,10 +29,7 @@ MIRRORED_SIM1 = (-np.pi / 4, np.pi / 2, -np.pi / 4)  # hand 2 on the line 0.707 
 
 # The paper's problem as written on the default robot (the paper scenarios' defaults moved to
 # the paper-like robot, T = 0.4 s and RK4): the machinery tests below keep measuring it.
-AS_WRITTEN = (
-    "task.robot_model=default", "task.grasp_step=0.7", "run.period=0.1",
-    "controller.sample_time=0.1", "controller.integrator=euler", "controller.substeps=1",
-)  # fmt: skip
+AS_WRITTEN = tuple(assignments(PAPER_AS_WRITTEN))
 
 
 def as_written(scenario, sets=()):

@@ -242,7 +242,7 @@ class NmpcController:
         self.fallbacks = 0
         self.failed_in_a_row = 0
         self.replans = 0
-        self.held = None  # (phase, the last solve's result, when the next sample is due)
+        self.held = None  # (phase, the last solve's result as a held tick, when the next sample is due)
         # The first tick's solve is a cold start (5x a warm tick on brachiation-traverse): it is
         # made here, from the initial observation, before the run's clock starts, and used by
         # the first step if that step sees the same observation.
@@ -306,11 +306,10 @@ class NmpcController:
         command is held (eq. 16-17: h is constant over the sampling interval)."""
         phase = (obs.fixed_hand, obs.grasps)
         if self.held is not None and self.held[0] == phase and obs.t < self.held[2] - 1e-9:
-            return replace(
-                self.held[1], status=Status.OK, detail="held", solver_iterations=0, solver_time_s=0.0
-            )
+            return self.held[1]
         result = self._solved_step(obs)
-        self.held = (phase, result, obs.t + self.sample_time)
+        held = replace(result, status=Status.OK, detail="held", solver_iterations=0, solver_time_s=0.0)
+        self.held = (phase, held, obs.t + self.sample_time)
         return result
 
     def _solved_step(self, obs) -> StepResult:

@@ -330,8 +330,9 @@ class BrachiationRobot(RobotBase):
             data.eq_active[self._eq[release]] = 0
             rp = data.site_xpos[self._site[release]]
             release_event = {"t": float(data.time), "kind": "release", "hand": release}
-            switch_events.append(release_event | {"x": float(rp[0]), "z": float(rp[2])})
-            self.events.append(switch_events[-1])
+            release_event.update(x=float(rp[0]), z=float(rp[2]))
+            switch_events.append(release_event)
+            self.events.append(release_event)
             self.phase.grasps += 1
         self.phase.fixed_hand = hand
         self.phase.last_switch = float(data.time)

@@ -9,15 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from cablesim.figures import SIZE_IN, finish, plt
+from cablesim.robots.brachiation.metrics import grasp_events
 from cablesim.sinks.trace import events_from_trace
 
 
-def grasp_times(trace) -> list[float]:
-    return [e["t"] for e in events_from_trace(trace) if e["kind"] == "grasp" and e["t"] > 0]
-
-
 def _mark_grasps(ax, trace) -> None:
-    for i, tg in enumerate(grasp_times(trace)):
+    for i, tg in enumerate(e["t"] for e in grasp_events(events_from_trace(trace))):
         ax.axvline(tg, color="grey", lw=0.8, ls=":", label="grasp" if i == 0 else None)
 
 
@@ -42,7 +39,7 @@ def brachiation_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     breaks = np.flatnonzero(np.diff(fixed)) + 1  # a switch: the free hand is the other one
     for k, seg in enumerate(np.split(np.arange(len(t)), breaks)):
         ax.plot(free[seg, 0], free[seg, 1], lw=1.2, color="C0", label="free hand" if k == 0 else None)
-    grasps = [e for e in events_from_trace(trace) if e["kind"] == "grasp" and e["t"] > 0]
+    grasps = grasp_events(events_from_trace(trace))
     if grasps:
         ax.plot([e["x"] for e in grasps], [e["z"] for e in grasps], "rv", label="grasps")
     if np.ptp(free[:, 0]) < 3.0:  # a short path: true proportions
@@ -141,7 +138,7 @@ def paper_figures(trace: dict, metrics: dict, out: Path) -> list[Path]:
     breaks = np.flatnonzero(np.diff(trace["fixed_hand"][:, 0])) + 1
     for k, seg in enumerate(np.split(np.arange(len(t)), breaks)):
         ax.plot(free[seg, 0], free[seg, 1], lw=1.2, color="C0", label="end effector" if k == 0 else None)
-    grasps = [e for e in events_from_trace(trace) if e["kind"] == "grasp" and e["t"] > 0]
+    grasps = grasp_events(events_from_trace(trace))
     if grasps:
         ax.plot(
             [e["x"] - origin[0] for e in grasps], [e["z"] - origin[1] for e in grasps], "rv", label="switch"

@@ -18,12 +18,17 @@ def catch_rule(trace: Mapping[str, np.ndarray]) -> dict:
     return rule
 
 
+def grasp_events(events: list[dict]) -> list[dict]:
+    """The grasps among a run's events (``events_from_trace``), less the first hand's at t = 0."""
+    return [e for e in events if e["kind"] == "grasp" and e["t"] > 0]
+
+
 def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     t = trace["t"]
     if t.size == 0:
         return {}
     events = events_from_trace(trace)
-    grasps = [e for e in events if e["kind"] == "grasp" and e["t"] > 0]
+    grasps = grasp_events(events)
     limit = float(trace["const_theta_max"])
     line = float(trace["const_line_height"])
     physical_excess = np.max(np.abs(trace["joint_q"][:, 1])) - limit

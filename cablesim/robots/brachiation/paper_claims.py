@@ -18,6 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from cablesim.robots.brachiation.dynamics import LinkChain, energy
+from cablesim.robots.brachiation.metrics import grasp_events
 from cablesim.sinks.trace import events_from_trace
 
 COST_WINDOW_S = 1.0  # claim 2: the objective's local minimum over the surrounding second
@@ -25,10 +26,6 @@ COST_TOLERANCE = 0.05  # claim 2: the cost at a switch within 5 % of that minimu
 MIN_SWING_TRAVEL_M = 0.3  # claim 3: a reversal counts after this much travel
 RATE_TOLERANCE = 1e-6  # claim 1: rad/s, "zero"
 KEEP_TOLERANCE = 0.1  # claim 1: joint 3 "keeps" its rate within 10 %
-
-
-def grasp_events(trace: Mapping[str, np.ndarray]) -> list[dict]:
-    return [e for e in events_from_trace(trace) if e["kind"] == "grasp" and e["t"] > 0]
 
 
 def relative_free_hand(trace: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -55,7 +52,7 @@ def switches(trace: Mapping[str, np.ndarray]) -> list[dict]:
     t, cost = trace["t"], trace["cost"].astype(float)
     line = float(trace["const_line_height"])
     out = []
-    for e in grasp_events(trace):
+    for e in grasp_events(events_from_trace(trace)):
         k = max(int(np.searchsorted(t, e["t"], side="right")) - 1, 0)  # the tick that commanded it
         at_switch = float(cost[k])
         minimum = local_cost_minimum(trace, float(t[k]))
@@ -77,7 +74,7 @@ def swings_before_first_grasp(trace: Mapping[str, np.ndarray], chain: LinkChain)
     """Claim 3: the reversals of the free hand's horizontal direction before the first grasp,
     each after at least ``MIN_SWING_TRAVEL_M`` of travel, with the robot's energy (kinetic plus
     potential, zero at the line, hand 1's chain) at the tick of the reversal."""
-    grasps = grasp_events(trace)
+    grasps = grasp_events(events_from_trace(trace))
     t = trace["t"]
     end = np.searchsorted(t, grasps[0]["t"]) if grasps else t.size
     x = relative_free_hand(trace)[:end, 0]
@@ -104,7 +101,7 @@ def line_crossings_behind(trace: Mapping[str, np.ndarray]) -> list[dict]:
     """Claim 4: where the free hand rises through the line behind the fixed hand (interpolated
     between ticks), the NMPC cost there against its local minimum, and whether a switch
     happened within a second of it."""
-    t, rel, grasps = trace["t"], relative_free_hand(trace), grasp_events(trace)
+    t, rel, grasps = trace["t"], relative_free_hand(trace), grasp_events(events_from_trace(trace))
     cost = trace["cost"].astype(float)
     same_phase = trace["grasps"][1:, 0] == trace["grasps"][:-1, 0]
     out = []
@@ -164,8 +161,7 @@ def claims(trace: Mapping[str, np.ndarray], chain: LinkChain) -> dict:
         "2_holds": bool(excess) and max(excess) <= COST_TOLERANCE,
         "3_reversals": len(swings),
         "3_energies_J": energies,
-        "3_energy_rising": rising(energies),
-        "3_holds": len(swings) >= 2 and rising(energies),
+        "3_holds": rising(energies),  # >= 2 reversals, each at more energy
         "4_crossings_behind": crossings,
         "4_holds": bool(at_minimum),
     }

@@ -123,6 +123,17 @@ SIM2_THETA = (-np.pi, 0.0, np.pi / 2)
 PAPER_PERIOD = 0.02  # the loop's tick, which the trace records; the NMPC solves every T
 PAPER_GRASP_STEP = 1.44
 PAPER_CONTROLLER = {"preset": "paper", "sample_time": "0.4", "integrator": "rk4", "substeps": "4"}
+# The paper's problem as written on the default robot (T = 0.1 s, Euler, the 0.7 m target): the
+# paper scenarios' defaults before the paper-like robot, which the NMPC machinery's tests and
+# benchmarks keep measuring (``--set`` keys).
+PAPER_AS_WRITTEN = {
+    "task.robot_model": "default",
+    "task.grasp_step": 0.7,
+    "run.period": 0.1,
+    "controller.sample_time": 0.1,
+    "controller.integrator": "euler",
+    "controller.substeps": 1,
+}
 
 SCENARIOS = (
     Scenario(
