@@ -61,6 +61,8 @@ def allowed_text(hint: Any, meta: Mapping[str, Any]) -> str:
     if origin is Literal:
         return "|".join(get_args(hint))
     if origin is tuple:
+        if get_args(hint)[0] is str:
+            return "list of texts"
         return f"list, each {range_text(meta) or 'finite'}"
     if hint is bool:
         return "true|false"
@@ -82,7 +84,7 @@ def describe(obj: Any, section: str) -> list[dict[str, str]]:
         if value is None:
             text = "none"
         elif isinstance(value, tuple):
-            text = ",".join(f"{v:.6g}" for v in value)
+            text = ",".join(v if isinstance(v, str) else f"{v:.6g}" for v in value)
         elif isinstance(value, float):
             text = f"{value:.6g}"
         else:

@@ -112,6 +112,13 @@
     <motor name="shoulder" joint="theta2" gear="1" ctrlrange="-30 30"/>
   </actuator>
 
+  <!-- Grasp spacings the robot brachiates at (m), measured with swing-rti at fixed spacings
+       (docs/robots/brachiation.md, "Obstacles on the line"): the travelling controller's swing
+       library spans it, and an obstacle layout is refused when no spacing in it bridges a gap. -->
+  <custom>
+    <numeric name="reachable_spacing" data="0.4 0.9"/>
+  </custom>
+
   <sensor>
     <actuatorfrc name="shoulder_torque" actuator="shoulder"/>
     <framepos name="hand_1" objtype="site" objname="hand_1"/>

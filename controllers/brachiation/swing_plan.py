@@ -18,8 +18,10 @@ robot's 2 cm band, at the target's x; until then, over the second half, it stays
 hands held, :func:`post_grasp_state`) and the switch of coordinates give the next swing's
 start. Starts: ``gait``, the periodic swing, x_0 = post_grasp_state(x_N) up to whole turns,
 with h = depth (the last grasp was made ``depth`` below the line), so the same plan serves
-every swing of that spacing; ``entry`` from a given state (a paper start pose at rest, h = 0)
-and ``replan`` from a measured state, both steered towards the gait's catch state by
+every swing of that spacing; ``entry`` from a given state (a paper start pose at rest, h = 0),
+``transition`` from one gait's start to another spacing's catch (the swing library of
+:mod:`controllers.brachiation.swing_library`: the gait's own bounds and times) and ``replan``
+from a measured state, all three steered towards the (next) gait's catch state by
 ``end_weight |(theta3, theta3_dot) after the grasp - the gait's start's|^2`` (a penalty, not an
 equality: from rest the gait's body swing is not always reachable in one swing). Plans are
 cached (the user cache folder, ``swing-plans/``) keyed by the chain's parameters, the start,
@@ -43,6 +45,7 @@ from cablesim.setting_fields import setting
 ca = lazy_module("casadi")
 
 FORMAT_VERSION = 6
+SWING_KINDS = ("gait", "entry", "transition", "replan")
 SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
 
 
@@ -184,7 +187,7 @@ def plan_swing(
     line's height above the fixed hand (default: ``settings.depth`` for the gait, else 0). A
     replan from a measured state is one of a kind: ``cache=False`` keeps it out of the cache."""
     line = (settings.depth if kind == "gait" else 0.0) if line is None else float(line)
-    if kind not in ("gait", "entry", "replan"):
+    if kind not in SWING_KINDS:
         raise ValueError(f"unknown swing kind {kind!r}")
     if kind != "gait" and start is None:
         raise ValueError(f"a {kind} swing needs a start state")
@@ -200,6 +203,7 @@ def plan_swing(
         None if start is None else np.round(np.asarray(start, float), 9).tolist(),
         None if end_body is None else np.round(np.asarray(end_body, float), 9).tolist(),
         round(line, 9),
+        None if guess is None else np.round(guess.states, 9).tolist(),  # IPOPT finds the optimum near it
     )
     path = cache_path("swing-plans", key, ".npz")
     saved = load_arrays(path, ("times", "states", "inputs")) if cache else None

@@ -293,7 +293,11 @@ class SwingRtiController:
         moved by the measured target's offset from the planned one."""
         xs, _ = self.plan.sample(time_into)
         planned = np.asarray(free_hand_position(self.model.chains[obs.fixed_hand], xs[0, :3]), dtype=float)
-        return planned + (np.asarray(obs.target_relative, float) - self.plan.target)
+        return planned + (self._target_relative(obs) - self.plan.target)
+
+    def _target_relative(self, obs) -> np.ndarray:
+        """The grasp point this swing aims at, relative to the fixed hand: the task's target."""
+        return np.asarray(obs.target_relative, dtype=float)
 
     # -- protocol --------------------------------------------------------------------------
     def reset(self, observation) -> None:

@@ -13,14 +13,17 @@ import numpy as np
 from cablesim.errors import ControllerError, SettingsError
 from cablesim.model_files import shipped_model
 from cablesim.protocol import Display, Marker, OverlayLine, Panel, RobotBase, RobustnessLevels, Series
+from cablesim.robots.brachiation.clearance import LinkCapsules, clearance
 from cablesim.robots.brachiation.dynamics import (
     BrachiationModel,
     LinkChain,
     chain_from_model,
     free_hand_position,
+    reachable_spacing,
     switch_map,
     wrap_angle,
 )
+from cablesim.robots.brachiation.obstacles import add_obstacles, blocking, check_layout, keep_out
 from cablesim.robots.brachiation.settings import (
     ROBOT_MODELS,
     SCENARIOS,
@@ -54,6 +57,12 @@ TRACE_SCHEMA = {
     "const_catch_min_advance": "catch rule: at least this far ahead of the fixed hand (m)",
     "const_catch_min_interval": "catch rule: at least this long after the last switch (s)",
     "const_grasp_step": "target grasp point ahead of the fixed hand (m)",
+    "const_obstacle_margin": "catch rule: no grasp within this of an obstacle (m)",
+    "const_obstacles": "obstacles along the line, a row each: start x, end x, radius (m), 1 if a sphere",
+    "const_line_end": "the line's end: no grasp beyond it (m; inf: none)",
+    "grasps_refused": "catches refused on an obstacle (or its margin) so far",
+    "obstacle_contact_steps": "physics steps with a contact between the robot and an obstacle so far",
+    "obstacle_clearance": "least distance of a link capsule to an obstacle within 2 m (m; NaN: none)",
     "event_hand": "the hand of each grasp / release event",
     "event_x": "its x position (m)",
     "event_z": "its height (m)",
@@ -112,6 +121,8 @@ class BrachiationObservation:
     target: np.ndarray  # target grasp point (x, z) world
     target_relative: np.ndarray  # target - fixed hand, (x along the line, y up)
     grasps: int
+    keep_out: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # no-grasp x intervals
+    line_end: float = np.inf  # no grasp beyond this x
 
 
 @dataclass
@@ -163,6 +174,7 @@ class BrachiationRobot(RobotBase):
 
     @classmethod
     def edit_spec(cls, spec, task: BrachiationTask, plant: BrachiationPlant | None, rng) -> None:
+        add_obstacles(spec, task.layout(), task.line_length)
         if plant is not None:
             edit_plant(spec, plant)
 
@@ -192,8 +204,31 @@ class BrachiationRobot(RobotBase):
         self.line_height = float(model.body("line").pos[2])
         self.torque_max = float(model.actuator("shoulder").ctrlrange[1])
         self.theta_max = float(model.joint("theta2").range[1])
+        self.obstacles = task.layout()
+        self.line_end = np.inf if task.line_length is None else float(task.line_length)
+        self.keep_out = keep_out(self.obstacles, task.obstacle_margin)
+        self._capsules = LinkCapsules.from_model(model)
+        if self.obstacles:
+            self._check_layout(model)
         self.phase = _Phase()
         self.events: list[dict] = []
+        self._refused: set[tuple[int, int]] = set()  # (swing, obstacle) refusals counted
+        self._contact_steps = 0
+
+    def _check_layout(self, model: mujoco.MjModel) -> None:
+        """Refuse, before the run, a layout the robot cannot start on or travel along."""
+        spacing = reachable_spacing(model)
+        if spacing is None:
+            raise SettingsError(
+                f"task.obstacles: the {self.task.robot_model} robot has no measured reachable spacing "
+                "(the MJCF's reachable_spacing); obstacles need robot_model=default"
+            )
+        start = free_hand_position(self.chains[1], np.asarray(self.task.initial_theta))
+        hands = (0.0,) + ((float(start[0]),) if abs(start[1]) <= self.task.catch_line_tolerance else ())
+        try:
+            check_layout(self.obstacles, self.task.obstacle_margin, spacing, hands, self.line_end)
+        except ValueError as exc:
+            raise SettingsError(f"task.obstacles: {exc}") from None
 
     # -- state -----------------------------------------------------------------------------
     def reset(self, data: mujoco.MjData) -> None:
@@ -204,6 +239,8 @@ class BrachiationRobot(RobotBase):
         self.grasp(data, 1, release=None, project=False)
         self.phase.grasps = 0
         self.events = []
+        self._refused = set()
+        self._contact_steps = 0
 
     def chain(self) -> LinkChain:
         return self.chains[self.phase.fixed_hand]
@@ -254,6 +291,8 @@ class BrachiationRobot(RobotBase):
             target=target,
             target_relative=target - fixed,
             grasps=self.phase.grasps,
+            keep_out=self.keep_out,
+            line_end=self.line_end,
         )
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
@@ -283,12 +322,39 @@ class BrachiationRobot(RobotBase):
             dz = free[2] - self.line_height
             if dx * dx + dz * dz > task.catch_target_radius**2:
                 return False
+        if free[0] > self.line_end:
+            return False
+        if self.obstacles and (k := blocking(self.keep_out, free[0])) is not None:
+            self._refuse(data, k)
+            return False
         return True
 
+    def _refuse(self, data: mujoco.MjData, obstacle: int) -> None:
+        """A catch on an obstacle or its margin: refused, and counted once per swing and obstacle."""
+        key = (self.phase.grasps, obstacle)
+        if key in self._refused:
+            return
+        self._refused.add(key)
+        hand = 3 - self.phase.fixed_hand
+        free = data.site_xpos[self._site[hand]]
+        _, rate = self.theta(data)
+        event = {
+            "t": float(data.time),
+            "kind": "refused",
+            "hand": hand,
+            "x": float(free[0]),
+            "z": float(free[2]),
+        }
+        for i in range(3):  # no switch, no impact: the rates as they are
+            event[f"rate{i + 1}_before"] = event[f"rate{i + 1}_after"] = float(rate[i])
+        self.events.append(event)
+
     def after_physics_step(self, data: mujoco.MjData) -> list[dict]:
-        if not self.catch_ready(data):
-            return []
+        if data.ncon:  # only an obstacle and a link can touch (obstacles.OBSTACLE_BIT)
+            self._contact_steps += 1
         before = len(self.events)
+        if not self.catch_ready(data):
+            return self.events[before:]
         self.grasp(data, 3 - self.phase.fixed_hand, release=self.phase.fixed_hand, project=True)
         return self.events[before:]
 
@@ -381,7 +447,16 @@ class BrachiationRobot(RobotBase):
             "target_xyz": np.array([obs.target[0], 0.0, obs.target[1]]),
             "free_hand_model_error": np.array([np.linalg.norm(rel - np.asarray(model_rel))]),
             "joint_q": data.qpos[self._qadr].copy(),
+            "grasps_refused": np.array([len(self._refused)]),
+            "obstacle_contact_steps": np.array([self._contact_steps]),
+            "obstacle_clearance": np.array([self._clearance(theta, obs.fixed_hand_position)]),
         }
+
+    def _clearance(self, theta: np.ndarray, fixed: np.ndarray) -> float:
+        near = tuple(o for o in self.obstacles if abs(o.centre - fixed[0]) < 2.0)
+        if not near:
+            return np.nan
+        return float(clearance(self._capsules, theta[None, :], fixed, near, self.line_height).min())
 
     def constants(self) -> dict[str, np.ndarray]:
         rule = self.task.catch_rule()
@@ -392,6 +467,10 @@ class BrachiationRobot(RobotBase):
         }
         for key, value in rule.items():
             out[f"const_{key}"] = np.nan if value is None else value
+        out["const_obstacles"] = np.array(
+            [[o.start, o.end, o.radius, float(o.shape == "sphere")] for o in self.obstacles]
+        ).reshape(-1, 4)
+        out["const_line_end"] = self.line_end
         return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
     def prediction_points(self, obs: BrachiationObservation, prediction: np.ndarray) -> np.ndarray:

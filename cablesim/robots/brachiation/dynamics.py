@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
+from cablesim.robots.brachiation.clearance import LinkCapsules
+from cablesim.robots.brachiation.obstacles import Obstacle, obstacles_from_model
 from cablesim.rotations import body_inertia
 
 P_INPUT = np.array([0.0, 1.0, 0.0])
@@ -90,20 +92,42 @@ def chain_from_model(model: mujoco.MjModel, fixed_hand: int = 1) -> LinkChain:
 @dataclass(frozen=True)
 class BrachiationModel:
     """What a brachiation controller knows: both hands' chains and the limits, all read from
-    the compiled model (the shoulder motor's torque range, the theta2 joint stop)."""
+    the compiled model (the shoulder motor's torque range, the theta2 joint stop), and for
+    travelling along the line its obstacles, the links' capsules and the robot's reachable
+    grasp spacing (the MJCF's ``reachable_spacing``; None where the model has none)."""
 
     chains: dict[int, LinkChain]
     torque_max: float
     theta_max: float
+    obstacles: tuple[Obstacle, ...] = ()
+    capsules: LinkCapsules | None = None
+    reachable_spacing: tuple[float, float] | None = None
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> BrachiationModel:
         try:
             torque_max = float(model.actuator("shoulder").ctrlrange[1])
             theta_max = float(model.joint("theta2").range[1])
+            capsules = LinkCapsules.from_model(model)
         except KeyError as exc:
             raise ModelError(f"brachiation model lacks an element: {exc}") from exc
-        return cls({1: chain_from_model(model, 1), 2: chain_from_model(model, 2)}, torque_max, theta_max)
+        return cls(
+            {1: chain_from_model(model, 1), 2: chain_from_model(model, 2)},
+            torque_max,
+            theta_max,
+            obstacles_from_model(model),
+            capsules,
+            reachable_spacing(model),
+        )
+
+
+def reachable_spacing(model: mujoco.MjModel) -> tuple[float, float] | None:
+    """The MJCF's measured range of grasp spacings (custom numeric ``reachable_spacing``)."""
+    try:
+        lo, hi = (float(v) for v in model.numeric("reachable_spacing").data)
+    except KeyError:
+        return None
+    return lo, hi
 
 
 def _backend(xp):

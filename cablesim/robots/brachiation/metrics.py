@@ -23,6 +23,27 @@ def grasp_events(events: list[dict]) -> list[dict]:
     return [e for e in events if e["kind"] == "grasp" and e["t"] > 0]
 
 
+def spacings(events: list[dict]) -> np.ndarray:
+    """Each switch's grasp spacing: the caught hand's x less the released hand's (m)."""
+    released = {e["t"]: e["x"] for e in events if e["kind"] == "release"}
+    return np.array([e["x"] - released[e["t"]] for e in grasp_events(events) if e["t"] in released])
+
+
+def obstacle_metrics(trace: Mapping[str, np.ndarray], events: list[dict]) -> dict:
+    """Passing the line's obstacles: an obstacle is passed once the rearmost hand is beyond its
+    far end; contacts are physics steps with any robot-obstacle contact."""
+    obstacles = trace["const_obstacles"].reshape(-1, 4)
+    rear = np.max(np.minimum(trace["hand_1"][:, 0], trace["hand_2"][:, 0]))
+    clearance = trace["obstacle_clearance"][:, 0]
+    return {
+        "obstacles": int(obstacles.shape[0]),
+        "obstacles_passed": int(np.sum(obstacles[:, 1] < rear)),
+        "obstacle_contacts": int(trace["obstacle_contact_steps"][-1, 0]),
+        "grasps_refused_on_obstacle": sum(e["kind"] == "refused" for e in events),
+        "obstacle_clearance_min_m": float(np.nanmin(clearance)) if np.any(np.isfinite(clearance)) else None,
+    }
+
+
 def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     t = trace["t"]
     if t.size == 0:
@@ -40,12 +61,17 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     start_x = trace["hand_1"][0, 0]
     all_x = np.concatenate([trace["hand_1"][:, 0], trace["hand_2"][:, 0]])
     swing_times = np.diff([0.0] + [e["t"] for e in grasps])
+    gaps = spacings(events)
+    last = grasps[-1] if grasps else None
     out = {
         "grasps": len(grasps),
         "time_to_first_grasp_s": grasps[0]["t"] if grasps else None,
         "forward_distance_m": float(max(e["x"] for e in grasps) - start_x) if grasps else 0.0,
         "hand_travel_max_m": float(all_x.max() - start_x),
         "mean_swing_time_s": float(np.mean(swing_times)) if grasps else None,
+        "spacing_min_m": float(gaps.min()) if gaps.size else None,
+        "spacing_max_m": float(gaps.max()) if gaps.size else None,
+        "forward_speed_mps": float((last["x"] - start_x) / last["t"]) if last else 0.0,
         "torque_max_abs_Nm": float(np.max(np.abs(torque))),
         "torque_limit_Nm": float(trace["const_torque_limit"]),
         "torque_requested_max_abs_Nm": float(np.max(np.abs(trace["command"][:, 0]))),
@@ -56,6 +82,8 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
         "catch_rule": catch_rule(trace),
         "events": events,
     }
+    if "const_obstacles" in trace and trace["const_obstacles"].size:
+        out.update(obstacle_metrics(trace, events))
     if "extra_over_period" in trace:  # a real-time controller (swing-rti): its deadline misses
         out["ticks_over_period"] = int(np.sum(trace["extra_over_period"]))
     if "extra_plan_cache_hit" in trace:  # its offline plans came from the cache

@@ -11,6 +11,7 @@ import numpy as np
 
 from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
+from cablesim.robots.brachiation.obstacles import Obstacle, parse_layout, random_layout
 from cablesim.setting_fields import require, setting
 
 THETA_JOINTS = ("theta1", "theta2", "theta3")
@@ -20,6 +21,7 @@ CATCH_RULE_KEYS = (
     "catch_min_advance",
     "catch_min_interval",
     "grasp_step",
+    "obstacle_margin",
 )
 
 
@@ -91,9 +93,37 @@ class BrachiationTask:
         0.5, "catch rule: at least this long since the last switch", "s", 0.0, 60.0
     )
     max_grasps: int = setting(1000, "stop switching after this many grasps", "", 0, 100000)
+    line_length: float | None = setting(
+        None, "the line ends this far ahead of the starting grasp: no grasp beyond (none: no end)",
+        "m", 0.0, 1000.0, lo_open=True,
+    )  # fmt: skip
+    obstacles: tuple[str, ...] = setting(
+        (),
+        "obstacles on the line, each X:LENGTH[:RADIUS[:cylinder|sphere]] (m from the starting grasp; "
+        "radius default 0.04 m, a sphere's is half its length; cablesim/robots/brachiation/obstacles.py)",
+    )
+    obstacle_seed: int | None = setting(
+        None,
+        "draw the obstacles at random over the line's length instead (the brachiation-line distribution)",
+        "", 0, 2**31 - 1,
+    )  # fmt: skip
+    obstacle_margin: float = setting(
+        0.05, "catch rule: no grasp within this of an obstacle (the supervisor refuses it)", "m", 0.0, 0.5
+    )
 
     def __post_init__(self):
         require(len(self.initial_theta) == 3, "initial_theta needs 3 angles")
+        require(
+            self.obstacle_seed is None or self.line_length is not None,
+            "task.obstacle_seed needs task.line_length (the obstacles are drawn over the line)",
+        )
+        self.layout()  # a malformed or overlapping obstacle is refused here
+
+    def layout(self) -> tuple[Obstacle, ...]:
+        """The obstacles along the line, in order (drawn when ``obstacle_seed`` is set)."""
+        if self.obstacle_seed is not None:
+            return random_layout(self.obstacle_seed, self.line_length)
+        return parse_layout(self.obstacles)
 
     def catch_rule(self) -> dict:
         return {k: getattr(self, k) for k in CATCH_RULE_KEYS}
@@ -135,6 +165,11 @@ PAPER_AS_WRITTEN = {
     "controller.substeps": 1,
 }
 
+# brachiation-line's layout: task.obstacle_seed=0's draw over the 20 m line, written out so that
+# it reads here and stays as it is if the distribution changes (docs/robots/brachiation.md).
+LINE_LENGTH = 20.0
+LINE_LAYOUT = tuple(o.text() for o in random_layout(0, LINE_LENGTH))
+
 SCENARIOS = (
     Scenario(
         name="brachiation-sim1",
@@ -162,6 +197,19 @@ SCENARIOS = (
         task=BrachiationTask(robot_model="paper", initial_theta=SIM2_THETA, grasp_step=PAPER_GRASP_STEP),
         plant=BrachiationPlant(),
         controller_overrides=PAPER_CONTROLLER,
+    ),
+    Scenario(
+        name="brachiation-line",
+        description=(
+            "60 s along a 20 m line with 12 obstacles (0.10-0.25 m, irregular gaps, mean 1.2 m), "
+            "grasp points chosen around them"
+        ),
+        robot="brachiation",
+        duration=60.0,
+        default_controller="swing-line",
+        period=0.02,
+        task=BrachiationTask(initial_theta=SIM1_THETA, line_length=LINE_LENGTH, obstacles=LINE_LAYOUT),
+        plant=BrachiationPlant(),
     ),
     Scenario(
         name="brachiation-traverse",

@@ -1,0 +1,223 @@
+"""A library of planned swings over a grid of grasp spacings, for travelling with a different
+spacing at each grasp (``swing-line``): the hard problem solved offline, picked or interpolated
+at run time.
+
+Over the grid s_0 < ... < s_m (the robot's reachable spacing, ``step`` apart) it holds each
+spacing's periodic gait (:func:`controllers.brachiation.swing_plan.plan_swing`, ``gait``;
+planned by continuation from the middle of the grid outwards, each from its neighbour, so the
+family is one smooth branch of optima) and a ``transition`` swing for every ordered pair
+(a, b): from the start of a's gait (the state a grasp at spacing a leaves) to a catch at spacing
+b, pulled towards b's gait start. Where it lands (the plastic impact and switch of its end,
+:func:`post_grasp_state`) is measured against b's gait start: the ``landing`` error, the weighted
+state distance of ``swing-rti``. A pair is usable when its landing error is at most
+``landing_tolerance``, so the state after each grasp stays near the start of a gait (the "start
+states the gait reaches") and the next swing, planned from there, fits.
+
+Off the grid (the spacing a grasp was actually made at, a spacing between two nodes) a swing is
+the bilinear interpolation, node by node (every plan has the same stages, their times scaled),
+of the four swings around it: :data:`INTERPOLATION_TOLERANCE` states its accuracy against a
+direct plan (tested). The library is cached on disk as one entry (``swing-library/``, keyed by
+the chain, the limits, the planner's and the library's settings), each plan in it also by
+``plan_swing``; a pair whose plan fails is recorded as missing and not planned again.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from cablesim.cache import cache_key, cache_path, load_arrays, save_arrays
+from cablesim.errors import SolverError
+from cablesim.robots.brachiation.dynamics import LinkChain
+from cablesim.setting_fields import setting
+from controllers.brachiation.swing_plan import (
+    FORMAT_VERSION,
+    PlannerSettings,
+    SwingPlan,
+    plan_swing,
+    post_grasp_state,
+)
+
+TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+RATE_WEIGHT = 0.01  # the weighted state error: angles (rad) and 0.1 x rates (rad/s), as swing-rti's
+INTERPOLATION_TOLERANCE = 0.05  # rad: an interpolated swing's joint angles from a direct plan's
+
+
+@dataclass(frozen=True)
+class LibrarySettings:
+    step: float = setting(0.05, "grid step of the library's spacings", "m", 0.01, 0.5)
+    landing_tolerance: float = setting(
+        0.35, "a swing a -> b is used when its grasp lands this near b's gait start (weighted)", "", 0.0, 10.0
+    )
+
+
+def state_error(x: np.ndarray, x_ref: np.ndarray) -> float:
+    """sqrt(|angles|^2 + 0.01 |rates|^2) of ``x - x_ref``, theta1 and theta3 up to whole turns."""
+    e = x - x_ref
+    e = e - np.round(e / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+    return float(np.sqrt(np.sum(e[:3] ** 2) + RATE_WEIGHT * np.sum(e[3:] ** 2)))
+
+
+def _in_turns_of(plan: SwingPlan, x: np.ndarray) -> SwingPlan:
+    """``plan`` shifted by the whole turns of theta1 and theta3 that bring its start nearest ``x``."""
+    turns = np.round((x - plan.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+    return replace(plan, states=plan.states + turns)
+
+
+class SwingLibrary:
+    """Gaits and transition swings of one chain over a spacing grid (see the module text).
+    :meth:`build` plans it or reads it from the cache."""
+
+    def __init__(
+        self, spacings: np.ndarray, gaits: list[SwingPlan], swings: dict, landing: np.ndarray, settings
+    ):
+        self.spacings, self.gaits, self.swings, self.landing = spacings, gaits, swings, landing
+        self.settings = settings
+        self.cache_hit = False
+
+    @classmethod
+    def build(
+        cls,
+        chain: LinkChain,
+        u_max: float,
+        theta_max: float,
+        planner: PlannerSettings,
+        spacing_range: tuple[float, float],
+        settings: LibrarySettings,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> SwingLibrary:
+        lo, hi = spacing_range
+        count = int(np.floor((hi - lo) / settings.step + 1e-9)) + 1
+        spacings = np.round(lo + settings.step * np.arange(count), 6)
+        key = cache_key(
+            "swing-library", FORMAT_VERSION, asdict(chain), u_max, theta_max, asdict(planner),
+            spacings.tolist(), asdict(settings),
+        )  # fmt: skip
+        path = cache_path("swing-library", key, ".npz")
+        saved = load_arrays(path, ("times", "states", "inputs", "landing"))
+        if saved is not None:
+            library = cls._from_arrays(spacings, saved, planner, settings)
+            library.cache_hit = True
+            return library
+        library = cls._plan(chain, u_max, theta_max, planner, spacings, settings, progress)
+        save_arrays(path, library._arrays())
+        return library
+
+    @classmethod
+    def _plan(cls, chain, u_max, theta_max, planner, spacings, settings, progress) -> SwingLibrary:
+        count = len(spacings)
+        args = (u_max, theta_max, planner)
+        total, done = count * count, 0
+        gaits: list[SwingPlan | None] = [None] * count
+        middle = count // 2
+        for order in (range(middle, count), range(middle - 1, -1, -1)):  # continuation outwards
+            guess = gaits[middle] if order.start != middle else None
+            for i in order:
+                gaits[i] = plan_swing(chain, float(spacings[i]), *args, kind="gait", guess=guess)
+                guess = gaits[i]
+                done += 1
+                if progress:
+                    progress(done, total)
+        swings: dict[tuple[int, int], SwingPlan] = {}
+        landing = np.full((count, count), np.inf)
+        for i, a in enumerate(gaits):
+            for j, b in enumerate(gaits):
+                swing = a if i == j else None
+                if i != j:
+                    try:
+                        swing = plan_swing(
+                            chain, float(spacings[j]), *args, kind="transition",
+                            start=a.states[0], end_body=b.states[0][[2, 5]],
+                            guess=_in_turns_of(b, a.states[0]), line=planner.depth,
+                        )  # fmt: skip
+                    except SolverError:
+                        pass  # no swing for this pair: never chosen
+                    done += 1
+                    if progress:
+                        progress(done, total)
+                if swing is not None:
+                    swings[i, j] = swing
+                    landing[i, j] = state_error(post_grasp_state(chain, swing.states[-1]), b.states[0])
+        return cls(spacings, gaits, swings, landing, settings)
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        """Every swing stacked (a missing pair: NaN), the gaits on the diagonal."""
+        count, nodes = len(self.spacings), self.gaits[0].states.shape[0]
+        times, states = np.full((count, count, nodes), np.nan), np.full((count, count, nodes, 6), np.nan)
+        inputs = np.full((count, count, nodes - 1), np.nan)
+        for (i, j), plan in self.swings.items():
+            times[i, j], states[i, j], inputs[i, j] = plan.times, plan.states, plan.inputs
+        return {"times": times, "states": states, "inputs": inputs, "landing": self.landing}
+
+    @classmethod
+    def _from_arrays(cls, spacings, saved, planner, settings) -> SwingLibrary:
+        swings = {}
+        for i, j in zip(*np.nonzero(np.isfinite(saved["landing"])), strict=True):
+            kind = "gait" if i == j else "transition"
+            plan = SwingPlan(
+                saved["times"][i, j],
+                saved["states"][i, j],
+                saved["inputs"][i, j],
+                float(spacings[j]),
+                kind,
+                planner.depth,
+                cache_hit=True,
+            )
+            swings[int(i), int(j)] = plan
+        gaits = [swings[i, i] for i in range(len(spacings))]
+        return cls(spacings, gaits, swings, saved["landing"], settings)
+
+    # -- look-up ---------------------------------------------------------------------------
+    @property
+    def range(self) -> tuple[float, float]:
+        return float(self.spacings[0]), float(self.spacings[-1])
+
+    def _bracket(self, s: float) -> tuple[int, int, float]:
+        """Grid nodes i, i + 1 around ``s`` (clipped to the grid) and the weight of i + 1."""
+        s = float(np.clip(s, self.spacings[0], self.spacings[-1]))
+        i = int(np.clip(np.searchsorted(self.spacings, s, side="right") - 1, 0, len(self.spacings) - 2))
+        w = (s - self.spacings[i]) / (self.spacings[i + 1] - self.spacings[i])
+        if w < 1e-9:
+            return i, i, 0.0
+        if w > 1 - 1e-9:
+            return i + 1, i + 1, 0.0
+        return i, i + 1, float(w)
+
+    def _corners(self, a: float, b: float) -> list[tuple[float, int, int]]:
+        (i0, i1, wa), (j0, j1, wb) = self._bracket(a), self._bracket(b)
+        corners = [
+            ((1 - wa) * (1 - wb), i0, j0),
+            ((1 - wa) * wb, i0, j1),
+            (wa * (1 - wb), i1, j0),
+            (wa * wb, i1, j1),
+        ]
+        return [c for c in corners if c[0] > 0]
+
+    def usable(self, a: float, b: float) -> bool:
+        """Every swing around (a, b) exists and lands within the tolerance."""
+        return all(self.landing[i, j] <= self.settings.landing_tolerance for _, i, j in self._corners(a, b))
+
+    def gait(self, s: float) -> SwingPlan:
+        """The gait of spacing ``s`` (interpolated between grid nodes)."""
+        i0, i1, w = self._bracket(s)
+        return self._blend([(1 - w, self.gaits[i0])] + ([(w, self.gaits[i1])] if w else []), s, "gait")
+
+    def swing(self, a: float, b: float) -> SwingPlan:
+        """The swing from a grasp at spacing ``a`` to a catch at spacing ``b``."""
+        corners = self._corners(a, b)
+        if not self.usable(a, b):
+            raise KeyError(f"no usable library swing from spacing {a:.3f} m to {b:.3f} m")
+        return self._blend([(w, self.swings[i, j]) for w, i, j in corners], b, "transition")
+
+    def _blend(self, weighted: list[tuple[float, SwingPlan]], spacing: float, kind: str) -> SwingPlan:
+        if len(weighted) == 1:
+            plan = weighted[0][1]
+            return replace(plan, spacing=spacing, kind=kind) if plan.spacing != spacing else plan
+        first = weighted[0][1]
+        states = sum(w * _in_turns_of(p, first.states[0]).states for w, p in weighted)
+        inputs = sum(w * p.inputs for w, p in weighted)
+        duration = sum(w * p.duration for w, p in weighted)
+        times = np.linspace(0.0, duration, states.shape[0])
+        return SwingPlan(times, states, inputs, spacing, kind, first.line, cache_hit=True)

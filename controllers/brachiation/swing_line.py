@@ -1,0 +1,174 @@
+"""``swing-line``: ``swing-rti`` along a line with obstacles, choosing each grasp point.
+
+The opening is swing-rti's (the entry swing from the start pose and its transitions onto the
+gait of the task's ``grasp_step``, whose grasp points must be clear: a layout that puts one in
+an obstacle's keep-out is refused at reset). From then on, at each grasp, the next spacing is
+chosen (:mod:`controllers.brachiation.grasp_choice`) from the swing library
+(:mod:`controllers.brachiation.swing_library`: a gait per grid spacing and a swing for every
+pair, planned offline and cached; built before the run), and the library's swing from the
+spacing just made to the chosen one is tracked by swing-rti's real-time iteration, its goal the
+chosen grasp point. The supervisor's target (``task.grasp_step`` ahead) is not used.
+
+A replan from the measured state (swing-rti's, towards the chosen spacing's gait) knows no
+obstacles: it is taken only when it keeps the clearance, else the library's swing stays. Where
+no spacing reaches a clear grasp point on the line (its end), the robot rests: the shoulder's
+rate is damped (``rest_damping``).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.errors import SettingsError
+from cablesim.protocol import Status, StepResult
+from cablesim.robots.brachiation.dynamics import BrachiationModel
+from cablesim.setting_fields import nested, setting
+from controllers.brachiation.grasp_choice import LineView, choose_spacing, swing_clearance
+from controllers.brachiation.swing_library import LibrarySettings, SwingLibrary
+from controllers.brachiation.swing_plan import SwingPlan
+from controllers.brachiation.swing_rti import SwingRtiController, SwingRtiSettings, _turns
+
+
+def _progress(done: int, total: int) -> None:
+    """One line when a library is first planned, and one per tenth of it (minutes; cached)."""
+    if done == 1 or done == total or done % max(total // 10, 1) == 0:
+        print(f"swing-line: planning the swing library: {done}/{total} swings", file=sys.stderr, flush=True)
+
+
+@dataclass(frozen=True)
+class SwingLineSettings(SwingRtiSettings):
+    preferred_spacing: float = setting(
+        0.7, "the spacing chosen where the obstacles allow (the gait of swing-rti's default)", "m", 0.1, 2.0
+    )
+    clearance_margin: float = setting(
+        0.03, "along a chosen swing every link capsule stays this far from every obstacle", "m", 0.0, 0.5
+    )
+    rest_damping: float = setting(
+        2.0, "at the line's end: the shoulder torque -k theta2_dot", "N m s/rad", 0.0, 100.0
+    )
+    library: LibrarySettings = nested(
+        LibrarySettings, "the swing library (controllers/brachiation/swing_library.py)"
+    )
+
+
+class SwingLineController(SwingRtiController):
+    robot = "brachiation"
+    Settings = SwingLineSettings
+
+    def __init__(self, model: BrachiationModel, settings: SwingLineSettings, period: float):
+        if isinstance(model, BrachiationModel) and model.reachable_spacing is None:
+            raise SettingsError(
+                "swing-line needs the robot's measured reachable spacing (the MJCF's reachable_spacing)"
+            )
+        self.libraries: dict[int, SwingLibrary] = {}
+        super().__init__(model, settings, period)
+
+    # -- plans -----------------------------------------------------------------------------
+    def _prepare_plans(self, obs) -> None:
+        super()._prepare_plans(obs)
+        m, s = self.model, self.settings
+        built: dict = {}
+        for hand, chain in m.chains.items():
+            if chain not in built:
+                built[chain] = SwingLibrary.build(
+                    chain, m.torque_max, m.theta_max, self.planner, m.reachable_spacing, s.library, _progress
+                )
+            self.libraries[hand] = built[chain]
+        self.cache_hit = self.cache_hit and all(lib.cache_hit for lib in built.values())
+        self.view = LineView(
+            m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
+            float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
+        )  # fmt: skip
+        self._check_opening(obs)
+
+    def _check_opening(self, obs) -> None:
+        """The opening's grasp points (``grasp_step`` apart) must be clear of the obstacles."""
+        for k in range(1, len(self.opening) + 1):
+            x = float(obs.fixed_hand_position[0]) + k * self.spacing
+            if not self.view.point_free(x):
+                raise SettingsError(
+                    f"swing-line: the opening's grasp {k} at x = {x:.3g} m (task.grasp_step apart) is on an "
+                    "obstacle or its margin; the first obstacles must leave it clear"
+                )
+
+    def _target_relative(self, obs) -> np.ndarray:
+        if self.target_x is None:
+            return super()._target_relative(obs)
+        return np.array([self.target_x - obs.fixed_hand_position[0], obs.target_relative[1]])
+
+    def _plan_next_phase(self, obs, tracker, stage) -> None:
+        """The library serves the next swing: nothing is planned before the catch."""
+
+    def _adopt(self, plan: SwingPlan, t_origin: float) -> None:
+        if plan.kind == "replan" and swing_clearance(plan, self.fixed, self.view) < self.view.margin:
+            self.rejected += 1  # it would touch an obstacle: the library's swing stays
+            return
+        super()._adopt(plan, t_origin)
+
+    # -- protocol --------------------------------------------------------------------------
+    def reset(self, observation) -> None:
+        self.target_x: float | None = None
+        self.fixed = np.zeros(2)
+        self.resting = False
+        self.rejected = 0
+        super().reset(observation)
+
+    def _start_phase(self, obs, x_meas: np.ndarray) -> None:
+        self.fixed = np.asarray(obs.fixed_hand_position, dtype=float)
+        if obs.grasps < len(self.opening) or self.phase_key is None:
+            super()._start_phase(obs, x_meas)
+            self.target_x = None
+            return
+        self.phase_key = (obs.fixed_hand, obs.grasps)
+        self.pending, self.upcoming = None, None  # a plan asked for in the last phase is void
+        library = self.libraries[obs.fixed_hand]
+        made = float(obs.fixed_hand_position[0] - obs.free_hand_position[0])  # the spacing just made
+        spacing = choose_spacing(library, made, self.fixed, self.view, self.settings.preferred_spacing)
+        if spacing is None:
+            self.resting = True
+            return
+        self.resting = False
+        self.spacing = spacing
+        self.gaits = {hand: lib.gait(spacing) for hand, lib in self.libraries.items()}  # replans' goal
+        plan = library.swing(made, spacing)
+        self.target_x = float(self.fixed[0] + spacing)
+        super()._adopt(plan, obs.t)
+        self.turns = _turns(x_meas, plan.states[0])
+        if self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
+            self._request_replan(obs, x_meas)
+
+    def step(self, obs) -> StepResult:
+        if (obs.fixed_hand, obs.grasps) != self.phase_key:
+            self._start_phase(obs, np.concatenate([obs.theta, obs.theta_dot]))
+        if self.resting:
+            return self._rest(obs)
+        result = super().step(obs)
+        result.extra.update(self._choice_extra())
+        return result
+
+    def _choice_extra(self) -> dict[str, float]:
+        return {
+            "grasp_target_x": np.nan if self.target_x is None else self.target_x,
+            "replans_rejected": float(self.rejected),
+        }
+
+    def _rest(self, obs) -> StepResult:
+        """The line's end: the shoulder's rate damped."""
+        torque = float(
+            np.clip(
+                -self.settings.rest_damping * obs.theta_dot[1], -self.model.torque_max, self.model.torque_max
+            )
+        )
+        sign = 1.0 if obs.fixed_hand == 1 else -1.0
+        sent = sign * float(self.actuator.command([sign * torque])[0])
+        extra = {
+            "over_period": 0.0, "plan_error": np.nan, "plan_time_s": np.nan,
+            "replans": float(self.replans), "plan_cache_hit": float(self.cache_hit),
+        }  # fmt: skip
+        return StepResult(
+            command=np.array([sent]), cost=np.nan, status=Status.OK, detail="the line's end: resting",
+            solver_iterations=0, solver_time_s=0.0, extra={**extra, **self._choice_extra()},
+        )  # fmt: skip
