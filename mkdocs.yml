@@ -31,6 +31,7 @@ nav:
       - hold: controllers/hold.md
       - nmpc: controllers/nmpc.md
       - swing-rti: controllers/swing-rti.md
+      - swing-line: controllers/swing-line.md
       - zero: controllers/zero.md
       - Settings of every scenario: settings.md
   - The trace and the metrics: trace.md

@@ -235,7 +235,9 @@ def warm_up(robot_cls, model: mujoco.MjModel, task, plant, nominal: mujoco.MjMod
     scratch robot (its own data and noise stream: the run's are untouched), so that lazy imports,
     solver set-up and first-call costs are paid here and not by the first timed tick. The loop
     resets the controller before the run. A warm-up tick that fails is left to the run's own
-    first tick, which reports it with the trace kept."""
+    first tick, which reports it with the trace kept; a controller that finds its settings do
+    not fit the scenario (SettingsError, e.g. an obstacle where its first grasp must go) stops
+    the run here, before it starts, as bad input."""
     scratch = mujoco.MjData(model)
     robot = robot_cls(model, task, plant, nominal, np.random.default_rng(0))
     robot.reset(scratch)
@@ -244,6 +246,8 @@ def warm_up(robot_cls, model: mujoco.MjModel, task, plant, nominal: mujoco.MjMod
         controller.reset(observation)
         if interrupt.requested() is None:  # a stop request: no more warming
             controller.step(observation)
+    except SettingsError:
+        raise
     except RunInterrupted:
         return
     except Exception:  # noqa: BLE001 - reported by the run's first tick instead

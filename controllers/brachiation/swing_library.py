@@ -31,7 +31,7 @@ import numpy as np
 from cablesim.cache import cache_key, cache_path, load_arrays, save_arrays
 from cablesim.errors import SolverError
 from cablesim.robots.brachiation.dynamics import LinkChain
-from cablesim.setting_fields import setting
+from cablesim.setting_fields import require, setting
 from controllers.brachiation.swing_plan import (
     FORMAT_VERSION,
     PlannerSettings,
@@ -48,9 +48,34 @@ INTERPOLATION_TOLERANCE = 0.05  # rad: an interpolated swing's joint angles from
 @dataclass(frozen=True)
 class LibrarySettings:
     step: float = setting(0.05, "grid step of the library's spacings", "m", 0.01, 0.5)
-    landing_tolerance: float = setting(
-        0.35, "a swing a -> b is used when its grasp lands this near b's gait start (weighted)", "", 0.0, 10.0
+    span: tuple[float, ...] = setting(
+        (),
+        "LO,HI: the spacings it covers, inside the robot's reachable range (empty: all of it)",
+        "m",
+        0.0,
+        5.0,
     )
+    landing_tolerance: float = setting(
+        0.1, "a swing a -> b is used when its grasp lands this near b's gait start (weighted)", "", 0.0, 10.0
+    )
+
+    def __post_init__(self):
+        require(
+            len(self.span) in (0, 2) and (not self.span or self.span[0] < self.span[1]),
+            "library.span is LO,HI with LO < HI (or empty)",
+        )
+
+    def spacing_range(self, reachable: tuple[float, float]) -> tuple[float, float]:
+        """The spacings the library covers: ``span`` (inside ``reachable``) or all of ``reachable``."""
+        if not self.span:
+            return reachable
+        lo, hi = self.span
+        if lo < reachable[0] - 1e-9 or hi > reachable[1] + 1e-9:
+            raise ValueError(
+                f"library.span {lo:g},{hi:g} m leaves the robot's reachable spacing "
+                f"{reachable[0]:g}-{reachable[1]:g} m"
+            )
+        return lo, hi
 
 
 def state_error(x: np.ndarray, x_ref: np.ndarray) -> float:
@@ -92,9 +117,14 @@ class SwingLibrary:
         count = int(np.floor((hi - lo) / settings.step + 1e-9)) + 1
         spacings = np.round(lo + settings.step * np.arange(count), 6)
         key = cache_key(
-            "swing-library", FORMAT_VERSION, asdict(chain), u_max, theta_max, asdict(planner),
-            spacings.tolist(), asdict(settings),
-        )  # fmt: skip
+            "swing-library",
+            FORMAT_VERSION,
+            asdict(chain),
+            u_max,
+            theta_max,
+            asdict(planner),
+            spacings.tolist(),
+        )  # fmt: skip  (the spacings are what the settings shape; the tolerance is applied at look-up)
         path = cache_path("swing-library", key, ".npz")
         saved = load_arrays(path, ("times", "states", "inputs", "landing"))
         if saved is not None:

@@ -3,21 +3,26 @@
 The opening is swing-rti's (the entry swing from the start pose and its transitions onto the
 gait of the task's ``grasp_step``, whose grasp points must be clear: a layout that puts one in
 an obstacle's keep-out is refused at reset). From then on, at each grasp, the next spacing is
-chosen (:mod:`controllers.brachiation.grasp_choice`) from the swing library
+chosen (:mod:`controllers.brachiation.grasp_choice`; searched during the swing before, a
+millisecond a tick, for the grasp that swing plans, and checked against the grasp made) from
+the swing library
 (:mod:`controllers.brachiation.swing_library`: a gait per grid spacing and a swing for every
 pair, planned offline and cached; built before the run), and the library's swing from the
 spacing just made to the chosen one is tracked by swing-rti's real-time iteration, its goal the
-chosen grasp point. The supervisor's target (``task.grasp_step`` ahead) is not used.
+chosen grasp point, which the command names to the robot (its second element: the catch rule's
+target, where the hand closes).
 
 A replan from the measured state (swing-rti's, towards the chosen spacing's gait) knows no
-obstacles: it is taken only when it keeps the clearance, else the library's swing stays. Where
-no spacing reaches a clear grasp point on the line (its end), the robot rests: the shoulder's
-rate is damped (``rest_damping``).
+obstacles: it is taken only when it keeps the clearance, else the library's swing stays
+(``extra_replans_rejected``); a choice short of a test is counted (``extra_choices_short``).
+Where no spacing reaches a clear grasp point on the line (its end), the robot rests: the
+shoulder's rate is damped (``rest_damping``).
 """
 
 from __future__ import annotations
 
 import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,10 +31,20 @@ from cablesim.errors import SettingsError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import BrachiationModel
 from cablesim.setting_fields import nested, setting
-from controllers.brachiation.grasp_choice import LineView, choose_spacing, swing_clearance
+from controllers.brachiation.grasp_choice import (
+    Choice,
+    GridGeometry,
+    LineView,
+    choose_spacing,
+    search,
+    still_passes,
+    swing_clearance,
+)
 from controllers.brachiation.swing_library import LibrarySettings, SwingLibrary
 from controllers.brachiation.swing_plan import SwingPlan
 from controllers.brachiation.swing_rti import SwingRtiController, SwingRtiSettings, _turns
+
+CHOICE_BUDGET_S = 1e-3  # per tick, for the next grasp's choice during a swing
 
 
 def _progress(done: int, total: int) -> None:
@@ -44,7 +59,14 @@ class SwingLineSettings(SwingRtiSettings):
         0.7, "the spacing chosen where the obstacles allow (the gait of swing-rti's default)", "m", 0.1, 2.0
     )
     clearance_margin: float = setting(
-        0.03, "along a chosen swing every link capsule stays this far from every obstacle", "m", 0.0, 0.5
+        0.04, "along a chosen swing every link capsule stays this far from every obstacle", "m", 0.0, 0.5
+    )
+    grasp_tolerance: float = setting(
+        0.03,
+        "a chosen grasp point has this much free line either side (the catch lands near it)",
+        "m",
+        0.0,
+        0.3,
     )
     rest_damping: float = setting(
         2.0, "at the line's end: the shoulder torque -k theta2_dot", "N m s/rad", 0.0, 100.0
@@ -63,6 +85,10 @@ class SwingLineController(SwingRtiController):
             raise SettingsError(
                 "swing-line needs the robot's measured reachable spacing (the MJCF's reachable_spacing)"
             )
+        try:
+            self.spacing_range = settings.library.spacing_range(model.reachable_spacing)
+        except ValueError as exc:
+            raise SettingsError(f"controller.{exc}") from None
         self.libraries: dict[int, SwingLibrary] = {}
         super().__init__(model, settings, period)
 
@@ -70,19 +96,22 @@ class SwingLineController(SwingRtiController):
     def _prepare_plans(self, obs) -> None:
         super()._prepare_plans(obs)
         m, s = self.model, self.settings
+        self.view = LineView(
+            m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
+            float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
+            s.grasp_tolerance,
+        )  # fmt: skip
+        self._check_opening(obs)
         built: dict = {}
         for hand, chain in m.chains.items():
             if chain not in built:
                 built[chain] = SwingLibrary.build(
-                    chain, m.torque_max, m.theta_max, self.planner, m.reachable_spacing, s.library, _progress
+                    chain, m.torque_max, m.theta_max, self.planner, self.spacing_range, s.library, _progress
                 )
             self.libraries[hand] = built[chain]
+        geometry = {id(lib): GridGeometry(lib, m.capsules) for lib in built.values()}
+        self.grids = {hand: geometry[id(lib)] for hand, lib in self.libraries.items()}
         self.cache_hit = self.cache_hit and all(lib.cache_hit for lib in built.values())
-        self.view = LineView(
-            m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
-            float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
-        )  # fmt: skip
-        self._check_opening(obs)
 
     def _check_opening(self, obs) -> None:
         """The opening's grasp points (``grasp_step`` apart) must be clear of the obstacles."""
@@ -114,6 +143,9 @@ class SwingLineController(SwingRtiController):
         self.fixed = np.zeros(2)
         self.resting = False
         self.rejected = 0
+        self.short_choices = 0
+        self.ahead = None  # the next grasp's choice in progress (a generator), and its result
+        self.ahead_result = None
         super().reset(observation)
 
     def _start_phase(self, obs, x_meas: np.ndarray) -> None:
@@ -126,19 +158,47 @@ class SwingLineController(SwingRtiController):
         self.pending, self.upcoming = None, None  # a plan asked for in the last phase is void
         library = self.libraries[obs.fixed_hand]
         made = float(obs.fixed_hand_position[0] - obs.free_hand_position[0])  # the spacing just made
-        spacing = choose_spacing(library, made, self.fixed, self.view, self.settings.preferred_spacing)
-        if spacing is None:
+        choice = self._ahead_choice(obs.fixed_hand, made)
+        if choice is None:  # none made ahead, or it no longer fits: choose now
+            choice = choose_spacing(
+                self.grids[obs.fixed_hand], made, self.fixed, self.view, self.settings.preferred_spacing
+            )
+        if choice is None:
             self.resting = True
             return
         self.resting = False
+        self.short_choices += not choice.strict
+        spacing = choice.spacing
         self.spacing = spacing
         self.gaits = {hand: lib.gait(spacing) for hand, lib in self.libraries.items()}  # replans' goal
         plan = library.swing(made, spacing)
         self.target_x = float(self.fixed[0] + spacing)
+        ahead = np.array([self.target_x, self.fixed[1]])  # the grasp this swing will make
+        self.ahead = search(
+            self.grids[3 - obs.fixed_hand], spacing, ahead, self.view, self.settings.preferred_spacing
+        )
+        self.ahead_result: Choice | None = None
         super()._adopt(plan, obs.t)
         self.turns = _turns(x_meas, plan.states[0])
         if self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
             self._request_replan(obs, x_meas)
+
+    def _ahead_choice(self, hand: int, made: float) -> Choice | None:
+        """The choice made during the last swing for the grasp it planned, if it is complete
+        and still passes with the grasp as made."""
+        if self.ahead is not None or self.ahead_result is None:
+            return None  # none, or its search did not finish
+        choice = self.ahead_result
+        return choice if still_passes(self.grids[hand], choice, made, self.fixed, self.view) else None
+
+    def _advance_ahead(self) -> None:
+        """The next grasp's choice, a few steps a tick (CHOICE_BUDGET_S)."""
+        deadline = time.perf_counter() + CHOICE_BUDGET_S
+        while self.ahead is not None and time.perf_counter() < deadline:
+            try:
+                next(self.ahead)
+            except StopIteration as done:
+                self.ahead, self.ahead_result = None, done.value
 
     def step(self, obs) -> StepResult:
         if (obs.fixed_hand, obs.grasps) != self.phase_key:
@@ -146,13 +206,20 @@ class SwingLineController(SwingRtiController):
         if self.resting:
             return self._rest(obs)
         result = super().step(obs)
+        self._advance_ahead()
+        result.command = np.array([result.command[0], self._named_target()])
         result.extra.update(self._choice_extra())
         return result
+
+    def _named_target(self) -> float:
+        """The grasp point named to the robot (its command's second element; NaN: the task's)."""
+        return np.nan if self.target_x is None else self.target_x
 
     def _choice_extra(self) -> dict[str, float]:
         return {
             "grasp_target_x": np.nan if self.target_x is None else self.target_x,
             "replans_rejected": float(self.rejected),
+            "choices_short": float(self.short_choices),
         }
 
     def _rest(self, obs) -> StepResult:
@@ -166,9 +233,9 @@ class SwingLineController(SwingRtiController):
         sent = sign * float(self.actuator.command([sign * torque])[0])
         extra = {
             "over_period": 0.0, "plan_error": np.nan, "plan_time_s": np.nan,
-            "replans": float(self.replans), "plan_cache_hit": float(self.cache_hit),
+            "replans": float(self.replans), "plan_cache_hit": float(self.cache_hit), "paced_s": 0.0,
         }  # fmt: skip
         return StepResult(
-            command=np.array([sent]), cost=np.nan, status=Status.OK, detail="the line's end: resting",
+            command=np.array([sent, np.nan]), cost=np.nan, status=Status.OK, detail="the line's end: resting",
             solver_iterations=0, solver_time_s=0.0, extra={**extra, **self._choice_extra()},
         )  # fmt: skip

@@ -15,7 +15,8 @@ so when it lands depends on wall time), or blocking (``sync``: deterministic), o
 Real-time mode (``real_time``, on): a tick whose RTI step took longer than ``wall_time_cap`` (default
 the control period) applies the plan's feed-forward plus the last QP's feedback gain instead,
 as a robot would at its deadline; those ticks are counted (``extra_over_period``, metric
-``ticks_over_period``).
+``ticks_over_period``). The time a tick waits for a plan in flight (``_pace``) is recorded
+(``extra_paced_s``): it is part of its wall time but not of its work.
 """
 
 from __future__ import annotations
@@ -410,7 +411,9 @@ class SwingRtiController:
         self.in_flight.record(obs.t, [u if obs.fixed_hand == 1 else -u])
         sign = 1.0 if obs.fixed_hand == 1 else -1.0  # the motor's level is followed in its own sign
         sent = sign * float(self.actuator.command([sign * u])[0])
-        self._pace(0.8 * self.period - (time.perf_counter() - entered))
+        paced = time.perf_counter()
+        self._pace(0.8 * self.period - (paced - entered))
+        paced = time.perf_counter() - paced
         chain = self.model.chains[obs.fixed_hand]
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.x_bar])
         return StepResult(
@@ -427,5 +430,6 @@ class SwingRtiController:
                 "plan_time_s": t - self.t_plan,
                 "replans": float(self.replans),
                 "plan_cache_hit": float(self.cache_hit),
+                "paced_s": paced,
             },
         )

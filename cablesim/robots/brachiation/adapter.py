@@ -1,5 +1,9 @@
 """Robot adapter of the brachiation robot: paper coordinates, torque -> ctrl, and the grasp
-supervisor (catch rule, grasp switch with impact projection, release, joint re-assignment)."""
+supervisor (catch rule, grasp switch with impact projection, release, joint re-assignment).
+
+A command is the shoulder torque on theta2, optionally followed by the x of the grasp point the
+controller aims at (its hand closes there: the catch rule's target, within
+``catch_target_radius``, instead of ``grasp_step`` ahead of the fixed hand; NaN: the task's)."""
 
 from __future__ import annotations
 
@@ -45,7 +49,7 @@ TRACE_SCHEMA = {
     "hand_1": "hand 1 position (x, z) in the world (m)",
     "hand_2": "hand 2 position (x, z) in the world (m)",
     "free_hand_xyz": "the free hand in the world (x, y, z) (m)",
-    "target": "target grasp point (x, z) in the world (m)",
+    "target": "target grasp point (x, z) in the world (m): the controller's when it names one",
     "target_xyz": "the same as a world point (x, y, z) (m)",
     "free_hand_model_error": "|free hand from MuJoCo - from the analytic chain| (m)",
     "joint_q": "MuJoCo's theta1..3 joint positions (hand 1's chain) (rad)",
@@ -214,6 +218,7 @@ class BrachiationRobot(RobotBase):
         self.events: list[dict] = []
         self._refused: set[tuple[int, int]] = set()  # (swing, obstacle) refusals counted
         self._contact_steps = 0
+        self._named_target: float | None = None  # the controller's grasp point (x)
 
     def _check_layout(self, model: mujoco.MjModel) -> None:
         """Refuse, before the run, a layout the robot cannot start on or travel along."""
@@ -241,6 +246,7 @@ class BrachiationRobot(RobotBase):
         self.events = []
         self._refused = set()
         self._contact_steps = 0
+        self._named_target = None
 
     def chain(self) -> LinkChain:
         return self.chains[self.phase.fixed_hand]
@@ -270,6 +276,9 @@ class BrachiationRobot(RobotBase):
         return np.array([p[0], p[2]])
 
     def target(self, data) -> np.ndarray:
+        """The grasp point: the controller's (its command's second element) or the task's."""
+        if self._named_target is not None:
+            return np.array([self._named_target, self.line_height])
         fixed = data.site_xpos[self._site[self.phase.fixed_hand]]
         return np.array([fixed[0] + self.task.grasp_step, self.line_height])
 
@@ -296,10 +305,13 @@ class BrachiationRobot(RobotBase):
         )
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
-        """Torque on the paper's theta2 -> ctrl of the shoulder motor (sign flips with hand 2)."""
+        """Torque on the paper's theta2 -> ctrl of the shoulder motor (sign flips with hand 2);
+        a second element names the grasp point's x (NaN: the task's target)."""
         command = np.atleast_1d(np.asarray(command, dtype=float))
-        if command.shape != (1,) or not np.all(np.isfinite(command)):
+        named = command.shape == (2,) and (np.isfinite(command[1]) or np.isnan(command[1]))
+        if not (command.shape == (1,) or named) or not np.isfinite(command[0]):
             raise ControllerError(f"brachiation controller returned an unusable command: {command}")
+        self._named_target = float(command[1]) if named and np.isfinite(command[1]) else None
         torque = float(np.clip(command[0], -self.torque_max, self.torque_max))
         data.ctrl[0] = torque if self.phase.fixed_hand == 1 else -torque
         return np.array([torque])
@@ -318,7 +330,8 @@ class BrachiationRobot(RobotBase):
         if free[0] - fixed_x < task.catch_min_advance:
             return False
         if task.catch_target_radius is not None:
-            dx = free[0] - (fixed_x + task.grasp_step)
+            target_x = fixed_x + task.grasp_step if self._named_target is None else self._named_target
+            dx = free[0] - target_x
             dz = free[2] - self.line_height
             if dx * dx + dz * dz > task.catch_target_radius**2:
                 return False

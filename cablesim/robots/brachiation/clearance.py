@@ -108,9 +108,21 @@ def clearance(
     ``line_y`` its height), for poses ``theta`` (n, 3) of the chain held at ``fixed_hand`` (x, y);
     negative (minus the capsule's radius at most) where a capsule's axis meets an obstacle."""
     start, end, radii = capsules.segments(theta)
+    return segments_clearance(start, end, radii, fixed_hand, obstacles, line_y)
+
+
+def segments_clearance(
+    start: np.ndarray,
+    end: np.ndarray,
+    radii: np.ndarray,
+    fixed_hand: np.ndarray,
+    obstacles: tuple[Obstacle, ...],
+    line_y: float,
+) -> np.ndarray:
+    """:func:`clearance` of link segments already computed (``LinkCapsules.segments``, relative
+    to the fixed hand, any leading shape (..., 3, 2)): (..., k)."""
     start, end = start + fixed_hand, end + fixed_hand
-    out = np.full((start.shape[0], len(obstacles)), np.inf)
+    out = np.full((*start.shape[:-2], len(obstacles)), np.inf)
     for k, o in enumerate(obstacles):
-        d = segment_obstacle_distance(start, end, o, line_y) - radii
-        out[:, k] = d.min(axis=1)
+        out[..., k] = (segment_obstacle_distance(start, end, o, line_y) - radii).min(axis=-1)
     return out

@@ -94,7 +94,8 @@ def parse_layout(items: tuple[str, ...]) -> tuple[Obstacle, ...]:
     for k, (a, b) in enumerate(zip(obstacles, obstacles[1:], strict=False)):
         if b.start < a.end:
             raise ValueError(
-                f"obstacles {k} (x {a.start:g} to {a.end:g} m) and {k + 1} (x {b.start:g} to {b.end:g} m) overlap"
+                f"obstacles {k} (x {a.start:g} to {a.end:g} m) and {k + 1} "
+                f"(x {b.start:g} to {b.end:g} m) overlap"
             )
     return obstacles
 

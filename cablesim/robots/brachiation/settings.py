@@ -168,6 +168,10 @@ PAPER_AS_WRITTEN = {
 # brachiation-line's layout: task.obstacle_seed=0's draw over the 20 m line, written out so that
 # it reads here and stays as it is if the distribution changes (docs/robots/brachiation.md).
 LINE_LENGTH = 20.0
+# Its catch rule: the hand closes within 15 cm of the grasp point the controller names (5 cm,
+# traverse's, turns a swing that ends a few cm short into a miss with no catch; none lets a light
+# robot catch wherever it first meets the line, 0.37 m into a 0.7 m swing at -20 % mass).
+LINE_CATCH_RADIUS = 0.15
 LINE_LAYOUT = tuple(o.text() for o in random_layout(0, LINE_LENGTH))
 
 SCENARIOS = (
@@ -208,7 +212,12 @@ SCENARIOS = (
         duration=60.0,
         default_controller="swing-line",
         period=0.02,
-        task=BrachiationTask(initial_theta=SIM1_THETA, line_length=LINE_LENGTH, obstacles=LINE_LAYOUT),
+        task=BrachiationTask(
+            initial_theta=SIM1_THETA,
+            catch_target_radius=LINE_CATCH_RADIUS,
+            line_length=LINE_LENGTH,
+            obstacles=LINE_LAYOUT,
+        ),
         plant=BrachiationPlant(),
     ),
     Scenario(

@@ -1,0 +1,189 @@
+"""Obstacles on the brachiation line: the layouts and their checks, the geoms, the exact
+capsule-obstacle distance against MuJoCo's, the supervisor's refusal, the swing library
+against direct plans, and swing-line past obstacles in closed loop."""
+
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from cablesim.robots.brachiation.clearance import LinkCapsules, clearance
+from cablesim.robots.brachiation.obstacles import parse_layout, random_layout
+from cablesim.runs import prepare
+from controllers.brachiation.swing_library import (
+    INTERPOLATION_TOLERANCE,
+    LibrarySettings,
+    SwingLibrary,
+    _in_turns_of,
+)
+from controllers.brachiation.swing_plan import PlannerSettings, plan_swing
+
+THREE = ("task.line_length=6", "task.obstacles=1.6:0.15,2.75:0.2::sphere,3.9:0.12:0.05")
+
+
+def line_run(*sets: str, controller: str = "zero"):
+    return prepare("brachiation-line", controller=controller, sets=list(sets))
+
+
+def test_geoms_follow_the_layout_and_collide_with_the_links_only():
+    run = line_run()
+    m, layout = run.model, run.robot.obstacles
+    names = [m.geom(g).name for g in range(m.ngeom) if m.geom(g).name.startswith("obstacle_")]
+    assert names == [f"obstacle_{k}" for k in range(len(layout))] and len(layout) == 12
+    for k, o in enumerate(layout):
+        g = m.geom(f"obstacle_{k}")
+        assert g.pos[0] == pytest.approx(o.centre) and g.size[0] == pytest.approx(o.radius)
+        for link in ("arm_1", "arm_2", "body"):
+            lg = m.geom(link)
+            assert (g.contype & lg.conaffinity) or (lg.contype & g.conaffinity)
+        line = m.geom("line")
+        assert not (g.contype & line.conaffinity or line.contype & g.conaffinity)
+    assert "obstacle_11" in run.model_xml
+    assert [o.text() for o in layout] == list(run.robot.task.obstacles)
+
+
+def test_random_layouts_follow_the_distribution():
+    """Lengths 0.10-0.25 m, gaps 0.6-1.8 m, all on the line short of its last metre."""
+    for seed in range(1, 30):
+        layout = random_layout(seed, 20.0)
+        lengths = np.array([o.length for o in layout])
+        gaps = np.array([b.start - a.end for a, b in zip(layout, layout[1:], strict=False)])
+        assert np.all((lengths >= 0.1) & (lengths <= 0.25)) and np.all((gaps >= 0.6) & (gaps <= 1.8))
+        assert layout[-1].end <= 19.0 and 1.2 <= layout[0].start <= 2.4
+        assert parse_layout(tuple(o.text() for o in layout)) == layout
+
+
+def test_capsule_obstacle_distance_equals_mujocos():
+    """The planner's planar distance against mj_geomDistance on the compiled model, random
+    poses near the obstacles (penetrating poses left out: there MuJoCo gives a depth)."""
+    run = line_run("task.obstacles=1.0:0.2,1.6:0.16::sphere", "task.line_length=5")
+    m, d, robot = run.model, run.data, run.robot
+    capsules = LinkCapsules.from_model(m)
+    rng = np.random.default_rng(3)
+    compared = 0
+    links = [m.geom(n).id for n in ("arm_1", "arm_2", "body")]
+    for _ in range(300):
+        d.qpos[:] = 0.0
+        d.qpos[m.joint("root_x").qposadr[0]] = rng.uniform(0.3, 2.0)
+        d.qpos[m.joint("root_z").qposadr[0]] = rng.uniform(-0.25, 0.05)
+        robot.set_joints(d, q=rng.uniform(-np.pi, np.pi, 3))
+        mujoco.mj_forward(m, d)
+        hand = d.site_xpos[m.site("hand_1").id][[0, 2]]
+        theta = d.qpos[robot._qadr]
+        ours = clearance(capsules, theta[None], hand, robot.obstacles, robot.line_height)[0]
+        for k in range(len(robot.obstacles)):
+            g = m.geom(f"obstacle_{k}").id
+            theirs = min(mujoco.mj_geomDistance(m, d, g, link, 10.0, None) for link in links)
+            if theirs > 1e-6:
+                assert ours[k] == pytest.approx(theirs, abs=1e-9)
+                compared += 1
+    assert compared > 300
+
+
+def catch_pose(spacing: float, arm: float = 0.5) -> np.ndarray:
+    """theta with hand 1 at x = 0 and hand 2 at x = spacing, both on the line."""
+    depth = np.sqrt(arm * arm - spacing * spacing / 4)
+    t1 = np.arctan2(-depth, spacing / 2)
+    return np.array([t1, np.arctan2(depth, spacing / 2) - t1, -np.pi / 2 - t1])
+
+
+@pytest.mark.parametrize(
+    ("obstacle", "refused"),
+    [("0.68:0.1", True), ("0.73:0.1", True), ("0.62:0.05", True), ("0.78:0.1", False), ("0.5:0.1", False)],
+)
+def test_a_catch_on_an_obstacle_or_its_margin_is_refused(obstacle, refused):
+    """The free hand on the line at x = 0.7: refused when an obstacle or its 5 cm margin covers
+    it (counted once however long it stays there), caught otherwise."""
+    run = line_run(f"task.obstacles={obstacle}", "task.line_length=5")
+    m, d, robot = run.model, run.data, run.robot
+    robot.reset(d)
+    robot.set_joints(d, q=catch_pose(0.7), dq=np.zeros(3))
+    d.time = 1.0
+    mujoco.mj_forward(m, d)
+    assert robot.hand_position(d, 2) == pytest.approx([0.7, robot.line_height], abs=1e-9)
+    events = robot.after_physics_step(d) + robot.after_physics_step(d)
+    kinds = [e["kind"] for e in events]
+    assert kinds == (["refused"] if refused else ["grasp", "release"])
+    assert robot.trace_row(d, robot.observe(d))["grasps_refused"][0] == int(refused)
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (("task.obstacles=1.0:0.3,1.2:0.1",), "obstacles 0 (x 1 to 1.3 m) and 1 (x 1.2 to 1.3 m) overlap"),
+        (("task.obstacles=-0.05:0.1",), "is over a starting grasp at x = 0 m"),
+        (("task.obstacles=-0.75:0.1",), "is over a starting grasp at x = -0.707 m"),
+        (("task.obstacles=3.0:0.5,3.6:0.5",), "no reachable spacing (0.4 to 0.9 m) gets past obstacles 0, 1"),
+        (("task.obstacles=2:-0.1",), "its length must be positive"),
+        (("task.obstacles=2:nan",), "every number must be finite"),
+        (("task.obstacles=inf:0.1",), "every number must be finite"),
+        (("task.obstacles=2:0.1:0.05:cube",), "shape 'cube' is not one of cylinder, sphere"),
+        (("task.obstacles=19.95:0.1",), "beyond the line's end (20 m)"),
+        (("task.line_length=none", "task.obstacle_seed=2"), "task.obstacle_seed needs task.line_length"),
+        (("task.robot_model=paper",), "no measured reachable spacing"),
+        (("controller.library.span=0.3,0.8",), "leaves the robot's reachable spacing 0.4-0.9 m"),
+        (("task.obstacles=0.68:0.1",), "the opening's grasp 1 at x = 0.7 m"),
+    ],
+)
+def test_bad_layouts_get_one_line_and_exit_2(sets, message):
+    args = [sys.executable, "-m", "cablesim.cli", "run", "brachiation-line", "--duration", "0.1"]
+    for s in sets:
+        args += ["--set", s]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    lines = [line for line in done.stderr.splitlines() if line.startswith("cablesim: error")]
+    assert len(lines) == 1 and message in lines[0], done.stderr
+
+
+@pytest.fixture(scope="module")
+def small_library():
+    run = line_run(controller="zero")
+    bm = run.robot.analytic_model(run.model)
+    planner = PlannerSettings()
+    args = (bm.chains[1], bm.torque_max, bm.theta_max, planner)
+    return args, SwingLibrary.build(*args, (0.6, 0.8), LibrarySettings())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("made", "next_"), [(0.7, 0.725), (0.675, 0.625), (0.725, 0.775)])
+def test_an_interpolated_swing_equals_a_direct_plan_to_the_stated_tolerance(small_library, made, next_):
+    """Off the grid, the library's swing (bilinear over its four neighbours) against a direct
+    plan for those spacings: the gaits of both planned directly (from the library's nearest
+    gait), the transition from the one's start to the other's catch; angles at every node within
+    INTERPOLATION_TOLERANCE, the swing's time within 1 %."""
+    (chain, u_max, theta_max, planner), library = small_library
+
+    def gait(s):
+        return plan_swing(chain, s, u_max, theta_max, planner, kind="gait", guess=library.gait(s))
+
+    start, goal = gait(made), gait(next_)
+    direct = plan_swing(
+        chain, next_, u_max, theta_max, planner, kind="transition", start=start.states[0],
+        end_body=goal.states[0][[2, 5]], guess=_in_turns_of(goal, start.states[0]), line=planner.depth,
+    )  # fmt: skip
+    swing = library.swing(made, next_)
+    angles = _in_turns_of(direct, swing.states[0]).states[:, :3]
+    assert np.abs(swing.states[:, :3] - angles).max() <= INTERPOLATION_TOLERANCE
+    assert swing.duration == pytest.approx(direct.duration, rel=0.01)
+
+
+@pytest.mark.slow
+def test_swing_line_passes_three_obstacles_without_contact():
+    """A 6 m line with three obstacles (a cylinder, a marker ball, a thick clamp), 12 s, the
+    library over 0.55-0.85 m, replans blocking: every obstacle passed, no contact step, no
+    catch refused, the hand never 2 cm above the line, spacings inside the library's span."""
+    import cablesim
+
+    sets = dict(s.split("=", 1) for s in THREE)
+    sets.update({"controller.library.span": "0.55,0.85", "controller.replan": "sync"})
+    run = cablesim.run("brachiation-line", duration=12.0, settings=sets).check()
+    m = run.metrics
+    assert m["obstacles_passed"] == 3 and m["obstacle_contacts"] == 0
+    assert m["grasps_refused_on_obstacle"] == 0 and m["hand_above_line_max_m"] <= 0.02
+    assert 0.5 <= m["spacing_min_m"] and m["spacing_max_m"] <= 0.9
+    assert m["obstacle_clearance_min_m"] > 0.0
+    grasps = [e["x"] for e in m["events"] if e["kind"] == "grasp" and e["t"] > 0]
+    keep_out = ((1.55, 1.8), (2.7, 3.0), (3.85, 4.07))  # each obstacle and its 5 cm margin
+    assert grasps and not any(a <= x <= b for x in grasps for a, b in keep_out)
