@@ -16,7 +16,6 @@ from controllers.brachiation.swing_library import (
     INTERPOLATION_TOLERANCE,
     LibrarySettings,
     SwingLibrary,
-    _in_turns_of,
 )
 from controllers.brachiation.swing_plan import PlannerSettings, plan_swing
 
@@ -161,10 +160,10 @@ def test_an_interpolated_swing_equals_a_direct_plan_to_the_stated_tolerance(smal
     start, goal = gait(made), gait(next_)
     direct = plan_swing(
         chain, next_, u_max, theta_max, planner, kind="transition", start=start.states[0],
-        end_body=goal.states[0][[2, 5]], guess=_in_turns_of(goal, start.states[0]), line=planner.depth,
+        end_body=goal.states[0][[2, 5]], guess=goal.in_turns_of(start.states[0]), line=planner.depth,
     )  # fmt: skip
     swing = library.swing(made, next_)
-    angles = _in_turns_of(direct, swing.states[0]).states[:, :3]
+    angles = direct.in_turns_of(swing.states[0]).states[:, :3]
     assert np.abs(swing.states[:, :3] - angles).max() <= INTERPOLATION_TOLERANCE
     assert swing.duration == pytest.approx(direct.duration, rel=0.01)
 

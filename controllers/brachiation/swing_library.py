@@ -38,9 +38,9 @@ from controllers.brachiation.swing_plan import (
     SwingPlan,
     plan_swing,
     post_grasp_state,
+    whole_turns,
 )
 
-TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])
 RATE_WEIGHT = 0.01  # the weighted state error: angles (rad) and 0.1 x rates (rad/s), as swing-rti's
 INTERPOLATION_TOLERANCE = 0.05  # rad: an interpolated swing's joint angles from a direct plan's
 
@@ -80,15 +80,8 @@ class LibrarySettings:
 
 def state_error(x: np.ndarray, x_ref: np.ndarray) -> float:
     """sqrt(|angles|^2 + 0.01 |rates|^2) of ``x - x_ref``, theta1 and theta3 up to whole turns."""
-    e = x - x_ref
-    e = e - np.round(e / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+    e = x - x_ref - whole_turns(x, x_ref)
     return float(np.sqrt(np.sum(e[:3] ** 2) + RATE_WEIGHT * np.sum(e[3:] ** 2)))
-
-
-def _in_turns_of(plan: SwingPlan, x: np.ndarray) -> SwingPlan:
-    """``plan`` shifted by the whole turns of theta1 and theta3 that bring its start nearest ``x``."""
-    turns = np.round((x - plan.states[0]) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
-    return replace(plan, states=plan.states + turns)
 
 
 class SwingLibrary:
@@ -124,7 +117,7 @@ class SwingLibrary:
             theta_max,
             asdict(planner),
             spacings.tolist(),
-        )  # fmt: skip  (the spacings are what the settings shape; the tolerance is applied at look-up)
+        )  # the spacings are what the settings shape; the tolerance applies at look-up
         path = cache_path("swing-library", key, ".npz")
         saved = load_arrays(path, ("times", "states", "inputs", "landing"))
         if saved is not None:
@@ -160,7 +153,7 @@ class SwingLibrary:
                         swing = plan_swing(
                             chain, float(spacings[j]), *args, kind="transition",
                             start=a.states[0], end_body=b.states[0][[2, 5]],
-                            guess=_in_turns_of(b, a.states[0]), line=planner.depth,
+                            guess=b.in_turns_of(a.states[0]), line=planner.depth,
                         )  # fmt: skip
                     except SolverError:
                         pass  # no swing for this pair: never chosen
@@ -246,7 +239,7 @@ class SwingLibrary:
             plan = weighted[0][1]
             return replace(plan, spacing=spacing, kind=kind) if plan.spacing != spacing else plan
         first = weighted[0][1]
-        states = sum(w * _in_turns_of(p, first.states[0]).states for w, p in weighted)
+        states = sum(w * p.in_turns_of(first.states[0]).states for w, p in weighted)
         inputs = sum(w * p.inputs for w, p in weighted)
         duration = sum(w * p.duration for w, p in weighted)
         times = np.linspace(0.0, duration, states.shape[0])

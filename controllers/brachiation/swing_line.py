@@ -41,8 +41,8 @@ from controllers.brachiation.grasp_choice import (
     swing_clearance,
 )
 from controllers.brachiation.swing_library import LibrarySettings, SwingLibrary
-from controllers.brachiation.swing_plan import SwingPlan
-from controllers.brachiation.swing_rti import SwingRtiController, SwingRtiSettings, _turns
+from controllers.brachiation.swing_plan import SwingPlan, whole_turns
+from controllers.brachiation.swing_rti import SwingRtiController, SwingRtiSettings
 
 CHOICE_BUDGET_S = 1e-3  # per tick, for the next grasp's choice during a swing
 
@@ -179,7 +179,7 @@ class SwingLineController(SwingRtiController):
         )
         self.ahead_result: Choice | None = None
         super()._adopt(plan, obs.t)
-        self.turns = _turns(x_meas, plan.states[0])
+        self.turns = whole_turns(x_meas, plan.states[0])
         if self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
             self._request_replan(obs, x_meas)
 

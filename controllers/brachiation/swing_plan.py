@@ -31,7 +31,7 @@ the spacing, the line height and these settings.
 from __future__ import annotations
 
 import functools
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -46,6 +46,14 @@ ca = lazy_module("casadi")
 
 FORMAT_VERSION = 6
 SWING_KINDS = ("gait", "entry", "transition", "replan")
+TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # theta1 and theta3 wind; theta2 has stops
+
+
+def whole_turns(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
+    """The whole turns of theta1 and theta3 that bring ``x_ref`` nearest to ``x``."""
+    return np.round((x - x_ref) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
+
+
 SLACK_WEIGHT = 1e5  # replan: on the squared violation of the line bound (m^-2)
 
 
@@ -101,6 +109,10 @@ class SwingPlan:
     @property
     def duration(self) -> float:
         return float(self.times[-1])
+
+    def in_turns_of(self, x: np.ndarray) -> SwingPlan:
+        """This plan shifted by the whole turns that bring its start nearest ``x``."""
+        return replace(self, states=self.states + whole_turns(x, self.states[0]))
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """States (linear between nodes) and inputs (held per stage) at times ``t`` from the

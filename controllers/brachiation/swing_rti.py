@@ -37,13 +37,18 @@ from cablesim.setting_fields import nested, setting
 from controllers.brachiation import planner_worker
 from controllers.brachiation.planner_worker import ReplanRequest
 from controllers.brachiation.rti_tracker import RtiTracker, RtiWeights
-from controllers.brachiation.swing_plan import PlannerSettings, SwingPlan, plan_swing, post_grasp_state
+from controllers.brachiation.swing_plan import (
+    TURN_MASK,
+    PlannerSettings,
+    SwingPlan,
+    plan_swing,
+    post_grasp_state,
+    whole_turns,
+)
 from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
 
 PREDICTION_STEP = 1e-3  # s: RK4 steps of the delay's prediction
-
-TURN_MASK = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # theta1 and theta3 wind; theta2 has stops
 
 
 @dataclass(frozen=True)
@@ -98,11 +103,6 @@ class SwingRtiSettings:
     planner: PlannerSettings = nested(
         PlannerSettings, "the swing planner (controllers/brachiation/swing_plan.py)"
     )
-
-
-def _turns(x: np.ndarray, x_ref: np.ndarray) -> np.ndarray:
-    """The whole turns of theta1 and theta3 that bring ``x_ref`` nearest to ``x``."""
-    return np.round((x - x_ref) / (2 * np.pi)) * 2 * np.pi * TURN_MASK
 
 
 class SwingRtiController:
@@ -170,7 +170,7 @@ class SwingRtiController:
         self.opening: list[SwingPlan] = []
         for _ in range(1 + self.settings.max_transitions):
             gait = self.gaits[hand]
-            turns = _turns(start, gait.states[0])
+            turns = whole_turns(start, gait.states[0])
             if self.opening and self._error(start, gait.states[0] + turns) <= self.settings.replan_error / 2:
                 break  # on the gait
             plan = plan_swing(
@@ -197,9 +197,7 @@ class SwingRtiController:
         """A plan from ``start`` back onto the gait (``line``: the line's height above the fixed
         hand), in the worker (async) or at once (sync)."""
         gait = self.gaits[hand]
-        shifted = replace(
-            gait, states=gait.states + _turns(start, gait.states[0])
-        )  # the gait in the start's turns
+        shifted = gait.in_turns_of(start)
         m = self.model
         request = ReplanRequest(
             m.chains[hand], self.spacing, m.torque_max, m.theta_max, self.planner,
@@ -244,7 +242,7 @@ class SwingRtiController:
         except np.linalg.LinAlgError:  # arms straight at the predicted grasp: no prediction
             return
         gait_start = self.gaits[key[0]].states[0]
-        if self._error(start, gait_start + _turns(start, gait_start)) <= self.settings.replan_error / 2:
+        if self._error(start, gait_start + whole_turns(start, gait_start)) <= self.settings.replan_error / 2:
             self.upcoming = (key, None)  # the grasp lands on the gait: no plan needed
             return
         grasp_height = free_hand_position(chain, tracker.x_bar[stage][:3])[1]
@@ -325,7 +323,7 @@ class SwingRtiController:
         plan = self.opening[obs.grasps] if obs.grasps < len(self.opening) else self.gaits[obs.fixed_hand]
         self.pending = None  # a plan asked for in the last phase is void
         self._adopt(plan, obs.t)
-        self.turns = _turns(x_meas, plan.states[0])
+        self.turns = whole_turns(x_meas, plan.states[0])
         if self.upcoming is not None and self.upcoming[0] == self.phase_key and self.upcoming[1] is not None:
             self.pending = (self.upcoming[1], obs.t)  # planned before the catch: its time starts now
         elif not first and self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
