@@ -10,6 +10,7 @@ tick k's ``events``. Without a robot hook or a per-step sink the interval is one
 
 from __future__ import annotations
 
+import gc
 import time
 from dataclasses import dataclass, field
 
@@ -157,8 +158,10 @@ def simulate(
     disturbances: DisturbanceDriver | None = None,
 ) -> RunOutcome:
     """Run ``duration`` seconds; ``disturbances`` applies the plant's delay and pushes (None:
-    neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
-    and the error is returned in the outcome (not raised)."""
+        neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
+        and the error is returned in the outcome (not raised). The heap the controller's reset left is
+    collected and frozen for the ticks (``gc.freeze``): a full collection would otherwise scan it,
+    tens of milliseconds inside one tick."""
     n_ticks = int(round(duration / period))
     robot.reset(data)
     for sink in sinks:
@@ -168,6 +171,8 @@ def simulate(
     start = time.perf_counter()
     try:
         _reset_controller(controller, robot.observe(data))  # a stop or an error here: 0 ticks, kept
+        gc.collect()
+        gc.freeze()  # what the reset built (plans, libraries) is never scanned by a tick's collection
         start = time.perf_counter()
         for k in range(n_ticks):
             obs = robot.observe(data)
@@ -177,6 +182,8 @@ def simulate(
             interrupt.check(data.time)  # SIGINT / SIGTERM: stop after this tick
     except CablesimError as exc:
         outcome.error = exc
+    finally:
+        gc.unfreeze()
     outcome.wall_time = time.perf_counter() - start
     outcome.sim_time = outcome.ticks * period
     for sink in sinks:

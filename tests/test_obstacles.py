@@ -1,7 +1,8 @@
 """Obstacles on the brachiation line: the layouts and their checks, the geoms, the exact
 capsule-obstacle distance against MuJoCo's, the supervisor's refusal, the swing library
-against direct plans, and swing-line past obstacles in closed loop."""
+against direct plans, its retries after a miss, and swing-line past obstacles in closed loop."""
 
+import dataclasses
 import subprocess
 import sys
 
@@ -10,14 +11,17 @@ import numpy as np
 import pytest
 
 from cablesim.robots.brachiation.clearance import LinkCapsules, clearance
+from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.robots.brachiation.obstacles import parse_layout, random_layout
 from cablesim.runs import prepare
 from controllers.brachiation.swing_library import (
     INTERPOLATION_TOLERANCE,
     LibrarySettings,
     SwingLibrary,
+    state_error,
 )
-from controllers.brachiation.swing_plan import PlannerSettings, plan_swing
+from controllers.brachiation.swing_line import MISS_AFTER
+from controllers.brachiation.swing_plan import PlannerSettings, plan_swing, post_grasp_state
 
 THREE = ("task.line_length=6", "task.obstacles=1.6:0.15,2.75:0.2::sphere,3.9:0.12:0.05")
 
@@ -166,6 +170,56 @@ def test_an_interpolated_swing_equals_a_direct_plan_to_the_stated_tolerance(smal
     angles = direct.in_turns_of(swing.states[0]).states[:, :3]
     assert np.abs(swing.states[:, :3] - angles).max() <= INTERPOLATION_TOLERANCE
     assert swing.duration == pytest.approx(direct.duration, rel=0.01)
+
+
+@pytest.mark.slow
+def test_every_usable_swing_has_a_retry_that_lands_on_its_gait(small_library):
+    """A retry starts where its swing ends (the hand at the grasp point), keeps the hand below
+    the line at every node, ends with the hand at the same grasp point, and its grasp (the
+    impact projection and the switch) lands on the gait's start within the library's tolerance."""
+    (chain, _, _, planner), library = small_library
+    usable = {ij for ij in library.swings if library.landing[ij] <= library.settings.landing_tolerance}
+    assert set(library.retries) == usable
+    for (i, j), retry in library.retries.items():
+        np.testing.assert_allclose(retry.states[0], library.swings[i, j].states[-1], atol=1e-8)
+        hand = np.array([free_hand_position(chain, x[:3]) for x in retry.states])
+        assert hand[1:, 1].max() <= planner.depth + 1e-9  # the line is `depth` above the fixed hand
+        np.testing.assert_allclose(hand[-1], [library.spacings[j], 0.0], atol=1e-6)
+        landing = state_error(post_grasp_state(chain, retry.states[-1]), library.gaits[j].states[0])
+        assert landing <= library.settings.landing_tolerance
+        assert retry.duration > library.swings[i, j].duration  # it swings back first
+
+
+@pytest.mark.slow
+def test_a_missed_catch_is_followed_by_the_librarys_retry():
+    """Past a swing's end without a catch: while the hand still rises (and not MISS_AFTER
+    late) the swing stays; once it falls, the library's retry of that swing is tracked, its time
+    from the swing's end."""
+    run = line_run(
+        *THREE, "controller.library.span=0.6,0.8", "controller.replan=off", controller="swing-line"
+    )
+    run.robot.reset(run.data)
+    controller, obs = run.controller, run.robot.observe(run.data)  # prepared: its library built
+    library = controller.libraries[obs.fixed_hand]
+    swing = library.swing(0.7, 0.7)
+    controller._start_phase(obs, np.concatenate([obs.theta, obs.theta_dot]))
+    controller.target_x, controller.made, controller.spacing = 0.7, 0.7, 0.7
+    controller.plan, controller.t_plan = swing, 0.0
+
+    def tick(t: float, height: float) -> None:
+        free = np.array([0.7, height])
+        controller._retry_if_missed(dataclasses.replace(obs, t=t, free_hand_position=free))
+
+    tick(swing.duration - 0.02, 1.95)
+    tick(swing.duration + 0.02, 1.96)  # late, still rising: no miss yet
+    assert controller.plan is swing
+    tick(swing.duration + 0.04, 1.955)  # falling: missed
+    assert controller.plan is not swing and controller.retries == 1
+    np.testing.assert_allclose(controller.plan.states, library.retry(0.7, 0.7).states)
+    assert controller.t_plan == pytest.approx(swing.duration)
+    controller.plan, controller.t_plan = swing, 0.0
+    tick(swing.duration + MISS_AFTER + 0.02, 1.97)  # rising, but too late
+    assert controller.plan is not swing and controller.retries == 2
 
 
 @pytest.mark.slow

@@ -13,6 +13,12 @@ state distance of ``swing-rti``. A pair is usable when its landing error is at m
 ``landing_tolerance``, so the state after each grasp stays near the start of a gait (the "start
 states the gait reaches") and the next swing, planned from there, fits.
 
+For a missed catch it holds a ``retry`` of every usable swing (a, b): an entry swing (free
+time up to ``entry_t_max``, so it swings back and pumps) from that swing's end (the hand at the
+grasp point, just short of the catch band) back to a catch at b, pulled towards b's gait start;
+the gaits' retries planned first by continuation from the middle of the grid, each pair's from
+its gait's. They are cached beside the library (``swing-retries/``, keyed by its key).
+
 Off the grid (the spacing a grasp was actually made at, a spacing between two nodes) a swing is
 the bilinear interpolation, node by node (every plan has the same stages, their times scaled),
 of the four swings around it: :data:`INTERPOLATION_TOLERANCE` states its accuracy against a
@@ -93,6 +99,7 @@ class SwingLibrary:
     ):
         self.spacings, self.gaits, self.swings, self.landing = spacings, gaits, swings, landing
         self.settings = settings
+        self.retries: dict[tuple[int, int], SwingPlan] = {}
         self.cache_hit = False
 
     @classmethod
@@ -104,7 +111,7 @@ class SwingLibrary:
         planner: PlannerSettings,
         spacing_range: tuple[float, float],
         settings: LibrarySettings,
-        progress: Callable[[int, int], None] | None = None,
+        progress: Callable[[str, int, int], None] | None = None,
     ) -> SwingLibrary:
         lo, hi = spacing_range
         count = int(np.floor((hi - lo) / settings.step + 1e-9)) + 1
@@ -123,10 +130,61 @@ class SwingLibrary:
         if saved is not None:
             library = cls._from_arrays(spacings, saved, planner, settings)
             library.cache_hit = True
-            return library
-        library = cls._plan(chain, u_max, theta_max, planner, spacings, settings, progress)
-        save_arrays(path, library._arrays())
+        else:
+            library = cls._plan(chain, u_max, theta_max, planner, spacings, settings, progress)
+            save_arrays(path, library._arrays())
+        library._add_retries(chain, u_max, theta_max, planner, key, progress)
         return library
+
+    def _add_retries(self, chain, u_max, theta_max, planner, key: str, progress) -> None:
+        """The retry of every usable swing, read from the cache or planned (about a minute)."""
+        path = cache_path("swing-retries", key, ".npz")
+        saved = load_arrays(path, ("times", "states", "inputs"))
+        if saved is not None:
+            for i, j in zip(*np.nonzero(np.isfinite(saved["times"][:, :, -1])), strict=True):
+                self.retries[int(i), int(j)] = SwingPlan(
+                    saved["times"][i, j], saved["states"][i, j], saved["inputs"][i, j],
+                    float(self.spacings[j]), "entry", planner.depth, cache_hit=True,
+                )  # fmt: skip
+            return
+        self.cache_hit = False
+
+        def plan(i: int, j: int, guess: SwingPlan | None) -> SwingPlan | None:
+            gait = self.gaits[j]
+            try:
+                return plan_swing(
+                    chain, float(self.spacings[j]), u_max, theta_max, planner, kind="entry",
+                    start=self.swings[i, j].states[-1], end_body=gait.states[0][[2, 5]],
+                    guess=guess, line=planner.depth, cache=False,
+                )  # fmt: skip
+            except SolverError:
+                return None  # no retry for this swing: a miss there is left to swing-rti's replan
+
+        count, middle = len(self.spacings), len(self.spacings) // 2
+        pairs = [
+            ij for ij in self.swings if ij[0] != ij[1] and self.landing[ij] <= self.settings.landing_tolerance
+        ]
+        total, done = count + len(pairs), 0
+        for order in (range(middle, count), range(middle - 1, -1, -1)):  # the gaits' first
+            guess = self.retries.get((middle, middle)) if order.start != middle else None
+            for j in order:
+                if (found := plan(j, j, guess)) is not None:
+                    self.retries[j, j] = guess = found
+                done += 1
+                if progress:
+                    progress("retries", done, total)
+        for i, j in pairs:
+            if (found := plan(i, j, self.retries.get((j, j)))) is not None:
+                self.retries[i, j] = found
+            done += 1
+            if progress:
+                progress("retries", done, total)
+        nodes = self.gaits[0].states.shape[0]
+        times = np.full((count, count, nodes), np.nan)
+        states, inputs = np.full((count, count, nodes, 6), np.nan), np.full((count, count, nodes - 1), np.nan)
+        for (i, j), retry in self.retries.items():
+            times[i, j], states[i, j], inputs[i, j] = retry.times, retry.states, retry.inputs
+        save_arrays(path, {"times": times, "states": states, "inputs": inputs})
 
     @classmethod
     def _plan(cls, chain, u_max, theta_max, planner, spacings, settings, progress) -> SwingLibrary:
@@ -142,7 +200,7 @@ class SwingLibrary:
                 guess = gaits[i]
                 done += 1
                 if progress:
-                    progress(done, total)
+                    progress("swings", done, total)
         swings: dict[tuple[int, int], SwingPlan] = {}
         landing = np.full((count, count), np.inf)
         for i, a in enumerate(gaits):
@@ -159,7 +217,7 @@ class SwingLibrary:
                         pass  # no swing for this pair: never chosen
                     done += 1
                     if progress:
-                        progress(done, total)
+                        progress("swings", done, total)
                 if swing is not None:
                     swings[i, j] = swing
                     landing[i, j] = state_error(post_grasp_state(chain, swing.states[-1]), b.states[0])
@@ -226,6 +284,14 @@ class SwingLibrary:
         """The gait of spacing ``s`` (interpolated between grid nodes)."""
         i0, i1, w = self._bracket(s)
         return self._blend([(1 - w, self.gaits[i0])] + ([(w, self.gaits[i1])] if w else []), s, "gait")
+
+    def retry(self, a: float, b: float) -> SwingPlan | None:
+        """The retry after the swing from spacing ``a`` to ``b`` missed its catch (interpolated;
+        None: one around it is not planned)."""
+        corners = self._corners(a, b)
+        if not all((i, j) in self.retries for _, i, j in corners):
+            return None
+        return self._blend([(w, self.retries[i, j]) for w, i, j in corners], b, "entry")
 
     def swing(self, a: float, b: float) -> SwingPlan:
         """The swing from a grasp at spacing ``a`` to a catch at spacing ``b``."""

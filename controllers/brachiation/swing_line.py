@@ -12,6 +12,10 @@ spacing just made to the chosen one is tracked by swing-rti's real-time iteratio
 chosen grasp point, which the command names to the robot (its second element: the catch rule's
 target, where the hand closes).
 
+A missed catch (the swing's time over and the free hand falling, or ``MISS_AFTER`` past it)
+is followed by the library's retry for the spacing (a swing back and forth to the same grasp
+point, planned offline from that swing's end), where it keeps the clearance
+(``extra_retries``); else, and before the opening's end, by swing-rti's late replan.
 A replan from the measured state (swing-rti's, towards the chosen spacing's gait) knows no
 obstacles: it is taken only when it keeps the clearance, else the library's swing stays
 (``extra_replans_rejected``); a choice short of a test is counted (``extra_choices_short``).
@@ -45,12 +49,13 @@ from controllers.brachiation.swing_plan import SwingPlan, whole_turns
 from controllers.brachiation.swing_rti import SwingRtiController, SwingRtiSettings
 
 CHOICE_BUDGET_S = 1e-3  # per tick, for the next grasp's choice during a swing
+MISS_AFTER = 0.1  # s past a swing's end without a catch: missed, even with the hand still rising
 
 
-def _progress(done: int, total: int) -> None:
+def _progress(what: str, done: int, total: int) -> None:
     """One line when a library is first planned, and one per tenth of it (minutes; cached)."""
     if done == 1 or done == total or done % max(total // 10, 1) == 0:
-        print(f"swing-line: planning the swing library: {done}/{total} swings", file=sys.stderr, flush=True)
+        print(f"swing-line: planning the swing library: {done}/{total} {what}", file=sys.stderr, flush=True)
 
 
 @dataclass(frozen=True)
@@ -144,6 +149,8 @@ class SwingLineController(SwingRtiController):
         self.resting = False
         self.rejected = 0
         self.short_choices = 0
+        self.retries = 0
+        self.hand_height = np.nan  # the free hand's height at the last tick
         self.ahead = None  # the next grasp's choice in progress (a generator), and its result
         self.ahead_result = None
         super().reset(observation)
@@ -169,7 +176,7 @@ class SwingLineController(SwingRtiController):
         self.resting = False
         self.short_choices += not choice.strict
         spacing = choice.spacing
-        self.spacing = spacing
+        self.spacing, self.made = spacing, made
         self.gaits = {hand: lib.gait(spacing) for hand, lib in self.libraries.items()}  # replans' goal
         plan = library.swing(made, spacing)
         self.target_x = float(self.fixed[0] + spacing)
@@ -205,11 +212,30 @@ class SwingLineController(SwingRtiController):
             self._start_phase(obs, np.concatenate([obs.theta, obs.theta_dot]))
         if self.resting:
             return self._rest(obs)
+        self._retry_if_missed(obs)
         result = super().step(obs)
         self._advance_ahead()
         result.command = np.array([result.command[0], self._named_target()])
         result.extra.update(self._choice_extra())
         return result
+
+    def _retry_if_missed(self, obs) -> None:
+        """After a missed catch, the library's retry for this spacing, its time from the end of
+        the swing that missed, where it keeps the clearance."""
+        height, self.hand_height = self.hand_height, float(obs.free_hand_position[1])
+        if self.target_x is None or self.plan is None:
+            return
+        late = obs.t - self.t_plan - self.plan.duration
+        if late <= 0 or (self.hand_height >= height and late <= MISS_AFTER):
+            return
+        retry = self.libraries[obs.fixed_hand].retry(self.made, self.spacing)
+        if retry is None or swing_clearance(retry, self.fixed, self.view) < self.view.margin:
+            return  # swing-rti's late replan follows
+        self.retries += 1
+        x_meas = np.concatenate([obs.theta, obs.theta_dot])
+        self.pending = None  # a replan in flight is void
+        super()._adopt(retry, self.t_plan + self.plan.duration)
+        self.turns = whole_turns(x_meas, retry.states[0])
 
     def _named_target(self) -> float:
         """The grasp point named to the robot (its command's second element; NaN: the task's)."""
@@ -220,6 +246,7 @@ class SwingLineController(SwingRtiController):
             "grasp_target_x": np.nan if self.target_x is None else self.target_x,
             "replans_rejected": float(self.rejected),
             "choices_short": float(self.short_choices),
+            "retries": float(self.retries),
         }
 
     def _rest(self, obs) -> StepResult:
