@@ -117,6 +117,25 @@ def test_a_snapped_cable_closed_loop_meets_the_recovery_criteria(case):
     assert metrics["failure_intact_tension_violation_ticks"] == 0
 
 
+@pytest.mark.slow
+def test_where_no_pose_near_the_failure_rests_near_its_yaw_the_hold_looks_further_and_rests():
+    """Cable 3 at 1 s of the paper's reference: within 0.1 m the platform rests near its yaw
+    only tilted more than the target's 13 deg, and the nearest low-tilt pose is a 122 deg turn
+    the other way, which it never reached (it swung about the antipode for the whole run). The
+    hold's target is now a resting pose near its yaw 0.15-0.2 m away: it comes to rest within
+    3 s, never lost, tilted at most about the MPC's bound (its excursion, 0.24 m, is over the
+    0.2 m criterion: the docs' snapped-cable section)."""
+    run = cablesim.run("cable-seed", duration=5.0, settings={"plant.cable_failure": "3@1"})
+    m, trace = run.metrics, run.trace
+    after = np.ravel(trace["t"]) > 1.05
+    yaw = np.ravel(trace["extra_recovery_target_yaw"])[after]
+    assert np.all(np.abs(yaw) < np.pi / 2)  # near the yaw at the failure (0), not the far side
+    assert m["failure_lost"] is False and m["failure_intact_tension_violation_ticks"] == 0
+    assert m["failure_time_to_rest_s"] is not None and m["failure_time_to_rest_s"] <= 3.0
+    assert m["failure_tilt_max_deg"] <= 15.5
+    assert m["failure_excursion_max_m"] <= 0.3
+
+
 def test_the_equilibrium_rotation_is_what_mujoco_compiles(model):
     """The rotation the statics use for Z-Y-X angles is MuJoCo's for the same quaternion."""
     eta = np.array([0.1, -0.2, 0.9])

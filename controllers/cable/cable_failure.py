@@ -63,6 +63,11 @@ FIRST_ITERATIONS = 10  # real-time iterations on the first tick (from the first 
 HOLD_SHIFT_MAX = 0.1  # m: how far from the failure the held position may be chosen
 HOLD_SHIFTS = [np.zeros(3)] + [sign * size * axis for size in (0.05, HOLD_SHIFT_MAX)
                                for axis in np.eye(3) for sign in (1, -1)]  # fmt: skip
+FAR_HOLD_SHIFT_MAX = 0.2  # m: where no pose within HOLD_SHIFT_MAX rests near the current yaw
+_DIRECTIONS = [
+    d / np.linalg.norm(d) for d in np.stack(np.meshgrid(*[[-1, 0, 1]] * 3), -1).reshape(-1, 3) if d.any()
+]
+FAR_HOLD_SHIFTS = [size * d for size in (0.15, FAR_HOLD_SHIFT_MAX) for d in _DIRECTIONS]  # 26 directions
 SHIFT_COST = 5.0  # rad per m of shift in a target's score (0.1 m weighs as 29 deg of rotation)
 APPROACH_SPEED = 0.2  # m/s: the tracking target's speed towards the reference
 RETARGET_TICKS = 5  # the tracking target moves every this many ticks
@@ -96,7 +101,8 @@ class FiveCableRecovery:
         if self.eta is None:
             raise SolverError(
                 f"cable {self._names()} failed where five cables cannot hold the platform within "
-                f"{HOLD_SHIFT_MAX:g} m with tilt <= {math.degrees(TARGET_TILT_MAX):.0f} deg and tensions "
+                f"{HOLD_SHIFT_MAX:g} m ({FAR_HOLD_SHIFT_MAX:g} m near its yaw) with tilt <= "
+                f"{math.degrees(TARGET_TILT_MAX):.0f} deg and tensions "
                 f"{TENSION_MARGIN:g} N inside their bounds"
             )
         self.terminal_root = np.linalg.cholesky(self._terminal()).T  # P = root' root
@@ -125,12 +131,13 @@ class FiveCableRecovery:
 
     def _hold_target(self, pose: np.ndarray):
         """The resting pose to hold: at the position of the failure or up to HOLD_SHIFT_MAX from
-        it, the best by rotation + TILT_COST tilt + SHIFT_COST shift (resting orientations with
-        yaw within 90 deg of the current; the far side of the turn only when none is nearer)."""
+        it, the best by rotation + TILT_COST tilt + SHIFT_COST shift, among resting orientations
+        with yaw within 90 deg of the current; where there is none, the same up to
+        FAR_HOLD_SHIFT_MAX away (a 5 cm grid); only then the far side of the turn."""
         pairs = tilt_grid(TARGET_TILT_MAX, TILT_STEP)
         best = (math.inf, None, None, None)
-        for near in (True, False):
-            for offset in HOLD_SHIFTS:
+        for near, shifts in ((True, HOLD_SHIFTS), (True, FAR_HOLD_SHIFTS), (False, HOLD_SHIFTS)):
+            for offset in shifts:
                 position = pose[:3] + offset
                 yaw_range = (pose[5] - math.pi / 2, pose[5] + math.pi / 2) if near else (-math.pi, math.pi)
                 hi = self.umax - TENSION_MARGIN
