@@ -39,6 +39,7 @@ WALK = (  # (label, settings): each row adds one change to the row above
     ("+ target 1.6 arm lengths (1.44 m)", {**PAPER, "task.grasp_step": 1.44}),
     ("+ T = 0.4 s (Euler)", {**PAPER, "task.grasp_step": 1.44, "controller.sample_time": 0.4}),
     ("+ RK4, 4 steps a stage: the scenarios' default", {}),
+    ("+ a solid line (task.solid_line: the free hand cannot pass it)", {"task.solid_line": True}),
 )
 SWEEPS = tuple(
     (f"default, T = {period:g} s", {"controller.sample_time": period}) for period in (0.2, 0.3, 0.5)

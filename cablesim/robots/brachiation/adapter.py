@@ -27,7 +27,13 @@ from cablesim.robots.brachiation.dynamics import (
     switch_map,
     wrap_angle,
 )
-from cablesim.robots.brachiation.obstacles import add_obstacles, blocking, check_layout, keep_out
+from cablesim.robots.brachiation.obstacles import (
+    OBSTACLE_BIT,
+    add_obstacles,
+    blocking,
+    check_layout,
+    keep_out,
+)
 from cablesim.robots.brachiation.settings import (
     ROBOT_MODELS,
     SCENARIOS,
@@ -36,6 +42,7 @@ from cablesim.robots.brachiation.settings import (
     BrachiationTask,
     edit_plant,
 )
+from cablesim.robots.brachiation.solid_line import add_solid_line, arm_when_clear, check_catch_band, disarm
 
 ABOVE_LINE_DEGRADED_M = 0.05  # run health: a hand this far above the line is "degraded"
 ABOVE_LINE_FAILED_M = 0.25  # and this far "failed"
@@ -179,6 +186,8 @@ class BrachiationRobot(RobotBase):
     @classmethod
     def edit_spec(cls, spec, task: BrachiationTask, plant: BrachiationPlant | None, rng) -> None:
         add_obstacles(spec, task.layout(), task.line_length)
+        if task.solid_line:
+            add_solid_line(spec)
         if plant is not None:
             edit_plant(spec, plant)
 
@@ -198,6 +207,8 @@ class BrachiationRobot(RobotBase):
                 f"task.grasp_step={task.grasp_step:g} m is beyond the {task.robot_model} robot's "
                 f"reach of {reach:g} m"
             )
+        if task.solid_line:
+            check_catch_band(model, task.catch_line_tolerance)
         self._qadr = np.array([model.joint(n).qposadr[0] for n in THETA_JOINTS])
         self._dadr = np.array([model.joint(n).dofadr[0] for n in THETA_JOINTS])
         self._eq = {1: model.equality("grasp_1").id, 2: model.equality("grasp_2").id}
@@ -363,13 +374,26 @@ class BrachiationRobot(RobotBase):
         self.events.append(event)
 
     def after_physics_step(self, data: mujoco.MjData) -> list[dict]:
-        if data.ncon:  # only an obstacle and a link can touch (obstacles.OBSTACLE_BIT)
+        if data.ncon and self._touches_obstacle(data):
             self._contact_steps += 1
+        if self.task.solid_line:
+            free = 3 - self.phase.fixed_hand
+            arm_when_clear(self.model, free, self.line_height - float(data.site_xpos[self._site[free]][2]))
         before = len(self.events)
         if not self.catch_ready(data):
             return self.events[before:]
         self.grasp(data, 3 - self.phase.fixed_hand, release=self.phase.fixed_hand, project=True)
         return self.events[before:]
+
+    def _touches_obstacle(self, data: mujoco.MjData) -> bool:
+        """A contact with an obstacle (the other contacts a solid line's, with a free hand)."""
+        if not self.task.solid_line:
+            return True  # only an obstacle and a link can touch (obstacles.OBSTACLE_BIT)
+        return any(
+            self.model.geom_contype[data.contact[i].geom[0]] == OBSTACLE_BIT
+            or self.model.geom_contype[data.contact[i].geom[1]] == OBSTACLE_BIT
+            for i in range(data.ncon)
+        )
 
     def project_impact(self, data: mujoco.MjData, hands: tuple[int, ...]) -> None:
         """Plastic impact: the M-orthogonal projection of qvel onto 'these hands at rest'."""
@@ -416,6 +440,8 @@ class BrachiationRobot(RobotBase):
         self.phase.fixed_hand = hand
         self.phase.last_switch = float(data.time)
         self._set_friction(hand)
+        if self.task.solid_line:
+            disarm(m)
         raw, _ = self.raw_theta(data)
         if release is None:  # the run's start: the task's angles as given (sim 2: theta1 = -pi)
             self.phase.offset = np.zeros(3)

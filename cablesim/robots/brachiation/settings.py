@@ -93,6 +93,10 @@ class BrachiationTask:
         0.5, "catch rule: at least this long since the last switch", "s", 0.0, 60.0
     )
     max_grasps: int = setting(1000, "stop switching after this many grasps", "", 0, 100000)
+    solid_line: bool = setting(
+        False,
+        "the line is a body: the free hand cannot pass it, it grasps it or bumps into it (solid_line.py)",
+    )
     line_length: float | None = setting(
         None, "the line ends this far ahead of the starting grasp: no grasp beyond (none: no end)",
         "m", 0.0, 1000.0, lo_open=True,
