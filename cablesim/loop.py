@@ -158,10 +158,10 @@ def simulate(
     disturbances: DisturbanceDriver | None = None,
 ) -> RunOutcome:
     """Run ``duration`` seconds; ``disturbances`` applies the plant's delay and pushes (None:
-        neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
-        and the error is returned in the outcome (not raised). The heap the controller's reset left is
-    collected and frozen for the ticks (``gc.freeze``): a full collection would otherwise scan it,
-    tens of milliseconds inside one tick."""
+    neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
+    and the error is returned in the outcome (not raised). The heap the controller's reset left
+    is collected and frozen for the ticks (``gc.freeze``): a full collection would otherwise
+    scan it, tens of milliseconds inside one tick."""
     n_ticks = int(round(duration / period))
     robot.reset(data)
     for sink in sinks:

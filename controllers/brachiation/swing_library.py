@@ -84,6 +84,27 @@ class LibrarySettings:
         return lo, hi
 
 
+def _stack(plans: dict[tuple[int, int], SwingPlan], count: int, nodes: int) -> dict[str, np.ndarray]:
+    """Plans by grid pair (i, j) as arrays (count, count, ...), a missing pair NaN."""
+    times, states = np.full((count, count, nodes), np.nan), np.full((count, count, nodes, 6), np.nan)
+    inputs = np.full((count, count, nodes - 1), np.nan)
+    for (i, j), plan in plans.items():
+        times[i, j], states[i, j], inputs[i, j] = plan.times, plan.states, plan.inputs
+    return {"times": times, "states": states, "inputs": inputs}
+
+
+def _unstack(saved, spacings: np.ndarray, line: float, kind_of) -> dict[tuple[int, int], SwingPlan]:
+    """The plans :func:`_stack` wrote (the pairs whose times are finite), cache hits."""
+    plans = {}
+    for i, j in zip(*np.nonzero(np.isfinite(saved["times"][:, :, -1])), strict=True):
+        i, j = int(i), int(j)
+        plans[i, j] = SwingPlan(
+            saved["times"][i, j], saved["states"][i, j], saved["inputs"][i, j], float(spacings[j]),
+            kind_of(i, j), line, cache_hit=True,
+        )  # fmt: skip
+    return plans
+
+
 def state_error(x: np.ndarray, x_ref: np.ndarray) -> float:
     """sqrt(|angles|^2 + 0.01 |rates|^2) of ``x - x_ref``, theta1 and theta3 up to whole turns."""
     e = x - x_ref - whole_turns(x, x_ref)
@@ -141,11 +162,7 @@ class SwingLibrary:
         path = cache_path("swing-retries", key, ".npz")
         saved = load_arrays(path, ("times", "states", "inputs"))
         if saved is not None:
-            for i, j in zip(*np.nonzero(np.isfinite(saved["times"][:, :, -1])), strict=True):
-                self.retries[int(i), int(j)] = SwingPlan(
-                    saved["times"][i, j], saved["states"][i, j], saved["inputs"][i, j],
-                    float(self.spacings[j]), "entry", planner.depth, cache_hit=True,
-                )  # fmt: skip
+            self.retries = _unstack(saved, self.spacings, planner.depth, lambda i, j: "entry")
             return
         self.cache_hit = False
 
@@ -179,12 +196,7 @@ class SwingLibrary:
             done += 1
             if progress:
                 progress("retries", done, total)
-        nodes = self.gaits[0].states.shape[0]
-        times = np.full((count, count, nodes), np.nan)
-        states, inputs = np.full((count, count, nodes, 6), np.nan), np.full((count, count, nodes - 1), np.nan)
-        for (i, j), retry in self.retries.items():
-            times[i, j], states[i, j], inputs[i, j] = retry.times, retry.states, retry.inputs
-        save_arrays(path, {"times": times, "states": states, "inputs": inputs})
+        save_arrays(path, _stack(self.retries, count, self.gaits[0].states.shape[0]))
 
     @classmethod
     def _plan(cls, chain, u_max, theta_max, planner, spacings, settings, progress) -> SwingLibrary:
@@ -225,28 +237,12 @@ class SwingLibrary:
 
     def _arrays(self) -> dict[str, np.ndarray]:
         """Every swing stacked (a missing pair: NaN), the gaits on the diagonal."""
-        count, nodes = len(self.spacings), self.gaits[0].states.shape[0]
-        times, states = np.full((count, count, nodes), np.nan), np.full((count, count, nodes, 6), np.nan)
-        inputs = np.full((count, count, nodes - 1), np.nan)
-        for (i, j), plan in self.swings.items():
-            times[i, j], states[i, j], inputs[i, j] = plan.times, plan.states, plan.inputs
-        return {"times": times, "states": states, "inputs": inputs, "landing": self.landing}
+        stacked = _stack(self.swings, len(self.spacings), self.gaits[0].states.shape[0])
+        return {**stacked, "landing": self.landing}
 
     @classmethod
     def _from_arrays(cls, spacings, saved, planner, settings) -> SwingLibrary:
-        swings = {}
-        for i, j in zip(*np.nonzero(np.isfinite(saved["landing"])), strict=True):
-            kind = "gait" if i == j else "transition"
-            plan = SwingPlan(
-                saved["times"][i, j],
-                saved["states"][i, j],
-                saved["inputs"][i, j],
-                float(spacings[j]),
-                kind,
-                planner.depth,
-                cache_hit=True,
-            )
-            swings[int(i), int(j)] = plan
+        swings = _unstack(saved, spacings, planner.depth, lambda i, j: "gait" if i == j else "transition")
         gaits = [swings[i, i] for i in range(len(spacings))]
         return cls(spacings, gaits, swings, saved["landing"], settings)
 

@@ -151,6 +151,7 @@ class SwingLineController(SwingRtiController):
         self.short_choices = 0
         self.retries = 0
         self.hand_height = np.nan  # the free hand's height at the last tick
+        self.no_retry: SwingPlan | None = None  # the plan whose miss has no retry
         self.ahead = None  # the next grasp's choice in progress (a generator), and its result
         self.ahead_result = None
         super().reset(observation)
@@ -223,14 +224,15 @@ class SwingLineController(SwingRtiController):
         """After a missed catch, the library's retry for this spacing, its time from the end of
         the swing that missed, where it keeps the clearance."""
         height, self.hand_height = self.hand_height, float(obs.free_hand_position[1])
-        if self.target_x is None or self.plan is None:
+        if self.target_x is None or self.plan is None or self.plan is self.no_retry:
             return
         late = obs.t - self.t_plan - self.plan.duration
         if late <= 0 or (self.hand_height >= height and late <= MISS_AFTER):
             return
         retry = self.libraries[obs.fixed_hand].retry(self.made, self.spacing)
         if retry is None or swing_clearance(retry, self.fixed, self.view) < self.view.margin:
-            return  # swing-rti's late replan follows
+            self.no_retry = self.plan  # not asked again for this plan: swing-rti's late replan follows
+            return
         self.retries += 1
         x_meas = np.concatenate([obs.theta, obs.theta_dot])
         self.pending = None  # a replan in flight is void

@@ -133,7 +133,7 @@ class FiveCableRecovery:
         """The resting pose to hold: at the position of the failure or up to HOLD_SHIFT_MAX from
         it, the best by rotation + TILT_COST tilt + SHIFT_COST shift, among resting orientations
         with yaw within 90 deg of the current; where there is none, the same up to
-        FAR_HOLD_SHIFT_MAX away (a 5 cm grid); only then the far side of the turn."""
+        FAR_HOLD_SHIFT_MAX away (FAR_HOLD_SHIFTS); only then the far side of the turn."""
         pairs = tilt_grid(TARGET_TILT_MAX, TILT_STEP)
         best = (math.inf, None, None, None)
         for near, shifts in ((True, HOLD_SHIFTS), (True, FAR_HOLD_SHIFTS), (False, HOLD_SHIFTS)):

@@ -27,13 +27,7 @@ from cablesim.robots.brachiation.dynamics import (
     switch_map,
     wrap_angle,
 )
-from cablesim.robots.brachiation.obstacles import (
-    OBSTACLE_BIT,
-    add_obstacles,
-    blocking,
-    check_layout,
-    keep_out,
-)
+from cablesim.robots.brachiation.obstacles import add_obstacles, blocking, check_layout, keep_out
 from cablesim.robots.brachiation.settings import (
     ROBOT_MODELS,
     SCENARIOS,
@@ -42,7 +36,7 @@ from cablesim.robots.brachiation.settings import (
     BrachiationTask,
     edit_plant,
 )
-from cablesim.robots.brachiation.solid_line import add_solid_line, arm_when_clear, check_catch_band, disarm
+from cablesim.robots.brachiation.solid_line import SolidLine, add_solid_line
 
 ABOVE_LINE_DEGRADED_M = 0.05  # run health: a hand this far above the line is "degraded"
 ABOVE_LINE_FAILED_M = 0.25  # and this far "failed"
@@ -207,13 +201,13 @@ class BrachiationRobot(RobotBase):
                 f"task.grasp_step={task.grasp_step:g} m is beyond the {task.robot_model} robot's "
                 f"reach of {reach:g} m"
             )
-        if task.solid_line:
-            check_catch_band(model, task.catch_line_tolerance)
+        self._solid = SolidLine(model, task.catch_line_tolerance) if task.solid_line else None
         self._qadr = np.array([model.joint(n).qposadr[0] for n in THETA_JOINTS])
         self._dadr = np.array([model.joint(n).dofadr[0] for n in THETA_JOINTS])
         self._eq = {1: model.equality("grasp_1").id, 2: model.equality("grasp_2").id}
         self._site = {1: model.site("hand_1").id, 2: model.site("hand_2").id}
         self._line = model.body("line").id
+        self._obstacle_geoms = {g for g in range(model.ngeom) if model.geom(g).name.startswith("obstacle_")}
         self._damping_nominal = model.dof_damping.copy()
         self._tendon = {n: model.tendon(n).id for n in ("pivot_2", "body_2")}
         self.line_height = float(model.body("line").pos[2])
@@ -376,9 +370,9 @@ class BrachiationRobot(RobotBase):
     def after_physics_step(self, data: mujoco.MjData) -> list[dict]:
         if data.ncon and self._touches_obstacle(data):
             self._contact_steps += 1
-        if self.task.solid_line:
+        if self._solid is not None:
             free = 3 - self.phase.fixed_hand
-            arm_when_clear(self.model, free, self.line_height - float(data.site_xpos[self._site[free]][2]))
+            self._solid.arm_when_clear(free, self.line_height - float(data.site_xpos[self._site[free]][2]))
         before = len(self.events)
         if not self.catch_ready(data):
             return self.events[before:]
@@ -386,14 +380,8 @@ class BrachiationRobot(RobotBase):
         return self.events[before:]
 
     def _touches_obstacle(self, data: mujoco.MjData) -> bool:
-        """A contact with an obstacle (the other contacts a solid line's, with a free hand)."""
-        if not self.task.solid_line:
-            return True  # only an obstacle and a link can touch (obstacles.OBSTACLE_BIT)
-        return any(
-            self.model.geom_contype[data.contact[i].geom[0]] == OBSTACLE_BIT
-            or self.model.geom_contype[data.contact[i].geom[1]] == OBSTACLE_BIT
-            for i in range(data.ncon)
-        )
+        """A contact with an obstacle geom (the others: a solid line's, with a free hand)."""
+        return any(not self._obstacle_geoms.isdisjoint(data.contact[i].geom) for i in range(data.ncon))
 
     def project_impact(self, data: mujoco.MjData, hands: tuple[int, ...]) -> None:
         """Plastic impact: the M-orthogonal projection of qvel onto 'these hands at rest'."""
@@ -440,8 +428,8 @@ class BrachiationRobot(RobotBase):
         self.phase.fixed_hand = hand
         self.phase.last_switch = float(data.time)
         self._set_friction(hand)
-        if self.task.solid_line:
-            disarm(m)
+        if self._solid is not None:
+            self._solid.disarm()
         raw, _ = self.raw_theta(data)
         if release is None:  # the run's start: the task's angles as given (sim 2: theta1 = -pi)
             self.phase.offset = np.zeros(3)

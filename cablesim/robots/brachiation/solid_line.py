@@ -45,25 +45,27 @@ def contact_distance(model: mujoco.MjModel) -> float:
     return HAND_RADIUS + float(model.geom("line").size[0])
 
 
-def check_catch_band(model: mujoco.MjModel, catch_line_tolerance: float) -> None:
-    """A hand rising to the line must enter the catch band before it touches the line."""
-    if contact_distance(model) >= catch_line_tolerance:
-        raise SettingsError(
-            f"task.solid_line: a hand meets the line {contact_distance(model):g} m below its axis, "
-            f"outside the catch band (task.catch_line_tolerance={catch_line_tolerance:g} m): no catch "
-            "could happen"
-        )
+class SolidLine:
+    """The hands' spheres of a compiled model, switched as the grasps change."""
 
+    def __init__(self, model: mujoco.MjModel, catch_line_tolerance: float):
+        self.model = model
+        self.contact = contact_distance(model)
+        if self.contact >= catch_line_tolerance:  # a rising hand must be caught before it touches
+            raise SettingsError(
+                f"task.solid_line: a hand meets the line {self.contact:g} m below its axis, outside "
+                f"the catch band (task.catch_line_tolerance={catch_line_tolerance:g} m): no catch "
+                "could happen"
+            )
+        self.spheres = {hand: model.geom(f"hand_{hand}_contact").id for hand in (1, 2)}
 
-def disarm(model: mujoco.MjModel) -> None:
-    """Both spheres off: at a grasp (the fixed hand holds the line, the other lets it go)."""
-    for hand in (1, 2):
-        model.geom(f"hand_{hand}_contact").contype = 0
+    def disarm(self) -> None:
+        """Both spheres off: at a grasp (the fixed hand holds the line, the other lets it go)."""
+        self.model.geom_contype[list(self.spheres.values())] = 0
 
-
-def arm_when_clear(model: mujoco.MjModel, free_hand: int, height_below: float) -> None:
-    """The free hand's sphere on once it is clear below the line (``height_below``: the line's
-    height above the hand's centre)."""
-    geom = model.geom(f"hand_{free_hand}_contact")
-    if geom.contype == 0 and height_below > contact_distance(model):
-        geom.contype = LINE_BIT
+    def arm_when_clear(self, free_hand: int, height_below: float) -> None:
+        """The free hand's sphere on once it is clear below the line (``height_below``: the
+        line's height above the hand's centre)."""
+        sphere = self.spheres[free_hand]
+        if self.model.geom_contype[sphere] == 0 and height_below > self.contact:
+            self.model.geom_contype[sphere] = LINE_BIT
