@@ -98,8 +98,8 @@ class CompiledFunction:
             raise SolverError(f"compiled function {self.name} failed")
 
 
-def library_path(source: str, compiler: str) -> Path:
-    digest = hashlib.sha256((source + "\0" + compiler + "\0" + " ".join(FLAGS)).encode()).hexdigest()
+def library_path(source: str, compiler: str, flags: tuple[str, ...] = FLAGS) -> Path:
+    digest = hashlib.sha256((source + "\0" + compiler + "\0" + " ".join(flags)).encode()).hexdigest()
     return cache_dir() / "codegen" / f"{digest[:24]}.so"
 
 
@@ -116,14 +116,16 @@ def _compiler_or_warn() -> str | None:
     return compiler
 
 
-def _compile(source_file: Path, library: Path, compiler: str, name: str) -> None:
+def _compile(
+    source_file: Path, library: Path, compiler: str, name: str, flags: tuple[str, ...] = FLAGS
+) -> None:
     """Compile the generated C file into ``library``, which records its own key (its file name)
     as the symbol ``KEY_SYMBOL``, so a loaded library can be checked against its entry."""
     library.parent.mkdir(parents=True, exist_ok=True)
     with open(source_file, "a") as handle:
         handle.write(f'\nconst char {KEY_SYMBOL}[] = "{library.stem}";\n')
     out = library.parent / f".tmp-{os.getpid()}-{library.name}"
-    cmd = [compiler, *FLAGS, str(source_file), "-o", str(out), "-lm"]
+    cmd = [compiler, *flags, str(source_file), "-o", str(out), "-lm"]
     # its own session: a Ctrl+C on the terminal is the run's to handle, not a half-written library
     done = subprocess.run(cmd, capture_output=True, text=True, start_new_session=True)
     if done.returncode != 0:
@@ -150,19 +152,24 @@ def _open(library: Path) -> ctypes.CDLL | None:
     return lib
 
 
-def _library(source_file: Path, compiler: str, name: str) -> ctypes.CDLL:
-    """The cached shared library of a generated C file, compiled on a miss, and compiled again
-    once when the cached one cannot be loaded."""
-    library = library_path(source_file.read_text(), compiler)
+def _library(
+    source_file: Path, compiler: str, name: str, flags: tuple[str, ...] = FLAGS, announce: str = ""
+) -> tuple[ctypes.CDLL, Path]:
+    """The cached shared library of a generated C file and its path, compiled on a miss (with
+    ``announce`` said on stderr first, when given), and compiled again once when the cached
+    one cannot be loaded."""
+    library = library_path(source_file.read_text(), compiler, flags)
     if library.exists():
         lib = _open(library)
         if lib is not None:
-            return lib
-    _compile(source_file, library, compiler, name)
+            return lib, library
+    if announce:
+        print(f"cablesim: {announce}", file=sys.stderr, flush=True)
+    _compile(source_file, library, compiler, name, flags)
     lib = _open(library)
     if lib is None:
         raise SolverError(f"the compiled {name} ({library}) cannot be loaded")
-    return lib
+    return lib, library
 
 
 def compile_function(fn) -> CompiledFunction | None:
@@ -177,5 +184,28 @@ def compile_function(fn) -> CompiledFunction | None:
     with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
         gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False, "casadi_int": "long long int"})
         gen.add(fn)
-        lib = _library(Path(gen.generate(tmp + os.sep)), compiler, fn.name())
+        lib, _ = _library(Path(gen.generate(tmp + os.sep)), compiler, fn.name())
     return CompiledFunction(fn, lib)
+
+
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_grad", "nlp_jac_g", "nlp_hess_l")  # what IPOPT calls
+NLP_FLAGS = ("-O1", "-fPIC", "-shared")  # an NLP's exact Hessian is megabytes of C: -O2 doubles the build
+
+
+def compile_nlp(solver, what: str) -> Path | None:
+    """The functions an NLP solver evaluates (its objective, constraints and their derivatives)
+    compiled to one shared library (cached), for ``casadi.nlpsol(name, plugin, str(path),
+    options)``; None without a C compiler. ``what`` names it in the one line said before a
+    build."""
+    compiler = _compiler_or_warn()
+    if compiler is None:
+        return None
+    name = solver.name()
+    with tempfile.TemporaryDirectory(prefix="cablesim-cg-") as tmp:
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False, "casadi_int": "long long int"})
+        gen.add(solver.oracle())  # "nlp": what the loader looks for, beside its derivatives
+        for function in NLP_FUNCTIONS:
+            gen.add(solver.get_function(function))
+        announce = f"compiling {what} (once, cached; about 30 s)"
+        _, path = _library(Path(gen.generate(tmp + os.sep)), compiler, name, NLP_FLAGS, announce)
+    return path

@@ -74,3 +74,23 @@ def test_without_a_compiler_it_says_so_once_and_returns_none(monkeypatch, capsys
     assert codegen.compile_function(_function(2.0)) is None
     err = capsys.readouterr().err
     assert err.count("no C compiler found") == 1
+
+
+def test_a_compiled_nlp_solves_as_the_interpreted_one_and_says_its_build_once(capsys):
+    """Rosenbrock's problem with a constraint and a parameter, through IPOPT both ways."""
+    x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
+    rosenbrock = (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2
+    nlp = {"x": x, "p": p, "f": rosenbrock, "g": x[0] ** 2 + x[1] ** 2 - p}
+    options = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False}
+    interpreted = ca.nlpsol("rosenbrock_disc", "ipopt", nlp, options)
+    library = codegen.compile_nlp(interpreted, "the test NLP")
+    assert library is not None and library.exists()
+    assert codegen.compile_nlp(interpreted, "the test NLP") == library  # the cached entry
+    assert capsys.readouterr().err.count("compiling the test NLP") == 1
+    compiled = ca.nlpsol("rosenbrock_disc", "ipopt", str(library), options)
+    for radius in (0.5, 2.0):
+        args = {"x0": [0.1, 0.1], "p": radius**2, "lbg": -np.inf, "ubg": 0.0}
+        want = np.asarray(interpreted(**args)["x"]).ravel()
+        got = np.asarray(compiled(**args)["x"]).ravel()
+        np.testing.assert_allclose(got, want, atol=1e-9)
+    np.testing.assert_allclose(got, [1.0, 1.0], atol=1e-6)  # the disc holds the optimum

@@ -7,14 +7,16 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 import cablesim
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_batch
 from cablesim.robots.cable.five_cable_statics import rest_margins, resting_orientations, tilt_grid, tilt_of
-from cablesim.rotations import quat_from_euler, rotation_from_euler, rotation_from_quat
+from cablesim.rotations import free_joint_pose, quat_from_euler, rotation_from_euler, rotation_from_quat
 from controllers.cable.five_cable_step import Rk4Step, numpy_step
+from controllers.cable.recovery_plan import STAGES, RecoveryPlanner
 from tests.test_cable_dynamics import actuator_moments, frame_map, random_states, rel_err
 from tests.test_workspace import cli
 
@@ -118,22 +120,67 @@ def test_a_snapped_cable_closed_loop_meets_the_recovery_criteria(case):
 
 
 @pytest.mark.slow
-def test_where_no_pose_near_the_failure_rests_near_its_yaw_the_hold_looks_further_and_rests():
-    """Cable 3 at 1 s of the paper's reference: within 0.1 m the platform rests near its yaw
-    only tilted more than the target's 13 deg, and the nearest low-tilt pose is a 122 deg turn
-    the other way, which it never reached (it swung about the antipode for the whole run). The
-    hold's target is now a resting pose near its yaw 0.15-0.2 m away: it comes to rest within
-    3 s, never lost, tilted at most about the MPC's bound (its excursion, 0.24 m, is over the
-    0.2 m criterion: the docs' snapped-cable section)."""
-    run = cablesim.run("cable-seed", duration=5.0, settings={"plant.cable_failure": "3@1"})
-    m, trace = run.metrics, run.trace
-    after = np.ravel(trace["t"]) > 1.05
-    yaw = np.ravel(trace["extra_recovery_target_yaw"])[after]
-    assert np.all(np.abs(yaw) < np.pi / 2)  # near the yaw at the failure (0), not the far side
+def test_the_hardest_snapped_cable_rests_within_every_criterion():
+    """Cable 3 at 1 s of the paper's reference: near its yaw the platform rests only tilted
+    17-18 deg at the failure's position, and a statics target 0.15-0.2 m away left it 0.24 m
+    from the failure. The recovery's path (controllers/cable/recovery_plan.py) turns it to rest
+    within the criteria."""
+    m = cablesim.run("cable-seed", duration=5.0, settings={"plant.cable_failure": "3@1"}).metrics
     assert m["failure_lost"] is False and m["failure_intact_tension_violation_ticks"] == 0
     assert m["failure_time_to_rest_s"] is not None and m["failure_time_to_rest_s"] <= 3.0
-    assert m["failure_tilt_max_deg"] <= 15.5
-    assert m["failure_excursion_max_m"] <= 0.3
+    assert m["failure_tilt_max_deg"] <= 15.0
+    assert m["failure_excursion_max_m"] <= 0.2
+
+
+@pytest.fixture(scope="module")
+def detection_state():
+    """The platform's state on the paper's reference at 1 s (moving), as [pose; rate]."""
+    trace = cablesim.run("cable-seed", duration=1.0).trace
+    pose, rate, _, _ = free_joint_pose(trace["qpos"][-1], trace["qvel"][-1])
+    return float(trace["t"][-1]), np.concatenate([pose, rate])
+
+
+def _rate(dyn, x, u):
+    drift, gain = dyn.output_affine(x[:6], x[6:])
+    return np.concatenate([x[6:], drift + gain @ u])
+
+
+def test_the_recovery_path_is_a_trajectory_of_the_model_that_ends_at_rest_in_mujoco(
+    model, five_cable_model, detection_state
+):
+    """The path from a moving state, against an adaptive integration of the model (eq. 4) under
+    its tensions, and its end against MuJoCo's accelerations with the failed actuator gone; its
+    bounds: tensions in [0, umax] (the failed one 0, 1 N margins at rest), tilt <= 14 deg, and
+    the excursion it reports is its nodes' largest distance from the failure."""
+    dyn = CableRobotDynamics.from_model(model)
+    failed = np.zeros(6, bool)
+    failed[FAILED] = True
+    t0, x0 = detection_state
+    path = RecoveryPlanner(dyn)(t0, x0, x0[:3], failed)
+    assert path is not None and path.states.shape == (STAGES + 1, 12)
+    assert np.abs(path.states[0] - x0).max() < 1e-9
+    moved, _, _ = numpy_step(dyn, path.states[:-1], path.tensions, path.step)  # the shooting's defects
+    assert np.abs(moved - path.states[1:]).max() < 1e-6
+    worst = 0.0
+    for k, u in enumerate(path.tensions):  # its RK4 steps against an adaptive integration
+        end = solve_ivp(
+            lambda _, y, u=u: _rate(dyn, y, u), (0.0, path.step), path.states[k], rtol=1e-10, atol=1e-12
+        ).y[:, -1]
+        worst = max(worst, float(np.abs(end - path.states[k + 1]).max() / (1 + np.abs(end).max())))
+    assert worst < 1e-2  # RK4's truncation over 50 ms, the platform turning at up to several rad/s
+    umax = dyn.params.tension_max
+    assert np.all(path.tensions[:, FAILED] == 0.0)
+    assert np.all((path.tensions >= 0.0) & (path.tensions <= umax))
+    assert np.all(np.delete(path.tensions[-1], FAILED) >= 1.0 - 1e-6)
+    assert np.degrees(tilt_of(path.states[:, 3:6])).max() <= 14.0 + 1e-4  # IPOPT's tolerance
+    distances = np.linalg.norm(path.states[:, :3] - x0[:3], axis=1)
+    assert path.excursion == pytest.approx(distances.max(), abs=1e-5)
+    data = mujoco.MjData(five_cable_model)
+    end = path.states[-1]
+    data.qpos[:3], data.qpos[3:7], data.qvel[:] = end[:3], quat_from_euler(end[3:6]), 0.0
+    data.ctrl[:] = np.delete(path.tensions[-1], FAILED)
+    mujoco.mj_forward(five_cable_model, data)
+    assert np.abs(end[6:]).max() < 1e-6 and np.abs(data.qacc).max() < 1e-5
 
 
 def test_the_equilibrium_rotation_is_what_mujoco_compiles(model):

@@ -8,22 +8,20 @@ cables at all; it rests only at orientations where the weight lies in the span o
 remaining columns of J (cablesim/robots/cable/five_cable_statics.py), typically 50-60 deg of
 yaw away. So the recovery sees the full state and lets the platform turn:
 
-1. **Target.** At detection, the resting orientation at the position of the failure with the
-   least rotation from the current one plus ``TILT_COST`` times its tilt, among those with
-   tilt <= ``TARGET_TILT_MAX`` and the five tensions within ``TENSION_MARGIN`` of their bounds.
-2. **Hold.** Once the turn has ended (speeds below ``STOP_SPEED`` and ``STOP_ANGULAR_SPEED``,
-   at least ``TURN_TIME`` after detection), the held position moves to where the platform
-   then is (the orientation target continued there): coming back to the failure's position
-   would cost a slow creep. A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
-   step a tick; ``FIRST_ITERATIONS`` on the first, from a guess that turns to the target over
-   ``TURN_TIME`` and brakes): states x = [y; y'] and tensions per stage of ``STEP`` s over
-   ``HORIZON`` stages, multiple shooting with one RK4 step a stage and its exact Jacobians
+1. **Path.** At detection, the motion to rest with the least excursion from where the cable
+   snapped, tilted at most 14 deg, ending at a resting pose with the five tensions inside their
+   bounds: one optimal control problem on the five-cable model, whose end chooses the resting
+   orientation (controllers/cable/recovery_plan.py).
+2. **Hold.** A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
+   step a tick; ``FIRST_ITERATIONS`` on the first, from the path) follows the path and then
+   holds its end: states x = [y; y'] and tensions per stage of ``STEP`` s over ``HORIZON``
+   stages, multiple shooting with one RK4 step a stage and its exact Jacobians
    (controllers/cable/five_cable_step.py), the defects condensed, the cost
-   sum |x_k - x_target|^2_Q + R |u_k - u_target|^2 with the Riccati solution at the target as
-   the terminal weight, 0 <= u <= umax as bounds and the tilt <= ``TILT_MAX`` linearized per
-   stage (DAQP; after a QP it cannot solve, or a diverging iteration, the plan starts again
-   from one that stays where the platform is; a second failure keeps it: status ``fallback``).
-   The failed cables are commanded 0.
+   sum |x_k - x_path(t_k)|^2_Q + R |u_k - u_path(t_k)|^2 with the Riccati solution at the
+   path's end as the terminal weight, 0 <= u <= umax as bounds and the tilt <= ``TILT_MAX``
+   linearized per stage (DAQP; after a QP it cannot solve, or a diverging iteration, the plan
+   starts again from one that stays where the platform is; a second failure keeps it: status
+   ``fallback``). The failed cables are commanded 0.
 3. **Track.** Once at rest (speeds below 1 cm/s and 0.05 rad/s for 0.5 s), the position
    target moves towards the reference at ``APPROACH_SPEED`` and then follows it, wherever the
    platform can rest there within the tilt bound (the orientation target continued from the
@@ -45,33 +43,21 @@ from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid
 from controllers.cable.five_cable_step import Rk4Step
+from controllers.cable.recovery_plan import PLAN_TIMES, TENSION_MARGIN, RecoveryPlanner
+from controllers.cable.recovery_plan import TILT_MAX as PLAN_TILT_MAX
 
 TILT_MAX = math.radians(14.5)  # the MPC's bound (the recovery criterion is 15 deg)
-TARGET_TILT_MAX = math.radians(13.0)  # the resting orientations searched: 2 deg kept for the transient
-TILT_STEP = math.radians(2.5)  # their (roll, pitch) grid
-TILT_COST = 2.0  # a target's score: its rotation from the current orientation plus this times its tilt
-TENSION_MARGIN = 1.0  # N kept from each tension bound at the target
+TILT_STEP = math.radians(2.5)  # the tracking targets' search: (roll, pitch) within this of the last, by half
+TILT_COST = 2.0  # a tracking target's score: its rotation from the last plus this times its tilt
 HORIZON = 30  # MPC stages
 STEP = 0.05  # s per stage (a 1.5 s horizon)
 Q = np.diag([3e3] * 3 + [3e3, 3e3, 500.0] + [1e3] * 3 + [30.0] * 3)  # position, roll, pitch, yaw, rates
 Q_ROOT = np.sqrt(np.diag(Q))
-R = 1e-3  # on the tensions' distance to the target's
+R = 1e-3  # on the tensions' distance to the path's
 STEP_WEIGHT = 1e-4  # on each iteration's correction of the plan's tensions
-TURN_TIME = 0.3  # s: the first guess's turn to the target orientation, for turns up to TURN_ANGLE
-TURN_ANGLE = math.radians(60.0)  # (longer turns take proportionally longer)
-FIRST_ITERATIONS = 10  # real-time iterations on the first tick (from the first guess)
-HOLD_SHIFT_MAX = 0.1  # m: how far from the failure the held position may be chosen
-HOLD_SHIFTS = [np.zeros(3)] + [sign * size * axis for size in (0.05, HOLD_SHIFT_MAX)
-                               for axis in np.eye(3) for sign in (1, -1)]  # fmt: skip
-FAR_HOLD_SHIFT_MAX = 0.2  # m: where no pose within HOLD_SHIFT_MAX rests near the current yaw
-_DIRECTIONS = [
-    d / np.linalg.norm(d) for d in np.stack(np.meshgrid(*[[-1, 0, 1]] * 3), -1).reshape(-1, 3) if d.any()
-]
-FAR_HOLD_SHIFTS = [size * d for size in (0.15, FAR_HOLD_SHIFT_MAX) for d in _DIRECTIONS]  # 26 directions
-SHIFT_COST = 5.0  # rad per m of shift in a target's score (0.1 m weighs as 29 deg of rotation)
+FIRST_ITERATIONS = 10  # real-time iterations on the first tick (from the path)
 APPROACH_SPEED = 0.2  # m/s: the tracking target's speed towards the reference
 RETARGET_TICKS = 5  # the tracking target moves every this many ticks
-STOP_SPEED, STOP_ANGULAR_SPEED = 0.04, 0.25  # m/s, rad/s: the turn has ended (after TURN_TIME)
 REST_SPEED, REST_ANGULAR_SPEED, REST_HOLD = 0.01, 0.05, 0.5  # the metrics' "at rest"
 
 
@@ -87,7 +73,7 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 class FiveCableRecovery:
     """The recovery of the module docstring: one per failure, created on detection."""
 
-    def __init__(self, dyn, period: float, failed: np.ndarray, obs, step: Rk4Step):
+    def __init__(self, dyn, period: float, failed: np.ndarray, obs, step: Rk4Step, planner: RecoveryPlanner):
         self.dyn = dyn
         self.period = period
         self.step_function = step
@@ -97,21 +83,22 @@ class FiveCableRecovery:
         self.rest_since: float | None = None
         self.tracking = False
         self.on_reference = False  # tracking, and the target has reached the reference
-        self.position, self.eta, self.u_eq = self._hold_target(obs.pose)
-        if self.eta is None:
+        x0 = np.concatenate([obs.pose, obs.pose_rate])
+        self.path = planner(obs.t, x0, obs.pose[:3], self.failed)
+        if self.path is None:
             raise SolverError(
-                f"cable {self._names()} failed where five cables cannot hold the platform within "
-                f"{HOLD_SHIFT_MAX:g} m ({FAR_HOLD_SHIFT_MAX:g} m near its yaw) with tilt <= "
-                f"{math.degrees(TARGET_TILT_MAX):.0f} deg and tensions "
-                f"{TENSION_MARGIN:g} N inside their bounds"
+                f"cable {self._names()} failed where five cables cannot bring the platform to rest "
+                f"within {PLAN_TIMES[-1]:g} s with tilt <= {math.degrees(PLAN_TILT_MAX):.0f} deg"
             )
+        end = self.path.states[-1]
+        self.position, self.eta = end[:3].copy(), end[3:6].copy()
+        self.u_eq = self.path.tensions[-1, self.keep].copy()
         self.terminal_root = np.linalg.cholesky(self._terminal()).T  # P = root' root
-        self.plan = np.tile(self.u_eq, (HORIZON, 1))  # the tensions of each stage, kept between ticks
-        self.states = self._first_guess(np.concatenate([obs.pose, obs.pose_rate]))
+        self.states, self.plan = self._path_reference(obs.t)  # the path as the first plan
+        self.states[0] = x0
         self.plan_time = obs.t  # the time of the plan's first stage
         self.first = True
         self.ticks = 0
-        self.stopped, self.t_detected = False, obs.t  # the hold moved to where the turn ended
         self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
 
     def _names(self) -> str:
@@ -129,36 +116,9 @@ class FiveCableRecovery:
         eta[2] = eta_now[2] + _wrap(eta[2] - eta_now[2])  # the yaw nearest the current one
         return eta, eq.tensions[i, self.keep]
 
-    def _hold_target(self, pose: np.ndarray):
-        """The resting pose to hold: at the position of the failure or up to HOLD_SHIFT_MAX from
-        it, the best by rotation + TILT_COST tilt + SHIFT_COST shift, among resting orientations
-        with yaw within 90 deg of the current; where there is none, the same up to
-        FAR_HOLD_SHIFT_MAX away (FAR_HOLD_SHIFTS); only then the far side of the turn."""
-        pairs = tilt_grid(TARGET_TILT_MAX, TILT_STEP)
-        best = (math.inf, None, None, None)
-        for near, shifts in ((True, HOLD_SHIFTS), (True, FAR_HOLD_SHIFTS), (False, HOLD_SHIFTS)):
-            for offset in shifts:
-                position = pose[:3] + offset
-                yaw_range = (pose[5] - math.pi / 2, pose[5] + math.pi / 2) if near else (-math.pi, math.pi)
-                hi = self.umax - TENSION_MARGIN
-                eq = resting_orientations(
-                    self.dyn, position, self.failed, pairs, TENSION_MARGIN, hi, yaw_range, 36 if near else 72
-                )
-                if not len(eq):
-                    continue
-                scores = eq.scores(pose[3:], TILT_COST) + SHIFT_COST * float(np.linalg.norm(offset))
-                i = int(np.argmin(scores))
-                if scores[i] < best[0]:
-                    eta = eq.eta[i].copy()
-                    eta[2] = pose[5] + _wrap(eta[2] - pose[5])  # the yaw nearest the current one
-                    best = (scores[i], position, eta, eq.tensions[i, self.keep])
-            if best[1] is not None:
-                break
-        return best[1:]
-
     def _continue_target(self, position) -> bool:
         """Move the target to ``position`` with the orientation continued from the last one."""
-        pairs = tilt_grid(TARGET_TILT_MAX, TILT_STEP / 2, centre=self.eta[:2], span=TILT_STEP)
+        pairs = tilt_grid(PLAN_TILT_MAX, TILT_STEP / 2, centre=self.eta[:2], span=TILT_STEP)
         yaw = self.eta[2]
         eta, u_eq = self._target(position, self.eta, pairs, (yaw - 0.2, yaw + 0.2))
         if eta is None:
@@ -180,21 +140,17 @@ class FiveCableRecovery:
         self.on_reference = arrived and moved
 
     # -- the plan ------------------------------------------------------------------------
-    def _first_guess(self, x0: np.ndarray) -> np.ndarray:
-        """The plan's states before the first iteration: the orientation turns to the target's
-        along a smoothstep (over TURN_TIME per TURN_ANGLE) while the velocity brakes linearly."""
-        turn = self.eta - x0[3:6]
-        turn[2] = _wrap(turn[2])
-        duration = TURN_TIME * max(1.0, float(np.max(np.abs(turn))) / TURN_ANGLE)
-        tau = np.minimum(STEP * np.arange(HORIZON + 1), duration)[:, None]
-        share = tau / duration
-        smooth, smooth_rate = 3 * share**2 - 2 * share**3, (6 * share - 6 * share**2) / duration
-        states = np.empty((HORIZON + 1, 12))
-        states[:, :3] = x0[:3] + x0[6:9] * (tau - tau**2 / (2 * duration))
-        states[:, 3:6] = x0[3:6] + smooth * turn
-        states[:, 6:9] = x0[6:9] * (1 - share)
-        states[:, 9:] = smooth_rate * turn
-        return states
+    def _path_reference(self, t: float):
+        """The path's states at t + STEP k (k = 0..HORIZON, interpolated; the rest pose after its
+        end) and its tensions on the stages from those nodes (the resting ones after its end)."""
+        grid = (t + STEP * np.arange(HORIZON + 1) - self.path.t0) / self.path.step
+        nodes = np.arange(len(self.path.states))
+        states = np.stack([np.interp(grid, nodes, column) for column in self.path.states.T], axis=1)
+        states[grid >= nodes[-1]] = np.concatenate([self.position, self.eta, np.zeros(6)])
+        index = np.floor(grid[:-1] + 1e-9).astype(int)
+        tensions = self.path.tensions[np.clip(index, 0, len(self.path.tensions) - 1)][:, self.keep]
+        tensions[index >= len(self.path.tensions)] = self.u_eq
+        return states, tensions
 
     def _shift(self, t: float) -> None:
         """Re-time the plan to start at ``t``: states interpolated, tensions held per stage."""
@@ -223,10 +179,6 @@ class FiveCableRecovery:
             return 10.0 * Q
 
     # -- the tick ------------------------------------------------------------------------
-    @staticmethod
-    def _slow(obs) -> bool:
-        return np.linalg.norm(obs.velocity) < STOP_SPEED and np.linalg.norm(obs.omega) < STOP_ANGULAR_SPEED
-
     def _at_rest(self, obs) -> bool:
         still = np.linalg.norm(obs.velocity) < REST_SPEED and np.linalg.norm(obs.omega) < REST_ANGULAR_SPEED
         if not still:
@@ -239,27 +191,28 @@ class FiveCableRecovery:
         start = time.perf_counter()
         if not self.tracking and self._at_rest(obs):
             self.tracking = True
-        if not (self.stopped or self.tracking) and obs.t > self.t_detected + TURN_TIME and self._slow(obs):
-            self.stopped = self._continue_target(np.array(obs.pose[:3]))  # hold where the turn ends
         if self.tracking and self.ticks % RETARGET_TICKS == 0:
             self._approach(obs)  # every RETARGET_TICKS ticks: the statics search of the target
         self.ticks += 1
-        velocities = np.zeros((HORIZON, 3))
+        reference = np.zeros((HORIZON, 12))
+        reference[:, :3], reference[:, 3:6] = self.position, self.eta
+        u_reference = np.tile(self.u_eq, (HORIZON, 1))
         if self.on_reference:  # the reference's positions and velocities along the horizon
             pose, rate, _ = obs.reference.sample(obs.t + STEP * np.arange(1, HORIZON + 1))
-            positions, velocities = pose[:, :3], rate[:, :3]
-        else:
-            positions = np.tile(self.position, (HORIZON, 1))
+            reference[:, :3], reference[:, 6:9] = pose[:, :3], rate[:, :3]
+        elif not self.tracking:  # the path to rest, then its end
+            states, u_reference = self._path_reference(obs.t)
+            reference = states[1:]
         x = np.concatenate([obs.pose, obs.pose_rate])
         self._shift(obs.t)
         for _ in range(FIRST_ITERATIONS if self.first else 1):
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging iteration is caught below
-                u_keep = self._iterate(x, positions, velocities)
+                u_keep = self._iterate(x, reference, u_reference)
             if not (self.solved and np.isfinite(self.states).all() and np.isfinite(u_keep).all()):
                 # the iteration diverged or its QP failed: start again from a plan that stays here
                 self.states, self.plan = np.tile(x, (HORIZON + 1, 1)), np.tile(self.u_eq, (HORIZON, 1))
                 with np.errstate(over="ignore", invalid="ignore"):
-                    u_keep = self._iterate(x, positions, velocities)
+                    u_keep = self._iterate(x, reference, u_reference)
                 if not np.isfinite(u_keep).all():
                     raise SolverError(f"five-cable recovery diverged (cable {self._names()})")
         self.first = False
@@ -283,7 +236,7 @@ class FiveCableRecovery:
             },
         )
 
-    def _iterate(self, x: np.ndarray, positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+    def _iterate(self, x: np.ndarray, reference: np.ndarray, u_reference: np.ndarray) -> np.ndarray:
         """One real-time iteration (module docstring, 2.): linearize at the plan's states and
         tensions, condense the corrections with the defects d_k = F(x_k, u_k) - x_(k+1), solve
         the QP on the tension corrections, keep the corrected plan; the first stage's tensions."""
@@ -301,16 +254,13 @@ class FiveCableRecovery:
             previous[:, k * m : (k + 1) * m] += bd[k]
             shift = ad[k] @ shift + defects[k]
             sens[k], offset[k] = previous, states[k + 1] + shift
-        reference = np.zeros((n, 12))
-        reference[:, :3], reference[:, 6:9] = positions, velocities
-        reference[:, 3:6] = self.eta
         error = offset - reference
         error[:, 3:6] = _wrap(error[:, 3:6])
         stages = (Q_ROOT[:, None] * sens[:-1]).reshape(-1, n * m)
         scaled = np.concatenate([stages, self.terminal_root @ sens[-1]])
         residual = np.concatenate([(Q_ROOT * error[:-1]).ravel(), self.terminal_root @ error[-1]])
         hessian = scaled.T @ scaled + (R + STEP_WEIGHT) * np.eye(n * m)
-        linear = scaled.T @ residual + R * (plan - self.u_eq).ravel()
+        linear = scaled.T @ residual + R * (plan - u_reference).ravel()
         upper, lower = (self.umax[self.keep] - plan).ravel(), -plan.ravel()
         # tilt <= TILT_MAX: cos(roll) cos(pitch) >= cos(TILT_MAX), linearized at each stage
         roll, pitch = offset[:, 3], offset[:, 4]
@@ -340,22 +290,24 @@ class FiveCableRecovery:
 class RecoveryHandover:
     """What a cable controller holds: ``step(obs)`` runs the recovery from the first tick that
     reports a failed cable (a new one when another cable fails); ``reset`` forgets it. The RK4
-    step's compiled code is built (or loaded from the cache) on the first observation that
-    carries ``failed_cables`` at all: the run's warm-up tick when the robot watches for
-    failures."""
+    step's compiled code and the path planner (its NLP compiled, or loaded from the cache) are
+    built on the first observation that carries ``failed_cables`` at all: the run's warm-up
+    tick when the robot watches for failures."""
 
     def __init__(self, dyn, period: float):
         self.dyn, self.period = dyn, period
         self.recovery: FiveCableRecovery | None = None
         self.step_function: Rk4Step | None = None
+        self.planner: RecoveryPlanner | None = None  # built with the step (watch)
 
     def reset(self) -> None:
         self.recovery = None
 
     def watch(self, obs) -> None:
         """Prepare for a failure when the observation says the robot watches for one."""
-        if self.step_function is None and getattr(obs, "failed_cables", None) is not None:
+        if self.planner is None and getattr(obs, "failed_cables", None) is not None:
             self.step_function = Rk4Step(self.dyn, HORIZON, STEP)
+            self.planner = RecoveryPlanner(self.dyn)
 
     def engaged(self, obs) -> bool:
         """Whether this tick is the recovery's: a cable has been detected slack."""
@@ -370,5 +322,7 @@ class RecoveryHandover:
                     f"cables {', '.join(str(i + 1) for i in np.flatnonzero(failed))} failed: "
                     "the five-cable recovery handles one"
                 )
-            self.recovery = FiveCableRecovery(self.dyn, self.period, failed, obs, self.step_function)
+            self.recovery = FiveCableRecovery(
+                self.dyn, self.period, failed, obs, self.step_function, self.planner
+            )
         return self.recovery.step(obs)

@@ -1,0 +1,176 @@
+"""The five-cable recovery's path to rest (controllers/cable/cable_failure.py): on the tick a
+cable is detected slack, the motion that brings the platform to rest with the least excursion,
+by one optimal control problem.
+
+From the state at detection x0 = [y; y'] (pose and rate, paper 000 eq. 4), over a duration T in
+``STAGES`` stages of h = T / STAGES (one RK4 step a stage, the six tensions held per stage, the
+failed ones bounded to 0), IPOPT solves
+
+    min  e / EXCURSION_SCALE + TENSION_WEIGHT |u|^2 + CHANGE_WEIGHT sum_k |u_(k+1) - u_k|^2
+         + RATE_WEIGHT h sum_k |y'_k|^2
+    s.t. x_(k+1) = F(x_k, u_k),  x_0 = x0,  0 <= u_k <= umax,
+         |p_k - p0|^2 <= e                            (e: the squared excursion from p0),
+         cos(roll_k) cos(pitch_k) >= cos(TILT_MAX)     (the tilt of the platform's z axis),
+         y'_N = 0,  P(y_N, 0) + W(y_N) u_(N-1) = 0      (at rest at the end, on the last tensions),
+         u_(N-1) within TENSION_MARGIN of its bounds    (a resting pose with margins).
+
+The end is a static equilibrium on the five cables, so the plan chooses the resting orientation
+(typically 40-60 deg of yaw away) and the path there together: the statics alone
+(:mod:`cablesim.robots.cable.five_cable_statics`) cannot tell how far the turn carries the
+platform. The change weight keeps the tensions from switching bang-bang between stages, which
+the recovery's MPC, on a grid shifted by each tick, could not follow.
+
+The durations of ``PLAN_TIMES`` are tried in turn, the first whose excursion is at most
+``EXCURSION_ACCEPT`` kept (else the least): a short one rests soonest where the statics allow
+it, a longer one turns the platform with less travel where they do not. Each solve starts from
+the platform held still at x0's pose, with the tensions of ``GUESS_TENSIONS`` in turn.
+
+The NLP is built once per model and its functions compiled to C (:func:`cablesim.codegen.
+compile_nlp`, cached: about 30 s the first time, then 0.2-1 s a plan instead of 2-10 s
+interpreted)."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from cablesim.codegen import compile_nlp
+from cablesim.lazy import lazy_module
+from cablesim.robots.cable.dynamics_symbolic import output_map
+
+ca = lazy_module("casadi")
+
+PLAN_TIMES = (1.0, 1.5, 2.0)  # s from detection to rest, tried in turn
+EXCURSION_ACCEPT = 0.15  # m: a plan's excursion that ends the search (5 cm kept for tracking)
+STAGES = 20  # (50 ms each at 1 s: the recovery MPC's stage)
+TILT_MAX = math.radians(14.0)  # 1 deg under the recovery criterion, kept for tracking
+TENSION_MARGIN = 1.0  # N from each bound, at rest
+EXCURSION_SCALE = 0.1  # m: the squared excursion e is weighed as e / EXCURSION_SCALE
+CHANGE_WEIGHT = 3e-6  # N^-2 m: on the tensions' change from stage to stage (a path the MPC can follow)
+TENSION_WEIGHT = 1e-7  # N^-2 m: regularizes the tensions' choice
+RATE_WEIGHT = 1e-4  # s^-1 per (m/s)^2: a calm path among those of equal excursion
+GUESS_TENSIONS = (0.4, 0.5, 0.3)  # of umax: the first guesses' tensions, tried in turn
+MAX_ITER = 150
+
+
+@dataclass(frozen=True)
+class RecoveryPath:
+    """States (STAGES + 1, 12) and six tensions (STAGES, 6) on stages of ``step`` s from ``t0``;
+    its excursion from p0; the planner's wall time."""
+
+    t0: float
+    step: float
+    states: np.ndarray
+    tensions: np.ndarray
+    excursion: float
+    solve_time_s: float
+
+    @property
+    def end_time(self) -> float:
+        return self.t0 + self.step * len(self.tensions)
+
+
+class RecoveryPlanner:
+    """``RecoveryPlanner(dyn)(t0, x0, p0, failed)`` -> :class:`RecoveryPath`, or None where no
+    duration of PLAN_TIMES gives one (IPOPT finds the problem infeasible from x0, or does not
+    converge within MAX_ITER from any first guess)."""
+
+    def __init__(self, dyn):
+        self.umax = np.asarray(dyn.params.tension_max, float)
+        self.solver = self._build(dyn)
+
+    def _build(self, dyn):
+        n = STAGES
+        xs, us = ca.SX.sym("x", 12), ca.SX.sym("u", 6)
+        drift, gain, _ = output_map(dyn)(xs[:6], xs[6:])
+        rate = ca.Function("rate", [xs, us], [ca.vertcat(xs[6:], drift + gain @ us)])
+        xm, um, hm = ca.MX.sym("x", 12), ca.MX.sym("u", 6), ca.MX.sym("h")  # RK4 of calls: small code
+        k1 = rate(xm, um)
+        k2 = rate(xm + 0.5 * hm * k1, um)
+        k3 = rate(xm + 0.5 * hm * k2, um)
+        k4 = rate(xm + hm * k3, um)
+        step = ca.Function("step", [xm, um, hm], [xm + hm / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)])
+        x, u, e = ca.MX.sym("X", 12, n + 1), ca.MX.sym("U", 6, n), ca.MX.sym("e")
+        params = ca.MX.sym("p", 16)  # x0, p0, h
+        h = params[15]
+        offsets = x[:3, :] - ca.repmat(params[12:15], 1, n + 1)
+        g = [
+            ca.vec(x[:, 0] - params[:12]),
+            ca.vec(x[:, 1:] - step.map(n)(x[:, :-1], u, h)),
+            ca.vec(ca.cos(x[3, :]) * ca.cos(x[4, :])),  # >= cos(TILT_MAX)
+            ca.vec(ca.sum1(offsets**2) - e),  # <= 0
+            x[6:, n],
+            rate(x[:, n], u[:, n - 1])[6:],
+        ]
+        cost = (
+            e / EXCURSION_SCALE
+            + TENSION_WEIGHT * ca.sumsqr(u)
+            + CHANGE_WEIGHT * ca.sumsqr(ca.diff(u, 1, 1))
+            + RATE_WEIGHT * h * ca.sumsqr(x[6:, :])
+        )
+        nlp = {"x": ca.vertcat(ca.vec(x), ca.vec(u), e), "f": cost, "g": ca.vertcat(*g), "p": params}
+        options = {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": False,
+            "show_eval_warnings": False,
+            "ipopt.max_iter": MAX_ITER,
+        }
+        interpreted = ca.nlpsol("five_cable_recovery_path", "ipopt", nlp, options)
+        library = compile_nlp(interpreted, "the five-cable recovery's path planner")
+        if library is None:
+            return interpreted
+        return ca.nlpsol("five_cable_recovery_path", "ipopt", str(library), options)
+
+    def _bounds(self, failed: np.ndarray) -> dict:
+        n, inf = STAGES, np.inf
+        umax = np.where(failed, 0.0, self.umax)
+        u_lo, u_hi = np.zeros((n, 6)), np.tile(umax, (n, 1))
+        u_lo[-1] = np.where(failed, 0.0, TENSION_MARGIN)  # at rest: the margins
+        u_hi[-1] = np.where(failed, 0.0, umax - TENSION_MARGIN)
+        dynamics = 12 * (n + 1)
+        return {
+            "lbx": np.concatenate([np.full(dynamics, -inf), u_lo.ravel(), [0.0]]),
+            "ubx": np.concatenate([np.full(dynamics, inf), u_hi.ravel(), [inf]]),
+            "lbg": np.concatenate(
+                [np.zeros(dynamics), np.full(n + 1, math.cos(TILT_MAX)), np.full(n + 1, -inf), np.zeros(12)]
+            ),
+            "ubg": np.concatenate([np.zeros(dynamics), np.full(n + 1, inf), np.zeros(n + 1), np.zeros(12)]),
+        }
+
+    def __call__(self, t0: float, x0: np.ndarray, p0: np.ndarray, failed: np.ndarray) -> RecoveryPath | None:
+        """The path of the first duration of PLAN_TIMES whose excursion is at most
+        EXCURSION_ACCEPT, else the one of least excursion."""
+        failed = np.asarray(failed, bool)
+        bounds = self._bounds(failed)
+        best = None
+        for duration in PLAN_TIMES:
+            path = self._solve(t0, np.asarray(x0, float), np.asarray(p0, float), failed, duration, bounds)
+            if path is not None and (best is None or path.excursion < best.excursion):
+                best = path
+            if best is not None and best.excursion <= EXCURSION_ACCEPT:
+                break
+        return best
+
+    def _solve(self, t0, x0, p0, failed, duration, bounds) -> RecoveryPath | None:
+        n = STAGES
+        x_guess = np.tile(np.concatenate([x0[:6], np.zeros(6)]), (n + 1, 1))
+        x_guess[0] = x0
+        params = np.concatenate([x0, p0, [duration / n]])
+        start = time.perf_counter()
+        for share in GUESS_TENSIONS:
+            u_guess = np.tile(np.where(failed, 0.0, share * self.umax), (n, 1))
+            guess = np.concatenate([x_guess.ravel(), u_guess.ravel(), [0.0]])
+            result = self.solver(x0=guess, p=params, **bounds)
+            if self.solver.stats()["success"]:
+                break
+        else:
+            return None
+        w = np.asarray(result["x"]).ravel()
+        states = w[: 12 * (n + 1)].reshape(n + 1, 12)
+        tensions = np.clip(w[12 * (n + 1) : -1].reshape(n, 6), 0.0, np.where(failed, 0.0, self.umax))
+        excursion = math.sqrt(max(float(w[-1]), 0.0))
+        return RecoveryPath(t0, duration / n, states, tensions, excursion, time.perf_counter() - start)
