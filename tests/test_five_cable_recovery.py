@@ -149,9 +149,10 @@ def test_the_recovery_path_is_a_trajectory_of_the_model_that_ends_at_rest_in_muj
     model, five_cable_model, detection_state
 ):
     """The path from a moving state, against an adaptive integration of the model (eq. 4) under
-    its tensions, and its end against MuJoCo's accelerations with the failed actuator gone; its
-    bounds: tensions in [0, umax] (the failed one 0, 1 N margins at rest), tilt <= 14 deg, and
-    the excursion it reports is its nodes' largest distance from the failure."""
+    its tensions, and its end against MuJoCo's accelerations with the failed actuator gone (and
+    every mode controllable there from the five cables, PBH); its bounds: tensions in
+    [0, umax] (the failed one 0, 1 N margins at rest), tilt <= 14 deg, and the excursion it
+    reports is its nodes' largest distance from the failure."""
     dyn = CableRobotDynamics.from_model(model)
     failed = np.zeros(6, bool)
     failed[FAILED] = True
@@ -181,6 +182,11 @@ def test_the_recovery_path_is_a_trajectory_of_the_model_that_ends_at_rest_in_muj
     data.ctrl[:] = np.delete(path.tensions[-1], FAILED)
     mujoco.mj_forward(five_cable_model, data)
     assert np.abs(end[6:]).max() < 1e-6 and np.abs(data.qacc).max() < 1e-5
+    _, a, b = Rk4Step(dyn, 1, 0.05, codegen=False)(end[None], path.tensions[-1][None])  # PBH at the end
+    b_r = np.delete(b[0], FAILED, axis=1)
+    for z in np.linalg.eigvals(a[0]):
+        pbh = np.hstack([a[0] - z * np.eye(12), b_r])
+        assert np.linalg.matrix_rank(pbh, tol=1e-8 * np.abs(pbh).max()) == 12
 
 
 def test_the_equilibrium_rotation_is_what_mujoco_compiles(model):
