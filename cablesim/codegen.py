@@ -206,6 +206,6 @@ def compile_nlp(solver, what: str) -> Path | None:
         gen.add(solver.oracle())  # "nlp": what the loader looks for, beside its derivatives
         for function in NLP_FUNCTIONS:
             gen.add(solver.get_function(function))
-        announce = f"compiling {what} (once, cached; about 30 s)"
+        announce = f"compiling {what}, once (cached)"
         _, path = _library(Path(gen.generate(tmp + os.sep)), compiler, name, NLP_FLAGS, announce)
     return path

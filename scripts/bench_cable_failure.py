@@ -8,7 +8,7 @@ Writes ``OUT/bench_cable_failure.json`` and the table ``bench_cable_failure.md``
 (docs/benchmarks): per case the detection delay, the excursion from the failure, the largest
 tilt, the time to rest, the intact tensions' violations, whether it is lost, and the wall time
 of the detection tick (the path's plan; the loop is simulated, so the platform waits for it).
-The first case of a fresh cache folder also compiles the path planner (about 45 s)."""
+The first case of a fresh cache folder also compiles the path planner (about a minute)."""
 
 from __future__ import annotations
 

@@ -25,9 +25,9 @@ The durations of ``PLAN_TIMES`` are tried in turn, the first whose excursion is 
 it, a longer one turns the platform with less travel where they do not. Each solve starts from
 the platform held still at x0's pose, with the tensions of ``GUESS_TENSIONS`` in turn.
 
-The NLP is built once per model and its functions compiled to C (:func:`cablesim.codegen.
-compile_nlp`, cached: about 30 s the first time, then 0.2-1 s a plan instead of 2-10 s
-interpreted)."""
+The NLP is built once per model and its functions compiled to C
+(:func:`cablesim.codegen.compile_nlp`, cached: about a minute the first time, then 0.2-2.4 s a
+plan, median 0.35 s, instead of 2-10 s interpreted)."""
 
 from __future__ import annotations
 
@@ -120,7 +120,7 @@ class RecoveryPlanner:
             "ipopt.max_iter": MAX_ITER,
         }
         interpreted = ca.nlpsol("five_cable_recovery_path", "ipopt", nlp, options)
-        library = compile_nlp(interpreted, "the five-cable recovery's path planner")
+        library = compile_nlp(interpreted, "the five-cable recovery's path planner (about a minute)")
         if library is None:
             return interpreted
         return ca.nlpsol("five_cable_recovery_path", "ipopt", str(library), options)
