@@ -1,6 +1,7 @@
 """Paper 001's NMPC on its paper-like robot: from the paper as written to the scenarios'
-defaults, one change per row, then sweeps of T and N; with ``--smallest`` also the swing
-preset (the whole-swing cost, several minutes a run).
+defaults, one change per row, then sweeps of T and N, and of T and a terminal weight with the
+solid line; with ``--smallest`` also the swing preset (the whole-swing cost, several minutes a
+run).
 
     python scripts/paper_walk.py --out OUT [--workers 2] [--smallest]
 
@@ -44,6 +45,16 @@ WALK = (  # (label, settings): each row adds one change to the row above
 SWEEPS = tuple(
     (f"default, T = {period:g} s", {"controller.sample_time": period}) for period in (0.2, 0.3, 0.5)
 ) + tuple((f"default, N = {n}", {"controller.horizon": n}) for n in (2, 6, 8))
+SOLID = {"task.solid_line": True}
+SOLID_SWEEPS = tuple(  # around the solid-line row: its T, and a terminal weight against the fold
+    (f"solid line, T = {period:g} s", {**SOLID, "controller.sample_time": period}) for period in (0.36, 0.44)
+) + tuple(
+    (
+        f"solid line, terminal weight {weight:g} on the hand's error at stage N",
+        {**SOLID, "controller.terminal_weight": weight},
+    )
+    for weight in (30, 150, 600)
+)
 SMALLEST = (
     (
         "swing preset (its N = 30 stages span the time to a catch planned 4 s ahead)",
@@ -69,7 +80,7 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--smallest", action="store_true", help="add the swing-preset row (slow)")
     args = parser.parse_args()
-    rows = WALK + SWEEPS + (SMALLEST if args.smallest else ())
+    rows = WALK + SWEEPS + SOLID_SWEEPS + (SMALLEST if args.smallest else ())
     jobs = [
         (s, sets, d) for _, sets in rows for s in ("brachiation-sim1", "brachiation-sim2") for d in OFFSETS
     ]
