@@ -32,7 +32,6 @@ plan, median 0.35 s, instead of 2-10 s interpreted)."""
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,18 +58,13 @@ MAX_ITER = 150
 @dataclass(frozen=True)
 class RecoveryPath:
     """States (STAGES + 1, 12) and six tensions (STAGES, 6) on stages of ``step`` s from ``t0``;
-    its excursion from p0; the planner's wall time."""
+    its excursion from p0."""
 
     t0: float
     step: float
     states: np.ndarray
     tensions: np.ndarray
     excursion: float
-    solve_time_s: float
-
-    @property
-    def end_time(self) -> float:
-        return self.t0 + self.step * len(self.tensions)
 
 
 class RecoveryPlanner:
@@ -160,7 +154,6 @@ class RecoveryPlanner:
         x_guess = np.tile(np.concatenate([x0[:6], np.zeros(6)]), (n + 1, 1))
         x_guess[0] = x0
         params = np.concatenate([x0, p0, [duration / n]])
-        start = time.perf_counter()
         for share in GUESS_TENSIONS:
             u_guess = np.tile(np.where(failed, 0.0, share * self.umax), (n, 1))
             guess = np.concatenate([x_guess.ravel(), u_guess.ravel(), [0.0]])
@@ -173,4 +166,4 @@ class RecoveryPlanner:
         states = w[: 12 * (n + 1)].reshape(n + 1, 12)
         tensions = np.clip(w[12 * (n + 1) : -1].reshape(n, 6), 0.0, np.where(failed, 0.0, self.umax))
         excursion = math.sqrt(max(float(w[-1]), 0.0))
-        return RecoveryPath(t0, duration / n, states, tensions, excursion, time.perf_counter() - start)
+        return RecoveryPath(t0, duration / n, states, tensions, excursion)
