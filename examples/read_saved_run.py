@@ -10,7 +10,7 @@ import cablesim
 
 folder = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/example-saved")
 if not (folder / "trace.npz").exists():
-    cablesim.run("brachiation-sim2", duration=6.0, out=folder)  # its first grasp comes at 5.5 s
+    cablesim.run("brachiation-sim2", duration=4.0, out=folder)  # its first grasp comes at 3.6 s
 
 run = cablesim.load_run(folder)
 print(f"scenario {run.info['scenario']}, controller {run.info['controller']}, health {run.health['status']}")

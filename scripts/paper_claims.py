@@ -78,7 +78,7 @@ def table_lines(c1: dict, m1: dict, c2: dict, m2: dict) -> list[str]:
     ]  # fmt: skip
     lines = [
         "Paper 001's section V claims on the scenarios' defaults (the paper's NMPC, T = 0.4 s, RK4 "
-        "prediction, on the paper-like robot), 60 s each.",
+        "prediction, cold starts at -u_max, 0, +u_max, on the paper-like robot), 60 s each.",
         "",
         "| claim | what the paper says | where | scenario | our figure | verdict |",
         "|---|---|---|---|---|---|",

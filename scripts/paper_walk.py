@@ -1,7 +1,7 @@
 """Paper 001's NMPC on its paper-like robot: from the paper as written to the scenarios'
-defaults, one change per row, then sweeps of T and N, and of T and a terminal weight with the
-solid line; with ``--smallest`` also the swing preset (the whole-swing cost, several minutes a
-run).
+defaults, one change per row, then the solid line, sweeps of T and N around the defaults, and
+which of the cold starts matter; with ``--smallest`` also the swing preset (the whole-swing
+cost, several minutes a run).
 
     python scripts/paper_walk.py --out OUT [--workers 2] [--smallest]
 
@@ -29,7 +29,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_report import write_table  # noqa: E402
 
 OFFSETS = (0.0, -0.04, -0.02, 0.02, 0.04)
+WARM_ONLY = {"controller.cold_starts": ()}
 PAPER = {  # the paper as written: eq. (18) Euler at one step a stage, T = 0.1 s, the old target
+    **WARM_ONLY,
     "controller.sample_time": 0.1,
     "controller.integrator": "euler",
     "controller.substeps": 1,
@@ -39,26 +41,27 @@ WALK = (  # (label, settings): each row adds one change to the row above
     ("paper as written: Euler, T = 0.1 s, target 0.7 m", PAPER),
     ("+ target 1.6 arm lengths (1.44 m)", {**PAPER, "task.grasp_step": 1.44}),
     ("+ T = 0.4 s (Euler)", {**PAPER, "task.grasp_step": 1.44, "controller.sample_time": 0.4}),
-    ("+ RK4, 4 steps a stage: the scenarios' default", {}),
+    ("+ RK4, 4 steps a stage", WARM_ONLY),
+    ("+ cold starts at -u_max, 0, +u_max besides the warm start: the scenarios' default", {}),
     ("+ a solid line (task.solid_line: the free hand cannot pass it)", {"task.solid_line": True}),
 )
-SWEEPS = tuple(
-    (f"default, T = {period:g} s", {"controller.sample_time": period}) for period in (0.2, 0.3, 0.5)
-) + tuple((f"default, N = {n}", {"controller.horizon": n}) for n in (2, 6, 8))
-SOLID = {"task.solid_line": True}
-SOLID_SWEEPS = tuple(  # around the solid-line row: its T, and a terminal weight against the fold
-    (f"solid line, T = {period:g} s", {**SOLID, "controller.sample_time": period}) for period in (0.36, 0.44)
-) + tuple(
-    (
-        f"solid line, terminal weight {weight:g} on the hand's error at stage N",
-        {**SOLID, "controller.terminal_weight": weight},
+SWEEPS = (
+    tuple((f"default, T = {period:g} s", {"controller.sample_time": period}) for period in (0.2, 0.3, 0.5))
+    + tuple((f"default, N = {n}", {"controller.horizon": n}) for n in (2, 6, 8))
+    + (
+        ("default, one cold start (zero torque)", {"controller.cold_starts": (0.0,)}),
+        ("default, cold starts at -u_max and +u_max only", {"controller.cold_starts": (-1.0, 1.0)}),
     )
-    for weight in (30, 150, 600)
 )
 SMALLEST = (
     (
         "swing preset (its N = 30 stages span the time to a catch planned 4 s ahead)",
-        {"controller.preset": "swing", "controller.swing_time": 4.0, "controller.sample_time": 0.1},
+        {
+            **WARM_ONLY,
+            "controller.preset": "swing",
+            "controller.swing_time": 4.0,
+            "controller.sample_time": 0.1,
+        },
     ),
 )
 
@@ -80,7 +83,7 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--smallest", action="store_true", help="add the swing-preset row (slow)")
     args = parser.parse_args()
-    rows = WALK + SWEEPS + SOLID_SWEEPS + (SMALLEST if args.smallest else ())
+    rows = WALK + SWEEPS + (SMALLEST if args.smallest else ())
     jobs = [
         (s, sets, d) for _, sets in rows for s in ("brachiation-sim1", "brachiation-sim2") for d in OFFSETS
     ]

@@ -124,6 +124,65 @@ def test_sample_time_holds_the_torque_and_a_grasp_starts_a_new_sample():
         first_tick("brachiation-sim1", "run.period=0.1", "controller.sample_time=0.25")
 
 
+# The state from which brachiation-sim1 with the warm start only turns into its fold: the first
+# sample after its second grasp (t = 8.8 s, hand 1 fixed, 1.3 cm below the line, the target
+# 1.44 m ahead).
+FOLD_ENTRY = {
+    "theta": np.array([-1.288251520314633, -2.756160349828511, 0.3059370461923381]),
+    "theta_dot": np.array([1.40343162305163, 0.3972851267364728, -3.7977287861465836]),
+    "target_relative": np.array([2.5102777257547206 - 1.070277725754721, 2.0 - 1.9866199274900564]),
+}
+
+
+def paper_sample(cold_starts: str):
+    """brachiation-sim1's NMPC (its defaults but ``cold_starts``) solving at FOLD_ENTRY."""
+    run = prepare("brachiation-sim1", controller="nmpc", sets=[f"controller.cold_starts={cold_starts}"])
+    run.robot.reset(run.data)
+    obs = replace(run.robot.observe(run.data), t=8.8, grasps=2, **FOLD_ENTRY)
+    run.controller.reset(None)
+    return run.controller, run.controller.step(obs)
+
+
+def test_cold_starts_find_the_lower_cost_plan_where_the_warm_start_folds():
+    """At FOLD_ENTRY the solve from the measured state held still (the phase's first guess)
+    converges to a plan that costs 35 % more than the best of the three cold starts (torque
+    held at -u_max, 0, +u_max; measured 385.9 against 285.5). The plan applied is the lowest of
+    the solves run one start at a time, and it is a trajectory of the prediction model: a numpy
+    RK4 of eq. (3) in 4 steps a stage, with its held torques, reaches each planned node (1e-6),
+    and an adaptive integration (scipy) within RK4's truncation at T = 0.4 s while the body
+    whips at 7 rad/s (measured 0.17 rad/s, 0.05 rad)."""
+    from scipy.integrate import solve_ivp
+
+    from cablesim.robots.brachiation.dynamics import state_derivative
+
+    _, warm = paper_sample("")
+    controller, best = paper_sample("-1,0,1")
+    alone = [paper_sample(fraction)[1].cost for fraction in ("-1", "0", "1")]
+    assert best.cost < 0.8 * warm.cost
+    assert best.cost == pytest.approx(min(alone), rel=1e-6)
+    assert best.extra["start"] == 1 + int(np.argmin(alone))
+    times, xs, us, _ = controller.plan
+    chain = controller.model.chains[1]
+    for k, u in enumerate(us):
+        dt = times[k + 1] - times[k]
+        x, h = xs[k].copy(), dt / 4
+        for _ in range(4):
+            k1 = state_derivative(chain, x, u)
+            k2 = state_derivative(chain, x + h / 2 * k1, u)
+            k3 = state_derivative(chain, x + h / 2 * k2, u)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + state_derivative(chain, x + h * k3, u))
+        assert np.max(np.abs(x - xs[k + 1])) < 1e-6, k
+        exact = solve_ivp(
+            lambda t, q, u=u: state_derivative(chain, q, u), (0.0, dt), xs[k], rtol=1e-10, atol=1e-10
+        ).y[:, -1]
+        assert np.max(np.abs(exact - xs[k + 1])) < 0.3, k
+
+
+def test_cold_starts_are_fractions_of_the_torque_bound():
+    with pytest.raises(SettingsError, match="cold_starts"):
+        first_tick("brachiation-sim1", "controller.cold_starts=0,1.5")
+
+
 def robot_at(theta, task: BrachiationTask, time=1.0, model=None):
     model = model or switchable_model()
     robot = BrachiationRobot(model, task)

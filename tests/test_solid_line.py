@@ -28,12 +28,12 @@ def test_the_hands_get_massless_spheres_that_touch_the_line_only():
 
 
 def test_a_solid_line_stops_the_free_hand_from_below():
-    """Sim 2's second swing carries the free hand 35 cm above the line behind the fixed hand
-    (2.5 s). On a solid line the hand's sphere meets the line: its centre stays the contact
+    """Sim 2's second swing carries the free hand 11.6 cm above the line behind the fixed hand
+    (2.6 s). On a solid line the hand's sphere meets the line: its centre stays the contact
     distance (line radius + hand radius) below the line, less at most 2 mm of the stiff
     contact's give, and it gets there (within 5 mm at the 20 ms ticks of the trace)."""
     plain = cablesim.run("brachiation-sim2", duration=3.0)
-    assert plain.metrics["hand_above_line_max_m"] > 0.3
+    assert plain.metrics["hand_above_line_max_m"] > 0.1
     solid = cablesim.run("brachiation-sim2", duration=3.0, settings={"task.solid_line": True})
     trace = solid.trace
     line = float(trace["const_line_height"])

@@ -16,6 +16,12 @@ With ``solver=sqpmethod`` the paper preset convexifies the Hessian (eigen-clip) 
 cold start only; its warm-started ticks take the exact Hessian (``convexify``), and a warm solve
 that fails is solved again convexified. ``codegen`` runs the whole sqpmethod as generated C.
 
+``cold_starts`` adds solves from the measured state at each sample, the torque held at each
+given fraction of u_max over the horizon (the states rolled out on the prediction model); the
+lowest-cost converged solution of these and the warm-started solve is applied. The OCP is not
+convex: from the shifted last plan alone the paper preset settles in a fold (the cost's nearest
+local minimum, docs/robots/brachiation.md), which starts from a whole-horizon push avoid.
+
 A solve that fails, or that exceeds ``wall_time_cap`` of wall time, is replaced by the last
 feasible plan shifted by one tick; each such tick is counted (status and ``failed``). The
 swing preset plans a new swing from a cold start when a catch is ``retry_after`` late or
@@ -42,7 +48,7 @@ from cablesim.robots.brachiation.dynamics import (
     free_hand_position,
     wrap_angle,
 )
-from cablesim.robots.brachiation.dynamics_symbolic import NX
+from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
 from cablesim.setting_fields import require, setting
 from controllers.brachiation.nmpc_ocp import OcpProblem, OcpWeights, build_ocp, solver_options
 
@@ -115,6 +121,14 @@ class NmpcSettings:
         0.5, "past a missed catch before a new swing is planned", "s", 0.0, 60.0, lo_open=True
     )
     reset_after_failures: int = setting(5, "failed solves in a row before a cold start", "", 1, 10000)
+    cold_starts: tuple[float, ...] = setting(
+        (),
+        "extra solves each sample from the measured state, the torque held at each of these "
+        "fractions of u_max; the lowest-cost converged solution is applied (empty: the warm start only)",
+        "",
+        -1.0,
+        1.0,
+    )
     solver: Literal["ipopt", "fatrop", "sqpmethod"] = setting("ipopt", "NLP solver")
     hessian: Literal["exact", "gauss-newton"] | None = setting(None, "Hessian of the Lagrangian")
     convexify: Literal["always", "cold-start"] | None = setting(
@@ -175,6 +189,13 @@ def _built_ocp(problem: OcpProblem, opts_json: str, hessian, convexify, guard, c
     return ocp
 
 
+def _cost_if_converged(sol, stats) -> float:
+    """A solve's cost, or +inf when it did not converge to a finite answer."""
+    cost = float(np.asarray(sol["f"], dtype=float).ravel()[0])
+    success = bool(stats.get("success", False)) and np.all(np.isfinite(np.asarray(sol["x"], dtype=float)))
+    return cost if success and np.isfinite(cost) else np.inf
+
+
 def _fingerprint(obs) -> bytes:
     """What the tick's OCP depends on in an observation."""
     return np.concatenate(
@@ -231,6 +252,9 @@ class NmpcController:
                 cfg.tol,
             )
             for hand, chain in model.chains.items()
+        }
+        self.rollout_steps = {
+            hand: step_function(chain, cfg.integrator, cfg.substeps) for hand, chain in model.chains.items()
         }
         self.reset(None)
 
@@ -299,7 +323,30 @@ class NmpcController:
         w0 = self._initial_guess(ocp, obs, x_meas, dt)
         t0 = time.perf_counter()
         sol, stats = ocp.solve(w0, p, self.lam_g)
+        if self.cfg.cold_starts:
+            sol, stats = self._best_of_cold_starts(ocp, obs.fixed_hand, x_meas, p, dt, sol, stats)
         return ocp, x_meas, dt, sol, stats, time.perf_counter() - t0
+
+    def _best_of_cold_starts(self, ocp, hand, x_meas, p, dt, sol, stats):
+        """The lowest-cost converged solution among ``(sol, stats)`` and the solves started
+        from the measured state with the torque held at each ``cold_starts`` fraction of u_max;
+        the stats' iterations and wall time are those of all the solves, ``start`` the winner's
+        index (0: the first solve, k: the k-th cold start)."""
+        n, step = self.cfg.horizon, self.rollout_steps[hand]
+        best, best_cost, start = (sol, stats), _cost_if_converged(sol, stats), 0
+        iterations, wall = int(stats.get("iter_count", 0)), float(stats.get("t_wall_total", 0.0))
+        for k, fraction in enumerate(self.cfg.cold_starts, 1):
+            u = fraction * self.model.torque_max
+            xs = [x_meas]
+            for _ in range(n):
+                xs.append(np.asarray(step(xs[-1], u, dt), dtype=float).ravel())
+            cold = ocp.solve(ocp.pack(np.array(xs), np.full(n, u)), p, None)
+            iterations += int(cold[1].get("iter_count", 0))
+            wall += float(cold[1].get("t_wall_total", 0.0))
+            cost = _cost_if_converged(*cold)
+            if cost < best_cost:
+                best, best_cost, start = cold, cost, k
+        return best[0], {**best[1], "iter_count": iterations, "t_wall_total": wall, "start": start}
 
     def step(self, obs) -> StepResult:
         """A new solve at each sample instant and at each switch; between them the last
@@ -363,5 +410,6 @@ class NmpcController:
                 "horizon_time_s": dt * self.cfg.horizon,
                 "fallback": float(fallback),
                 "replans": float(self.replans),
+                "start": float(stats.get("start", 0)),
             },
         )

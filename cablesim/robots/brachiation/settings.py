@@ -152,11 +152,19 @@ SIM2_THETA = (-np.pi, 0.0, np.pi / 2)
 # "Paper 001's section V"): the sampling time T = 0.4 s, a solve every 20 ticks and at each
 # switch (N = 4 stages then span 1.6 s, three quarters of the hanging robot's slowest period,
 # 2.2 s); RK4 in 4 steps a stage in the prediction model (eq. 18's explicit Euler at that T
-# misses the swing); and the target after each grasp 1.6 arm lengths ahead of the fixed hand
-# ("in a position as far as possible", short of the 1.8 m reach).
+# misses the swing); the target after each grasp 1.6 arm lengths ahead of the fixed hand
+# ("in a position as far as possible", short of the 1.8 m reach); and three cold starts besides
+# the warm start at each sample, the torque held at -u_max, 0 and +u_max over the horizon (from
+# the warm start alone the NMPC settles in a fold, a local minimum of its cost).
 PAPER_PERIOD = 0.02  # the loop's tick, which the trace records; the NMPC solves every T
 PAPER_GRASP_STEP = 1.44
-PAPER_CONTROLLER = {"preset": "paper", "sample_time": "0.4", "integrator": "rk4", "substeps": "4"}
+PAPER_CONTROLLER = {
+    "preset": "paper",
+    "sample_time": "0.4",
+    "integrator": "rk4",
+    "substeps": "4",
+    "cold_starts": "-1,0,1",
+}
 # The paper's problem as written on the default robot (T = 0.1 s, Euler, the 0.7 m target): the
 # paper scenarios' defaults before the paper-like robot, which the NMPC machinery's tests and
 # benchmarks keep measuring (``--set`` keys).
@@ -167,6 +175,7 @@ PAPER_AS_WRITTEN = {
     "controller.sample_time": 0.1,
     "controller.integrator": "euler",
     "controller.substeps": 1,
+    "controller.cold_starts": (),
 }
 
 # brachiation-line's layout: task.obstacle_seed=0's draw over the 20 m line, written out so that
