@@ -124,9 +124,8 @@ def test_sample_time_holds_the_torque_and_a_grasp_starts_a_new_sample():
         first_tick("brachiation-sim1", "run.period=0.1", "controller.sample_time=0.25")
 
 
-# The state from which brachiation-sim1 with the warm start only turns into its fold: the first
-# sample after its second grasp (t = 8.8 s, hand 1 fixed, 1.3 cm below the line, the target
-# 1.44 m ahead).
+# A state of brachiation-sim1 with the warm start only on its way into the fold: 0.36 s after
+# its second grasp (t = 8.8 s, hand 1 fixed, 1.3 cm below the line, the target 1.44 m ahead).
 FOLD_ENTRY = {
     "theta": np.array([-1.288251520314633, -2.756160349828511, 0.3059370461923381]),
     "theta_dot": np.array([1.40343162305163, 0.3972851267364728, -3.7977287861465836]),
