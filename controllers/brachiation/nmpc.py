@@ -253,8 +253,10 @@ class NmpcController:
             )
             for hand, chain in model.chains.items()
         }
-        self.rollout_steps = {
-            hand: step_function(chain, cfg.integrator, cfg.substeps) for hand, chain in model.chains.items()
+        self.rollout_steps = {  # the cold starts' rollouts: built only when there are any
+            hand: step_function(chain, cfg.integrator, cfg.substeps)
+            for hand, chain in model.chains.items()
+            if cfg.cold_starts
         }
         self.reset(None)
 
