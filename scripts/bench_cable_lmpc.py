@@ -29,7 +29,7 @@ from cablesim.loop import simulate  # noqa: E402
 from cablesim.runs import prepare  # noqa: E402
 from cablesim.sinks.trace import TraceSink  # noqa: E402
 from controllers.cable.lmpc_qp import NY, SlotMatrix  # noqa: E402
-from controllers.common.qp_seam import QpOptions, QpSolver  # noqa: E402
+from controllers.common.qp import DaqpOptions, OsqpOptions, QpSolver, backend_options  # noqa: E402
 
 
 class Recording:
@@ -120,16 +120,16 @@ def form_agreement(recorded, ctrl) -> dict:
     """Each form's first input against OSQP's at eps = 1e-9, largest relative difference."""
     from controllers.cable.iol_lmpc import WORKING_SET_ROWS
     from controllers.cable.lmpc_stagewise import StagewiseLmpc
-    from controllers.common.qp_seam import KroneckerHessian
+    from controllers.common.qp import KroneckerHessian
 
     pattern = ctrl.problem["slots"].matrix
     kron = KroneckerHessian(ctrl.qp.hessian1, NY)
-    reference = QpSolver("osqp", kron, pattern, QpOptions(eps=1e-9, max_iter=200000))
+    reference = QpSolver(OsqpOptions(eps=1e-9, max_iter=200000), kron, pattern)
     solvers = {
-        "condensed": QpSolver("daqp", kron, pattern, QpOptions()),
-        "working-set": QpSolver("daqp", kron, pattern, QpOptions(working_set=WORKING_SET_ROWS)),
+        "condensed": QpSolver(DaqpOptions(), kron, pattern),
+        "working-set": QpSolver(DaqpOptions(), kron, pattern, working_set=WORKING_SET_ROWS),
     }
-    stagewise = StagewiseLmpc(ctrl.qp, False, QpOptions(eps=1e-6, max_iter=200))  # tighter: HPIPM stalls
+    stagewise = StagewiseLmpc(ctrl.qp, False, eps=1e-6, max_iter=200)  # tighter: HPIPM stalls
     worst = dict.fromkeys([*solvers, "stagewise"], 0.0)
     for rec in recorded:
         q, _, values, lo, hi = recorded_qp(rec, ctrl)
@@ -196,7 +196,7 @@ def backend_agreement(recorded, ctrl):
     """Every backend through the seam on the recorded QPs against a tightly solved OSQP."""
     diffs = {}
     reference = QpSolver(
-        "osqp", ctrl.qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=1e-9, max_iter=100000)
+        OsqpOptions(eps=1e-9, max_iter=100000), ctrl.qp.hessian, ctrl.problem["slots"].matrix
     )
     firsts = []
     for rec in recorded:
@@ -205,7 +205,7 @@ def backend_agreement(recorded, ctrl):
         firsts.append(reference.solve().x[:NY])
     for backend in ("osqp", "daqp"):  # hpipm takes the stage-wise form: form_agreement
         solver = QpSolver(
-            backend, ctrl.qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=1e-9, max_iter=100000)
+            backend_options(backend, 1e-9, 100000), ctrl.qp.hessian, ctrl.problem["slots"].matrix
         )
         worst = 0.0
         for rec, ref in zip(recorded, firsts, strict=True):
@@ -238,8 +238,8 @@ def sparse_formulation(recorded, ctrl):
         np.concatenate([dynamics.col, (NY * j + c).ravel()]),
         (nx * n + NY * n, (NY + nx) * n),
     )
-    solver = QpSolver("osqp", hessian.toarray(), slots.matrix, QpOptions(eps=ctrl.settings.eps))
-    condensed = QpSolver("osqp", qp.hessian, ctrl.problem["slots"].matrix, QpOptions(eps=ctrl.settings.eps))
+    solver = QpSolver(OsqpOptions(eps=ctrl.settings.eps), hessian.toarray(), slots.matrix)
+    condensed = QpSolver(OsqpOptions(eps=ctrl.settings.eps), qp.hessian, ctrl.problem["slots"].matrix)
     times, condensed_times, iterations, diffs = [], [], [], []
     for rec in recorded:
         cq, _, cvalues, clo, chi = recorded_qp(rec, ctrl)

@@ -1,11 +1,11 @@
-"""The per-run metrics of a snapped cable (cablesim/robots/cable/adapter.py, failure_metrics)
+"""The per-run metrics of a snapped cable (cablesim/robots/cable/failure_metrics.py)
 on a constructed trace whose answers are known, and on a real run."""
 
 import numpy as np
 import pytest
 
 import cablesim
-from cablesim.robots.cable.adapter import failure_metrics
+from cablesim.robots.cable.failure_metrics import failure_metrics
 
 
 def constructed_trace():

@@ -1,5 +1,5 @@
-"""The five-cable recovery after a snapped cable (controllers/cable/cable_failure.py) and its
-statics (cablesim/robots/cable/five_cable_statics.py), against MuJoCo's own computation."""
+"""The five-cable recovery after a snapped cable (controllers/cable/five_cable_recovery.py) and
+its statics (cablesim/robots/cable/five_cable_statics.py), against MuJoCo's own computation."""
 
 import json
 import math
@@ -16,7 +16,8 @@ from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_
 from cablesim.robots.cable.five_cable_statics import rest_margins, resting_orientations, tilt_grid, tilt_of
 from cablesim.rotations import free_joint_pose, quat_from_euler, rotation_from_euler, rotation_from_quat
 from controllers.cable.five_cable_step import Rk4Step, numpy_step
-from controllers.cable.recovery_plan import STAGES, RecoveryPlanner
+from controllers.cable.recovery_plan import RecoveryPlanner
+from controllers.cable.recovery_settings import RecoverySettings
 from tests.test_cable_dynamics import actuator_moments, frame_map, random_states, rel_err
 from tests.test_workspace import cli
 
@@ -157,8 +158,9 @@ def test_the_recovery_path_is_a_trajectory_of_the_model_that_ends_at_rest_in_muj
     failed = np.zeros(6, bool)
     failed[FAILED] = True
     t0, x0 = detection_state
-    path = RecoveryPlanner(dyn)(t0, x0, x0[:3], failed)
-    assert path is not None and path.states.shape == (STAGES + 1, 12)
+    settings = RecoverySettings()
+    path = RecoveryPlanner(dyn, settings)(t0, x0, x0[:3], failed)
+    assert path is not None and path.states.shape == (settings.path_stages + 1, 12)
     assert np.abs(path.states[0] - x0).max() < 1e-9
     moved, _, _ = numpy_step(dyn, path.states[:-1], path.tensions, path.step)  # the shooting's defects
     assert np.abs(moved - path.states[1:]).max() < 1e-6

@@ -14,9 +14,9 @@ from cablesim.runs import prepare
 from controllers.cable.iol_lmpc import WORKING_SET_FROM, IolLmpcSettings, qp_form_for
 from controllers.cable.lmpc_qp import CondensedLmpc, double_integrator
 from controllers.cable.lmpc_stagewise import StagewiseLmpc
-from controllers.common.qp_seam import KroneckerHessian, QpOptions, QpSolver
+from controllers.common.qp import DaqpOptions, KroneckerHessian, QpSolver
 
-TIGHT = QpOptions(eps=1e-9, max_iter=100000)
+TIGHT = DaqpOptions(max_iter=100000)
 
 
 def record(horizon: int, duration: float, *sets: str):
@@ -69,8 +69,8 @@ def test_the_stagewise_problem_gives_the_condensed_answer(soft):
     """On 1 s of recorded QPs (the bounds bind over the first 0.25 s, then not), HPIPM on the
     stage-wise form against DAQP on the condensed one, every input of the horizon."""
     ctrl, recs = soft
-    condensed = QpSolver("daqp", ctrl.qp.hessian, ctrl.problem["slots"].matrix, TIGHT)
-    stagewise = StagewiseLmpc(ctrl.qp, hard=False, options=QpOptions(eps=1e-6, max_iter=200))
+    condensed = QpSolver(TIGHT, ctrl.qp.hessian, ctrl.problem["slots"].matrix)
+    stagewise = StagewiseLmpc(ctrl.qp, hard=False, eps=1e-6, max_iter=200)
     active = 0
     for rec in recs[::3]:
         want = condensed_answer(ctrl, rec, condensed)
@@ -88,8 +88,8 @@ def test_the_stagewise_problem_gives_the_condensed_answer(soft):
 def test_the_stagewise_hard_terminal_gives_the_condensed_answer():
     ctrl, recs = record(20, 0.6, "controller.terminal=hard")
     problem = ctrl.problem
-    condensed = QpSolver("daqp", ctrl.qp.hessian, problem["slots"].matrix, TIGHT)
-    stagewise = StagewiseLmpc(ctrl.qp, hard=True, options=QpOptions(eps=1e-6, max_iter=200))
+    condensed = QpSolver(TIGHT, ctrl.qp.hessian, problem["slots"].matrix)
+    stagewise = StagewiseLmpc(ctrl.qp, hard=True, eps=1e-6, max_iter=200)
     compared = 0
     for rec in recs[::4]:
         q, _ = ctrl.qp.objective_terms(rec["xi0"], rec["xi_ref"], rec["v_ref"], rec["v_prev"])
@@ -117,8 +117,8 @@ def test_the_working_set_gives_every_rows_answer_at_a_long_horizon():
     ctrl, recs = record(100, 0.4)
     kron = KroneckerHessian(ctrl.qp.hessian1, 6)
     pattern = ctrl.problem["slots"].matrix
-    every = QpSolver("daqp", kron, pattern, TIGHT)
-    working = QpSolver("daqp", kron, pattern, QpOptions(eps=1e-9, max_iter=100000, working_set=6))
+    every = QpSolver(TIGHT, kron, pattern)
+    working = QpSolver(TIGHT, kron, pattern, working_set=6)
     binding = 0
     for rec in recs:
         want, got = condensed_answer(ctrl, rec, every), condensed_answer(ctrl, rec, working)

@@ -27,9 +27,10 @@ from cablesim.codegen import compile_function
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
 from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
+from controllers.common.condensing import condense
+from controllers.common.qp import solve_dense
 
 ca = lazy_module("casadi")
-daqp = lazy_module("daqp")
 
 
 @dataclass(frozen=True)
@@ -145,16 +146,8 @@ class RtiTracker:
         self.x_bar[0] = x_meas
         f, a, b, heights, grads, res, jac = self._linearize(dt, goal)
         gaps = f - self.x_bar[1:]
-        width = NX + n + 1  # dx_k = S_k [dx_0; dU; 1]: S_{k+1} = A_k S_k + [0, B_k e_k, c_k]
-        s = np.zeros((NX, width))
-        s[:, :NX] = np.eye(NX)
-        rows = np.empty((n, NX, width))
-        for k in range(n):
-            s = a[k] @ s
-            s[:, NX + k] += b[k]
-            s[:, -1] += gaps[k]
-            rows[k] = s
-        g, h0, phi = rows[:, :, NX : NX + n], rows[:, :, -1], rows[:, :, :NX]
+        condensed = condense(a, b.reshape(n, NX, 1), gaps)  # dx_(k+1) = Phi_k dx_0 + G_k dU + h_k
+        g, h0, phi = condensed.inputs, condensed.offset, condensed.initial
         flat_g = g.reshape(n * NX, n)
         track = (self.x_bar[1:] - x_ref[1:]).reshape(-1) + h0.reshape(-1)
         over = heights + np.einsum("ki,ki->k", grads, h0) > 0.0  # the line rows that bind
@@ -182,11 +175,11 @@ class RtiTracker:
         iterations = 0
         moves = rows @ du
         if np.any(du < lo) or np.any(du > hi) or np.any(moves < row_lo) or np.any(moves > row_hi):
-            upper, lower = np.concatenate([hi, row_hi]), np.concatenate([lo, row_lo])
-            du, _, flag, info = daqp.solve(hess, grad, rows, upper, lower)
-            if flag < 1:  # the reachable set and the plan part ways (a fresh plan): the box alone
-                du, _, _, info = daqp.solve(hess, grad, np.zeros((0, n)), hi, lo)
-            du, iterations = np.asarray(du, dtype=float), int(info.get("iterations", 0))
+            result = solve_dense(hess, grad, lo, hi, rows, row_lo, row_hi)
+            if not result.solved:  # the reachable set and the plan part ways (a fresh plan): the box alone
+                result = solve_dense(hess, grad, lo, hi)
+            du = result.x if result.x is not None else np.clip(du, lo, hi)
+            iterations = result.iterations
         # d grad / d x_0 of this QP: its feedback gain, for a tick whose step comes too late
         sens = qg.T @ phi.reshape(n * NX, NX) + end_g.T @ (self.end_weight * jac[k] @ phi[k])
         sens += self.w_line * line_g.T @ np.einsum("ki,kij->kj", grads[over], phi[over])

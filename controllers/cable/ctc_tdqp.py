@@ -44,8 +44,6 @@ class CtcTdqpController(PidBaseline):
         self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
 
     def step(self, obs) -> StepResult:
-        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
-            return self.recovery.step(obs)
         t_tick, obs = self.predicted(obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         rot_ref = rotation_from_euler(pose[3:])

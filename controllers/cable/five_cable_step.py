@@ -1,5 +1,5 @@
 """One RK4 step of the cable robot's model and its Jacobians, for the five-cable recovery
-(controllers/cable/cable_failure.py): ``x+ = F(x, u)`` over ``h`` for x = [y; y'],
+(controllers/cable/five_cable_recovery.py): ``x+ = F(x, u)`` over ``h`` for x = [y; y'],
 x' = [y'; P(y, y') + W(y) u] (paper 000 eq. 4) with all six tensions as the input (a failed
 cable's column is dropped by the caller), and ``dF/dx`` (12 x 12), ``dF/du`` (12 x 6).
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from cablesim.codegen import compile_function
+from cablesim.integrators import rk4_step
 from cablesim.lazy import lazy_module
 from cablesim.robots.cable.dynamics import output_affine_batch
 from cablesim.robots.cable.dynamics_symbolic import output_map
@@ -29,11 +30,7 @@ def _symbolic(dyn, n: int, h: float):
     drift, gain, _ = one(xs[:6], xs[6:])
     rate = ca.Function("rate", [xs, us], [ca.vertcat(xs[6:], drift + gain @ us)], {"cse": True})
     x, u = ca.MX.sym("x", 12), ca.MX.sym("u", 6)
-    k1 = rate(x, u)
-    k2 = rate(x + 0.5 * h * k1, u)
-    k3 = rate(x + 0.5 * h * k2, u)
-    k4 = rate(x + h * k3, u)
-    moved = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    moved = rk4_step(rate, x, u, h)
     outputs = [moved, ca.vec(ca.jacobian(moved, x)), ca.vec(ca.jacobian(moved, u))]
     stage = ca.Function("stage", [x, u], outputs)
     states, inputs = ca.MX.sym("states", 12, n), ca.MX.sym("inputs", 6, n)
@@ -52,15 +49,11 @@ def numpy_step(dyn, states: np.ndarray, inputs: np.ndarray, h: float):
 
 
 def _rk4(dyn, states: np.ndarray, inputs: np.ndarray, h: float) -> np.ndarray:
-    def rate(x):
+    def rate(x, u):
         drift, gain = output_affine_batch(dyn, x[:, :6], x[:, 6:])
-        return np.concatenate([x[:, 6:], drift + np.einsum("nij,nj->ni", gain, inputs)], axis=1)
+        return np.concatenate([x[:, 6:], drift + np.einsum("nij,nj->ni", gain, u)], axis=1)
 
-    k1 = rate(states)
-    k2 = rate(states + 0.5 * h * k1)
-    k3 = rate(states + 0.5 * h * k2)
-    k4 = rate(states + h * k3)
-    return states + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return rk4_step(rate, states, inputs, h)
 
 
 class Rk4Step:

@@ -1,5 +1,7 @@
 """``hold``: cable tensions that cancel gravity and the current bias wrench (zero commanded
-acceleration): u = J^-1 (C xd + D), paper 000 eq. (2) with xdd = 0."""
+acceleration): u = J^-1 (C xd + D), paper 000 eq. (2) with xdd = 0. It knows nothing of cable
+failures; the installed plugin is it wrapped by the recovery supervisor
+(controllers/cable/plugins.py)."""
 
 from __future__ import annotations
 
@@ -7,7 +9,6 @@ from dataclasses import dataclass
 
 from cablesim.protocol import StepResult
 from cablesim.robots.cable.dynamics import solve_small
-from controllers.cable.cable_failure import RecoveryHandover
 
 
 @dataclass(frozen=True)
@@ -22,14 +23,11 @@ class HoldController:
     def __init__(self, model, settings: HoldSettings, period: float):
         self.model = model
         self.period = period
-        self.recovery = RecoveryHandover(model, period)
 
     def reset(self, observation) -> None:
-        self.recovery.reset()
+        """Nothing to forget: each tick stands alone."""
 
     def step(self, obs) -> StepResult:
-        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
-            return self.recovery.step(obs)
         jac = self.model.structure_matrix(obs.position, obs.rotation)
         u = solve_small(jac, self.model.bias(obs.rotation, obs.omega))
         return StepResult(command=u)

@@ -2,7 +2,7 @@
 
 Each tick: measure the pose y and its rate, evaluate y'' = P(X) + W(X) u along the horizon
 (§4, eq. 4) and map 0 <= u <= umax onto v (§5.1, ``mapping``) in one compiled call
-(controllers/cable/horizon_map.py), solve the QP of eq. (10)-(14) through the QP seam (DAQP by
+(controllers/cable/horizon_map.py), solve the QP of eq. (10)-(14) through the QP layer (DAQP by
 default; built once, warm-started; condensed, on a working set of its bound rows at long
 horizons, or stage-wise with HPIPM: ``qp_form``), and apply u = W^-1 (v_0 - P) (eq. 16).
 """
@@ -19,7 +19,6 @@ import numpy as np
 from cablesim.errors import SolverError
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import require, setting
-from controllers.cable.cable_failure import RecoveryHandover
 from controllers.cable.horizon_map import HorizonMap
 from controllers.cable.lmpc_qp import (
     NY,
@@ -31,7 +30,7 @@ from controllers.cable.lmpc_qp import (
 from controllers.cable.lmpc_stagewise import StagewiseLmpc
 from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
-from controllers.common.qp_seam import KroneckerHessian, QpOptions, QpSolver
+from controllers.common.qp import KroneckerHessian, QpSolver, backend_options
 
 WORKING_SET_FROM = 50  # auto: the working-set form from this horizon on (the measured crossover)
 WORKING_SET_ROWS = 48  # the working set's first size (it doubles when the binding rows need more)
@@ -74,7 +73,7 @@ class IolLmpcSettings:
     target: Literal["preview", "steady"] = setting("preview", "references along the horizon or eq. (15)")
     eps: float = setting(1e-5, "QP tolerance (OSQP eps_abs = eps_rel)", "", 1e-10, 0.1)
     max_iter: int = setting(4000, "QP solver iterations", "", 10, 10**7)
-    qp_solver: Literal["osqp", "daqp"] = setting("daqp", "QP backend (controllers/common/qp_seam.py)")
+    qp_solver: Literal["osqp", "daqp"] = setting("daqp", "QP backend (controllers/common/qp/)")
     qp_form: Literal["auto", "condensed", "working-set", "stagewise"] = setting(
         "auto",
         "the QP's form: condensed (every bound row to the backend), working-set (condensed, the rows given "
@@ -147,7 +146,6 @@ class IolLmpcController:
             else None
         )
         self.in_flight = InFlight(settings.delay, period, period)  # v: exact steps of the double integrator
-        self.recovery = RecoveryHandover(model, period)
         self.actuator = ActuatorInverse(settings.actuator_response, 0.0, umax)
         self.problem = self._build(self.qp, hard=settings.terminal == "hard")
         self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
@@ -176,19 +174,15 @@ class IolLmpcController:
         a_mat = slots.with_values(values)
         m = a_mat.shape[0]
         solver = QpSolver(
-            self.settings.qp_solver,
+            backend_options(self.settings.qp_solver, self.settings.eps, self.settings.max_iter),
             KroneckerHessian(qp.hessian1, NY),
             a_mat,
-            QpOptions(
-                eps=self.settings.eps,
-                max_iter=self.settings.max_iter,
-                unconstrained_first=self.settings.unconstrained_first,
-                working_set=WORKING_SET_ROWS if self.qp_form == "working-set" else 0,
-            ),
+            unconstrained_first=self.settings.unconstrained_first,
+            working_set=WORKING_SET_ROWS if self.qp_form == "working-set" else 0,
         )
         stagewise = None
         if self.qp_form == "stagewise":
-            stagewise = StagewiseLmpc(qp, hard, QpOptions(eps=min(self.settings.eps, 1e-6), max_iter=200))
+            stagewise = StagewiseLmpc(qp, hard, eps=min(self.settings.eps, 1e-6), max_iter=200)
         box_values = np.ones(n * NY)
         return {
             "qp": qp,
@@ -210,7 +204,6 @@ class IolLmpcController:
         self.last_rate: np.ndarray | None = None  # y_dot at the previous tick
         self._states = np.zeros((self.settings.horizon, 2 * NY))
         self.in_flight.reset()
-        self.recovery.reset()
         self.actuator.reset()
 
     def _targets(self, t: float, reference):
@@ -231,8 +224,6 @@ class IolLmpcController:
         return states
 
     def step(self, obs) -> StepResult:
-        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
-            return self.recovery.step(obs)
         xi0 = np.concatenate([obs.pose, obs.pose_rate])
         t = obs.t
         if self.in_flight.delay > 0:  # the state when this tick's v starts to act, under the v's in flight

@@ -10,7 +10,6 @@ import numpy as np
 
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import setting
-from controllers.cable.cable_failure import RecoveryHandover
 from controllers.cable.in_flight import predicted_observation, tension_in_flight
 from controllers.common.actuator import ActuatorInverse
 
@@ -96,13 +95,11 @@ class PidBaseline:
         self.kp, self.kd, self.ki = loop_gains(settings)
         self.integral = ErrorIntegral(6, settings.integral_band, period)
         self.in_flight = tension_in_flight(settings.delay, period)
-        self.recovery = RecoveryHandover(model, period)
         self.actuator = ActuatorInverse(settings.actuator_response, 0.0, model.params.tension_max)
 
     def reset(self, observation) -> None:
         self.integral.reset()
         self.in_flight.reset()
-        self.recovery.reset()
         self.actuator.reset()
 
     def predicted(self, obs):
@@ -114,8 +111,6 @@ class IolPdController(PidBaseline):
     Settings = IolPdSettings
 
     def step(self, obs) -> StepResult:
-        if self.recovery.engaged(obs):  # a slack cable (controllers/cable/cable_failure.py)
-            return self.recovery.step(obs)
         t_tick, obs = self.predicted(obs)
         pose, rate, acc = (a[0] for a in obs.reference.sample(obs.t))
         error = pose - obs.pose

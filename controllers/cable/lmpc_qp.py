@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from cablesim.lazy import lazy_module
+from controllers.common.condensing import condense
 
 NY = 6
 linalg = lazy_module("scipy.linalg")
@@ -46,12 +47,9 @@ class CondensedLmpc:
         self.n = n
         self.a, self.b = double_integrator(period)
         a1, b1 = scalar_double_integrator(period)
-        self.phi1 = np.vstack([np.linalg.matrix_power(a1, j) for j in range(1, n + 1)])  # (2n, 2)
-        gamma1 = np.zeros((2 * n, n))
-        for j in range(n):  # row pair j: [y; y_dot] at stage j + 1
-            for i in range(j + 1):
-                gamma1[2 * j : 2 * j + 2, i] = (np.linalg.matrix_power(a1, j - i) @ b1).ravel()
-        self.gamma1 = gamma1
+        chain = condense(np.broadcast_to(a1, (n, 2, 2)), np.broadcast_to(b1, (n, 2, 1)))
+        self.phi1 = chain.initial.reshape(2 * n, 2)  # row pair j: [y; y_dot] at stage j + 1
+        self.gamma1 = gamma1 = chain.inputs.reshape(2 * n, n)
         q1 = np.diag([q, 0.0])  # H' Q H on one output: its position only
         self.terminal1 = np.zeros((2, 2))
         if terminal_weight > 0:

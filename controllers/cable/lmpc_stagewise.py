@@ -25,7 +25,7 @@ import numpy as np
 
 from cablesim.lazy import lazy_module
 from controllers.cable.lmpc_qp import NY, CondensedLmpc, SlotMatrix
-from controllers.common.qp_seam import QpOptions, QpSolver
+from controllers.common.qp import HpipmOptions, QpSolver
 
 sp = lazy_module("scipy.sparse")
 
@@ -43,10 +43,10 @@ def _dense_block(rows, cols, r0: int, c0: int, block: np.ndarray) -> None:
 
 class StagewiseLmpc:
     """The stage-wise QP of the LMPC with the weights of ``condensed`` (its horizon, Q, R, S and
-    terminal weight), built once behind the QP seam (backend ``hpipm``); each tick gives it
+    terminal weight), built once on the QP layer's HPIPM backend; each tick gives it
     the linear term, the bound rows G_k and their bounds."""
 
-    def __init__(self, condensed: CondensedLmpc, hard: bool, options: QpOptions):
+    def __init__(self, condensed: CondensedLmpc, hard: bool, eps: float = 1e-6, max_iter: int = 200):
         n = condensed.n
         self.n, self.hard = n, hard
         self.q, self.r, self.s = condensed.weights
@@ -88,10 +88,8 @@ class StagewiseLmpc:
         self.g_slots = np.concatenate([self._g_slot_range(k) for k in range(n)])
         self.l, self.u = np.zeros(row), np.zeros(row)
         self.lin = np.zeros(nz)
-        options = QpOptions(
-            eps=options.eps, max_iter=options.max_iter, stages=(n, [NX] * (n + 1), [NU] * n + [0], ng)
-        )
-        self.solver = QpSolver("hpipm", self.hessian, self.slots.with_values(self.values), options)
+        options = HpipmOptions(stages=(n, [NX] * (n + 1), [NU] * n + [0], ng), eps=eps, max_iter=max_iter)
+        self.solver = QpSolver(options, self.hessian, self.slots.with_values(self.values))
         self.lbx = np.full(nz, -np.inf)
         self.ubx = np.full(nz, np.inf)
 

@@ -1,1 +1,1 @@
-"""What the controllers of both robots use: the QP seam and its backends, the solver guard."""
+"""What the controllers of both robots use: the QP layer (``qp/``), condensing, the solver guard."""

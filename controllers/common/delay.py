@@ -15,6 +15,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cablesim.integrators import rk4_step
+
 Dynamics = Callable[[np.ndarray, np.ndarray], np.ndarray]  # (state, command) -> d state / dt
 
 
@@ -64,11 +66,7 @@ class InFlight:
             n = max(1, math.ceil(duration / self.max_step - 1e-9))
             h = duration / n
             for _ in range(n):
-                k1 = dynamics(x, u)
-                k2 = dynamics(x + 0.5 * h * k1, u)
-                k3 = dynamics(x + 0.5 * h * k2, u)
-                k4 = dynamics(x + h * k3, u)
-                x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+                x = rk4_step(dynamics, x, u, h)
         return x
 
     def mean_command(self, t0: float, t1: float) -> np.ndarray | None:

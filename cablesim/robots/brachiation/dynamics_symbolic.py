@@ -5,6 +5,7 @@ expressions as the numpy model (:mod:`cablesim.robots.brachiation.dynamics`, eva
 
 from __future__ import annotations
 
+from cablesim.integrators import rk4_step
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position, state_derivative
 
@@ -24,11 +25,7 @@ def step_function(chain: LinkChain, integrator: str, substeps: int):
         if integrator == "euler":
             xk = xk + h * state_derivative(chain, xk, u, ca)
         else:
-            k1 = state_derivative(chain, xk, u, ca)
-            k2 = state_derivative(chain, xk + 0.5 * h * k1, u, ca)
-            k3 = state_derivative(chain, xk + 0.5 * h * k2, u, ca)
-            k4 = state_derivative(chain, xk + h * k3, u, ca)
-            xk = xk + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            xk = rk4_step(lambda x_, u_: state_derivative(chain, x_, u_, ca), xk, u, h)
     return ca.Function("F", [x, u, dt], [xk])
 
 

@@ -26,6 +26,8 @@ from cablesim.protocol import (
 )
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
 from cablesim.robots.cable.estimation.faults import SensorFaults
+from cablesim.robots.cable.failure_metrics import anchor_box, failure_metrics, rms
+from cablesim.robots.cable.recovery_criteria import RECOVERY
 from cablesim.robots.cable.reference import make_reference
 from cablesim.robots.cable.settings import SCENARIOS, CablePlant, CableTask, edit_plant, edit_task
 from cablesim.rotations import (
@@ -171,7 +173,6 @@ SNAPPED_CABLE_CASES = {  # every cable, early and late, on the paper's reference
     for t in (1.0, 1.5)  # the battery runs 5 s: 3.5 s or more left to come to rest
     for i in range(1, N_CABLES + 1)
 }
-RECOVERY = {"excursion_m": 0.2, "tilt_deg": 15.0, "rest_s": 3.0}  # the snapped-cable category's criteria
 
 
 class CableRobot(RobotBase):
@@ -414,10 +415,10 @@ class CableRobot(RobotBase):
         umax = trace["const_umax"]
         violations = np.any((cmd < -1e-6) | (cmd > umax + 1e-6), axis=1)
         return {
-            "position_rms_m": _rms(pos_err),
-            "position_rms_settled_m": _rms(pos_err[settled]) if settled.any() else None,
+            "position_rms_m": rms(pos_err),
+            "position_rms_settled_m": rms(pos_err[settled]) if settled.any() else None,
             "position_max_settled_m": float(pos_err[settled].max()) if settled.any() else None,
-            "orientation_rms_rad": _rms(trace["orientation_error"]),
+            "orientation_rms_rad": rms(trace["orientation_error"]),
             "tension_requested_min_N": float(cmd.min()),
             "tension_requested_max_N": float(cmd.max()),
             "tension_violation_ticks": int(violations.sum()),
@@ -440,10 +441,10 @@ class CableRobot(RobotBase):
             rest = row.get("failure_time_to_rest_s")
             return (
                 row.get("failure_lost") is False
-                and (row.get("failure_excursion_max_m") or np.inf) <= RECOVERY["excursion_m"]
-                and (row.get("failure_tilt_max_deg") or np.inf) <= RECOVERY["tilt_deg"]
+                and (row.get("failure_excursion_max_m") or np.inf) <= RECOVERY.excursion_m
+                and (row.get("failure_tilt_max_deg") or np.inf) <= RECOVERY.tilt_deg
                 and rest is not None
-                and rest <= RECOVERY["rest_s"]
+                and rest <= RECOVERY.rest_s
                 and row.get("failure_intact_tension_violation_ticks") == 0
             )
         settled = row.get("position_rms_settled_m")
@@ -575,87 +576,6 @@ def reference_positions(reference, duration: float) -> np.ndarray:
     return pose[:, :3]
 
 
-REST_SPEED = 0.01  # m/s: "at rest" after a cable failure, with REST_ANGULAR_SPEED, for REST_HOLD
-REST_ANGULAR_SPEED = 0.05  # rad/s
-REST_HOLD = 0.5  # s
-LOST_TILT_DEG = 30.0
-REACQUIRED_M = 0.01  # the reference is re-acquired after a failure once the platform is this close
-
-
-def anchor_box(anchors: np.ndarray) -> np.ndarray:
-    """Rows min and max of x, y, z: the anchors' bounding box, reaching down to the floor
-    (z = 0) since the platform hangs below the anchors."""
-    low, high = anchors.min(axis=0), anchors.max(axis=0)
-    low[2] = min(low[2], 0.0)
-    return np.array([low, high])
-
-
-def tilt_deg(pose: np.ndarray) -> np.ndarray:
-    """The angle between the platform's z axis and the vertical: cos = cos(roll) cos(pitch)."""
-    return np.degrees(np.arccos(np.clip(np.cos(pose[:, 3]) * np.cos(pose[:, 4]), -1.0, 1.0)))
-
-
-def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
-    """After ``plant.cable_failure``: the detection delay; the largest excursion from the
-    position at the failure until at rest (to the end if never); the largest tilt; the time to
-    rest (linear speed < 1 cm/s and angular speed < 0.05 rad/s, held 0.5 s); the intact cables'
-    requests outside [0, umax]; whether the platform is lost (tilt > 30 deg, out of the anchors'
-    box, or a non-finite state); the position RMS from rest to the end; and, when the controller
-    reports the ticks it tracks the reference itself (``extra_recovery_on_reference``), the time
-    until the platform is first within 1 cm of it there (``post_failure_reacquired_s``) and the
-    position RMS of those ticks from then on (``post_failure_tracking_rms_m``). Empty without a
-    failure."""
-    kinds = trace.get("event_kind")
-    if kinds is None or not np.any(kinds == "cable_failure"):
-        return {}
-    k = int(np.flatnonzero(kinds == "cable_failure")[0])
-    t_fail, cable = float(trace["event_t"][k]), int(trace["event_cable"][k]) - 1
-    t, pose = trace["t"], trace["pose"]
-    after = t >= t_fail - 1e-9
-    out: dict = {"failure_time_s": t_fail, "failure_cable": cable + 1}
-    detected = (
-        np.flatnonzero(after & (trace["failed_cables"][:, cable] > 0)) if "failed_cables" in trace else []
-    )
-    out["failure_detection_delay_s"] = float(t[detected[0]] - t_fail) if len(detected) else None
-    if not after.any():
-        return out
-    p, start = pose[after], pose[after][0, :3]
-    tilt = tilt_deg(p)
-    box = np.asarray(trace["const_anchor_box"]).reshape(2, 3)
-    finite = bool(np.isfinite(p).all())
-    out["failure_tilt_max_deg"] = float(np.max(tilt))
-    intact = np.delete(trace["command"][after], cable, axis=1)
-    umax = np.delete(np.asarray(trace["const_umax"]), cable)
-    out["failure_intact_tension_violation_ticks"] = int(
-        np.any((intact < -1e-6) | (intact > umax + 1e-6), axis=1).sum()
-    )
-    outside = np.any((p[:, :3] < box[0]) | (p[:, :3] > box[1]))
-    out["failure_lost"] = bool(not finite or np.max(tilt) > LOST_TILT_DEG or outside)
-    qvel = trace["qvel"][after]
-    still = (np.linalg.norm(qvel[:, :3], axis=1) < REST_SPEED) & (
-        np.linalg.norm(qvel[:, 3:6], axis=1) < REST_ANGULAR_SPEED
-    )
-    ta = t[after]
-    rest = None
-    for i in np.flatnonzero(still):
-        later = ta >= ta[i] + REST_HOLD - 1e-9
-        if later.any() and still[i : int(np.argmax(later)) + 1].all():
-            rest = i
-            break
-    out["failure_time_to_rest_s"] = float(ta[rest] - t_fail) if rest is not None else None
-    until = slice(None) if rest is None else slice(0, rest + 1)  # the failure's excursion: until rest
-    out["failure_excursion_max_m"] = float(np.max(np.linalg.norm(p[until, :3] - start, axis=1)))
-    errors = trace["position_error"][after][rest:] if rest is not None else None
-    out["post_failure_position_rms_m"] = _rms(errors) if errors is not None and errors.size else None
-    if "extra_recovery_on_reference" in trace:  # tracking the reference itself again, from within 1 cm
-        on = after & (np.nan_to_num(trace["extra_recovery_on_reference"]) > 0)
-        near = np.flatnonzero(on & (trace["position_error"] <= REACQUIRED_M))
-        out["post_failure_reacquired_s"] = float(t[near[0]] - t_fail) if near.size else None
-        later = on & (t >= t[near[0]]) if near.size else None
-        out["post_failure_tracking_rms_m"] = _rms(trace["position_error"][later]) if near.size else None
-    return out
-
-
 def _sensing_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     """FK and filter error (estimate minus truth), RMS and max, with task.sensing=lengths."""
     if "fk_error" not in trace:
@@ -665,9 +585,9 @@ def _sensing_metrics(trace: Mapping[str, np.ndarray]) -> dict:
         err = trace[key]
         position = np.linalg.norm(err[:, :3], axis=1)
         angle = np.linalg.norm(err[:, 3:], axis=1)
-        out[f"{name}_position_rms_m"] = _rms(position)
+        out[f"{name}_position_rms_m"] = rms(position)
         out[f"{name}_position_max_m"] = float(position.max())
-        out[f"{name}_orientation_rms_rad"] = _rms(angle)
+        out[f"{name}_orientation_rms_rad"] = rms(angle)
         out[f"{name}_orientation_max_rad"] = float(angle.max())
     fk_time = trace["fk_time_s"]
     out["fk_failures"] = int(np.count_nonzero(~trace["fk_ok"].astype(bool)))
@@ -689,7 +609,3 @@ def pose_difference(pose: np.ndarray, truth: np.ndarray) -> np.ndarray:
     d = np.asarray(pose, dtype=float) - truth
     d[3:] = -((-d[3:] + math.pi) % (2 * math.pi) - math.pi)
     return d
-
-
-def _rms(x: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(x))))

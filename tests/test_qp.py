@@ -1,5 +1,5 @@
-"""The QP-solver seam: every backend gives OSQP's answer on the controller's own QPs, and the
-fixed sparsity is enforced."""
+"""The QP layer: every backend and wrapper gives OSQP's answer on the controller's own QPs, the
+fixed sparsity is enforced, and the one-shot dense QP meets closed forms."""
 
 import numpy as np
 import pytest
@@ -8,9 +8,19 @@ from recording import Recording
 
 from cablesim.loop import simulate
 from cablesim.runs import prepare
-from controllers.common.qp_seam import BACKENDS, KroneckerHessian, QpOptions, QpSeamError, QpSolver, QpStatus
+from controllers.common.qp import (
+    BACKENDS,
+    HpipmOptions,
+    KroneckerHessian,
+    OsqpOptions,
+    QpError,
+    QpSolver,
+    QpStatus,
+    backend_options,
+    solve_dense,
+)
 
-TIGHT = QpOptions(eps=1e-9, max_iter=100000)
+TIGHT = OsqpOptions(eps=1e-9, max_iter=100000)
 GENERAL = sorted(b for b in BACKENDS if b != "hpipm")  # hpipm takes stage-wise QPs (test_lmpc_forms)
 VARIANTS = [(b, "dense", 0) for b in GENERAL] + [
     ("daqp", "kron", 0),
@@ -40,12 +50,10 @@ def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, hessian, wo
     of 6 rows that has to grow, against OSQP on the dense problem."""
     ctrl, recs = recorded
     pattern = ctrl.problem["slots"].matrix
-    reference = QpSolver("osqp", ctrl.qp.hessian, pattern, TIGHT)
-    options = QpOptions(
-        eps=TIGHT.eps, max_iter=TIGHT.max_iter, unconstrained_first=first, working_set=working_set
-    )
+    reference = QpSolver(TIGHT, ctrl.qp.hessian, pattern)
+    options = backend_options(backend, TIGHT.eps, TIGHT.max_iter)
     h = KroneckerHessian(ctrl.qp.hessian1, 6) if hessian == "kron" else ctrl.qp.hessian
-    solver = QpSolver(backend, h, pattern, options)
+    solver = QpSolver(options, h, pattern, unconstrained_first=first, working_set=working_set)
     shortcuts = 0
     for rec in recs:
         q, values, lo, hi = qp_data(ctrl, rec)
@@ -72,8 +80,8 @@ def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, hessian, wo
 def test_unconstrained_first_closed_form(backend):
     """min 0.5 x'x + q'x, -1 <= x <= 1: with q = (0.5, -0.2) the optimum -q is inside and is
     returned without the backend; with q = (2, 0) the bound binds and the backend answers."""
-    options = QpOptions(eps=1e-9, max_iter=10000, unconstrained_first=True)
-    solver = QpSolver(backend, np.eye(2), sp.eye(2, format="csc"), options)
+    options = backend_options(backend, 1e-9, 10000)
+    solver = QpSolver(options, np.eye(2), sp.eye(2, format="csc"), unconstrained_first=True)
     lo, hi = -np.ones(2), np.ones(2)
     solver.update(q=np.array([0.5, -0.2]), l=lo, u=hi, a_values=np.ones(2))
     inside = solver.solve()
@@ -89,7 +97,7 @@ def test_unconstrained_first_closed_form(backend):
 @pytest.mark.parametrize("backend", GENERAL)
 def test_an_update_that_changes_the_sparsity_is_refused(backend):
     pattern = sp.csc_matrix(np.array([[1.0, 0.0], [1.0, 1.0]]))
-    solver = QpSolver(backend, np.eye(2), pattern)
+    solver = QpSolver(backend_options(backend, 1e-5, 4000), np.eye(2), pattern)
     # A = [[1, 0], [2, 1]] (CSC order: column 0 holds 1, 2; column 1 holds 1)
     q, lo, hi = np.array([2.0, -2.0]), np.array([-1.0, -1.0]), np.array([1.0, 1.0])
     solver.update(q=q, l=lo, u=hi, a_values=np.array([1.0, 2.0, 1.0]))
@@ -97,22 +105,59 @@ def test_an_update_that_changes_the_sparsity_is_refused(backend):
     assert result.solved
     # closed form: the bound x1 >= -1 binds, then x2 minimizes 0.5 x2^2 - 2 x2 inside [1, 3]
     np.testing.assert_allclose(result.x, [-1.0, 2.0], atol=1e-4)
-    with pytest.raises(QpSeamError, match="sparsity"):
+    with pytest.raises(QpError, match="sparsity"):
         solver.update(a_values=np.ones(4))
-    with pytest.raises(QpSeamError, match="q needs 2"):
+    with pytest.raises(QpError, match="q needs 2"):
         solver.update(q=np.ones(3))
 
 
 def test_unknown_backend_is_a_clear_error():
-    with pytest.raises(QpSeamError, match="osqp"):
-        QpSolver("nope", np.eye(2), sp.eye(2, format="csc"))
+    with pytest.raises(QpError, match="osqp"):
+        backend_options("nope", 1e-5, 10)
+    with pytest.raises(QpError, match="not the options"):
+        QpSolver("osqp", np.eye(2), sp.eye(2, format="csc"))
 
 
 def test_options_that_do_not_fit_the_backend_are_refused():
     h, a = np.eye(2), sp.eye(2, format="csc")
-    with pytest.raises(QpSeamError, match="stage sizes"):
-        QpSolver("hpipm", h, a)
-    with pytest.raises(QpSeamError, match="working set"):
-        QpSolver("osqp", h, a, QpOptions(working_set=4))
-    with pytest.raises(QpSeamError, match="variable bounds"):
-        QpSolver("daqp", h, a).bound_variables(-np.ones(2), np.ones(2))
+    with pytest.raises(QpError, match="H\\^-1"):
+        QpSolver(HpipmOptions(stages=(1, [1, 1], [1, 0], [0, 0])), h, a, unconstrained_first=True)
+    with pytest.raises(QpError, match="working set"):
+        QpSolver(OsqpOptions(), h, a, working_set=4)
+    with pytest.raises(QpError, match="variable bounds"):
+        QpSolver(backend_options("daqp", 1e-5, 10), h, a).bound_variables(-np.ones(2), np.ones(2))
+
+
+def test_dense_qp_closed_forms():
+    """min 0.5 |x|^2 + f'x on a box, and with the row x1 + x2 >= 1: the box clips -f; the row
+    binds at the projection of -f onto the half plane; contradictory rows are infeasible."""
+    h, lo, hi = np.eye(2), -np.ones(2), np.ones(2)
+    box = solve_dense(h, np.array([3.0, -0.5]), lo, hi)
+    assert box.solved
+    np.testing.assert_allclose(box.x, [-1.0, 0.5], atol=1e-12)
+    row = np.array([[1.0, 1.0]])
+    bound = solve_dense(h, np.array([0.2, 0.2]), lo, hi, row, np.array([1.0]), np.array([1e30]))
+    np.testing.assert_allclose(bound.x, [0.5, 0.5], atol=1e-12)  # -f + t (1, 1), x1 + x2 = 1
+    assert bound.objective == pytest.approx(0.5 * 0.5 + 0.2 * 1.0)
+    rows = np.array([[1.0, 0.0], [1.0, 0.0]])
+    clash = solve_dense(h, np.zeros(2), lo, hi, rows, np.array([0.5, -1.0]), np.array([1.0, 0.0]))
+    assert clash.status == QpStatus.INFEASIBLE and clash.x is None
+
+
+def test_condensing_equals_the_simulated_prediction():
+    """x_(k+1) = A_k x_k + B_k u_k + c_k stepped forward against Phi_k x_0 + G_k U + h_k, and G
+    is block lower triangular (a stage's inputs do not move earlier states)."""
+    from controllers.common.condensing import condense
+
+    rng = np.random.default_rng(3)
+    n, nx, nu = 7, 4, 2
+    a, b, c = rng.normal(size=(n, nx, nx)) * 0.5, rng.normal(size=(n, nx, nu)), rng.normal(size=(n, nx))
+    x0, u = rng.normal(size=nx), rng.normal(size=(n, nu))
+    condensed = condense(a, b, c)
+    x = x0
+    for k in range(n):
+        x = a[k] @ x + b[k] @ u[k] + c[k]
+        predicted = condensed.initial[k] @ x0 + condensed.inputs[k] @ u.ravel() + condensed.offset[k]
+        np.testing.assert_allclose(predicted, x, rtol=1e-12, atol=1e-12)
+        assert np.all(condensed.inputs[k][:, (k + 1) * nu :] == 0.0)
+    np.testing.assert_allclose(condense(a, b).offset, 0.0)

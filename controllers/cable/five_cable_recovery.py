@@ -1,5 +1,6 @@
-"""What every cable controller hands over to once a cable has gone slack
-(``observation.failed_cables``, detected by the robot from the tension sensors).
+"""The recovery the supervisor (controllers/cable/recovery_supervisor.py) runs once a cable has
+gone slack (``observation.failed_cables``, detected by the robot from the tension sensors); its
+tuning is :class:`~controllers.cable.recovery_settings.RecoverySettings` (``controller.recovery.*``).
 
 With five cables for six degrees of freedom the input-output map ``y'' = P + W u`` of §4 loses
 rank: no controller can place all six accelerations, and input-output linearization of five
@@ -9,21 +10,21 @@ remaining columns of J (cablesim/robots/cable/five_cable_statics.py), typically 
 yaw away. So the recovery sees the full state and lets the platform turn:
 
 1. **Path.** At detection, the motion to rest with the least excursion from where the cable
-   snapped, tilted at most 14 deg, ending at a resting pose with the five tensions inside their
+   snapped, tilted at most ``path_tilt_max``, ending at a resting pose with the five tensions inside their
    bounds: one optimal control problem on the five-cable model, whose end chooses the resting
    orientation (controllers/cable/recovery_plan.py).
 2. **Hold.** A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
-   step a tick; ``FIRST_ITERATIONS`` on the first, from the path) follows the path and then
-   holds its end: states x = [y; y'] and tensions per stage of ``STEP`` s over ``HORIZON``
+   step a tick; ``first_iterations`` on the first, from the path) follows the path and then
+   holds its end: states x = [y; y'] and tensions per stage of ``stage`` s over ``horizon``
    stages, multiple shooting with one RK4 step a stage and its exact Jacobians
    (controllers/cable/five_cable_step.py), the defects condensed, the cost
-   sum |x_k - x_path(t_k)|^2_Q + R |u_k - u_path(t_k)|^2 with the Riccati solution at the
-   path's end as the terminal weight, 0 <= u <= umax as bounds and the tilt <= ``TILT_MAX``
-   linearized per stage (DAQP; after a QP it cannot solve, or a diverging iteration, the plan
-   starts again from one that stays where the platform is; a second failure keeps it: status
-   ``fallback``). The failed cables are commanded 0.
-3. **Track.** Once at rest (speeds below 1 cm/s and 0.05 rad/s for 0.5 s), the position
-   target moves towards the reference at ``APPROACH_SPEED`` and then follows it, wherever the
+   sum |x_k - x_path(t_k)|^2_Q + r |u_k - u_path(t_k)|^2 (r: ``tension_weight``) with the
+   Riccati solution at the path's end as the terminal weight, 0 <= u <= umax as bounds and the
+   tilt <= ``tilt_max`` linearized per stage (DAQP; after a QP it cannot solve, or a diverging
+   iteration, the plan starts again from one that stays where the platform is; a second failure
+   keeps it: status ``fallback``). The failed cables are commanded 0.
+3. **Track.** Once at rest (the criterion's rest: ``RECOVERY.still`` held ``rest_hold_s``), the
+   position target moves towards the reference at ``approach_speed`` and then follows it, wherever the
    platform can rest there within the tilt bound (the orientation target continued from the
    last one); elsewhere it holds the last such point.
 
@@ -35,35 +36,20 @@ from __future__ import annotations
 import math
 import time
 
-import daqp
 import numpy as np
-from scipy.linalg import solve_discrete_are
 
 from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid
+from cablesim.robots.cable.recovery_criteria import RECOVERY
 from controllers.cable.five_cable_step import Rk4Step
-from controllers.cable.recovery_plan import PLAN_TIMES, TENSION_MARGIN, RecoveryPlanner
-from controllers.cable.recovery_plan import TILT_MAX as PLAN_TILT_MAX
+from controllers.cable.recovery_plan import RecoveryPlanner
+from controllers.cable.recovery_settings import RecoverySettings
+from controllers.common.condensing import condense
+from controllers.common.qp import QpStatus, solve_dense
 
-TILT_MAX = math.radians(14.5)  # the MPC's bound (the recovery criterion is 15 deg)
-TILT_STEP = math.radians(2.5)  # the tracking targets' search: (roll, pitch) within this of the last, by half
-TILT_COST = 2.0  # a tracking target's score: its rotation from the last plus this times its tilt
-HORIZON = 30  # MPC stages
-STEP = 0.05  # s per stage (a 1.5 s horizon)
-Q = np.diag([3e3] * 3 + [3e3, 3e3, 500.0] + [1e3] * 3 + [30.0] * 3)  # position, roll, pitch, yaw, rates
-Q_ROOT = np.sqrt(np.diag(Q))
-R = 1e-3  # on the tensions' distance to the path's
-STEP_WEIGHT = 1e-4  # on each iteration's correction of the plan's tensions
-FIRST_ITERATIONS = 10  # real-time iterations on the first tick (from the path)
-APPROACH_SPEED = 0.2  # m/s: the tracking target's speed towards the reference
-RETARGET_TICKS = 5  # the tracking target moves every this many ticks
-REST_SPEED, REST_ANGULAR_SPEED, REST_HOLD = 0.01, 0.05, 0.5  # the metrics' "at rest"
-
-
-def any_failed(obs) -> bool:
-    failed = getattr(obs, "failed_cables", None)
-    return failed is not None and bool(failed.any())
+linalg = lazy_module("scipy.linalg")
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -73,8 +59,20 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 class FiveCableRecovery:
     """The recovery of the module docstring: one per failure, created on detection."""
 
-    def __init__(self, dyn, period: float, failed: np.ndarray, obs, step: Rk4Step, planner: RecoveryPlanner):
+    def __init__(
+        self,
+        dyn,
+        period: float,
+        failed: np.ndarray,
+        obs,
+        step: Rk4Step,
+        planner: RecoveryPlanner,
+        settings: RecoverySettings,
+    ):
         self.dyn = dyn
+        self.settings = s = settings
+        self.q = s.state_weights()
+        self.q_root = np.sqrt(self.q)
         self.period = period
         self.step_function = step
         self.failed = np.asarray(failed, bool).copy()
@@ -88,7 +86,7 @@ class FiveCableRecovery:
         if self.path is None:
             raise SolverError(
                 f"cable {self._names()} failed where five cables cannot bring the platform to rest "
-                f"within {PLAN_TIMES[-1]:g} s with tilt <= {math.degrees(PLAN_TILT_MAX):.0f} deg"
+                f"within {max(s.path_times):g} s with tilt <= {math.degrees(s.path_tilt_max):.0f} deg"
             )
         end = self.path.states[-1]
         self.position, self.eta = end[:3].copy(), end[3:6].copy()
@@ -106,19 +104,21 @@ class FiveCableRecovery:
 
     # -- targets -------------------------------------------------------------------------
     def _target(self, position, eta_now, pairs, yaw_range):
-        lo, hi = TENSION_MARGIN, self.umax - TENSION_MARGIN
+        margin = self.settings.tension_margin
+        lo, hi = margin, self.umax - margin
         kwargs = {} if yaw_range is None else {"yaw_range": yaw_range, "yaw_samples": 12}
         eq = resting_orientations(self.dyn, position, self.failed, pairs, lo, hi, **kwargs)
         if not len(eq):
             return None, None
-        i = eq.nearest(eta_now, TILT_COST)
+        i = eq.nearest(eta_now, self.settings.target_tilt_cost)
         eta = eq.eta[i].copy()
         eta[2] = eta_now[2] + _wrap(eta[2] - eta_now[2])  # the yaw nearest the current one
         return eta, eq.tensions[i, self.keep]
 
     def _continue_target(self, position) -> bool:
         """Move the target to ``position`` with the orientation continued from the last one."""
-        pairs = tilt_grid(PLAN_TILT_MAX, TILT_STEP / 2, centre=self.eta[:2], span=TILT_STEP)
+        step = math.radians(self.settings.target_tilt_step_deg)
+        pairs = tilt_grid(self.settings.path_tilt_max, step / 2, centre=self.eta[:2], span=step)
         yaw = self.eta[2]
         eta, u_eq = self._target(position, self.eta, pairs, (yaw - 0.2, yaw + 0.2))
         if eta is None:
@@ -127,23 +127,24 @@ class FiveCableRecovery:
         return True
 
     def _approach(self, obs) -> None:
-        """Track: move the target towards the reference's position at APPROACH_SPEED, as far
-        as the platform can rest on the way."""
+        """Track: move the target towards the reference's position at ``approach_speed``, as
+        far as the platform can rest on the way."""
         goal = obs.reference.sample(obs.t)[0][0, :3]
         gap = goal - self.position
         distance = float(np.linalg.norm(gap))
         if distance < 1e-9:
             return
-        reach = APPROACH_SPEED * self.period * RETARGET_TICKS
+        reach = self.settings.approach_speed * self.period * self.settings.retarget_ticks
         arrived = distance <= reach
         moved = self._continue_target(goal if arrived else self.position + gap * (reach / distance))
         self.on_reference = arrived and moved
 
     # -- the plan ------------------------------------------------------------------------
     def _path_reference(self, t: float):
-        """The path's states at t + STEP k (k = 0..HORIZON, interpolated; the rest pose after its
+        """The path's states at t + stage k (k = 0..horizon, interpolated; the rest pose after its
         end) and its tensions on the stages from those nodes (the resting ones after its end)."""
-        grid = (t + STEP * np.arange(HORIZON + 1) - self.path.t0) / self.path.step
+        horizon, stage = self.settings.horizon, self.settings.stage
+        grid = (t + stage * np.arange(horizon + 1) - self.path.t0) / self.path.step
         nodes = np.arange(len(self.path.states))
         states = np.stack([np.interp(grid, nodes, column) for column in self.path.states.T], axis=1)
         states[grid >= nodes[-1]] = np.concatenate([self.position, self.eta, np.zeros(6)])
@@ -154,13 +155,14 @@ class FiveCableRecovery:
 
     def _shift(self, t: float) -> None:
         """Re-time the plan to start at ``t``: states interpolated, tensions held per stage."""
-        offset = (t - self.plan_time) / STEP
+        horizon = self.settings.horizon
+        offset = (t - self.plan_time) / self.settings.stage
         if offset <= 0:
             return
-        grid = np.arange(HORIZON + 1) + offset
-        old = np.arange(HORIZON + 1)
+        grid = np.arange(horizon + 1) + offset
+        old = np.arange(horizon + 1)
         self.states = np.stack([np.interp(grid, old, column) for column in self.states.T], axis=1)
-        self.plan = self.plan[np.minimum(np.floor(grid[:-1]).astype(int), HORIZON - 1)]
+        self.plan = self.plan[np.minimum(np.floor(grid[:-1]).astype(int), horizon - 1)]
         self.plan_time = t
 
     def _full(self, tensions: np.ndarray) -> np.ndarray:
@@ -174,43 +176,46 @@ class FiveCableRecovery:
         x = np.concatenate([self.position, self.eta, np.zeros(6)])
         _, ad, bd = self.step_function(x[None], self._full(self.u_eq[None]))
         try:
-            return solve_discrete_are(ad[0], bd[0][:, self.keep], Q * STEP, R * STEP * np.eye(self.keep.size))
+            q, r, h = np.diag(self.q), self.settings.tension_weight, self.settings.stage
+            return linalg.solve_discrete_are(
+                ad[0], bd[0][:, self.keep], q * h, r * h * np.eye(self.keep.size)
+            )
         except (np.linalg.LinAlgError, ValueError):
-            return 10.0 * Q
+            return 10.0 * np.diag(self.q)
 
     # -- the tick ------------------------------------------------------------------------
     def _at_rest(self, obs) -> bool:
-        still = np.linalg.norm(obs.velocity) < REST_SPEED and np.linalg.norm(obs.omega) < REST_ANGULAR_SPEED
-        if not still:
+        if not RECOVERY.still(obs.velocity, obs.omega):
             self.rest_since = None
             return False
         self.rest_since = obs.t if self.rest_since is None else self.rest_since
-        return obs.t - self.rest_since >= REST_HOLD - 1e-9
+        return obs.t - self.rest_since >= RECOVERY.rest_hold_s - 1e-9
 
     def step(self, obs) -> StepResult:
         start = time.perf_counter()
         if not self.tracking and self._at_rest(obs):
             self.tracking = True
-        if self.tracking and self.ticks % RETARGET_TICKS == 0:
-            self._approach(obs)  # every RETARGET_TICKS ticks: the statics search of the target
+        s, horizon = self.settings, self.settings.horizon
+        if self.tracking and self.ticks % s.retarget_ticks == 0:
+            self._approach(obs)  # every retarget_ticks ticks: the statics search of the target
         self.ticks += 1
-        reference = np.zeros((HORIZON, 12))
+        reference = np.zeros((horizon, 12))
         reference[:, :3], reference[:, 3:6] = self.position, self.eta
-        u_reference = np.tile(self.u_eq, (HORIZON, 1))
+        u_reference = np.tile(self.u_eq, (horizon, 1))
         if self.on_reference:  # the reference's positions and velocities along the horizon
-            pose, rate, _ = obs.reference.sample(obs.t + STEP * np.arange(1, HORIZON + 1))
+            pose, rate, _ = obs.reference.sample(obs.t + s.stage * np.arange(1, horizon + 1))
             reference[:, :3], reference[:, 6:9] = pose[:, :3], rate[:, :3]
         elif not self.tracking:  # the path to rest, then its end
             states, u_reference = self._path_reference(obs.t)
             reference = states[1:]
         x = np.concatenate([obs.pose, obs.pose_rate])
         self._shift(obs.t)
-        for _ in range(FIRST_ITERATIONS if self.first else 1):
+        for _ in range(s.first_iterations if self.first else 1):
             with np.errstate(over="ignore", invalid="ignore"):  # a diverging iteration is caught below
                 u_keep = self._iterate(x, reference, u_reference)
             if not (self.solved and np.isfinite(self.states).all() and np.isfinite(u_keep).all()):
                 # the iteration diverged or its QP failed: start again from a plan that stays here
-                self.states, self.plan = np.tile(x, (HORIZON + 1, 1)), np.tile(self.u_eq, (HORIZON, 1))
+                self.states, self.plan = np.tile(x, (horizon + 1, 1)), np.tile(self.u_eq, (horizon, 1))
                 with np.errstate(over="ignore", invalid="ignore"):
                     u_keep = self._iterate(x, reference, u_reference)
                 if not np.isfinite(u_keep).all():
@@ -240,89 +245,38 @@ class FiveCableRecovery:
         """One real-time iteration (module docstring, 2.): linearize at the plan's states and
         tensions, condense the corrections with the defects d_k = F(x_k, u_k) - x_(k+1), solve
         the QP on the tension corrections, keep the corrected plan; the first stage's tensions."""
-        n, m = HORIZON, self.keep.size
+        n, m = self.settings.horizon, self.keep.size
         states, plan = self.states, self.plan
         states[0] = x
         moved, ad, bd = self.step_function(states[:-1], self._full(plan))
         bd = bd[:, :, self.keep]
-        defects = moved - states[1:]
-        sens = np.zeros((n, 12, n * m))  # d x_(k+1) / d u, stage by stage
-        offset = np.zeros((n, 12))  # x_(k+1) with its correction at du = 0
-        previous, shift = np.zeros((12, n * m)), np.zeros(12)
-        for k in range(n):
-            previous = ad[k] @ previous
-            previous[:, k * m : (k + 1) * m] += bd[k]
-            shift = ad[k] @ shift + defects[k]
-            sens[k], offset[k] = previous, states[k + 1] + shift
+        condensed = condense(ad, bd, moved - states[1:])  # the corrections, driven by the defects
+        sens = condensed.inputs  # d x_(k+1) / d u, stage by stage
+        offset = states[1:] + condensed.offset  # x_(k+1) with its correction at du = 0
         error = offset - reference
         error[:, 3:6] = _wrap(error[:, 3:6])
-        stages = (Q_ROOT[:, None] * sens[:-1]).reshape(-1, n * m)
+        stages = (self.q_root[:, None] * sens[:-1]).reshape(-1, n * m)
         scaled = np.concatenate([stages, self.terminal_root @ sens[-1]])
-        residual = np.concatenate([(Q_ROOT * error[:-1]).ravel(), self.terminal_root @ error[-1]])
-        hessian = scaled.T @ scaled + (R + STEP_WEIGHT) * np.eye(n * m)
-        linear = scaled.T @ residual + R * (plan - u_reference).ravel()
+        residual = np.concatenate([(self.q_root * error[:-1]).ravel(), self.terminal_root @ error[-1]])
+        r = self.settings.tension_weight
+        hessian = scaled.T @ scaled + (r + self.settings.correction_weight) * np.eye(n * m)
+        linear = scaled.T @ residual + r * (plan - u_reference).ravel()
         upper, lower = (self.umax[self.keep] - plan).ravel(), -plan.ravel()
-        # tilt <= TILT_MAX: cos(roll) cos(pitch) >= cos(TILT_MAX), linearized at each stage
+        # tilt <= tilt_max: cos(roll) cos(pitch) >= cos(tilt_max), linearized at each stage
         roll, pitch = offset[:, 3], offset[:, 4]
         gradient = np.stack([-np.sin(roll) * np.cos(pitch), -np.cos(roll) * np.sin(pitch)], axis=1)
         rows = np.einsum("kj,kjv->kv", gradient, sens[:, 3:5])
-        headroom = np.cos(roll) * np.cos(pitch) - math.cos(TILT_MAX)  # rows @ du >= -headroom
-        no_limit = np.full(n, 1e30)
-        du, _, flag, _ = daqp.solve(
-            hessian, linear, rows, np.concatenate([upper, no_limit]), np.concatenate([lower, -headroom])
-        )
-        if flag == -1:  # the tilt bound cannot be met from here: the best without it
-            du, _, flag, _ = daqp.solve(hessian, linear, np.zeros((0, n * m)), upper, lower)
-        if flag < 1:  # ill-conditioned (a far linearization): once more, more strongly regularized
+        headroom = np.cos(roll) * np.cos(pitch) - math.cos(self.settings.tilt_max)  # rows @ du >= -headroom
+        result = solve_dense(hessian, linear, lower, upper, rows, -headroom, np.full(n, 1e30))
+        if result.status == QpStatus.INFEASIBLE:  # the tilt bound cannot be met: the best without it
+            result = solve_dense(hessian, linear, lower, upper)
+        if not result.solved:  # ill-conditioned (a far linearization): once more, more strongly regularized
             damping = 1e-6 * float(np.trace(hessian)) / (n * m)
-            du, _, flag, _ = daqp.solve(
-                hessian + damping * np.eye(n * m), linear, np.zeros((0, n * m)), upper, lower
-            )
-        self.solved = flag >= 1
+            result = solve_dense(hessian + damping * np.eye(n * m), linear, lower, upper)
+        self.solved = result.solved
         if not self.solved:  # keep the plan: its next tensions
             return self.plan[0].copy()
-        du = np.asarray(du)
+        du = result.x
         self.states[1:] = offset + sens @ du
         self.plan = np.clip(plan + du.reshape(n, m), 0.0, self.umax[self.keep])
         return self.plan[0].copy()
-
-
-class RecoveryHandover:
-    """What a cable controller holds: ``step(obs)`` runs the recovery from the first tick that
-    reports a failed cable (a new one when another cable fails); ``reset`` forgets it. The RK4
-    step's compiled code and the path planner (its NLP compiled, or loaded from the cache) are
-    built on the first observation that carries ``failed_cables`` at all: the run's warm-up
-    tick when the robot watches for failures."""
-
-    def __init__(self, dyn, period: float):
-        self.dyn, self.period = dyn, period
-        self.recovery: FiveCableRecovery | None = None
-        self.step_function: Rk4Step | None = None
-        self.planner: RecoveryPlanner | None = None  # built with the step (watch)
-
-    def reset(self) -> None:
-        self.recovery = None
-
-    def watch(self, obs) -> None:
-        """Prepare for a failure when the observation says the robot watches for one."""
-        if self.planner is None and getattr(obs, "failed_cables", None) is not None:
-            self.step_function = Rk4Step(self.dyn, HORIZON, STEP)
-            self.planner = RecoveryPlanner(self.dyn)
-
-    def engaged(self, obs) -> bool:
-        """Whether this tick is the recovery's: a cable has been detected slack."""
-        self.watch(obs)
-        return any_failed(obs)
-
-    def step(self, obs) -> StepResult:
-        failed = np.asarray(obs.failed_cables, bool)
-        if self.recovery is None or not np.array_equal(failed, self.recovery.failed):
-            if failed.sum() > 1:
-                raise SolverError(
-                    f"cables {', '.join(str(i + 1) for i in np.flatnonzero(failed))} failed: "
-                    "the five-cable recovery handles one"
-                )
-            self.recovery = FiveCableRecovery(
-                self.dyn, self.period, failed, obs, self.step_function, self.planner
-            )
-        return self.recovery.step(obs)

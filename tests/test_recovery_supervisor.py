@@ -1,0 +1,108 @@
+"""The snapped-cable recovery as a supervisor (controllers/cable/recovery_supervisor.py): it
+wraps a controller that knows nothing of cable failures and recovers a snapped cable; it hands
+control back when no cable is reported slack; its tuning is ``controller.recovery.*`` with its
+bounds under the one recovery criterion."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import cablesim
+from cablesim.errors import SettingsError
+from cablesim.protocol import StepResult
+from cablesim.registry import load_controller_class
+from cablesim.robots.cable.recovery_criteria import RECOVERY
+from controllers.cable import recovery_supervisor
+from controllers.cable.hold import HoldController
+from controllers.cable.recovery_settings import RecoverySettings
+from controllers.cable.recovery_supervisor import RecoverySupervisor, supervised
+
+FAILURE = {"plant.cable_failure": "2@1"}
+
+
+def test_the_plain_hold_controller_knows_nothing_of_failures():
+    assert not any("recover" in name for name in vars(HoldController))
+    assert not hasattr(HoldController.Settings(), "recovery")
+    installed = load_controller_class("hold")
+    assert installed.wrapped is HoldController and installed.Settings().recovery == RecoverySettings()
+
+
+def test_the_supervisor_wrapping_the_plain_hold_recovers_a_snapped_cable():
+    """The plain controller keeps pulling on the snapped cable 2; supervised, the failed cable
+    is commanded 0 from its detection on, the five-cable recovery drives, the intact tensions
+    stay in [0, umax], and the platform comes to rest within the criterion."""
+    cablesim.register_controller("plain-hold", HoldController)
+    cablesim.register_controller("supervised-hold", supervised(HoldController))
+    plain = cablesim.run("cable-seed", controller="plain-hold", duration=1.5, settings=FAILURE).trace
+    detected = plain["failed_cables"][:, 1] > 0
+    assert detected.any() and np.all(plain["command"][detected, 1] > 1.0)
+    run = cablesim.run("cable-seed", controller="supervised-hold", duration=4.0, settings=FAILURE)
+    trace, metrics = run.trace, run.metrics
+    after = trace["failed_cables"][:, 1] > 0
+    assert after.sum() > 200 and np.all(trace["command"][after, 1] == 0.0)
+    assert np.all(np.char.find(trace["status_detail"][after].astype(str), "five-cable recovery") >= 0)
+    assert metrics["failure_intact_tension_violation_ticks"] == 0 and metrics["failure_lost"] is False
+    assert metrics["failure_tilt_max_deg"] <= RECOVERY.tilt_deg
+    assert (
+        metrics["failure_time_to_rest_s"] is not None and metrics["failure_time_to_rest_s"] <= RECOVERY.rest_s
+    )
+
+
+class _Inner:
+    robot = "cable"
+
+    def __init__(self):
+        self.resets, self.steps = 0, 0
+
+    def reset(self, observation) -> None:
+        self.resets += 1
+
+    def step(self, observation) -> StepResult:
+        self.steps += 1
+        return StepResult(command=np.full(6, 7.0))
+
+
+class _Recovery:
+    def __init__(self, dyn, period, failed, obs, step, planner, settings):
+        self.failed = failed.copy()
+
+    def step(self, obs) -> StepResult:
+        return StepResult(command=np.zeros(6), detail="recovery")
+
+
+def test_the_supervisor_takes_over_on_a_slack_cable_and_hands_back(monkeypatch):
+    monkeypatch.setattr(recovery_supervisor, "FiveCableRecovery", _Recovery)
+    monkeypatch.setattr(RecoverySupervisor, "_prepare", lambda self: setattr(self, "planner", object()))
+    inner = _Inner()
+    sup = RecoverySupervisor(inner, None, RecoverySettings(), 0.01)
+
+    def obs(*failed):
+        flags = np.zeros(6, bool)
+        flags[list(failed)] = True
+        return SimpleNamespace(failed_cables=flags)
+
+    sup.reset(obs())
+    assert sup.step(obs()).command[0] == 7.0 and inner.steps == 1
+    assert sup.step(obs(2)).detail == "recovery" and inner.steps == 1
+    first = sup.recovery
+    assert sup.step(obs(2)).detail == "recovery" and sup.recovery is first
+    assert sup.step(obs()).command[0] == 7.0  # handed back, the inner controller reset first
+    assert inner.resets == 2 and inner.steps == 2 and sup.recovery is None
+    with pytest.raises(Exception, match="handles one"):
+        sup.step(obs(1, 4))
+    assert sup.step(SimpleNamespace(failed_cables=None)).command[0] == 7.0  # a robot that does not watch
+
+
+def test_the_recovery_settings_are_bounded_by_the_one_criterion():
+    s = RecoverySettings()
+    assert s.tilt_max == pytest.approx(math.radians(14.5)) and s.path_tilt_max == pytest.approx(
+        math.radians(14)
+    )
+    rows = {r["key"]: r for r in cablesim.settings("cable-seed", "iol-pd")["rows"]}
+    assert rows["controller.recovery.horizon"]["value"] == "30"
+    with pytest.raises(SettingsError, match="criterion"):
+        cablesim.prepare(
+            "cable-seed", controller="hold", settings={"controller.recovery.tilt_margin_deg": "16"}
+        )
