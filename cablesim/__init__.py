@@ -19,6 +19,8 @@ __all__ = [
     "Run",
     "SweepResult",
     "__version__",
+    "analyses",
+    "analyze",
     "controllers",
     "load_run",
     "plot",
@@ -29,14 +31,14 @@ __all__ = [
     "scenarios",
     "settings",
     "sweep",
-    "train_fk",
-    "workspace",
 ]
 
 if TYPE_CHECKING:
     from cablesim.api import (
         Run,
         SweepResult,
+        analyses,
+        analyze,
         controllers,
         load_run,
         plot,
@@ -47,14 +49,21 @@ if TYPE_CHECKING:
         scenarios,
         settings,
         sweep,
-        train_fk,
-        workspace,
     )
 
 
 def __getattr__(name: str):
-    if name in __all__:
-        from cablesim import api
+    """The API's functions, and each installed robot's own analyses by name (``cablesim.workspace``
+    for ``cablesim workspace``): ``cablesim.analyze`` with that analysis."""
+    import importlib
+    import importlib.util
+    from functools import partial
 
-        return getattr(api, name)
+    if name in __all__:
+        return getattr(importlib.import_module("cablesim.api"), name)
+    if not name.startswith("_") and importlib.util.find_spec(f"cablesim.{name}") is None:  # not a submodule
+        api = importlib.import_module("cablesim.api")
+        offered = {a.replace("-", "_"): a for a in api.analyses()}
+        if name in offered:
+            return partial(api.analyze, offered[name])
     raise AttributeError(f"module 'cablesim' has no attribute {name!r}")

@@ -22,7 +22,7 @@ import numpy as np
 
 from cablesim import interrupt
 from cablesim.errors import CablesimError, ScenarioError, SettingsError
-from cablesim.protocol import AnalysisReport, Robot, Scenario, Sink
+from cablesim.protocol import Analysis, AnalysisReport, Robot, Scenario, Sink
 from cablesim.runs import PreparedRun
 
 Place = Callable[[Path], Path]
@@ -231,16 +231,16 @@ def load_run(path: str | Path) -> Run:
     return Run(metrics=metrics, trace=trace, settings=flat_settings(info), folder=folder, figures=figures)
 
 
-def plot(path: str | Path, out: str | Path | None = None, paper: bool = False) -> list[Path]:
+def plot(path: str | Path, out: str | Path | None = None, figure_set: str | None = None) -> list[Path]:
     """The figures of a run folder as PNGs (in ``out``, default ``PATH/figures``); with
-    ``paper``, the run drawn as its paper's figures (the brachiation robot: paper 001's Figs.
-    3-9)."""
+    ``figure_set``, one of the robot's named sets instead (the brachiation robot's ``paper``:
+    paper 001's Figs. 3-9)."""
     from cablesim.figures import write_figures
     from cablesim.outputs import check_dir
 
     if out is not None:
         check_dir(Path(out), "--out")
-    return write_figures(path, out, paper)
+    return write_figures(path, out, figure_set)
 
 
 @dataclass
@@ -316,27 +316,43 @@ def robustness(
     )  # fmt: skip
 
 
-ANALYSES = {"workspace": "wrench-feasible workspace analysis", "train-fk": "FK network"}
+def analyses() -> dict[str, Analysis]:
+    """Every installed robot's own commands by name (the first robot's where two share one)."""
+    from cablesim.robots import available_robots, load_robot
+
+    found: dict[str, Analysis] = {}
+    for robot in available_robots():
+        for analysis in load_robot(robot).analyses:
+            found.setdefault(analysis.name, analysis)
+    return found
 
 
-def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type[Robot]]:
-    """The scenario named (or the first one whose robot offers ``analysis``) and its robot."""
+def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type[Robot], Analysis]:
+    """The scenario named (or the first one whose robot offers ``analysis``), its robot and
+    the robot's analysis of that name."""
     from cablesim.robots import load_robot
     from cablesim.runs import all_scenarios, get_scenario
 
     if name is None:
-        offering = [s for s in all_scenarios().values() if analysis in load_robot(s.robot).analyses]
+        offering = [s for s in all_scenarios().values() if _offered(load_robot(s.robot), analysis)]
         if not offering:
-            raise ScenarioError(f"no installed robot offers {ANALYSES[analysis]}")
+            raise ScenarioError(f"no installed robot offers '{analysis}'")
         scenario = offering[0]
     else:
         scenario = get_scenario(name)
     robot_cls = load_robot(scenario.robot)
-    if analysis not in robot_cls.analyses:
+    found = _offered(robot_cls, analysis)
+    if found is None:
+        offered = ", ".join(a.name for a in robot_cls.analyses) or "none"
         raise ScenarioError(
-            f"the {scenario.robot} robot of scenario '{scenario.name}' has no {ANALYSES[analysis]}"
+            f"the {scenario.robot} robot of scenario '{scenario.name}' has no '{analysis}' "
+            f"(its own: {offered})"
         )
-    return scenario, robot_cls
+    return scenario, robot_cls, found
+
+
+def _offered(robot_cls: type[Robot], analysis: str) -> Analysis | None:
+    return next((a for a in robot_cls.analyses if a.name == analysis), None)
 
 
 def _task_model(scenario: Scenario, robot_cls: type[Robot], settings: Mapping[str, Any] | None):
@@ -352,50 +368,16 @@ def _task_model(scenario: Scenario, robot_cls: type[Robot], settings: Mapping[st
     return task, compile_model(robot_cls, task, None)
 
 
-def workspace(
-    scenario: str | None = None,
-    *,
-    out: str | Path,
-    orientation: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    wrench: tuple[float, ...] = (0.0,) * 6,
-    resolution: int = 40,
-    settings: Mapping[str, Any] | None = None,
-    rerun: str | Path | None = None,
-    failed_cable: int | None = None,
-    max_tilt_deg: float = 15.0,
+def analyze(
+    analysis: str, scenario: str | None = None, *, settings: Mapping[str, Any] | None = None, **options: Any
 ) -> AnalysisReport:
-    """The robot's workspace analysis (the cable robot: its wrench-feasible workspace at a
-    fixed orientation; with ``failed_cable`` the positions where the other cables hold it at
-    rest at some orientation tilted at most ``max_tilt_deg``), written to ``out``; ``scenario``
-    None takes the first that offers it."""
-    from cablesim.outputs import check_dir, check_file
-
-    found, robot_cls = analysis_scenario(scenario, "workspace")
-    if resolution < 2:
-        raise SettingsError(f"--resolution must be at least 2, got {resolution}")
+    """A robot's own analysis (``cablesim.analyses()`` names them; the cable robot's
+    ``workspace`` and ``train-fk``) on the scenario's task with ``task.KEY`` ``settings``;
+    ``options`` are the analysis's own (its ``run``'s keyword arguments). ``scenario`` None
+    takes the first whose robot offers it."""
+    found, robot_cls, offered = analysis_scenario(scenario, analysis)
     task, model = _task_model(found, robot_cls, settings)
-    out = check_dir(Path(out), "--out")
-    if rerun is not None:
-        check_file(Path(rerun), "--rerun")
-    out.mkdir(parents=True, exist_ok=True)
-    return robot_cls.workspace(
-        model, task, found.duration, tuple(orientation), tuple(wrench), resolution, out,
-        Path(rerun) if rerun is not None else None, failed_cable, max_tilt_deg,
-    )  # fmt: skip
-
-
-def train_fk(
-    scenario: str | None = None,
-    *,
-    settings: Mapping[str, Any] | None = None,
-    progress: Callable[[int, int, float], None] | None = None,
-    retrain: bool = False,
-) -> AnalysisReport:
-    """The robot's forward-kinematics network for the scenario's task, trained once and cached;
-    ``progress(done, total, loss)`` is called as it trains."""
-    found, robot_cls = analysis_scenario(scenario, "train-fk")
-    task, model = _task_model(found, robot_cls, settings)
-    return robot_cls.train_fk(model, task, progress, retrain)
+    return offered.run(found, task, model, **options)
 
 
 def register_controller(name: str, cls: type) -> None:
@@ -407,6 +389,6 @@ def register_controller(name: str, cls: type) -> None:
 
 
 __all__ = [
-    "Run", "SweepResult", "analysis_scenario", "controllers", "load_run", "plot", "prepare",
-    "register_controller", "robustness", "run", "scenarios", "settings", "sweep", "train_fk", "workspace",
+    "Run", "SweepResult", "analyses", "analysis_scenario", "analyze", "controllers", "load_run", "plot",
+    "prepare", "register_controller", "robustness", "run", "scenarios", "settings", "sweep",
 ]  # fmt: skip

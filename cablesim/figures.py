@@ -65,14 +65,21 @@ def finish(fig, ax, metrics: dict, xlabel: str, ylabel: str, what: str, path: Pa
     return save(fig, path)
 
 
-def write_figures(run_dir: str | Path, out_dir: str | Path | None = None, paper: bool = False) -> list[Path]:
-    """The robot's figures of a run folder, or with ``paper`` its paper's figures."""
+def write_figures(
+    run_dir: str | Path, out_dir: str | Path | None = None, figure_set: str | None = None
+) -> list[Path]:
+    """The robot's figures of a run folder, or its named ``figure_set``."""
     trace, metrics = load_run(run_dir)
     if trace["t"].size < 2:
         raise ScenarioError(f"{run_dir}: the trace has fewer than two ticks, nothing to plot")
     if "robot" not in trace:
         raise ScenarioError(f"{run_dir}: the trace names no robot")
     robot = load_robot(str(trace["robot"]))
+    if figure_set is not None and figure_set not in robot.figure_sets:
+        sets = ", ".join(robot.figure_sets) or "none"
+        raise ScenarioError(f"the {robot.name} robot has no figure set {figure_set!r} (its sets: {sets})")
     out = Path(out_dir) if out_dir is not None else Path(run_dir) / "figures"
     out.mkdir(parents=True, exist_ok=True)
-    return robot.paper_figures(trace, metrics, out) if paper else robot.figures(trace, metrics, out)
+    if figure_set is None:
+        return robot.figures(trace, metrics, out)
+    return robot.figure_set(figure_set, trace, metrics, out)

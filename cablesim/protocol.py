@@ -8,7 +8,7 @@ a pure function of the trace arrays (:meth:`Robot.metrics`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -60,7 +60,9 @@ class Controller(Protocol):
     """Controller plugin interface (entry-point group ``cablesim.controllers``).
 
     Class attributes: ``robot`` (the registered name of the robot it drives) and ``Settings``
-    (a dataclass of its settings, each reachable as ``--set controller.KEY``). Constructor:
+    (a dataclass of its settings, each reachable as ``--set controller.KEY``); optionally
+    ``compensates``, the disturbances it compensates (``"delay"``, ``"actuator_response"``) and
+    the setting of its own each is set to (the robustness battery's compensated cases). Constructor:
     ``Controller(model, settings, period)`` where ``model`` is the robot's analytic model.
     """
 
@@ -245,9 +247,11 @@ class Record(Protocol):
 
 class View(Protocol):
     """How the sinks show the robot: the display (rerun panels, markers, cameras, overlay), a
-    controller's prediction as world points, fixed paths, and the run's figures."""
+    controller's prediction as world points, fixed paths, and the run's figures (and any named
+    sets of figures besides, ``figure_sets``)."""
 
     display: Display
+    figure_sets: ClassVar[Mapping[str, str]]
 
     def prediction_points(self, observation: Any, prediction: np.ndarray) -> np.ndarray:
         """A controller's prediction as world points (n, 3) to draw."""
@@ -261,35 +265,37 @@ class View(Protocol):
     def figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]: ...
 
     @classmethod
-    def paper_figures(cls, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]:
-        """The run drawn as its paper's figures (``cablesim plot --paper``)."""
+    def figure_set(cls, name: str, trace: Mapping[str, np.ndarray], metrics: dict, out: Path) -> list[Path]:
+        """The run drawn as the named set of ``figure_sets`` (``cablesim plot --figures NAME``;
+        ``figure_sets`` maps each name to what it draws)."""
         ...
 
 
-class Analyses(Protocol):
-    """Optional analyses and the robustness battery. ``analyses`` names the analyses the robot
-    offers (``"workspace"``: ``cablesim workspace``, ``"train-fk"``: ``cablesim train-fk``);
-    ``robustness`` its battery's levels (None: no battery) and ``robustness_success(row)`` its
-    success criterion on a sweep row (its docstring is the criterion's text);
-    ``analysis_options`` the settings that an analysis command's options set (``cablesim
-    train-fk --samples`` sets ``task.fk_samples`` on the cable robot)."""
+class Analysis(Protocol):
+    """A robot's own command ``cablesim NAME [SCENARIO] [--set task.KEY=VALUE] ...`` and API
+    function ``cablesim.analyze(NAME, SCENARIO, **options)`` (``cablesim.NAME``, dashes as
+    underscores), whose options the core does not know: ``add_arguments`` adds them to its
+    parser, ``options`` makes them ``run``'s keyword arguments, ``run`` computes it on the
+    scenario's task and its nominal model, writes what it writes and returns its report."""
 
-    analyses: ClassVar[frozenset[str]]
-    analysis_options: ClassVar[Mapping[str, Mapping[str, str]]]  # analysis -> CLI option -> setting
+    name: str
+    help: str
+    run: Callable[..., AnalysisReport]  # run(scenario, task, model, **its options)
+
+    def add_arguments(self, parser: Any) -> None: ...
+
+    def options(self, args: Any) -> dict[str, Any]: ...
+
+
+class Analyses(Protocol):
+    """The robot's own commands (:class:`Analysis`) and its robustness battery's levels (None:
+    none) and success criterion on a sweep row (its docstring is the criterion's text)."""
+
+    analyses: ClassVar[tuple[Analysis, ...]]
     robustness: ClassVar[RobustnessLevels | None]
 
     @staticmethod
     def robustness_success(row: dict) -> bool: ...
-
-    @classmethod
-    def workspace(
-        cls, model: Any, task: Any, duration: float, orientation: tuple[float, ...],
-        wrench: tuple[float, ...], resolution: int, out: Path, rerun: Path | None,
-        failed_cable: int | None = None, max_tilt_deg: float = 15.0,
-    ) -> AnalysisReport: ...  # fmt: skip
-
-    @classmethod
-    def train_fk(cls, model: Any, task: Any, progress: Any, retrain: bool) -> AnalysisReport: ...
 
 
 class Robot(PlantBinding, Record, View, Analyses, Protocol):
@@ -339,7 +345,7 @@ class Robot(PlantBinding, Record, View, Analyses, Protocol):
 class RobotBase:
     """The defaults of every optional hook of :class:`Robot`: no per-step hook, no tick events,
     nothing to push, no constants, paths or health criteria, no extra summary lines, no
-    analyses and no robustness battery."""
+    analyses, no figure sets besides the run's and no robustness battery."""
 
     name: ClassVar[str]
     gym_tasks: ClassVar[Mapping[str, str]] = {}
@@ -350,8 +356,8 @@ class RobotBase:
     summary_keys: ClassVar[tuple[str, ...]] = ()
     sweep_metrics: ClassVar[tuple[str, ...]] = ()
     wall_clock_metrics: ClassVar[tuple[str, ...]] = ()
-    analyses: ClassVar[frozenset[str]] = frozenset()
-    analysis_options: ClassVar[Mapping[str, Mapping[str, str]]] = {}
+    analyses: ClassVar[tuple[Analysis, ...]] = ()
+    figure_sets: ClassVar[Mapping[str, str]] = {}
     robustness: ClassVar[RobustnessLevels | None] = None
 
     def after_physics_step(self, data: Any) -> list[dict]:
@@ -376,19 +382,8 @@ class RobotBase:
         return row.get("health") == "ok"
 
     @classmethod
-    def workspace(
-        cls, model, task, duration, orientation, wrench, resolution, out, rerun,
-        failed_cable=None, max_tilt_deg=15.0,
-    ) -> AnalysisReport:  # fmt: skip
-        raise ScenarioError(f"the {cls.name} robot has no workspace analysis")
-
-    @classmethod
-    def train_fk(cls, model, task, progress, retrain) -> AnalysisReport:
-        raise ScenarioError(f"the {cls.name} robot has no FK network")
-
-    @classmethod
-    def paper_figures(cls, trace, metrics, out) -> list[Path]:
-        raise ScenarioError(f"the {cls.name} robot has no paper figures")
+    def figure_set(cls, name, trace, metrics, out) -> list[Path]:
+        raise ScenarioError(f"the {cls.name} robot has no figure set {name!r}")
 
 
 class Sink(Protocol):

@@ -95,7 +95,9 @@ def main() -> int:
     c2, m2 = measure("brachiation-sim2", args.out)
     (args.out / "paper_claims.json").write_text(json.dumps({"sim1": c1, "sim2": c2}, default=float))
     for sim in ("sim1", "sim2"):
-        for path in cablesim.plot(args.out / f"brachiation-{sim}", args.out / f"figures-{sim}", paper=True):
+        for path in cablesim.plot(
+            args.out / f"brachiation-{sim}", args.out / f"figures-{sim}", figure_set="paper"
+        ):
             shutil.copyfile(path, IMAGES / f"paper001_{sim}_{path.name.removeprefix('paper_')}")
     print(write_table("paper_claims", table_lines(c1, m1, c2, m2), args.out))
     return 0

@@ -151,7 +151,7 @@ def cable_colours(run_folder: Path) -> tuple[tuple[float, ...], list[RGB], list[
     import mujoco
 
     from cablesim import load_run
-    from cablesim.robots.cable.adapter import CABLE_COLORS, DISPLAY
+    from cablesim.robots.cable.display import CABLE_COLORS, DISPLAY
     from cablesim.sinks.rerun_scene import geom_rgba
     from cablesim.sinks.rerun_sink import tension_color
 

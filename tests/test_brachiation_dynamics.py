@@ -77,7 +77,7 @@ def run_switchable(fixed_hand, theta0, seconds, friction=None):
     data = mujoco.MjData(model)
     robot.reset(data)
     if fixed_hand == 2:
-        robot.grasp(data, 2, release=1, project=False)
+        robot.supervisor.grasp(data, 2, release=1, project=False)
     out = []
     while data.time < seconds - 1e-12:
         mujoco.mj_step(model, data)
@@ -126,7 +126,7 @@ def test_grasp_switch_causes_no_jump():
     before = data.qpos.copy()
     speed = np.max(np.abs(data.qvel))
     grasp_point = data.site("hand_2").xpos.copy()
-    robot.grasp(data, 2, release=1, project=True)
+    robot.supervisor.grasp(data, 2, release=1, project=True)
     mujoco.mj_step(model, data)
     assert np.max(np.abs(data.qpos - before)) <= speed * model.opt.timestep + 1e-6
     drift = 0.0

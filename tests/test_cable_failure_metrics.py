@@ -54,6 +54,7 @@ def test_lost_when_tilted_past_30_degrees_or_out_of_the_anchors_box():
     assert failure_metrics({**constructed_trace(), "event_kind": np.array([], dtype=str)}) == {}
 
 
+@pytest.mark.slow
 def test_a_snapped_cable_run_reports_its_failure_metrics():
     m = cablesim.run("cable-seed", settings={"plant.cable_failure": "3@2"}).metrics
     assert m["failure_cable"] == 3 and 0 < m["failure_detection_delay_s"] <= 0.02

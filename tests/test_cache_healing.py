@@ -20,6 +20,7 @@ from controllers.brachiation.swing_plan import plan_swing
 from controllers.brachiation.swing_rti import SwingRtiSettings
 
 WARNING = "cablesim: warning: cache entry"
+pytestmark = pytest.mark.usefixtures("fresh_cache")  # these tests damage entries: not the shared cache
 
 
 def truncate(path: Path, size: int = 64) -> None:

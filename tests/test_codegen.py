@@ -53,7 +53,7 @@ def _function(scale: float):
     return ca.Function("scaled", [x], [scale * ca.sin(x), ca.sum1(x)])
 
 
-def test_compiled_function_caches_by_source_and_matches_casadi():
+def test_compiled_function_caches_by_source_and_matches_casadi(fresh_cache):
     first = codegen.compile_function(_function(2.0))
     entries = sorted((codegen.cache_dir() / "codegen").glob("*.so"))
     again = codegen.compile_function(_function(2.0))  # same source: the cached library
@@ -76,7 +76,7 @@ def test_without_a_compiler_it_says_so_once_and_returns_none(monkeypatch, capsys
     assert err.count("no C compiler found") == 1
 
 
-def test_a_compiled_nlp_solves_as_the_interpreted_one_and_says_its_build_once(capsys):
+def test_a_compiled_nlp_solves_as_the_interpreted_one_and_says_its_build_once(capsys, fresh_cache):
     """Rosenbrock's problem with a constraint and a parameter, through IPOPT both ways."""
     x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
     rosenbrock = (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2

@@ -2,9 +2,6 @@
 and noise (``plant.torque_*``, ``plant.tension_*``) against their recurrence, and the bad input
 of both."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
@@ -78,6 +75,7 @@ def test_the_actuator_response_follows_its_recurrence(scenario, prefix, k):
     assert np.max(np.abs(delivered - command)) > 0.1  # it does lag (or overshoot)
 
 
+@pytest.mark.slow
 def test_the_actuator_noise_is_seeded():
     a, b, c = (
         run_trace("brachiation-sim1", "plant.torque_noise=1.1", seed=s, duration=10.0) for s in (3, 3, 4)
@@ -111,13 +109,20 @@ def test_the_actuator_noise_is_seeded():
         ),
     ],
 )
-def test_bad_fault_settings_are_one_line_and_exit_2(args, words):
-    done = subprocess.run([sys.executable, "-m", "cablesim.cli", *args], capture_output=True, text=True)
+def test_bad_fault_settings_are_one_line_and_exit_2(args, words, cablesim_cli):
+    done = cablesim_cli(*args)
     assert done.returncode == 2
     assert words in done.stderr and len(done.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("controller", ["iol-lmpc", "iol-pd", "ctc-tdqp"])
+@pytest.mark.parametrize(
+    "controller",
+    [
+        "iol-lmpc",
+        pytest.param("iol-pd", marks=pytest.mark.slow),
+        pytest.param("ctc-tdqp", marks=pytest.mark.slow),
+    ],
+)
 def test_compensating_the_loop_delay_tracks_better(controller):
     """cable-seed with a 40 ms loop delay: the settled error with controller.delay = 0.04 is
     smaller than without, and no tension request leaves its bounds."""
@@ -129,6 +134,7 @@ def test_compensating_the_loop_delay_tracks_better(controller):
     assert kept["position_rms_settled_m"] < 0.5 * plain["position_rms_settled_m"] or not plain["completed"]
 
 
+@pytest.mark.slow
 def test_the_estimation_filter_drops_a_detected_slack_cable_from_its_known_input():
     """After the robot detects cable 3 slack, the tensions the filter integrates exclude it,
     whatever a controller commands."""
@@ -137,7 +143,8 @@ def test_the_estimation_filter_drops_a_detected_slack_cable_from_its_known_input
     )
     run.simulate([])
     robot = run.robot
-    assert robot.failed[2] and not robot.failed[[0, 1, 3, 4, 5]].any()
+    failed = robot.failure.failed
+    assert failed[2] and not failed[[0, 1, 3, 4, 5]].any()
     robot.apply(run.data, np.full(6, 10.0))
     np.testing.assert_array_equal(robot.sensing.last_tensions, [10.0, 10.0, 0.0, 10.0, 10.0, 10.0])
 

@@ -37,9 +37,9 @@ def cli(*args):
 
 
 def commands():
-    from cablesim.cli import _build_parser
+    from cablesim.commands import build_parser
 
-    sub = next(a for a in _build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
+    sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
     return list(sub.choices)
 
 

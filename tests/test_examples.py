@@ -24,6 +24,7 @@ def test_every_example_is_tested():
         "small_sweep.py",
         "read_saved_run.py",
         "gym_expert.py",
+        "custom_gait.py",
     }
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
@@ -32,6 +33,15 @@ def test_run_and_figures(tmp_path):
     out = run_example("run_and_figures.py", str(tmp_path / "run"))
     assert "tension violations   0 ticks" in out and "ticks                200" in out
     assert (tmp_path / "run" / "model.xml").exists() and list((tmp_path / "run" / "figures").glob("*.png"))
+
+
+def test_custom_gait_composed_from_the_parts():
+    """swing-rti's replanner and tracker with a gait source of another spacing: it brachiates at
+    that spacing (every grasp 0.6 m on from the last, within the catch rule's 5 cm)."""
+    out = run_example("custom_gait.py")
+    grasps = int(out.split("spaced-rti:")[1].split()[0])
+    spacing = float(out.split("spacing")[1].split()[0])
+    assert grasps >= 8 and abs(spacing - 0.6) <= 0.05
 
 
 def test_custom_controller():

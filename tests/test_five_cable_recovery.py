@@ -243,8 +243,8 @@ def test_the_post_failure_workspace_command(tmp_path):
         (["--failed-cable", "2", "--resolution", "100"], "2..60"),
     ],
 )
-def test_the_post_failure_workspace_refuses_bad_input(tmp_path, args, needle):
-    proc = cli("workspace", "cable-seed", "--out", str(tmp_path / "w"), *args)
+def test_the_post_failure_workspace_refuses_bad_input(tmp_path, args, needle, cablesim_cli):
+    proc = cablesim_cli("workspace", "cable-seed", "--out", str(tmp_path / "w"), *args)
     assert proc.returncode == 2
     assert needle in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1

@@ -177,7 +177,8 @@ def _run(tmp_path, *args):
 def test_cable_seed_closed_loop_meets_the_figures(tmp_path):
     m = _run(tmp_path, "cable-seed")
     assert m["tension_violation_ticks"] == 0
-    assert m["position_rms_settled_m"] < 1e-3
+    assert m["position_rms_settled_m"] == pytest.approx(5.18e-5, rel=0.1)  # the README's 0.052 mm
+    assert m["position_max_settled_m"] == pytest.approx(1.96e-4, rel=0.1)  # and its 0.20 mm
     assert m["orientation_rms_rad"] < np.deg2rad(0.2)
     assert 0 <= m["tension_applied_min_N"] and m["tension_applied_max_N"] <= 100 + 1e-9
     assert m["solver_failures"] == 0

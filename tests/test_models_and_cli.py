@@ -39,7 +39,10 @@ def test_malformed_mjcf_is_a_model_error(tmp_path):
         load_spec(bad)
 
 
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
+@pytest.mark.parametrize(
+    "scenario",  # brachiation-line first builds its swing library (minutes): the slow tier's
+    [pytest.param(s, marks=pytest.mark.slow) if s == "brachiation-line" else s for s in sorted(SCENARIOS)],
+)
 def test_every_scenario_runs(scenario, tmp_path):
     rc = main(["run", scenario, "--duration", "0.5", "--out", str(tmp_path), "--quiet"])
     assert rc == 0
@@ -72,13 +75,19 @@ def run_cli(*args):
         (["run", "cable-seed", "--duration", "-1"], "duration"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(args, needle, tmp_path):
-    proc = run_cli(*args, "--out", str(tmp_path))
+def test_bad_input_exits_2_with_one_line(args, needle, tmp_path, cablesim_cli):
+    proc = cablesim_cli(*args, "--out", str(tmp_path))
     assert proc.returncode == 2
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
     assert needle in lines[0]
+
+
+def test_the_installed_entry_point_gives_the_same_one_line(tmp_path):
+    """The bad-input cases above run ``main`` in this process; the real process once."""
+    proc = run_cli("run", "nope", "--out", str(tmp_path))
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "cable-seed" in proc.stderr
 
 
 class _Exploding:

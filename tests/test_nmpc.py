@@ -17,7 +17,7 @@ from cablesim.robots.brachiation import BrachiationRobot, BrachiationTask
 from cablesim.robots.brachiation.settings import PAPER_AS_WRITTEN
 from cablesim.runs import prepare
 from cablesim.sinks.trace import TraceSink
-from controllers.brachiation.nmpc import NmpcSettings
+from controllers.brachiation.nmpc_settings import NmpcSettings
 from controllers.common.solver_guard import GuardedSolver
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -197,18 +197,18 @@ def robot_at(theta, task: BrachiationTask, time=1.0, model=None):
 def test_catch_rule():
     strict = BrachiationTask(catch_target_radius=0.05)
     robot, data = robot_at(MIRRORED_SIM1, strict)
-    assert robot.catch_ready(data)  # 0.707 ahead, on the line, 7 mm from the 0.7 m target
+    assert robot.supervisor.catch_ready(data)  # 0.707 ahead, on the line, 7 mm from the 0.7 m target
     robot, data = robot_at(SIM1, strict)
-    assert not robot.catch_ready(data)  # on the line but behind the fixed hand
+    assert not robot.supervisor.catch_ready(data)  # on the line but behind the fixed hand
     robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(catch_target_radius=0.05, grasp_step=0.6))
-    assert not robot.catch_ready(data)  # 10.7 cm from the target point
+    assert not robot.supervisor.catch_ready(data)  # 10.7 cm from the target point
     robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(catch_min_interval=2.0), time=1.0)
-    assert not robot.catch_ready(data)  # too soon after the last switch
+    assert not robot.supervisor.catch_ready(data)  # too soon after the last switch
     robot, data = robot_at(MIRRORED_SIM1, BrachiationTask(catch_min_advance=0.8))
-    assert not robot.catch_ready(data)
+    assert not robot.supervisor.catch_ready(data)
     lowered = (MIRRORED_SIM1[0] - 0.1, MIRRORED_SIM1[1], MIRRORED_SIM1[2])
     robot, data = robot_at(lowered, BrachiationTask())
-    assert not robot.catch_ready(data)  # hand below the line's tolerance band
+    assert not robot.supervisor.catch_ready(data)  # hand below the line's tolerance band
 
 
 def test_projected_impact_leaves_the_new_hand_at_rest():
@@ -222,7 +222,7 @@ def test_projected_impact_leaves_the_new_hand_at_rest():
     jac = np.zeros((3, model.nv))
     mujoco.mj_jacSite(model, data, jac, None, site)
     assert np.linalg.norm(jac @ data.qvel) > 0.5
-    robot.grasp(data, 2, release=1, project=True)
+    robot.supervisor.grasp(data, 2, release=1, project=True)
     mujoco.mj_jacSite(model, data, jac, None, site)
     assert np.linalg.norm(jac @ data.qvel) < 1e-6
     grasp_point = data.site_xpos[site].copy()
@@ -262,11 +262,12 @@ def test_paper_preset_makes_its_measured_grasps(scenario, grasps):
 
 @pytest.mark.slow
 def test_traverse_makes_its_strict_forward_grasps():
-    """nmpc (swing preset, IPOPT) on the 60 s traverse: at least 25 strict forward grasps
-    (deterministic for one MuJoCo release, but not across them: 26 on MuJoCo 4.1.0, 27 on 4.2.0)."""
+    """nmpc (swing preset, IPOPT) on the 60 s traverse: its 26 strict forward grasps, as measured
+    with MuJoCo 4.2.0 and CasADi 3.8.2 (deterministic for one set of releases, not across them:
+    27 was measured once on MuJoCo 4.2.0 with other releases of the rest)."""
     metrics, _ = closed_loop("brachiation-traverse")
     assert metrics["catch_rule"]["catch_target_radius"] == 0.05
-    assert metrics["grasps"] >= 25
+    assert metrics["grasps"] == 26
     grasps = [e for e in metrics["events"] if e["kind"] == "grasp" and e["t"] > 0]
     xs = [e["x"] for e in grasps]
     assert all(b > a for a, b in zip(xs, xs[1:], strict=False))  # every grasp forward

@@ -3,8 +3,6 @@ capsule-obstacle distance against MuJoCo's, the supervisor's refusal, the swing 
 against direct plans, its retries after a miss, and swing-line past obstacles in closed loop."""
 
 import dataclasses
-import subprocess
-import sys
 
 import mujoco
 import numpy as np
@@ -130,11 +128,11 @@ def test_a_catch_on_an_obstacle_or_its_margin_is_refused(obstacle, refused):
         (("task.obstacles=0.68:0.1",), "the opening's grasp 1 at x = 0.7 m"),
     ],
 )
-def test_bad_layouts_get_one_line_and_exit_2(sets, message):
-    args = [sys.executable, "-m", "cablesim.cli", "run", "brachiation-line", "--duration", "0.1"]
+def test_bad_layouts_get_one_line_and_exit_2(sets, message, cablesim_cli):
+    args = ["run", "brachiation-line", "--duration", "0.1"]
     for s in sets:
         args += ["--set", s]
-    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    done = cablesim_cli(*args)
     assert done.returncode == 2, done.stderr
     lines = [line for line in done.stderr.splitlines() if line.startswith("cablesim: error")]
     assert len(lines) == 1 and message in lines[0], done.stderr
@@ -199,27 +197,24 @@ def test_a_missed_catch_is_followed_by_the_librarys_retry():
         *THREE, "controller.library.span=0.6,0.8", "controller.replan=off", controller="swing-line"
     )
     run.robot.reset(run.data)
-    controller, obs = run.controller, run.robot.observe(run.data)  # prepared: its library built
-    library = controller.libraries[obs.fixed_hand]
+    source, obs = run.controller.source, run.robot.observe(run.data)  # prepared: its library built
+    library = source.libraries[obs.fixed_hand]
     swing = library.swing(0.7, 0.7)
-    controller._start_phase(obs, np.concatenate([obs.theta, obs.theta_dot]))
-    controller.target_x, controller.made, controller.spacing = 0.7, 0.7, 0.7
-    controller.plan, controller.t_plan = swing, 0.0
+    source.phase_plan(obs, np.concatenate([obs.theta, obs.theta_dot]), first=True)
+    source.target_x, source.made = 0.7, 0.7  # a library phase: 0.7 m made, 0.7 m chosen
+    source.current = ({hand: lib.gait(0.7) for hand, lib in source.libraries.items()}, 0.7)
 
-    def tick(t: float, height: float) -> None:
+    def tick(t: float, height: float):
         free = np.array([0.7, height])
-        controller._retry_if_missed(dataclasses.replace(obs, t=t, free_hand_position=free))
+        return source.missed(dataclasses.replace(obs, t=t, free_hand_position=free), swing, 0.0)
 
-    tick(swing.duration - 0.02, 1.95)
-    tick(swing.duration + 0.02, 1.96)  # late, still rising: no miss yet
-    assert controller.plan is swing
-    tick(swing.duration + 0.04, 1.955)  # falling: missed
-    assert controller.plan is not swing and controller.retries == 1
-    np.testing.assert_allclose(controller.plan.states, library.retry(0.7, 0.7).states)
-    assert controller.t_plan == pytest.approx(swing.duration)
-    controller.plan, controller.t_plan = swing, 0.0
-    tick(swing.duration + MISS_AFTER + 0.02, 1.97)  # rising, but too late
-    assert controller.plan is not swing and controller.retries == 2
+    assert tick(swing.duration - 0.02, 1.95) is None
+    assert tick(swing.duration + 0.02, 1.96) is None  # late, still rising: no miss yet
+    retry, start = tick(swing.duration + 0.04, 1.955)  # falling: missed
+    assert source.retries == 1 and start == pytest.approx(swing.duration)
+    np.testing.assert_allclose(retry.states, library.retry(0.7, 0.7).states)
+    assert tick(swing.duration + MISS_AFTER + 0.02, 1.97) is not None  # rising, but too late
+    assert source.retries == 2
 
 
 @pytest.mark.slow

@@ -112,8 +112,8 @@ def test_impact_rates_in_the_paper_coordinates_against_mujoco():
     mirrored = (-np.pi / 4, np.pi / 2, -np.pi / 4)  # hand 2 on the line 1.27 m ahead
     robot.set_joints(data, mirrored, dq=(0.6, -0.9, 1.3))
     mujoco.mj_forward(model, data)
-    robot.grasp(data, 2, release=1, project=True)
-    event = robot.events[-2]
+    robot.supervisor.grasp(data, 2, release=1, project=True)
+    event = robot.supervisor.events[-2]
     assert event["kind"] == "grasp"
     assert abs(event["rate1_after"]) < 1e-9 and abs(event["rate2_after"]) < 1e-9
     assert (event["rate1_before"], event["rate2_before"], event["rate3_before"]) == pytest.approx(

@@ -57,8 +57,8 @@ def one_line(proc) -> str:
         (["settings", "nope"], "cable-seed"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(args, needle, tmp_path):
-    proc = cablesim(*args)
+def test_bad_input_is_one_line_and_exit_2(args, needle, tmp_path, cablesim_cli):
+    proc = cablesim_cli(*args)
     assert proc.returncode == 2
     assert needle in one_line(proc)
 
@@ -113,7 +113,7 @@ def test_non_finite_figures_become_null_with_a_note(tmp_path):
 
 
 @pytest.mark.parametrize("case", ["file", "corrupt_npz", "corrupt_json", "zero_ticks", "bad_out", "empty"])
-def test_plot_gives_one_line_on_bad_input(tmp_path, case):
+def test_plot_gives_one_line_on_bad_input(tmp_path, case, cablesim_cli):
     run_dir = tmp_path / "run"
     run_dir.mkdir()
     extra = []
@@ -123,12 +123,10 @@ def test_plot_gives_one_line_on_bad_input(tmp_path, case):
     elif case in ("corrupt_npz", "corrupt_json", "bad_out"):
         zero_tick_run(run_dir) if case != "bad_out" else None
         if case == "bad_out":
-            assert (
-                cablesim(
-                    "run", "cable-seed", "--duration", "0.1", "--out", str(run_dir), "--quiet", "--force"
-                ).returncode
-                == 0
+            done = cablesim_cli(
+                "run", "cable-seed", "--duration", "0.1", "--out", run_dir, "--quiet", "--force"
             )
+            assert done.returncode == 0
             extra = ["--out", "/proc/cablesim-figures"]
         elif case == "corrupt_npz":
             (run_dir / "trace.npz").write_bytes(b"not a zip")
@@ -136,7 +134,7 @@ def test_plot_gives_one_line_on_bad_input(tmp_path, case):
             (run_dir / "metrics.json").write_text("{ nope")
     elif case == "zero_ticks":
         zero_tick_run(run_dir)
-    proc = cablesim("plot", str(run_dir), *extra)
+    proc = cablesim_cli("plot", str(run_dir), *extra)
     assert proc.returncode == 2
     one_line(proc)
 
@@ -209,6 +207,9 @@ def test_sigterm_stops_a_cable_run_and_keeps_the_trace(tmp_path):
     assert "SIGTERM" in json.loads((out / "metrics.json").read_text())["error"]
 
 
+BROKEN = ("--set", "plant.mass=1e-3", "--set", "controller.max_iter=50", "--duration", "2")  # 2 s, failed
+
+
 def test_a_failed_run_never_replaces_a_good_one(tmp_path):
     out = tmp_path / "run"
     assert (
@@ -222,23 +223,18 @@ def test_a_failed_run_never_replaces_a_good_one(tmp_path):
     assert cablesim("run", "cable-seed", "--duration", "0.5", "--out", str(out), "--quiet").returncode == 0
     assert not (out / "figures").exists()
     good = (out / "trace.npz").read_bytes()
-    broken = cablesim("run", "cable-seed", "--set", "plant.mass=1e-3", "--out", str(out), "--quiet")
+    broken = cablesim("run", "cable-seed", *BROKEN, "--out", str(out), "--quiet")
     assert broken.returncode == 3 and "health failed" in one_line(broken)
     assert (out / "trace.npz").read_bytes() == good
     failed = json.loads((out.with_name("run.failed") / "metrics.json").read_text())
     assert failed["health"]["status"] == "failed"
-    assert (
-        cablesim(
-            "run", "cable-seed", "--set", "plant.mass=1e-3", "--out", str(out), "--quiet", "--force"
-        ).returncode
-        == 3
-    )
+    assert cablesim("run", "cable-seed", *BROKEN, "--out", str(out), "--quiet", "--force").returncode == 3
     assert json.loads((out / "metrics.json").read_text())["health"]["status"] == "failed"
     assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no staging left behind
 
 
 def test_health_of_a_deliberately_broken_run_and_strict(tmp_path):
-    proc = cablesim("run", "cable-seed", "--set", "plant.mass=1e-3", "--out", str(tmp_path / "a"), "--quiet")
+    proc = cablesim("run", "cable-seed", *BROKEN, "--out", str(tmp_path / "a"), "--quiet")
     assert proc.returncode == 3
     metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert metrics["completed"] is True and metrics["health"]["status"] == "failed"
@@ -254,8 +250,8 @@ def test_health_of_a_deliberately_broken_run_and_strict(tmp_path):
 
 
 @pytest.mark.parametrize("scenario", sorted(all_scenarios()))
-def test_settings_lists_every_key(scenario):
-    proc = cablesim("settings", scenario)
+def test_settings_lists_every_key(scenario, cablesim_cli):
+    proc = cablesim_cli("settings", scenario)
     assert proc.returncode == 0, proc.stderr
     resolved = resolve(scenario)
     rows = {line.split()[0]: line for line in proc.stdout.splitlines()[2:]}

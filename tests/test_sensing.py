@@ -79,7 +79,7 @@ def test_newton_fk_refuses_lengths_that_fit_no_pose(lengths, reason):
     assert reason in result.reason
 
 
-def test_network_fk_meets_its_accuracy_on_held_out_poses():
+def test_network_fk_meets_its_accuracy_on_held_out_poses(fresh_cache):
     m = model()
     task = dataclasses.replace(CableTask(), **SMALL_NET)
     network, hit, accuracy = load_or_train(m, task, announce=lambda msg: None)
@@ -221,7 +221,7 @@ def test_closed_loop_from_noisy_lengths_network_and_newton(tmp_path):
     assert m["fk_failures"] == 0
 
 
-def test_train_fk_cli(tmp_path):
+def test_train_fk_cli(tmp_path, fresh_cache):
     args = [sys.executable, "-m", "cablesim.cli", "train-fk", "cable-seed", "--samples", "300",
             "--iterations", "20", "--set", "task.fk_span=0.5", "--quiet"]  # fmt: skip
     first = subprocess.run(args, capture_output=True, text=True, timeout=300)
@@ -236,4 +236,4 @@ def test_train_fk_cli(tmp_path):
         and "Traceback" not in bad.stderr
     )
     wrong = subprocess.run(args[:4] + ["brachiation-sim1"], capture_output=True, text=True, timeout=300)
-    assert wrong.returncode == 2 and "no FK network" in wrong.stderr
+    assert wrong.returncode == 2 and "has no 'train-fk'" in wrong.stderr

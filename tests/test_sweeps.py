@@ -141,7 +141,7 @@ def test_sweep_failed_row_and_resume(tmp_path):
     assert stamps == {p.name: p.stat().st_mtime_ns for p in (out / "rows").iterdir()}
 
 
-def test_sweep_cli(tmp_path):
+def test_sweep_cli(tmp_path, cablesim_cli):
     out = tmp_path / "cli"
     args = ["sweep", "cable-seed", "--vary", "plant.mass=9,11", "--seeds", "1", "--duration", "0.3",
             "--workers", "1", "--keep-traces", "--out", str(out)]  # fmt: skip
@@ -151,7 +151,7 @@ def test_sweep_cli(tmp_path):
     assert len(list((out / "traces").glob("*/trace.npz"))) == 2
     resumed = cli(*args)
     assert resumed.returncode == 0 and "2 of 2 runs already done" in resumed.stderr
-    bad = cli("sweep", "cable-seed", "--vary", "plant.nope=1,2", "--out", str(tmp_path / "b"))
+    bad = cablesim_cli("sweep", "cable-seed", "--vary", "plant.nope=1,2", "--out", str(tmp_path / "b"))
     assert bad.returncode == 2 and "plant.nope" in bad.stderr and "Traceback" not in bad.stderr
 
 
@@ -240,7 +240,7 @@ def test_delay_shifts_the_applied_command():
     # the delay still holds 0 N in effect; no cable is taken for failed.
     run, delayed, _ = traced(["plant.delay=0.02"], controller="iol-pd")
     assert "softened" not in set(delayed.arrays["status"])
-    assert not run.robot.failed.any()
+    assert not run.robot.failure.failed.any()
 
 
 def test_delay_inside_a_tick_shifts_by_physics_steps():
@@ -272,6 +272,7 @@ def test_delay_inside_a_tick_shifts_by_physics_steps():
         assert not np.allclose(forces[i + 4][1], command)
 
 
+@pytest.mark.slow
 def test_a_snapped_cable_degrades_gracefully():
     for controller in ("iol-lmpc", "iol-pd", "ctc-tdqp", "hold"):
         _, sink, outcome = traced(["plant.cable_failure=3@0.5"], duration=1.5, controller=controller)
@@ -299,6 +300,7 @@ def test_sensor_noise_perturbs_the_observation_not_the_truth():
     )
 
 
+@pytest.mark.slow
 def test_robustness_battery_table(tmp_path):
     out = tmp_path / "rb"
     proc = cli("robustness", "cable-seed", "--controller", "iol-lmpc", "--seeds", "1", "--duration", "3.5",

@@ -87,7 +87,7 @@ def test_post_grasp_state_equals_the_adapters_impact_in_mujoco(traverse, plans):
     x = gait.states[-1]
     robot.set_joints(data, x[:3], x[3:])
     mujoco.mj_forward(model, data)
-    robot.project_impact(data, (2, 1))
+    robot.supervisor.project_impact(data, (2, 1))
     robot.phase.fixed_hand = 2
     theta, rate = robot.raw_theta(data)
     expected = post_grasp_state(robot.chains[1], x)
@@ -98,8 +98,9 @@ def test_post_grasp_state_equals_the_adapters_impact_in_mujoco(traverse, plans):
     np.testing.assert_allclose(rate, expected[3:], atol=1e-6)
 
 
-def test_cache_key_follows_the_model_and_the_settings(plans):
+def test_cache_key_follows_the_model_and_the_settings(plans, fresh_cache):
     (chain, spacing, u_max, theta_max, settings), _, _ = plans
+    assert not plan_swing(chain, spacing, u_max, theta_max, settings, kind="gait").cache_hit
     assert plan_swing(chain, spacing, u_max, theta_max, settings, kind="gait").cache_hit
     other = replace(settings, time_weight=settings.time_weight * 2)
     assert not plan_swing(chain, spacing, u_max, theta_max, other, kind="gait").cache_hit

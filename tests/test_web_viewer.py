@@ -46,7 +46,7 @@ def test_the_check_fails_on_a_recording_without_entities(tmp_path):
     need_a_browser()
     import rerun as rr
 
-    from cablesim.robots.cable.adapter import DISPLAY
+    from cablesim.robots.cable.display import DISPLAY
     from cablesim.sinks.rerun_sink import blueprint
 
     web_port, grpc_port = free_port(), free_port()

@@ -115,13 +115,13 @@ def test_workspace_command(tmp_path):
         (["--set", "plant.mass=3"], "only task.KEY"),
     ],
 )
-def test_workspace_bad_input(tmp_path, args, needle):
-    proc = cli("workspace", "cable-seed", "--out", str(tmp_path / "w"), *args)
+def test_workspace_bad_input(tmp_path, args, needle, cablesim_cli):
+    proc = cablesim_cli("workspace", "cable-seed", "--out", str(tmp_path / "w"), *args)
     assert proc.returncode == 2
     assert needle in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_workspace_refuses_a_robot_without_it(tmp_path):
-    proc = cli("workspace", "brachiation-sim1", "--out", str(tmp_path / "w"))
-    assert proc.returncode == 2 and "no wrench-feasible workspace" in proc.stderr
+def test_workspace_refuses_a_robot_without_it(tmp_path, cablesim_cli):
+    proc = cablesim_cli("workspace", "brachiation-sim1", "--out", str(tmp_path / "w"))
+    assert proc.returncode == 2 and "has no 'workspace'" in proc.stderr

@@ -4,12 +4,13 @@ for each controller and scored per category as a success fraction (the RealAIGym
 The categories (each robot gives its levels and its success criterion, docs/sweeps.md, "Robustness
 battery"): model mismatch (each model parameter of the plant at -30, -20, -10, +10, +20,
 +30 %), sensor noise (three levels of ``plant.sensor_noise``), delay (``plant.delay``, 10 to
-40 ms, compensated: ``controller.delay`` set to it where the controller has that setting;
+40 ms, compensated: the controller's setting for it set to it where the controller declares one,
+``compensates["delay"]``, see :class:`cablesim.protocol.Controller`;
 one uncompensated 40 ms case in its own category), pushes (three magnitudes of
 ``plant.push_force``), the actuators' noise and response (the robot's settings and levels;
-the response compensated: ``controller.actuator_response`` set to it where the controller has
-that setting, and the slowest response once uncompensated in its own category) and, for the
-cable robot, a snapped cable (``plant.cable_failure``)."""
+the response compensated where the controller declares ``compensates["actuator_response"]``,
+and the slowest response once uncompensated in its own category) and, for the cable robot, a
+snapped cable (``plant.cable_failure``)."""
 
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ class Case:
     category: str
     label: str
     sets: tuple[str, ...]
+    compensate: tuple[tuple[str, float], ...] = ()  # (what, value): set where a controller declares it
 
 
 def battery(robot_cls) -> list[Case]:
@@ -47,8 +49,8 @@ def battery(robot_cls) -> list[Case]:
     for std in spec.sensor_noise:
         cases.append(Case("sensor noise", f"sensor_noise {std:g}", (f"plant.sensor_noise={std:g}",)))
     for delay in DELAYS_S:
-        sets = (f"plant.delay={delay:g}", f"controller.delay={delay:g}")
-        cases.append(Case("delay", f"delay {delay * 1e3:g} ms, compensated", sets))
+        sets = (f"plant.delay={delay:g}",)
+        cases.append(Case("delay", f"delay {delay * 1e3:g} ms, compensated", sets, (("delay", delay),)))
     worst = max(DELAYS_S)
     cases.append(Case("delay uncompensated", f"delay {worst * 1e3:g} ms", (f"plant.delay={worst:g}",)))
     for force in spec.push_force:
@@ -60,8 +62,8 @@ def battery(robot_cls) -> list[Case]:
         cases.append(Case("actuator noise", f"{key.partition('.')[2]} {level:g}", (f"{key}={level:g}",)))
     key, levels = spec.actuator_response
     for level in levels:
-        sets = (f"{key}={level:g}", f"controller.actuator_response={level:g}")
-        cases.append(Case("actuator response", f"{key.partition('.')[2]} {level:g}, compensated", sets))
+        label = f"{key.partition('.')[2]} {level:g}, compensated"
+        cases.append(Case("actuator response", label, (f"{key}={level:g}",), (("actuator_response", level),)))
     slowest = min(levels)
     name = f"{key.partition('.')[2]} {slowest:g}"
     cases.append(Case("actuator response uncompensated", name, (f"{key}={slowest:g}",)))
@@ -119,27 +121,18 @@ def run_battery(
                     f"(rows kept in {out}); the same command resumes",
                     exc.signum,
                 ) from None
-            per = {}
-            for category in dict.fromkeys(c.category for c in cases):
-                mine = [r for r in rows if r["category"] == category]
-                wins = _successes(robot_cls, mine)
-                per[category] = {
-                    "runs": len(mine),
-                    "successes": wins,
-                    "score": wins / len(mine) if mine else None,
-                }
-            scores[controller] = per
-            index = {j: i for j, (i, _) in enumerate(kept)}
-            for i in range(len(cases)):
-                mine = [r for r in rows if index[r["case"]] == i]
-                wins = _successes(robot_cls, mine)
-                per_case.setdefault(i, {})[controller] = (wins, len(mine))
+            scores[controller] = _category_scores(robot_cls, cases, rows)
+            for i, score in _case_scores(robot_cls, cases, rows, kept).items():
+                per_case.setdefault(i, {})[controller] = score
     result = {
         "scenario": scenario,
         "duration_s": duration,
         "seeds": seeds,
         "criterion": " ".join(robot_cls.robustness_success.__doc__.split()),
-        "cases": [{"category": c.category, "label": c.label, "sets": list(c.sets)} for c in cases],
+        "cases": [
+            {"category": c.category, "label": c.label, "sets": list(c.sets), "compensate": dict(c.compensate)}
+            for c in cases
+        ],
         "scores": scores,
         "per_case": [
             {"category": c.category, "label": c.label, **{k: list(v) for k, v in per_case[i].items()}}
@@ -152,20 +145,41 @@ def run_battery(
     return result
 
 
-def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]]:
-    """(index, settings) of the cases this controller runs: each case's settings less the
-    ``controller.*`` ones it does not have, without a case that then repeats an earlier one (a
-    controller with no ``controller.delay`` runs its delay cases uncompensated, so the
-    uncompensated case is theirs already and it gets no score of its own)."""
-    from dataclasses import fields
+def _category_scores(robot_cls, cases: list[Case], rows: list[dict]) -> dict[str, dict]:
+    """Runs, successes and their fraction per category."""
+    per = {}
+    for category in dict.fromkeys(c.category for c in cases):
+        mine = [r for r in rows if r["category"] == category]
+        wins = _successes(robot_cls, mine)
+        per[category] = {"runs": len(mine), "successes": wins, "score": wins / len(mine) if mine else None}
+    return per
 
+
+def _case_scores(robot_cls, cases: list[Case], rows: list[dict], kept) -> dict[int, tuple[int, int]]:
+    """(successes, runs) per case of the battery (none for a case the controller does not run)."""
+    index = {j: i for j, (i, _) in enumerate(kept)}
+    out = {}
+    for i in range(len(cases)):
+        mine = [r for r in rows if index[r["case"]] == i]
+        out[i] = (_successes(robot_cls, mine), len(mine))
+    return out
+
+
+def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]]:
+    """(index, settings) of the cases this controller runs: each case's settings plus the
+    compensations the controller declares (``compensates``: what -> its setting), without a case
+    that then repeats an earlier one (a controller that compensates no delay runs its delay
+    cases uncompensated, so the uncompensated case is theirs already and it gets no score of
+    its own)."""
     from cablesim.registry import load_controller_class
 
-    names = {f.name for f in fields(load_controller_class(controller).Settings)}
+    declared = getattr(load_controller_class(controller), "compensates", {})
     seen, kept = set(), []
     for i, case in enumerate(cases):
-        pairs = (s.split("=", 1) for s in case.sets)
-        sets = {k: v for k, v in pairs if not k.startswith("controller.") or k.split(".", 1)[1] in names}
+        sets = dict(s.split("=", 1) for s in case.sets)
+        for what, value in case.compensate:
+            if what in declared:
+                sets[f"controller.{declared[what]}"] = f"{value:g}"
         key = tuple(sorted(sets.items()))
         if key not in seen:
             seen.add(key)

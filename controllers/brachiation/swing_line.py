@@ -9,7 +9,7 @@ the swing library
 (:mod:`controllers.brachiation.swing_library`: a gait per grid spacing and a swing for every
 pair, planned offline and cached; built before the run), and the library's swing from the
 spacing just made to the chosen one is tracked by swing-rti's real-time iteration, its goal the
-chosen grasp point, which the command names to the robot (its second element: the catch rule's
+chosen grasp point, which the command names to the robot (its ``grasp_x``: the catch rule's
 target, where the hand closes).
 
 A missed catch (the swing's time over and the free hand falling, or ``MISS_AFTER`` past it)
@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from cablesim.errors import SettingsError
-from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.dynamics import BrachiationModel
 from cablesim.setting_fields import nested, setting
+from controllers.brachiation.gait_schedule import GaitSchedule
 from controllers.brachiation.grasp_choice import (
     Choice,
     GridGeometry,
@@ -44,9 +44,10 @@ from controllers.brachiation.grasp_choice import (
     still_passes,
     swing_clearance,
 )
+from controllers.brachiation.swing_controller import SwingController
 from controllers.brachiation.swing_library import LibrarySettings, SwingLibrary
-from controllers.brachiation.swing_plan import SwingPlan, whole_turns
-from controllers.brachiation.swing_rti import SwingRtiController, SwingRtiSettings
+from controllers.brachiation.swing_plan import SwingPlan
+from controllers.brachiation.swing_rti import SwingRtiSettings
 
 CHOICE_BUDGET_S = 1e-3  # per tick, for the next grasp's choice during a swing
 MISS_AFTER = 0.1  # s past a swing's end without a catch: missed, even with the hand still rising
@@ -81,12 +82,15 @@ class SwingLineSettings(SwingRtiSettings):
     )
 
 
-class SwingLineController(SwingRtiController):
-    robot = "brachiation"
-    Settings = SwingLineSettings
+class LineSource:
+    """The swing source of ``swing-line`` (the module docstring): the gait schedule's opening,
+    then each phase the library's swing to the grasp chosen around the obstacles, its retry
+    after a miss, and no plan (rest) where no grasp is left."""
 
-    def __init__(self, model: BrachiationModel, settings: SwingLineSettings, period: float):
-        if isinstance(model, BrachiationModel) and model.reachable_spacing is None:
+    plans_ahead = False  # the library serves the next swing: nothing is planned before the catch
+
+    def __init__(self, model: BrachiationModel, settings: SwingLineSettings, error):
+        if model.reachable_spacing is None:
             raise SettingsError(
                 "swing-line needs the robot's measured reachable spacing (the MJCF's reachable_spacing)"
             )
@@ -94,12 +98,32 @@ class SwingLineController(SwingRtiController):
             self.spacing_range = settings.library.spacing_range(model.reachable_spacing)
         except ValueError as exc:
             raise SettingsError(f"controller.{exc}") from None
+        self.model, self.settings = model, settings
+        self.opening = GaitSchedule(model, settings, error)
         self.libraries: dict[int, SwingLibrary] = {}
-        super().__init__(model, settings, period)
+        self.reset()
+
+    @property
+    def cache_hit(self) -> bool:
+        return self.opening.cache_hit and self.libraries_cached
+
+    def reset(self) -> None:
+        self.target_x: float | None = None
+        self.fixed = np.zeros(2)
+        self.rejected = 0
+        self.short_choices = 0
+        self.retries = 0
+        self.hand_height = np.nan  # the free hand's height at the last tick
+        self.no_retry: SwingPlan | None = None  # the plan whose miss has no retry
+        self.ahead = None  # the next grasp's choice in progress (a generator), and its result
+        self.ahead_result: Choice | None = None
+        self.current: tuple[dict[int, SwingPlan], float] | None = None  # the library's gaits, spacing
+        self.opening.reset()
 
     # -- plans -----------------------------------------------------------------------------
-    def _prepare_plans(self, obs) -> None:
-        super()._prepare_plans(obs)
+    def prepare(self, obs) -> tuple[int, np.ndarray, float]:
+        """The opening, the view of the line and the libraries (planned once, cached)."""
+        warm_up = self.opening.prepare(obs)
         m, s = self.model, self.settings
         self.view = LineView(
             m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
@@ -111,60 +135,38 @@ class SwingLineController(SwingRtiController):
         for hand, chain in m.chains.items():
             if chain not in built:
                 built[chain] = SwingLibrary.build(
-                    chain, m.torque_max, m.theta_max, self.planner, self.spacing_range, s.library, _progress
+                    chain, m.torque_max, m.theta_max, s.planner, self.spacing_range, s.library, _progress
                 )
             self.libraries[hand] = built[chain]
         geometry = {id(lib): GridGeometry(lib, m.capsules) for lib in built.values()}
         self.grids = {hand: geometry[id(lib)] for hand, lib in self.libraries.items()}
-        self.cache_hit = self.cache_hit and all(lib.cache_hit for lib in built.values())
+        self.libraries_cached = all(lib.cache_hit for lib in built.values())
+        return warm_up
 
     def _check_opening(self, obs) -> None:
         """The opening's grasp points (``grasp_step`` apart) must be clear of the obstacles."""
-        for k in range(1, len(self.opening) + 1):
-            x = float(obs.fixed_hand_position[0]) + k * self.spacing
+        for k in range(1, len(self.opening.opening) + 1):
+            x = float(obs.fixed_hand_position[0]) + k * float(self.opening.spacing)
             if not self.view.point_free(x):
                 raise SettingsError(
                     f"swing-line: the opening's grasp {k} at x = {x:.3g} m (task.grasp_step apart) is on an "
                     "obstacle or its margin; the first obstacles must leave it clear"
                 )
 
-    def _target_relative(self, obs) -> np.ndarray:
-        if self.target_x is None:
-            return super()._target_relative(obs)
-        return np.array([self.target_x - obs.fixed_hand_position[0], obs.target_relative[1]])
+    def goal(self, hand: int) -> tuple[SwingPlan, float]:
+        """The chosen spacing's gait after the opening (the opening's before)."""
+        if self.current is None:
+            return self.opening.goal(hand)
+        gaits, spacing = self.current
+        return gaits[hand], spacing
 
-    def _plan_next_phase(self, obs, tracker, stage) -> None:
-        """The library serves the next swing: nothing is planned before the catch."""
-
-    def _adopt(self, plan: SwingPlan, t_origin: float) -> None:
-        if plan.kind == "replan" and swing_clearance(plan, self.fixed, self.view) < self.view.margin:
-            self.rejected += 1  # it would touch an obstacle: the library's swing stays
-            return
-        super()._adopt(plan, t_origin)
-
-    # -- protocol --------------------------------------------------------------------------
-    def reset(self, observation) -> None:
-        self.target_x: float | None = None
-        self.fixed = np.zeros(2)
-        self.resting = False
-        self.rejected = 0
-        self.short_choices = 0
-        self.retries = 0
-        self.hand_height = np.nan  # the free hand's height at the last tick
-        self.no_retry: SwingPlan | None = None  # the plan whose miss has no retry
-        self.ahead = None  # the next grasp's choice in progress (a generator), and its result
-        self.ahead_result = None
-        super().reset(observation)
-
-    def _start_phase(self, obs, x_meas: np.ndarray) -> None:
+    def phase_plan(self, obs, x_meas: np.ndarray, first: bool) -> SwingPlan | None:
+        """The opening's plan, then the library's swing from the spacing just made to the one
+        chosen (None: no grasp left on the line, rest)."""
         self.fixed = np.asarray(obs.fixed_hand_position, dtype=float)
-        if obs.grasps < len(self.opening) or self.phase_key is None:
-            super()._start_phase(obs, x_meas)
+        if obs.grasps < len(self.opening.opening) or first:
             self.target_x = None
-            return
-        self.phase_key = (obs.fixed_hand, obs.grasps)
-        self.pending, self.upcoming = None, None  # a plan asked for in the last phase is void
-        library = self.libraries[obs.fixed_hand]
+            return self.opening.phase_plan(obs, x_meas, first)
         made = float(obs.fixed_hand_position[0] - obs.free_hand_position[0])  # the spacing just made
         choice = self._ahead_choice(obs.fixed_hand, made)
         if choice is None:  # none made ahead, or it no longer fits: choose now
@@ -172,24 +174,19 @@ class SwingLineController(SwingRtiController):
                 self.grids[obs.fixed_hand], made, self.fixed, self.view, self.settings.preferred_spacing
             )
         if choice is None:
-            self.resting = True
-            return
-        self.resting = False
+            return None
         self.short_choices += not choice.strict
         spacing = choice.spacing
-        self.spacing, self.made = spacing, made
-        self.gaits = {hand: lib.gait(spacing) for hand, lib in self.libraries.items()}  # replans' goal
-        plan = library.swing(made, spacing)
+        self.made = made
+        self.current = ({hand: lib.gait(spacing) for hand, lib in self.libraries.items()}, spacing)
+        plan = self.libraries[obs.fixed_hand].swing(made, spacing)
         self.target_x = float(self.fixed[0] + spacing)
         ahead = np.array([self.target_x, self.fixed[1]])  # the grasp this swing will make
         self.ahead = search(
             self.grids[3 - obs.fixed_hand], spacing, ahead, self.view, self.settings.preferred_spacing
         )
-        self.ahead_result: Choice | None = None
-        super()._adopt(plan, obs.t)
-        self.turns = whole_turns(x_meas, plan.states[0])
-        if self._error(x_meas, plan.states[0] + self.turns) > self.settings.replan_error:
-            self._request_replan(obs, x_meas)
+        self.ahead_result = None
+        return plan
 
     def _ahead_choice(self, hand: int, made: float) -> Choice | None:
         """The choice made during the last swing for the grasp it planned, if it is complete
@@ -199,7 +196,36 @@ class SwingLineController(SwingRtiController):
         choice = self.ahead_result
         return choice if still_passes(self.grids[hand], choice, made, self.fixed, self.view) else None
 
-    def _advance_ahead(self) -> None:
+    def target_relative(self, obs) -> np.ndarray:
+        """The chosen grasp point relative to the fixed hand (the task's in the opening)."""
+        if self.target_x is None:
+            return self.opening.target_relative(obs)
+        return np.array([self.target_x - obs.fixed_hand_position[0], obs.target_relative[1]])
+
+    def accepts(self, plan: SwingPlan) -> bool:
+        """A replan knows no obstacles: taken only where it keeps the clearance."""
+        if plan.kind == "replan" and swing_clearance(plan, self.fixed, self.view) < self.view.margin:
+            self.rejected += 1  # it would touch an obstacle: the library's swing stays
+            return False
+        return True
+
+    def missed(self, obs, plan: SwingPlan | None, t_plan: float) -> tuple[SwingPlan, float] | None:
+        """After a missed catch, the library's retry for this spacing, its time from the end of
+        the swing that missed, where it keeps the clearance."""
+        height, self.hand_height = self.hand_height, float(obs.free_hand_position[1])
+        if self.target_x is None or plan is None or plan is self.no_retry:
+            return None
+        late = obs.t - t_plan - plan.duration
+        if late <= 0 or (self.hand_height >= height and late <= MISS_AFTER):
+            return None
+        retry = self.libraries[obs.fixed_hand].retry(self.made, self.goal(obs.fixed_hand)[1])
+        if retry is None or swing_clearance(retry, self.fixed, self.view) < self.view.margin:
+            self.no_retry = plan  # not asked again for this plan: the late replan follows
+            return None
+        self.retries += 1
+        return retry, t_plan + plan.duration
+
+    def tick(self) -> None:
         """The next grasp's choice, a few steps a tick (CHOICE_BUDGET_S)."""
         deadline = time.perf_counter() + CHOICE_BUDGET_S
         while self.ahead is not None and time.perf_counter() < deadline:
@@ -208,42 +234,10 @@ class SwingLineController(SwingRtiController):
             except StopIteration as done:
                 self.ahead, self.ahead_result = None, done.value
 
-    def step(self, obs) -> StepResult:
-        if (obs.fixed_hand, obs.grasps) != self.phase_key:
-            self._start_phase(obs, np.concatenate([obs.theta, obs.theta_dot]))
-        if self.resting:
-            return self._rest(obs)
-        self._retry_if_missed(obs)
-        result = super().step(obs)
-        self._advance_ahead()
-        result.command = np.array([result.command[0], self._named_target()])
-        result.extra.update(self._choice_extra())
-        return result
+    def grasp_x(self) -> float | None:
+        return self.target_x
 
-    def _retry_if_missed(self, obs) -> None:
-        """After a missed catch, the library's retry for this spacing, its time from the end of
-        the swing that missed, where it keeps the clearance."""
-        height, self.hand_height = self.hand_height, float(obs.free_hand_position[1])
-        if self.target_x is None or self.plan is None or self.plan is self.no_retry:
-            return
-        late = obs.t - self.t_plan - self.plan.duration
-        if late <= 0 or (self.hand_height >= height and late <= MISS_AFTER):
-            return
-        retry = self.libraries[obs.fixed_hand].retry(self.made, self.spacing)
-        if retry is None or swing_clearance(retry, self.fixed, self.view) < self.view.margin:
-            self.no_retry = self.plan  # not asked again for this plan: swing-rti's late replan follows
-            return
-        self.retries += 1
-        x_meas = np.concatenate([obs.theta, obs.theta_dot])
-        self.pending = None  # a replan in flight is void
-        super()._adopt(retry, self.t_plan + self.plan.duration)
-        self.turns = whole_turns(x_meas, retry.states[0])
-
-    def _named_target(self) -> float:
-        """The grasp point named to the robot (its command's second element; NaN: the task's)."""
-        return np.nan if self.target_x is None else self.target_x
-
-    def _choice_extra(self) -> dict[str, float]:
+    def extra(self) -> dict[str, float]:
         return {
             "grasp_target_x": np.nan if self.target_x is None else self.target_x,
             "replans_rejected": float(self.rejected),
@@ -251,20 +245,11 @@ class SwingLineController(SwingRtiController):
             "retries": float(self.retries),
         }
 
-    def _rest(self, obs) -> StepResult:
-        """The line's end: the shoulder's rate damped."""
-        torque = float(
-            np.clip(
-                -self.settings.rest_damping * obs.theta_dot[1], -self.model.torque_max, self.model.torque_max
-            )
-        )
-        sign = 1.0 if obs.fixed_hand == 1 else -1.0
-        sent = sign * float(self.actuator.command([sign * torque])[0])
-        extra = {
-            "over_period": 0.0, "plan_error": np.nan, "plan_time_s": np.nan,
-            "replans": float(self.replans), "plan_cache_hit": float(self.cache_hit), "paced_s": 0.0,
-        }  # fmt: skip
-        return StepResult(
-            command=np.array([sent, np.nan]), cost=np.nan, status=Status.OK, detail="the line's end: resting",
-            solver_iterations=0, solver_time_s=0.0, extra={**extra, **self._choice_extra()},
-        )  # fmt: skip
+
+class SwingLineController(SwingController):
+    """The line source tracked by RTI (the composition of the module docstring)."""
+
+    Settings = SwingLineSettings
+
+    def __init__(self, model: BrachiationModel, settings: SwingLineSettings, period: float):
+        super().__init__(model, settings, period, LineSource)

@@ -82,12 +82,13 @@ class FiveCableRecovery:
         self.tracking = False
         self.on_reference = False  # tracking, and the target has reached the reference
         x0 = np.concatenate([obs.pose, obs.pose_rate])
-        self.path = planner(obs.t, x0, obs.pose[:3], self.failed)
-        if self.path is None:
+        path = planner(obs.t, x0, obs.pose[:3], self.failed)
+        if path is None:
             raise SolverError(
                 f"cable {self._names()} failed where five cables cannot bring the platform to rest "
                 f"within {max(s.path_times):g} s with tilt <= {math.degrees(s.path_tilt_max):.0f} deg"
             )
+        self.path = path
         end = self.path.states[-1]
         self.position, self.eta = end[:3].copy(), end[3:6].copy()
         self.u_eq = self.path.tensions[-1, self.keep].copy()
@@ -276,7 +277,7 @@ class FiveCableRecovery:
         self.solved = result.solved
         if not self.solved:  # keep the plan: its next tensions
             return self.plan[0].copy()
-        du = result.x
+        du = np.asarray(result.x)
         self.states[1:] = offset + sens @ du
         self.plan = np.clip(plan + du.reshape(n, m), 0.0, self.umax[self.keep])
         return self.plan[0].copy()

@@ -124,6 +124,7 @@ class IolLmpcSettings:
 class IolLmpcController:
     robot = "cable"
     Settings = IolLmpcSettings
+    compensates = {"delay": "delay", "actuator_response": "actuator_response"}  # for the battery
 
     def __init__(self, model, settings: IolLmpcSettings, period: float):
         self.dyn = model

@@ -88,6 +88,7 @@ class PidBaseline:
     prediction (``controller.delay``, controllers/cable/in_flight.py)."""
 
     robot = "cable"
+    compensates = {"delay": "delay", "actuator_response": "actuator_response"}  # for the battery
 
     def __init__(self, model, settings: PidSettings, period: float):
         self.dyn = model

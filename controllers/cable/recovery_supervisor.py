@@ -10,6 +10,7 @@ plus the group ``recovery`` (``--set controller.recovery.KEY``)."""
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -36,8 +37,15 @@ class RecoverySupervisor:
     def __init__(self, inner, dyn, settings: RecoverySettings, period: float):
         self.inner, self.dyn, self.settings, self.period = inner, dyn, settings, period
         self.recovery: FiveCableRecovery | None = None
-        self.step_function = None
-        self.planner = None
+        self.step_function: Any = None  # Rk4Step and RecoveryPlanner, built when first needed
+        self.planner: Any = None
+
+    def __getattr__(self, name: str):
+        """What the supervisor does not have is the wrapped controller's (its QP, its settings):
+        the composition reads as the controller it wraps."""
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
 
     def reset(self, observation) -> None:
         self.recovery = None
@@ -71,7 +79,7 @@ class RecoverySupervisor:
         return self.recovery.step(obs)
 
 
-def supervised(inner_cls: type) -> type:
+def supervised(inner_cls: Any) -> type:
     """``inner_cls`` (a cable controller plugin) wrapped by :class:`RecoverySupervisor`: same
     robot, its settings plus ``recovery``, its name and docstring."""
     settings_cls = dataclasses.make_dataclass(
@@ -93,6 +101,7 @@ def supervised(inner_cls: type) -> type:
         "__init__": __init__,
         "__doc__": inner_cls.__doc__,
         "__module__": inner_cls.__module__,
+        "compensates": getattr(inner_cls, "compensates", {}),
         "wrapped": inner_cls,
     }
     return type(inner_cls.__name__, (RecoverySupervisor,), namespace)

@@ -92,9 +92,9 @@ def scenario_table() -> str:
 
 
 def _commands():
-    from cablesim.cli import _build_parser
+    from cablesim.commands import build_parser
 
-    parser = _build_parser()
+    parser = build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")  # noqa: SLF001
     helps = {a.dest: a.help for a in sub._choices_actions}  # noqa: SLF001
     return [(name, command, helps.get(name, "")) for name, command in sub.choices.items()]

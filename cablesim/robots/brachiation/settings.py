@@ -11,10 +11,10 @@ import numpy as np
 
 from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
+from cablesim.robots.brachiation import names
 from cablesim.robots.brachiation.obstacles import Obstacle, parse_layout, random_layout
 from cablesim.setting_fields import require, setting
 
-THETA_JOINTS = ("theta1", "theta2", "theta3")
 CATCH_RULE_KEYS = (
     "catch_line_tolerance",
     "catch_target_radius",
@@ -141,7 +141,7 @@ def edit_plant(spec: mujoco.MjSpec, plant: BrachiationPlant) -> None:
     if plant.body_mass is not None:
         spec.body("body").mass = plant.body_mass
     if plant.friction is not None:
-        for name in THETA_JOINTS:
+        for name in names.THETA_JOINTS:
             spec.joint(name).damping = [plant.friction, 0.0, 0.0]
 
 

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import ModelError
+from cablesim.robots.cable import names
 from cablesim.rotations import (
     body_inertia,
     euler_rate_matrix,
@@ -51,17 +52,17 @@ class CableRobotParameters:
     def from_model(cls, model: mujoco.MjModel) -> CableRobotParameters:
         """Read every parameter from the compiled model (the single source of truth)."""
         try:
-            body = model.body("platform")
-            anchors = np.array([model.site(f"anchor_{i + 1}").pos for i in range(N_CABLES)])
-            attach = np.array([model.site(f"attach_{i + 1}").pos for i in range(N_CABLES)])
-            umax = np.array([model.actuator(f"tension_{i + 1}").ctrlrange[1] for i in range(N_CABLES)])
+            body = model.body(names.PLATFORM)
+            anchors = np.array([model.site(names.anchor(i + 1)).pos for i in range(N_CABLES)])
+            attach = np.array([model.site(names.attachment(i + 1)).pos for i in range(N_CABLES)])
+            umax = np.array([model.actuator(names.motor(i + 1)).ctrlrange[1] for i in range(N_CABLES)])
         except KeyError as exc:
             raise ModelError(f"cable robot model lacks an element: {exc}") from exc
         if np.linalg.norm(body.ipos) > 1e-12:
             raise ModelError("platform centre of mass must sit at the origin of the b_i frame")
         return cls(
             mass=float(body.mass[0]),
-            inertia_body=body_inertia(model, "platform"),
+            inertia_body=body_inertia(model, names.PLATFORM),
             anchors=anchors,
             attachments=attach,
             gravity=np.array(model.opt.gravity),

@@ -44,7 +44,9 @@ def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     after = t >= t_fail - 1e-9
     out: dict = {"failure_time_s": t_fail, "failure_cable": cable + 1}
     detected = (
-        np.flatnonzero(after & (trace["failed_cables"][:, cable] > 0)) if "failed_cables" in trace else []
+        np.flatnonzero(after & (trace["failed_cables"][:, cable] > 0))
+        if "failed_cables" in trace
+        else np.zeros(0, int)
     )
     out["failure_detection_delay_s"] = float(t[detected[0]] - t_fail) if len(detected) else None
     if not after.any():

@@ -121,3 +121,9 @@ def make_reference(source: str):
 
         return CsvReference(str(shipped_model(SHIPPED[source])))
     return CsvReference(source)
+
+
+def reference_positions(reference, duration: float) -> np.ndarray:
+    """The reference's positions over [0, duration], 400 samples (n, 3)."""
+    pose, _, _ = reference.sample(np.linspace(0.0, duration, 400))
+    return pose[:, :3]

@@ -11,6 +11,7 @@ import numpy as np
 
 from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
+from cablesim.robots.cable import names
 from cablesim.robots.cable.dynamics import N_CABLES
 from cablesim.setting_fields import require, setting
 
@@ -133,14 +134,14 @@ class CableTask:
 
 def edit_plant(spec: mujoco.MjSpec, plant: CablePlant, rng: np.random.Generator) -> None:
     """Plant perturbations as MjSpec edits (mjlab style: typed config -> MjSpec edits)."""
-    body = spec.body("platform")
+    body = spec.body(names.PLATFORM)
     if plant.mass is not None:
         body.mass = plant.mass
     if plant.inertia is not None:
         body.inertia = list(plant.inertia)
     if plant.anchor_noise > 0:
         for i in range(N_CABLES):
-            site = spec.site(f"anchor_{i + 1}")
+            site = spec.site(names.anchor(i + 1))
             site.pos = np.asarray(site.pos) + rng.normal(0.0, plant.anchor_noise, 3)
 
 
@@ -148,7 +149,7 @@ def edit_task(spec: mujoco.MjSpec, task: CableTask) -> None:
     """Task settings that change the robot itself (plant and controller model alike)."""
     if task.umax is not None:
         for i in range(N_CABLES):
-            spec.actuator(f"tension_{i + 1}").ctrlrange = [0.0, task.umax]
+            spec.actuator(names.motor(i + 1)).ctrlrange = [0.0, task.umax]
 
 
 SCENARIOS = (

@@ -57,7 +57,8 @@ class CholeskyFactor:
 
     def __init__(self, hessian):
         kron = isinstance(hessian, KroneckerHessian)
-        base, self.block = (hessian.base, hessian.block) if kron else (hessian, 1)
+        base, block = (hessian.base, hessian.block) if kron else (hessian, 1)
+        self.block: int = block
         upper = np.linalg.cholesky(base).T
         self.r_inv = np.ascontiguousarray(linalg.solve_triangular(upper, np.eye(base.shape[0])))
         self.r_inv_t = np.ascontiguousarray(self.r_inv.T)

@@ -22,6 +22,7 @@ class WorkingSet:
         size = min(capacity, backend.rows)
         self.model = backend.new_model(size)
         self.slots: list[int | None] = [None] * size  # the row in each slot
+        self.block, self.upper, self.lower = self._empty(size)
 
     def update(self, q, l, u, a_values) -> None:  # noqa: E741 (the QP's l)
         self.backend.update(q, l, u, a_values)
@@ -82,6 +83,6 @@ class WorkingSet:
                             time.perf_counter() - start, backend.update_time, x, np.zeros(backend.rows),
                             -0.5 * float(f @ f))  # fmt: skip
         result = backend.result(answer, self.slots, start, iterations)
-        bound = result.y is not None  # keep the rows that bound the answer in their slots
-        self.slots = [r if bound and r is not None and result.y[r] != 0.0 else None for r in self.slots]
+        y = result.y  # keep the rows that bound the answer in their slots
+        self.slots = [r if y is not None and r is not None and y[r] != 0.0 else None for r in self.slots]
         return result

@@ -1,0 +1,24 @@
+"""What a brachiation controller sees each tick: paper coordinates of the fixed hand's chain."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class BrachiationObservation:
+    """Paper coordinates of the fixed hand's chain, and the task."""
+
+    t: float
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    fixed_hand: int
+    fixed_hand_position: np.ndarray  # (x, z) world
+    free_hand_position: np.ndarray  # (x, z) world
+    target: np.ndarray  # target grasp point (x, z) world
+    target_relative: np.ndarray  # target - fixed hand, (x along the line, y up)
+    grasps: int
+    keep_out: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # no-grasp x intervals
+    line_end: float = np.inf  # no grasp beyond this x

@@ -1,0 +1,126 @@
+"""The cable robot's metrics, a pure function of its trace, its run-health criteria read from
+the metrics, and its trace's columns (``TRACE_SCHEMA``)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from cablesim.robots.cable.failure_metrics import failure_metrics, rms
+
+SETTLED_ERROR_DEGRADED_M = 0.01  # run health: settled position error over this is "degraded"
+SETTLED_ERROR_FAILED_M = 1.0  # and over this "failed"
+SUMMARY_KEYS = (
+    "position_rms_m", "position_rms_settled_m", "position_max_settled_m", "orientation_rms_rad",
+    "tension_requested_min_N", "tension_requested_max_N", "tension_violation_ticks",
+    "tension_applied_min_N", "tension_applied_max_N",
+)  # fmt: skip
+SWEEP_METRICS = (  # what a sweep's summary figures show
+    "position_rms_settled_m",
+    "position_max_settled_m",
+    "orientation_rms_rad",
+    "tension_violation_ticks",
+    "controller_time_median_ms",
+)
+WALL_CLOCK_METRICS = ("fk_time_median_ms", "fk_time_p99_ms")
+
+TRACE_SCHEMA = {
+    "pose": "true platform pose [x, y, z, roll, pitch, yaw] (m, rad), Z-Y-X Euler angles",
+    "pose_ref": "reference pose at the tick (m, rad)",
+    "position_error": "|position - reference position| (m)",
+    "orientation_error": "angle of the rotation from the reference orientation (rad)",
+    "tension": "cable tensions from the tendon force sensors (N)",
+    "lengths": "cable lengths as measured: the tendon length sensors with the plant's faults (m); "
+    "recorded with task.sensing=lengths or any plant length fault",
+    "pose_estimate": "with task.sensing=lengths: the filter's pose, what the controller sees (m, rad)",
+    "fk_pose": "with task.sensing=lengths: the forward kinematics' pose of the measured lengths",
+    "fk_error": "fk_pose minus the true pose (m, rad)",
+    "estimate_error": "pose_estimate minus the true pose (m, rad)",
+    "fk_iterations": "Newton iterations of the tick's forward kinematics (0: the network alone)",
+    "fk_ok": "the forward kinematics found a pose that fits the lengths (else the filter predicted)",
+    "fk_time_s": "wall time of the tick's forward kinematics (s)",
+    "fk_error_norm": "position part of fk_error, its length (m)",
+    "estimate_error_norm": "position part of estimate_error, its length (m)",
+    "failed_cables": "with plant.cable_failure: the cables the robot has detected slack (1 each)",
+    "const_umax": "upper tension bound of each cable (N), the motors' ctrlrange",
+    "const_anchor_box": "the anchors' box, rows min and max of x, y, z (m): z from the floor (0) up",
+    "const_settle_time": "settled metrics count from this time on (s)",
+}
+
+
+def metrics(trace: Mapping[str, np.ndarray]) -> dict:
+    """Tracking, tension and, where they apply, sensing and failure metrics of a trace."""
+    t = trace["t"]
+    if t.size == 0:
+        return {}
+    pos_err = trace["position_error"]
+    settled = t >= float(trace["const_settle_time"])
+    cmd = trace["command"]
+    umax = trace["const_umax"]
+    violations = np.any((cmd < -1e-6) | (cmd > umax + 1e-6), axis=1)
+    return {
+        "position_rms_m": rms(pos_err),
+        "position_rms_settled_m": rms(pos_err[settled]) if settled.any() else None,
+        "position_max_settled_m": float(pos_err[settled].max()) if settled.any() else None,
+        "orientation_rms_rad": rms(trace["orientation_error"]),
+        "tension_requested_min_N": float(cmd.min()),
+        "tension_requested_max_N": float(cmd.max()),
+        "tension_violation_ticks": int(violations.sum()),
+        "tension_applied_min_N": float(trace["ctrl"].min()),
+        "tension_applied_max_N": float(trace["ctrl"].max()),
+        "umax_N": float(umax.max()),
+        "cable_failures": int(np.count_nonzero(trace["event_kind"] == "cable_failure"))
+        if "event_kind" in trace
+        else 0,
+        **sensing_metrics(trace),
+        **failure_metrics(trace),
+    }
+
+
+def health(metrics: dict) -> list[tuple[str, str]]:
+    """Tension requests outside the bounds (clamped by the plant); a settled position error
+    over 1 cm (degraded) or 1 m (failed); a cable failure (degraded, and the error after
+    it counts as degraded only: five cables cannot hold six degrees of freedom)."""
+    out = []
+    if metrics.get("tension_violation_ticks"):
+        out.append(
+            (
+                "degraded",
+                f"{metrics['tension_violation_ticks']} ticks requested tensions outside [0, umax] (clamped)",
+            )
+        )
+    if metrics.get("cable_failures"):
+        out.append(("degraded", f"{metrics['cable_failures']} cable(s) failed during the run"))
+    if metrics.get("fk_failures"):
+        out.append(("degraded", f"{metrics['fk_failures']} ticks found no pose that fits the lengths"))
+    worst = metrics.get("position_max_settled_m")
+    if worst is not None and worst > SETTLED_ERROR_DEGRADED_M and metrics.get("cable_failures"):
+        out.append(("degraded", f"settled position error up to {worst:.3g} m after the cable failure"))
+    elif worst is not None and worst > SETTLED_ERROR_FAILED_M:
+        out.append(("failed", f"settled position error up to {worst:.3g} m"))
+    elif worst is not None and worst > SETTLED_ERROR_DEGRADED_M:
+        out.append(("degraded", f"settled position error up to {worst * 1e3:.3g} mm"))
+    return out
+
+
+def sensing_metrics(trace: Mapping[str, np.ndarray]) -> dict:
+    """FK and filter error (estimate minus truth), RMS and max, with task.sensing=lengths."""
+    if "fk_error" not in trace:
+        return {}
+    out = {}
+    for name, key in (("fk", "fk_error"), ("estimate", "estimate_error")):
+        err = trace[key]
+        position = np.linalg.norm(err[:, :3], axis=1)
+        angle = np.linalg.norm(err[:, 3:], axis=1)
+        out[f"{name}_position_rms_m"] = rms(position)
+        out[f"{name}_position_max_m"] = float(position.max())
+        out[f"{name}_orientation_rms_rad"] = rms(angle)
+        out[f"{name}_orientation_max_rad"] = float(angle.max())
+    fk_time = trace["fk_time_s"]
+    out["fk_failures"] = int(np.count_nonzero(~trace["fk_ok"].astype(bool)))
+    out["fk_iterations_mean"] = float(trace["fk_iterations"].mean())
+    out["fk_iterations_max"] = int(trace["fk_iterations"].max())
+    out["fk_time_median_ms"] = float(np.median(fk_time) * 1e3)
+    out["fk_time_p99_ms"] = float(np.percentile(fk_time, 99) * 1e3)
+    return out
