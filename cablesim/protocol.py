@@ -1,10 +1,8 @@
-"""The small interfaces of cablesim: Controller, Robot and Sink, and what flows between them.
-
-Data flows one way: a :class:`Robot` turns ``MjData`` into an observation, a
-:class:`Controller` turns the observation into a :class:`StepResult`, the robot applies its
-command and writes one trace row per tick, and each :class:`Sink` reads the ticks. Metrics are
-a pure function of the trace arrays (:meth:`Robot.metrics`).
-"""
+"""The small interfaces of cablesim: Controller, Robot (in parts), Sink, and what flows between
+them. Data flows one way: a :class:`Robot` turns ``MjData`` into an observation, a
+:class:`Controller` the observation into a :class:`StepResult`, the robot applies its command and
+writes one trace row per tick, each :class:`Sink` reads the ticks; metrics are a pure function of
+the trace arrays (:meth:`Robot.metrics`)."""
 
 from __future__ import annotations
 
@@ -42,7 +40,7 @@ class StepResult:
     the robot's :meth:`Robot.prediction_points` understands.
     """
 
-    command: np.ndarray
+    command: Any  # the robot's command: an array (tensions, a torque) or its typed value
     cost: float = float("nan")
     status: Status = Status.OK
     detail: str = ""
@@ -280,7 +278,9 @@ class Analysis(Protocol):
 
     name: str
     help: str
-    run: Callable[..., AnalysisReport]  # run(scenario, task, model, **its options)
+
+    @property
+    def run(self) -> Callable[..., AnalysisReport]: ...  # run(scenario, task, model, **its options)
 
     def add_arguments(self, parser: Any) -> None: ...
 

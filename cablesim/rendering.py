@@ -51,7 +51,7 @@ def choose_gl_backend(announce=print) -> str:
     order = [requested] + [b for b in BACKENDS if b != requested]
     if "mujoco" in sys.modules:  # too late to switch: only the current one can work
         order = [requested]
-    reasons = []
+    reasons: list[str] = []
     for backend in order:
         ok, why = backend_works(backend)
         if ok:

@@ -66,6 +66,7 @@ def test_the_replanner_hands_over_a_plan_and_keeps_its_interval(traverse):
     flight of the phase it was for, and of no other."""
     run, obs = traverse
     settings = replace(SwingRtiSettings(), replan="sync")
+    settings = replace(settings, planner=replace(settings.planner, wall_time_cap=60.0))  # not timed here
     schedule = run.controller.source
     error = state_error(np.array([settings.q_angle] * 3 + [settings.q_rate] * 3), settings.q_angle)
     part = Replanner(run.controller.model, settings, run.period, schedule.goal, error)

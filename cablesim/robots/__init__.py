@@ -7,7 +7,7 @@ outside a robot's package names it.
 from __future__ import annotations
 
 from functools import cache
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import TYPE_CHECKING
 
 from cablesim.errors import ScenarioError
@@ -19,7 +19,7 @@ GROUP = "cablesim.robots"
 
 
 @cache
-def available_robots() -> dict[str, object]:
+def available_robots() -> dict[str, EntryPoint]:
     """Name -> entry point, for every installed robot plugin (read once per process)."""
     return {ep.name: ep for ep in entry_points(group=GROUP)}
 

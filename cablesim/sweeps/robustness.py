@@ -54,9 +54,9 @@ def battery(robot_cls) -> list[Case]:
     worst = max(DELAYS_S)
     cases.append(Case("delay uncompensated", f"delay {worst * 1e3:g} ms", (f"plant.delay={worst:g}",)))
     for force in spec.push_force:
-        sets = (f"plant.push_force={force:g}", f"plant.push_duration={spec.push_duration:g}",
-                f"plant.push_interval={spec.push_interval:g}")  # fmt: skip
-        cases.append(Case("pushes", f"push {force:g} N", sets))
+        pushes = (f"plant.push_force={force:g}", f"plant.push_duration={spec.push_duration:g}",
+                  f"plant.push_interval={spec.push_interval:g}")  # fmt: skip
+        cases.append(Case("pushes", f"push {force:g} N", pushes))
     key, levels = spec.actuator_noise
     for level in levels:
         cases.append(Case("actuator noise", f"{key.partition('.')[2]} {level:g}", (f"{key}={level:g}",)))
@@ -90,6 +90,7 @@ def run_battery(
     robot_cls = load_robot(get_scenario(scenario).robot)
     cases = battery(robot_cls)
     spec = robot_cls.robustness
+    assert spec is not None  # battery() refused a robot without one
     known = sorted({c.category for c in cases})
     if categories:
         unknown = [c for c in categories if c not in known]
@@ -128,7 +129,7 @@ def run_battery(
         "scenario": scenario,
         "duration_s": duration,
         "seeds": seeds,
-        "criterion": " ".join(robot_cls.robustness_success.__doc__.split()),
+        "criterion": " ".join((robot_cls.robustness_success.__doc__ or "").split()),
         "cases": [
             {"category": c.category, "label": c.label, "sets": list(c.sets), "compensate": dict(c.compensate)}
             for c in cases

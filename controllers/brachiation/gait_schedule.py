@@ -8,6 +8,7 @@ swing k, then the gait; the task names the grasp point."""
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -32,9 +33,9 @@ class GaitSchedule:
     def reset(self) -> None:
         """Nothing of a run is kept but the plans (the next ``prepare`` reuses them)."""
 
-    def _plan_args(self, hand: int):
+    def _plan_args(self, hand: int) -> tuple[Any, float, float, float, Any]:
         m = self.model
-        return (m.chains[hand], self.spacing, m.torque_max, m.theta_max, self.settings.planner)
+        return (m.chains[hand], float(self.spacing or 0.0), m.torque_max, m.theta_max, self.settings.planner)
 
     def prepare(self, obs) -> tuple[int, np.ndarray, float]:
         """The gaits for the task's spacing and the opening from the start state; the replanner's
@@ -77,7 +78,7 @@ class GaitSchedule:
 
     def goal(self, hand: int) -> tuple[SwingPlan, float]:
         """The gait replans return to, and its spacing."""
-        return self.gaits[hand], float(self.spacing)
+        return self.gaits[hand], float(self.spacing or 0.0)
 
     def phase_plan(self, obs, x_meas: np.ndarray, first: bool) -> SwingPlan:
         return self.opening[obs.grasps] if obs.grasps < len(self.opening) else self.gaits[obs.fixed_hand]

@@ -49,7 +49,7 @@ class SwingSource(Protocol):
 
     def accepts(self, plan: SwingPlan) -> bool: ...  # a replan that landed is taken
 
-    def missed(self, obs, plan: SwingPlan, t_plan: float) -> tuple[SwingPlan, float] | None: ...
+    def missed(self, obs, plan: SwingPlan | None, t_plan: float) -> tuple[SwingPlan, float] | None: ...
 
     def tick(self) -> None: ...  # work spread over ticks (a choice ahead)
 
@@ -93,7 +93,7 @@ class SwingController:
     # -- protocol --------------------------------------------------------------------------
     def reset(self, observation) -> None:
         self.phase_key: tuple[int, int] | None = None
-        self.plan: SwingPlan | None = None
+        self.plan: SwingPlan = None  # type: ignore[assignment]  # set when the first phase starts
         self.t_plan = 0.0
         self.turns = np.zeros(NX)
         self.fresh = True
@@ -165,7 +165,7 @@ class SwingController:
     def _hand_goal(self, obs, time_into: float) -> np.ndarray:
         """The free hand on the plan ``time_into`` its start (its grasp point past its end),
         moved by the source's grasp point's offset from the planned one."""
-        xs, _ = self.plan.sample(time_into)
+        xs, _ = self.plan.sample(np.asarray(time_into))
         planned = np.asarray(free_hand_position(self.model.chains[obs.fixed_hand], xs[0, :3]), dtype=float)
         return planned + (self.source.target_relative(obs) - self.plan.target)
 

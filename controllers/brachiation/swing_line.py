@@ -28,6 +28,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +116,7 @@ class LineSource:
         self.retries = 0
         self.hand_height = np.nan  # the free hand's height at the last tick
         self.no_retry: SwingPlan | None = None  # the plan whose miss has no retry
-        self.ahead = None  # the next grasp's choice in progress (a generator), and its result
+        self.ahead: Any = None  # the next grasp's choice in progress (a generator), and its result
         self.ahead_result: Choice | None = None
         self.current: tuple[dict[int, SwingPlan], float] | None = None  # the library's gaits, spacing
         self.opening.reset()
@@ -125,6 +126,7 @@ class LineSource:
         """The opening, the view of the line and the libraries (planned once, cached)."""
         warm_up = self.opening.prepare(obs)
         m, s = self.model, self.settings
+        assert m.capsules is not None  # a robot with a reachable spacing has its link capsules
         self.view = LineView(
             m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
             float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
@@ -146,7 +148,7 @@ class LineSource:
     def _check_opening(self, obs) -> None:
         """The opening's grasp points (``grasp_step`` apart) must be clear of the obstacles."""
         for k in range(1, len(self.opening.opening) + 1):
-            x = float(obs.fixed_hand_position[0]) + k * float(self.opening.spacing)
+            x = float(obs.fixed_hand_position[0]) + k * self.opening.goal(obs.fixed_hand)[1]
             if not self.view.point_free(x):
                 raise SettingsError(
                     f"swing-line: the opening's grasp {k} at x = {x:.3g} m (task.grasp_step apart) is on an "

@@ -74,4 +74,4 @@ class InFlight:
         pieces = self.segments(t0, t1)
         if not pieces:
             return None
-        return sum(h * u for h, u in pieces) / (t1 - t0)
+        return np.asarray(sum(h * u for h, u in pieces) / (t1 - t0))

@@ -78,7 +78,8 @@ def swings_before_first_grasp(trace: Mapping[str, np.ndarray], chain: LinkChain)
     t = trace["t"]
     end = np.searchsorted(t, grasps[0]["t"]) if grasps else t.size
     x = relative_free_hand(trace)[:end, 0]
-    out, direction = [], 0
+    out: list = []
+    direction = 0
     if x.size == 0:
         return out
     top = bottom = 0  # indices of the running extremes since the last reversal

@@ -47,7 +47,7 @@ def read_reference_csv(path: str | Path) -> np.ndarray:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as exc:
         raise SettingsError(f"reference CSV {path}: cannot read it ({exc})") from None
-    rows = []
+    rows: list[list[float]] = []
     for number, line in enumerate(lines, start=1):
         text = line.strip()
         if not text or text.startswith("#"):
@@ -106,7 +106,7 @@ class CsvReference:
         return pose, rate, acc
 
     def pose_at(self, t: float) -> np.ndarray:
-        return self.sample(t)[0][0]
+        return self.sample(np.asarray(t))[0][0]
 
 
 SHIPPED = {"circle": "cable_reference_circle.csv"}  # task.reference names of shipped CSVs (models/)
