@@ -15,6 +15,7 @@ import os
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -91,7 +92,8 @@ def save_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
         with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays, **{KEY_FIELD: np.array(path.stem)})
+            entries: dict[str, Any] = {**arrays, KEY_FIELD: np.array(path.stem)}
+            np.savez(handle, **entries)
         os.replace(tmp, path)
     except OSError as exc:
         raise OutputError(f"cannot write the cache entry {path}: {exc}") from exc

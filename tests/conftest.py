@@ -72,3 +72,12 @@ def cablesim_cli(capsys):
         return SimpleNamespace(returncode=code, stdout=out, stderr=err)
 
     return call
+
+
+@pytest.fixture(scope="session")
+def nominal_cable_seed():
+    """The paper's cable-seed run with every default, run once for the tests that compare
+    against it (``cablesim.run``: its metrics and trace)."""
+    import cablesim
+
+    return cablesim.run("cable-seed")

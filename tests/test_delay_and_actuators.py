@@ -181,7 +181,7 @@ def test_compensating_the_actuator_response_tracks_better(k):
     assert kept["tension_violation_ticks"] == 0
 
 
-def test_the_fast_observer_gain_takes_in_a_push_faster():
+def test_the_fast_observer_gain_takes_in_a_push_faster(nominal_cable_seed):
     """cable-seed under 60 N pushes (the battery's case, seed 0): iol-lmpc's settled error with
     the fast gain for large residuals meets the battery's 5 mm; with it switched off
     (observer_fast_above = 1e6: one gain) it does not; nominal tracking is the same."""
@@ -189,7 +189,7 @@ def test_the_fast_observer_gain_takes_in_a_push_faster():
     fast = cablesim.run("cable-seed", settings=sets).metrics
     one = cablesim.run("cable-seed", settings={**sets, "controller.observer_fast_above": 1e6}).metrics
     assert fast["position_rms_settled_m"] < 5e-3 < one["position_rms_settled_m"]
-    nominal = cablesim.run("cable-seed").metrics["position_rms_settled_m"]
+    nominal = nominal_cable_seed.metrics["position_rms_settled_m"]
     plain = cablesim.run("cable-seed", settings={"controller.observer_fast_above": 1e6}).metrics
     assert nominal == pytest.approx(plain["position_rms_settled_m"], rel=1e-9)
 

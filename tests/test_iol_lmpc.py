@@ -174,8 +174,8 @@ def _run(tmp_path, *args):
 
 
 @pytest.mark.slow
-def test_cable_seed_closed_loop_meets_the_figures(tmp_path):
-    m = _run(tmp_path, "cable-seed")
+def test_cable_seed_closed_loop_meets_the_figures(nominal_cable_seed):
+    m = nominal_cable_seed.metrics
     assert m["tension_violation_ticks"] == 0
     assert m["position_rms_settled_m"] == pytest.approx(5.18e-5, rel=0.1)  # the README's 0.052 mm
     assert m["position_max_settled_m"] == pytest.approx(1.96e-4, rel=0.1)  # and its 0.20 mm

@@ -5,6 +5,7 @@ flight, so the caller keeps exactly the finished rows."""
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Iterator
 
@@ -87,7 +88,7 @@ def run_ray(requests: list[RunRequest], workers: int, address: str | None) -> It
         if address:
             _check_reachable(address)
             try:
-                ray.init(address=address, runtime_env=env, log_to_driver=False, logging_level="ERROR")
+                ray.init(address=address, runtime_env=env, log_to_driver=False, logging_level=logging.ERROR)
             except (ConnectionError, RuntimeError, ValueError) as exc:
                 raise SettingsError(f"cannot connect to the Ray cluster at {address}: {exc}") from None
         else:
@@ -96,7 +97,7 @@ def run_ray(requests: list[RunRequest], workers: int, address: str | None) -> It
                 include_dashboard=False,
                 runtime_env=env,
                 log_to_driver=False,
-                logging_level="ERROR",
+                logging_level=logging.ERROR,
                 _node_ip_address="127.0.0.1",
             )
     interrupt.reclaim()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -228,7 +229,7 @@ class BrachiationRobot(RobotBase):
 
     def constants(self) -> dict[str, np.ndarray]:
         rule = self.task.catch_rule()
-        out = {
+        out: dict[str, Any] = {
             "const_line_height": self.line_height,
             "const_torque_limit": self.torque_max,
             "const_theta_max": self.theta_max,

@@ -57,6 +57,11 @@ class LinkChain:
         )
 
 
+def _damping(model, joint: int) -> float:
+    """The MJCF's damping of joint ``theta<joint>`` (N m s/rad)."""
+    return float(model.joint(f"theta{joint}").damping[0])
+
+
 def _inertia_about_y(model: mujoco.MjModel, body: str) -> float:
     """Moment of inertia normal to the x-z plane of motion."""
     return float(body_inertia(model, body)[1, 1])
@@ -79,7 +84,7 @@ def chain_from_model(model: mujoco.MjModel, fixed_hand: int = 1) -> LinkChain:
             i1=_inertia_about_y(model, "arm_1"),
             i2=_inertia_about_y(model, "arm_2"),
             i3=_inertia_about_y(model, "body"),
-            damping=tuple(float(model.joint(f"theta{i}").damping[0]) for i in (1, 2, 3)),
+            damping=(_damping(model, 1), _damping(model, 2), _damping(model, 3)),
             g=float(-model.opt.gravity[2]),
         )
     except KeyError as exc:

@@ -126,6 +126,7 @@ class BrachiationTask:
     def layout(self) -> tuple[Obstacle, ...]:
         """The obstacles along the line, in order (drawn when ``obstacle_seed`` is set)."""
         if self.obstacle_seed is not None:
+            assert self.line_length is not None  # __post_init__: a seed needs a line length
             return random_layout(self.obstacle_seed, self.line_length)
         return parse_layout(self.obstacles)
 

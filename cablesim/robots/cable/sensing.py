@@ -97,6 +97,7 @@ class LengthSensing:
         self.last_tensions = np.array(tensions, dtype=float)
 
     def step(self, true_lengths: np.ndarray, t: float) -> Estimate:
+        assert self.t_last is not None, "LengthSensing.reset comes first"
         dt = t - self.t_last
         if dt > 0:
             drift, gain = self.dyn.output_affine(self.filter.position, self.filter.rate)

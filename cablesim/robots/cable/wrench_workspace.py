@@ -87,7 +87,10 @@ def wrench_feasible_workspace(
     margin = tension_margin(u, umax)
     shape = (resolution,) * 3
     cell = float(np.prod((np.asarray(high, float) - np.asarray(low, float)) / resolution))
-    return Workspace(axes, cell, u.reshape(*shape, -1), margin.reshape(shape), margin.reshape(shape) >= 0)
+    grid_axes = (axes[0], axes[1], axes[2])
+    return Workspace(
+        grid_axes, cell, u.reshape(*shape, -1), margin.reshape(shape), margin.reshape(shape) >= 0
+    )
 
 
 def lp_feasible(jac: np.ndarray, wrench: np.ndarray, umax: np.ndarray) -> bool:
