@@ -144,6 +144,27 @@ def test_the_core_names_no_robot_metric_or_trace_column():
     assert found == []
 
 
+def test_the_core_names_no_robot_analysis():
+    """Outside cablesim/robots/ no name, argument or string of cablesim/ is one of a robot's own
+    analyses: the cable robot's workspace and FK network, the brachiation robot's paper figures
+    (each reaches the core only as an Analysis object or a named figure set)."""
+    words = ("wrench", "failed_cable", "max_tilt", "train_fk", "fk_", "paper_figures")
+    found = []
+    for path in (ROOT / "cablesim").rglob("*.py"):
+        if "robots" in path.relative_to(ROOT).parts:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Name | ast.arg | ast.Attribute | ast.FunctionDef | ast.Constant):
+                text = getattr(node, "id", None) or getattr(node, "arg", None) or getattr(node, "attr", None)
+                text = text or getattr(node, "name", None) or getattr(node, "value", None)
+                if isinstance(text, str) and any(w in text for w in words):
+                    found.append(f"{path.relative_to(ROOT)}:{node.lineno}: {text!r}")
+    assert found == []
+    import cablesim
+
+    assert {"workspace", "train-fk"} <= set(cablesim.analyses())  # the robot's, through the core
+
+
 def test_a_controller_registered_in_the_process_runs():
     from dataclasses import dataclass
 
