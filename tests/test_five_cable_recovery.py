@@ -97,6 +97,7 @@ def test_the_compiled_rk4_step_equals_its_numpy_form_and_its_jacobians_differenc
         assert np.abs(got - want).max() < 1e-7 * max(1.0, np.abs(want).max())
 
 
+@pytest.mark.slow  # the recovery's path planner is compiled once (about 40 s on an empty cache)
 def test_after_a_failure_the_intact_tensions_stay_in_bounds_and_the_failed_one_is_zero():
     run = cablesim.run("cable-seed", duration=1.6, settings={"plant.cable_failure": "2@1"})
     trace = run.trace
@@ -146,6 +147,7 @@ def _rate(dyn, x, u):
     return np.concatenate([x[6:], drift + gain @ u])
 
 
+@pytest.mark.slow
 def test_the_recovery_path_is_a_trajectory_of_the_model_that_ends_at_rest_in_mujoco(
     model, five_cable_model, detection_state
 ):

@@ -29,6 +29,7 @@ def test_the_plain_hold_controller_knows_nothing_of_failures():
     assert installed.wrapped is HoldController and installed.Settings().recovery == RecoverySettings()
 
 
+@pytest.mark.slow  # a closed loop with the recovery's compiled path planner
 def test_the_supervisor_wrapping_the_plain_hold_recovers_a_snapped_cable():
     """The plain controller keeps pulling on the snapped cable 2; supervised, the failed cable
     is commanded 0 from its detection on, the five-cable recovery drives, the intact tensions
