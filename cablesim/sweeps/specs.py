@@ -92,10 +92,10 @@ def parse_vary(text: str) -> Vary:
             f"--vary {what}: not a list (a,b,c), a range (LOW:HIGH:COUNT, log:LOW:HIGH:COUNT) "
             "or a draw (uniform:LOW:HIGH, loguniform:LOW:HIGH)"
         )
-    values = tuple(v.strip() for v in spec.split(",") if v.strip())
-    if not values:
+    listed = tuple(v.strip() for v in spec.split(",") if v.strip())
+    if not listed:
         raise SettingsError(f"--vary {what}: no values")
-    return Vary(key, "list", values)
+    return Vary(key, "list", listed)
 
 
 def expand(varies: list[Vary], samples: int | None, seed: int = 0) -> list[dict[str, str]]:
@@ -118,7 +118,7 @@ def expand(varies: list[Vary], samples: int | None, seed: int = 0) -> list[dict[
     if random:
         rng = np.random.default_rng(seed)
         draws = []
-        for _ in range(samples):
+        for _ in range(samples or 0):  # a random --vary has its --samples (checked above)
             case = {}
             for v in random:
                 u = rng.random()

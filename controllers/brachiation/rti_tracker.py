@@ -104,6 +104,7 @@ class RtiTracker:
                 res.reshape(n, 2),
                 jac.reshape(n, NX, 2).transpose(0, 2, 1),
             )
+        assert self.interpreted is not None  # no compiled code: the CasADi function itself
         out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target)
         f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
         a = a.reshape(NX, n, NX).transpose(1, 0, 2)

@@ -346,7 +346,11 @@ def _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_bo
         body = np.array(body, dtype=float)  # in the turns the switch gives from the guess's end
         body[0] += 2 * np.pi * np.round((switch_state(x_guess[-1])[2] - body[0]) / (2 * np.pi))
         params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight, line]
-    w0 = [[t0], *[np.append(x_guess[k], u_guess[k]) for k in range(n)], x_guess[n]]
+    w0: list[np.ndarray] = [
+        np.array([t0]),
+        *[np.append(x_guess[k], u_guess[k]) for k in range(n)],
+        x_guess[n],
+    ]
     if kind == "replan":
         w0.append(np.zeros(n - 1))
     sol = solver(x0=np.concatenate(w0), p=params, **bounds)

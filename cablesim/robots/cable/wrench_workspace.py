@@ -39,11 +39,14 @@ class Workspace:
         return np.stack(np.meshgrid(*self.axes, indexing="ij"), axis=-1)
 
 
-def cell_axes(low: np.ndarray, high: np.ndarray, resolution: int) -> tuple[np.ndarray, ...]:
+def cell_axes(
+    low: np.ndarray, high: np.ndarray, resolution: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``resolution`` cell centres per axis of the box [low, high]."""
     if resolution < 2:
         raise SettingsError(f"--resolution must be at least 2, got {resolution}")
-    return tuple(low[i] + (np.arange(resolution) + 0.5) * (high[i] - low[i]) / resolution for i in range(3))
+    x, y, z = (low[i] + (np.arange(resolution) + 0.5) * (high[i] - low[i]) / resolution for i in range(3))
+    return x, y, z
 
 
 def static_tensions(
@@ -87,10 +90,7 @@ def wrench_feasible_workspace(
     margin = tension_margin(u, umax)
     shape = (resolution,) * 3
     cell = float(np.prod((np.asarray(high, float) - np.asarray(low, float)) / resolution))
-    grid_axes = (axes[0], axes[1], axes[2])
-    return Workspace(
-        grid_axes, cell, u.reshape(*shape, -1), margin.reshape(shape), margin.reshape(shape) >= 0
-    )
+    return Workspace(axes, cell, u.reshape(*shape, -1), margin.reshape(shape), margin.reshape(shape) >= 0)
 
 
 def lp_feasible(jac: np.ndarray, wrench: np.ndarray, umax: np.ndarray) -> bool:
