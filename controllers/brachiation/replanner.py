@@ -67,9 +67,11 @@ class Replanner:
             except (SolverError, BrokenProcessPool):  # no worker: the run tracks its plans
                 pass
 
-    def void(self) -> None:
-        """A plan asked for in the last phase is void."""
+    def void(self, upcoming: bool = False) -> None:
+        """A plan asked for in the last phase is void (and, with ``upcoming``, the next phase's)."""
         self.pending = None
+        if upcoming:
+            self.upcoming = None
 
     def request(self, obs, x_meas: np.ndarray, tracker=None) -> None:
         """A new plan from where the RTI predicts the robot ``replan_lead`` from now (the

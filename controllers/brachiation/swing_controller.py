@@ -134,9 +134,8 @@ class SwingController:
         if first and not self.prepared:
             self._prepare(obs)
         plan = self.source.phase_plan(obs, x_meas, first)
-        self.replanner.void()
+        self.replanner.void(upcoming=plan is None)
         if plan is None:  # nowhere to go: rest
-            self.replanner.upcoming = None
             self.resting = True
             return
         self.resting = False

@@ -139,7 +139,8 @@ class CableRobot(RobotBase):
             rate = rate + self._rng.normal(0.0, noise, 6)
             rot = rotation_from_euler(pose[3:])
             omega = euler_rate_matrix(pose[3:]) @ rate[3:]
-        self.failure.detect(data, data.sensordata[self._tension])
+        if self.failure.watched:  # only a configured failure can slacken a cable
+            self.failure.detect(data, data.sensordata[self._tension])
         self._reset_pending = False
         return CableObservation(
             t=t,

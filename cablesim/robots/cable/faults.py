@@ -45,8 +45,7 @@ class CableFailure:
         """A cable whose winch pulled (ctrl >= 1 N over the last physics step: the command in
         effect, which a loop delay holds back) but whose tension sensor reads nothing has gone
         slack."""
-        if self.failure is not None:
-            self.failed |= (data.ctrl >= 1.0) & (np.abs(tensions) < 1e-9)
+        self.failed |= (data.ctrl >= 1.0) & (np.abs(tensions) < 1e-9)
 
     def take_events(self) -> list[dict]:
         events, self.events = self.events, []
