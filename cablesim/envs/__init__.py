@@ -11,6 +11,7 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
+from cablesim.errors import SettingsError
 from cablesim.robots import available_robots, load_robot
 
 
@@ -32,12 +33,15 @@ def expert(env: gym.Env, controller: str) -> Callable[[np.ndarray], np.ndarray]:
     answer to the environment, so that an expert rollout's trace equals ``cablesim run``'s."""
     from dataclasses import replace
 
+    from cablesim.envs.env import CablesimEnv
     from cablesim.runs import build_controller, resolve
 
     base = env.unwrapped
+    if not isinstance(base, CablesimEnv):
+        raise SettingsError(f"expert() needs a cablesim environment, not {type(base).__name__}")
     settings = resolve(base.scenario, controller, base.sets)
     ctrl = build_controller(replace(base.plant, settings=settings))
-    seen = {"episode": None}
+    seen: dict[str, int | None] = {"episode": None}
 
     def policy(observation: np.ndarray) -> np.ndarray:
         if seen["episode"] != base.episode:

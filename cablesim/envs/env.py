@@ -72,7 +72,7 @@ class CablesimEnv(gym.Env):
             )
         self.plant = self._build(self._draw(np.random.default_rng(0)), 0)
         self.episode = 0
-        self._renderer = None
+        self._renderer: mujoco.Renderer | None = None
         ctrl = self.plant.model.actuator_ctrlrange
         self.low, self.high = ctrl[:, 0].copy(), ctrl[:, 1].copy()
         n = len(self.low)
@@ -188,8 +188,9 @@ class CablesimEnv(gym.Env):
             names = [model.camera(i).name for i in range(model.ncam)]
             camera = self.robot.display.video_camera
             self._camera = camera if camera in names else -1
-        self._renderer.update_scene(self.data, camera=self._camera)
-        return self._renderer.render()
+        renderer = self._renderer
+        renderer.update_scene(self.data, camera=self._camera)
+        return renderer.render()
 
     def close(self):
         if self._renderer is not None:
@@ -221,4 +222,5 @@ class CablesimEnv(gym.Env):
     def metrics(self) -> dict:
         """The ended episode's metrics (``record=True``), as ``metrics.json`` has them."""
         self.trace()
+        assert self.sink is not None  # trace() has checked
         return self.sink.metrics

@@ -19,7 +19,12 @@ FLOOR_COLOR = (105, 110, 120)  # planes: mid grey, neither glaring in the dark t
 
 
 def xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo's (w, x, y, z) quaternion in rerun's order (x, y, z, w)."""
     return np.array([quat_wxyz[1], quat_wxyz[2], quat_wxyz[3], quat_wxyz[0]])
+
+
+def quaternion(quat_wxyz: np.ndarray) -> rr.Quaternion:
+    return rr.Quaternion(xyzw=xyzw(quat_wxyz))
 
 
 def body_name(model: mujoco.MjModel, body: int) -> str:
@@ -89,7 +94,7 @@ def log_scene(rec: rr.RecordingStream, model: mujoco.MjModel, data: mujoco.MjDat
         path = f"/world/{body_name(model, model.geom_bodyid[g])}/{geom_name(model, g)}"
         rec.log(
             path,
-            rr.Transform3D(translation=model.geom_pos[g], quaternion=xyzw(model.geom_quat[g])),
+            rr.Transform3D(translation=model.geom_pos[g], quaternion=quaternion(model.geom_quat[g])),
             static=True,
         )
         rec.log(path, archetype, static=True)
@@ -100,7 +105,7 @@ def log_scene(rec: rr.RecordingStream, model: mujoco.MjModel, data: mujoco.MjDat
 
 
 def body_transform(data: mujoco.MjData, body: int) -> rr.Transform3D:
-    return rr.Transform3D(translation=data.xpos[body], quaternion=xyzw(data.xquat[body]))
+    return rr.Transform3D(translation=data.xpos[body], quaternion=quaternion(data.xquat[body]))
 
 
 def tendon_paths(model: mujoco.MjModel, data: mujoco.MjData) -> list[np.ndarray]:

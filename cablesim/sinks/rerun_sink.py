@@ -59,7 +59,8 @@ def tension_color(tension: float, umax: float, slack_below: float) -> tuple[int,
     if tension < slack_below:
         return SLACK_COLOR
     s = float(np.clip(tension / umax, 0.0, 1.0))
-    return tuple(int(c) for c in np.round(LOW + s * (HIGH - LOW)))
+    r, g, b = (int(c) for c in np.round(LOW + s * (HIGH - LOW)))
+    return r, g, b
 
 
 def thinned(points: list[np.ndarray]) -> np.ndarray:
@@ -123,8 +124,8 @@ class RerunSink:
         """Start rerun's own server bound to 127.0.0.1 (the SDK's binds every interface), wait
         for its gRPC port, and return the address to stream to."""
         t = self.targets
-        exe = Path(sys.executable).parent / "rerun"
-        exe = str(exe) if exe.exists() else shutil.which("rerun")
+        beside = Path(sys.executable).parent / "rerun"
+        exe = str(beside) if beside.exists() else shutil.which("rerun")
         if exe is None:
             raise SettingsError("--rerun-web needs the 'rerun' executable of rerun-sdk on PATH")
         if port_open(t.grpc_port) or port_open(t.web_port):  # before the server: not its own ports
@@ -167,7 +168,7 @@ class RerunSink:
 
     def _connect(self, bp: rrb.Blueprint) -> None:
         t = self.targets
-        sinks = []
+        sinks: list[rr.FileSink | rr.GrpcSink] = []
         if t.save is not None:
             t.save.parent.mkdir(parents=True, exist_ok=True)
             self.partial = temporary_name(t.save)  # renamed to t.save once complete
@@ -248,8 +249,8 @@ class RerunSink:
                 fields = {k: [item for row in v for item in row] for k, v in batch["fields"].items()}
                 columns = batch["archetype"].columns(**fields).partition([n] * len(batch["t"]))
             else:
-                fields = {k: np.asarray(v) for k, v in batch["fields"].items()}
-                columns = batch["archetype"].columns(**fields)
+                arrays = {k: np.asarray(v) for k, v in batch["fields"].items()}
+                columns = batch["archetype"].columns(**arrays)
             self.rec.send_columns(
                 path, indexes=[rr.TimeColumn("sim_time", duration=batch["t"])], columns=columns
             )

@@ -18,6 +18,7 @@ import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -54,12 +55,12 @@ class TraceSink:
         self.model_xml = model_xml  # written as model.xml beside the trace
         self.arrays: dict[str, np.ndarray] = {}
         self.metrics: dict = {}
-        self.columns: dict[str, np.ndarray] | None = None
+        self.columns: dict[str, np.ndarray] = {}  # preallocated on the first tick
 
     def open(self, model, data, robot, n_ticks, period):
         self.robot = robot
         self.n_ticks = n_ticks
-        self.columns: dict[str, np.ndarray] | None = None  # preallocated on the first tick
+        self.columns = {}
         self.text: dict[str, list[str]] = {"status": [], "status_detail": []}
         self.ticks = 0
         self.event_lists: list[tuple[int, list[dict]]] = []
@@ -95,7 +96,7 @@ class TraceSink:
         }
         for key, value in r.extra.items():
             values[f"extra_{key}"] = value
-        if self.columns is None:
+        if not self.columns:
             self._allocate(values)
         k = tick.index
         columns = self.columns
@@ -109,7 +110,7 @@ class TraceSink:
         self.event_lists.append((k, tick.events))  # complete once the tick has run
 
     def close(self, outcome: RunOutcome) -> None:
-        a = {k: v[: self.ticks] for k, v in (self.columns or {}).items()}
+        a: dict[str, Any] = {k: v[: self.ticks] for k, v in self.columns.items()}
         a.update({k: np.array(v, dtype=str) for k, v in self.text.items()})
         a.setdefault("t", np.zeros(0))
         a.update(self.robot.constants())

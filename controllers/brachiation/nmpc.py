@@ -159,14 +159,15 @@ class NmpcController:
         self.reset(None)
 
     def reset(self, observation) -> None:
-        self.plan = None  # (times from the plan's start, states, inputs, start time)
-        self.phase_key = None
-        self.catch_time = None
-        self.lam_g = None
+        self.plan: tuple | None = None  # (times from the plan's start, states, inputs, start time)
+        self.phase_key: tuple | None = None
+        self.catch_time = 0.0  # set by the first phase (_solve)
+        self.lam_g: np.ndarray | None = None
         self.fallbacks = 0
         self.failed_in_a_row = 0
         self.replans = 0
-        self.held = None  # (phase, the last solve's result as a held tick, when the next sample is due)
+        # (phase, the last solve's result as a held tick, when the next sample is due)
+        self.held: tuple | None = None
         # The first tick's solve is a cold start (5x a warm tick on brachiation-traverse): it is
         # made here, from the initial observation, before the run's clock starts, and used by
         # the first step if that step sees the same observation.

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,7 +30,10 @@ from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
 from cablesim.robots.brachiation.dynamics_symbolic import NX, hand_velocity, step_function
 from controllers.common.solver_guard import GuardedSolver
 
-ca = lazy_module("casadi")
+if TYPE_CHECKING:
+    import casadi as ca
+else:
+    ca = lazy_module("casadi")
 
 
 @dataclass(frozen=True)
@@ -96,11 +100,11 @@ class Ocp:
         if lam_g0 is not None:
             args["lam_g0"] = lam_g0
         if self.compiled is not None:
-            warm_attempt = self.warm_compiled if warm else None
-            return self._with_retry(warm_attempt, self.compiled, args, self._solve_compiled)
+            warm_compiled = self.warm_compiled if warm else None
+            return self._with_retry(warm_compiled, self.compiled, args, self._solve_compiled)
         if self.guard is None:
-            warm_attempt = self.warm_solver if warm else None
-            return self._with_retry(warm_attempt, self.solver, args, self._solve_interpreted)
+            warm_solver = self.warm_solver if warm else None
+            return self._with_retry(warm_solver, self.solver, args, self._solve_interpreted)
         sol, stats = self.guard(**args)
         if sol is None:  # timed out: a solution of NaNs, which the caller treats as failed
             sol = {"x": np.full(self.lbw.size, np.nan), "f": np.nan, "lam_g": np.full(self.lbg.size, np.nan)}
@@ -242,8 +246,8 @@ def build_ocp(
         opts["equality"] = equality
     nlpsol = ca.nlpsol("nmpc", solver, nlp, opts)
     warm = None if warm_options is None else ca.nlpsol("nmpc_warm", solver, nlp, {**opts, **warm_options})
-    bounds = [np.array(b, float) for b in (lbw, ubw, lbg, ubg)]
-    return Ocp(n, nlp, nlpsol, *bounds, warm_solver=warm)
+    lo_w, hi_w, lo_g, hi_g = (np.array(b, float) for b in (lbw, ubw, lbg, ubg))
+    return Ocp(n, nlp, nlpsol, lo_w, hi_w, lo_g, hi_g, warm_solver=warm)
 
 
 def solver_options(solver: str, max_iter: int, tol: float, max_wall_time: float | None) -> dict:

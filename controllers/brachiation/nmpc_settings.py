@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Literal
+from dataclasses import dataclass, fields
+from typing import Any, Literal
 
 from cablesim.setting_fields import require, setting
 
@@ -103,7 +103,28 @@ class NmpcSettings:
         require(self.min_horizon_time <= self.swing_time, "min_horizon_time must be <= swing_time")
         require(not self.codegen or self.solver == "sqpmethod", "codegen needs solver=sqpmethod")
 
-    def resolved(self) -> NmpcSettings:
+    def resolved(self) -> ResolvedNmpcSettings:
         """The settings with every None filled from the preset."""
-        preset = PRESETS[self.preset]
-        return replace(self, **{k: v for k, v in preset.items() if getattr(self, k) is None})
+        values: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        for key, value in PRESETS[self.preset].items():
+            if values[key] is None:
+                values[key] = value
+        return ResolvedNmpcSettings(**values)
+
+
+@dataclass(frozen=True)
+class ResolvedNmpcSettings(NmpcSettings):
+    """:class:`NmpcSettings` with the preset's values filled in: what the controller reads.
+    Made by :meth:`NmpcSettings.resolved` only; the defaults below are never used."""
+
+    horizon: int = 0
+    integrator: Literal["euler", "rk4"] = "rk4"
+    substeps: int = 0
+    q: float = 0.0
+    r: float = 0.0
+    terminal_weight: float = 0.0
+    terminal_velocity_weight: float = 0.0
+    max_iter: int = 0
+    limit_margin: float = 0.0
+    hessian: Literal["exact", "gauss-newton"] = "exact"
+    convexify: Literal["always", "cold-start"] = "always"

@@ -203,16 +203,17 @@ class SwingLibrary:
         count = len(spacings)
         args = (u_max, theta_max, planner)
         total, done = count * count, 0
-        gaits: list[SwingPlan | None] = [None] * count
+        planned: dict[int, SwingPlan] = {}
         middle = count // 2
         for order in (range(middle, count), range(middle - 1, -1, -1)):  # continuation outwards
-            guess = gaits[middle] if order.start != middle else None
+            guess = planned.get(middle) if order.start != middle else None
             for i in order:
-                gaits[i] = plan_swing(chain, float(spacings[i]), *args, kind="gait", guess=guess)
-                guess = gaits[i]
+                planned[i] = plan_swing(chain, float(spacings[i]), *args, kind="gait", guess=guess)
+                guess = planned[i]
                 done += 1
                 if progress:
                     progress("swings", done, total)
+        gaits = [planned[i] for i in range(count)]
         swings: dict[tuple[int, int], SwingPlan] = {}
         landing = np.full((count, count), np.inf)
         for i, a in enumerate(gaits):
@@ -301,8 +302,16 @@ class SwingLibrary:
             plan = weighted[0][1]
             return replace(plan, spacing=spacing, kind=kind) if plan.spacing != spacing else plan
         first = weighted[0][1]
-        states = sum(w * p.in_turns_of(first.states[0]).states for w, p in weighted)
-        inputs = sum(w * p.inputs for w, p in weighted)
+        states = _weighted_sum([(w, p.in_turns_of(first.states[0]).states) for w, p in weighted])
+        inputs = _weighted_sum([(w, p.inputs) for w, p in weighted])
         duration = sum(w * p.duration for w, p in weighted)
         times = np.linspace(0.0, duration, states.shape[0])
         return SwingPlan(times, states, inputs, spacing, kind, first.line, cache_hit=True)
+
+
+def _weighted_sum(terms: list[tuple[float, np.ndarray]]) -> np.ndarray:
+    """sum(w * x) over the terms, in their order."""
+    total = terms[0][0] * terms[0][1]
+    for w, x in terms[1:]:
+        total = total + w * x
+    return total

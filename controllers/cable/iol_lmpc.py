@@ -162,16 +162,13 @@ class IolLmpcController:
             block_vals = np.tile(np.eye(NY).ravel(), n)
         else:
             rows = np.arange(nv)
-            er = ec = np.zeros(0, dtype=int)
-            if hard:
-                er, ec = np.meshgrid(np.arange(extra.shape[0]), np.arange(nv), indexing="ij")
+            n_extra = 0 if extra is None else extra.shape[0]
+            er, ec = (a.ravel() for a in np.meshgrid(np.arange(n_extra), np.arange(nv), indexing="ij"))
             slots = SlotMatrix(
-                np.concatenate([rows, nv + er.ravel()]),
-                np.concatenate([rows, ec.ravel()]),
-                (nv + (extra.shape[0] if hard else 0), nv),
+                np.concatenate([rows, nv + er]), np.concatenate([rows, ec]), (nv + n_extra, nv)
             )
             block_vals = np.ones(nv)
-        values = np.concatenate([block_vals, extra.ravel()]) if hard else block_vals
+        values = block_vals if extra is None else np.concatenate([block_vals, extra.ravel()])
         a_mat = slots.with_values(values)
         m = a_mat.shape[0]
         solver = QpSolver(
@@ -198,7 +195,7 @@ class IolLmpcController:
 
     # -- protocol --------------------------------------------------------------------------
     def reset(self, observation) -> None:
-        self.plan = None  # predicted [y; y_dot] for j = 1..N from the last solve
+        self.plan: np.ndarray | None = None  # predicted [y; y_dot] for j = 1..N from the last solve
         self.v_plan = None
         self.v_prev = np.zeros(NY)
         self.d_hat = np.zeros(NY)  # estimated disturbance on y'' (offset-free)
@@ -266,7 +263,7 @@ class IolLmpcController:
         self.v_plan = v
         self.v_prev = v[0]
         self.in_flight.record(obs.t, v[0])
-        self.plan = self.qp.predict(xi0, v)
+        self.plan = plan = self.qp.predict(xi0, v)
         return StepResult(
             command=self.actuator.command(u),
             cost=result["cost"],
@@ -274,7 +271,7 @@ class IolLmpcController:
             detail=result["status"],
             solver_iterations=result["iter"],
             solver_time_s=result["solve_time"],
-            prediction=self.plan[:, :NY],
+            prediction=plan[:, :NY],
             extra={
                 "disturbance_norm": math.sqrt(self.d_hat @ self.d_hat),
                 "v0_norm": math.sqrt(v[0] @ v[0]),

@@ -127,7 +127,7 @@ def write(out: Path, ws: Workspace, meta: dict, reference: dict, resolution: int
         **meta,
         "reference": reference,
     }
-    margin = np.where(np.isfinite(ws.margin), ws.margin, None)
+    margin = np.where(np.isfinite(ws.margin), ws.margin.astype(object), np.array(None))
     doc = dict(
         summary,
         axes_m={"x": ws.axes[0].tolist(), "y": ws.axes[1].tolist(), "z": ws.axes[2].tolist()},
