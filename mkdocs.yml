@@ -45,6 +45,13 @@ nav:
   - Changelog: changelog.md
 hooks:
   - docs/hooks/generate.py
+  - docs/hooks/katex_assets.py
+extra_css:
+  - assets/katex/katex.min.css
+  - stylesheets/extra.css
+extra_javascript:
+  - assets/katex/katex.min.js
+  - javascripts/math.js
 plugins:
   - search
   - mkdocstrings:
@@ -59,6 +66,9 @@ markdown_extensions:
   - toc:
       permalink: true
   - admonition
+  - md_in_html
+  - pymdownx.arithmatex:
+      generic: true
 exclude_docs: |
   hooks/
   benchmarks/

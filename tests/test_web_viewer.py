@@ -14,23 +14,10 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import web_viewer  # noqa: E402
+from browser_helpers import need_a_browser  # noqa: E402
 from net_helpers import free_port, port_open  # noqa: E402
 
 pytestmark = pytest.mark.slow
-
-
-def need_a_browser():
-    reason = None
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        reason = "playwright is not installed (pip install '.[dev]')"
-    if reason is None and web_viewer.chromium() is None:
-        reason = "no chromium on PATH (apt install chromium)"
-    if reason is not None:
-        if os.environ.get("CI"):
-            pytest.fail(f"CI must install the browser: {reason}")
-        pytest.skip(reason)
 
 
 def test_the_web_viewer_shows_the_cable_robot_and_its_tensions(tmp_path):

@@ -33,13 +33,19 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def settings_table(rows: list[dict]) -> list[str]:
-    lines = ["| key | value | unit | allowed | meaning |", "|---|---|---|---|---|"]
+def settings_table(rows: list[dict], prefix: str = "") -> list[str]:
+    """The rows as a Markdown table in a ``settings`` block (its style: docs/stylesheets);
+    keys shown without ``prefix``, which the first column's head names."""
+    key = f"key ({prefix}…)" if prefix else "key"
+    lines = ['<div class="settings" markdown>', "", f"| {key} | value | unit | allowed | meaning |"]
+    lines.append("|---|---|---|---|---|")
     for row in rows:
         value = f"`{row['value']}`" if row["value"] else ""
-        cells = [f"`{row['key']}`", value, row["unit"], row["allowed"], row["meaning"]]
+        name = row["key"].removeprefix(prefix)
+        allowed = row["allowed"].replace("|", "|\u200b")  # a line may break after each choice
+        cells = [f"`{name}`", value, row["unit"], allowed, row["meaning"]]
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
-    return lines
+    return lines + ["", "</div>"]
 
 
 def _settings_page() -> str:
@@ -77,7 +83,7 @@ def controller_settings(controller: str) -> str:
         rows = [dict(r) for r in rows_key]
         where = ", ".join(f"`{n}`" for n in names)
         out += [f"In {where} (`cablesim settings {names[0]} --controller {controller}`):", ""]
-        out += (settings_table(rows) if rows else ["(no settings)"]) + [""]
+        out += (settings_table(rows, "controller.") if rows else ["(no settings)"]) + [""]
     return "\n".join(out)
 
 
