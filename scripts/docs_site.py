@@ -4,7 +4,7 @@ list what a reader would find wrong on each:
 
 - a formula that did not render as math (no ``.katex`` element of non-zero size), or that
   KaTeX could not parse (``.katex-error``);
-- a display formula wider than the page;
+- a display formula wider than the page, or whose equation number overlaps it;
 - a page that should hold math and holds none;
 - a table wider than the content area that does not scroll (cut), or a settings table that
   does not fit the content area without scrolling;
@@ -61,6 +61,12 @@ FAULTS_JS = """
   for (const display of document.querySelectorAll("div.arithmatex")) {
     if (display.scrollWidth > display.clientWidth + 1) {
       faults.push("display formula wider than the page: " + short(display.textContent));
+    }
+    const tag = display.querySelector(".tag");
+    const bases = [...display.querySelectorAll(".katex-html > .base")];
+    const end = Math.max(...bases.map((b) => b.getBoundingClientRect().right));
+    if (tag && tag.getBoundingClientRect().left < end - 1) {
+      faults.push("equation number over its formula: " + short(tag.textContent));
     }
   }
   if (needsMath && formulas.length === 0) faults.push("no formula on a page that quotes equations");

@@ -1,7 +1,8 @@
 """The built docs site in headless Chromium at 1280 px (``scripts/docs_site.py``): every
 formula renders as math, every page that quotes the papers' equations holds math, no table is
 cut and no settings table needs scrolling; and the same checks fail on a page with a formula
-KaTeX cannot parse, on one whose math is gone, and on a table its box clips."""
+KaTeX cannot parse, on one whose math is gone, on a table its box clips and on an equation
+number over its formula."""
 
 import re
 import shutil
@@ -32,7 +33,8 @@ def test_every_page_renders_its_math_and_fits_its_tables(site):
 
 def test_the_checks_fail_on_broken_math_and_a_cut_table(site, tmp_path):
     """The negative controls, made from the built cable robot page: a formula KaTeX cannot
-    parse, the same page with its math removed, and a wide table in a box that clips it."""
+    parse, the same page with its math removed, a wide table in a box that clips it, and a
+    display formula too wide for its equation number."""
     copy = shutil.copytree(site, tmp_path / "site")
     page = (copy / "robots" / "cable" / "index.html").read_text()
     assert 'class="arithmatex"' in page
@@ -42,14 +44,22 @@ def test_the_checks_fail_on_broken_math_and_a_cut_table(site, tmp_path):
     clipped = page.replace(
         '<article class="md-content__inner md-typeset">',
         '<article class="md-content__inner md-typeset">'
-        f'<div style="overflow: hidden; width: 300px"><table><tr>{cells}</tr></table></div>',
+        '<div style="overflow: hidden; width: 300px">'
+        f'<table style="display: table; overflow: visible; max-width: none"><tr>{cells}</tr></table></div>',
     )
-    for name, html in {"broken": broken, "no-math": no_math, "clipped": clipped}.items():
+    wide = " + ".join(f"x_{{{i}}}" for i in range(30))
+    crowded = re.sub(
+        r'(<div class="arithmatex">)\\\[.*?\\\]', lambda m: m.group(1) + rf"\[{wide} \tag{{9}}\]",
+        page, count=1, flags=re.S,
+    )  # fmt: skip
+    pages = {"broken": broken, "no-math": no_math, "clipped": clipped, "crowded": crowded}
+    for name, html in pages.items():
         (copy / "robots" / name).mkdir()
         (copy / "robots" / name / "index.html").write_text(html)
-    pages = ["robots/broken/", "robots/no-math/", "robots/clipped/"]
+    addresses = [f"robots/{name}/" for name in pages]
     with docs_site.served(copy) as url:
-        found = docs_site.page_faults(url, pages, math_pages=pages)
+        found = docs_site.page_faults(url, addresses, math_pages=addresses)
     assert any(f.startswith("formula KaTeX cannot parse") for f in found["robots/broken/"])
     assert found["robots/no-math/"] == ["no formula on a page that quotes equations"]
     assert any(f.startswith("table cut at the page's edge") for f in found["robots/clipped/"])
+    assert any(f.startswith("equation number over its formula") for f in found["robots/crowded/"])

@@ -1,9 +1,13 @@
-"""Lagrangian model of the 3-link brachiation robot, paper 001 eq. (1)-(3).
+r"""Lagrangian model of the 3-link brachiation robot, paper 001 eq. (1)-(3):
 
-``D(theta) theta_dd + H(theta, theta_d) + G(theta) = P u - Fv``, ``P = [0 1 0]^T``,
-``Fv = diag(b) theta_d``. Coordinates of the fixed hand's chain: theta1 the absolute angle of
-the fixed arm (hand -> shoulder), theta2 the free arm relative to it, theta3 the body relative
-to it; angles counter-clockwise from the line's +x axis, y up (MuJoCo's z).
+$$
+D(\theta)\, \ddot\theta + H(\theta, \dot\theta) + G(\theta) = P u - F_v,
+\qquad P = [0\ 1\ 0]^T, \quad F_v = \mathrm{diag}(b)\, \dot\theta.
+$$
+
+Coordinates of the fixed hand's chain: $\theta_1$ the absolute angle of the fixed arm
+(hand to shoulder), $\theta_2$ the free arm relative to it, $\theta_3$ the body relative to
+it; angles counter-clockwise from the line's +x axis, y up (MuJoCo's z).
 
 The same functions build numpy arrays or CasADi expressions: pass ``xp=numpy`` (default) or
 ``xp=casadi``.
@@ -142,7 +146,7 @@ def _backend(xp):
 
 
 def mass_matrix(chain: LinkChain, theta, xp=np):
-    """D(theta) of eq. (1)."""
+    r"""$D(\theta)$ of eq. (1), the 3 x 3 mass matrix."""
     sin, cos, mat, _ = _backend(xp)
     c = chain
     a11 = c.i1 + c.m1 * c.r1**2 + (c.m2 + c.m3) * c.l1**2
@@ -158,7 +162,7 @@ def mass_matrix(chain: LinkChain, theta, xp=np):
 
 
 def coriolis(chain: LinkChain, theta, theta_dot, xp=np):
-    """H(theta, theta_dot) of eq. (1)."""
+    r"""$H(\theta, \dot\theta)$ of eq. (1), the Coriolis and centrifugal terms."""
     sin, _, _, vec = _backend(xp)
     c = chain
     w1 = theta_dot[0]
@@ -173,7 +177,7 @@ def coriolis(chain: LinkChain, theta, theta_dot, xp=np):
 
 
 def gravity(chain: LinkChain, theta, xp=np):
-    """G(theta) of eq. (1)."""
+    r"""$G(\theta)$ of eq. (1), the gravity terms."""
     _, cos, _, vec = _backend(xp)
     c = chain
     p1, p2, p3 = theta[0], theta[0] + theta[1], theta[0] + theta[2]
@@ -184,14 +188,14 @@ def gravity(chain: LinkChain, theta, xp=np):
 
 
 def friction(chain: LinkChain, theta_dot, xp=np):
-    """Fv = diag(b) theta_dot."""
+    r"""$F_v = \mathrm{diag}(b)\, \dot\theta$, the joints' viscous friction."""
     _, _, _, vec = _backend(xp)
     b = chain.damping
     return vec([b[0] * theta_dot[0], b[1] * theta_dot[1], b[2] * theta_dot[2]])
 
 
 def acceleration(chain: LinkChain, theta, theta_dot, u, xp=np):
-    """theta_dd = D^-1 (P u - Fv - H - G), the lower half of eq. (3)."""
+    r"""$\ddot\theta = D^{-1}(P u - F_v - H - G)$, the lower half of eq. (3)."""
     rhs_terms = (
         -friction(chain, theta_dot, xp) - coriolis(chain, theta, theta_dot, xp) - gravity(chain, theta, xp)
     )
@@ -211,7 +215,7 @@ def _solve_arrow(chain: LinkChain, theta, rhs, xp):
 
 
 def state_derivative(chain: LinkChain, q, u, xp=np):
-    """f(q, u) of eq. (3) with q = [theta; theta_dot]."""
+    r"""$f(q, u)$ of eq. (3) with $q = [\theta; \dot\theta]$."""
     acc = acceleration(chain, q[0:3], q[3:6], u, xp)
     if xp is np:
         return np.concatenate([np.asarray(q[3:6]), acc])

@@ -1,10 +1,12 @@
-"""Newton-Euler model of the 6-cable robot, paper 000 eq. (1)-(3), read from the compiled MJCF.
+r"""Newton-Euler model of the 6-cable robot, paper 000 eq. (1)-(3), read from the compiled MJCF.
 
-World-frame form of eq. (2): ``M xdd + C xd + D = J u`` with ``xdd = [c_dd; alpha]``, ``alpha``
-the angular acceleration in the world frame, ``M = diag(m I, I_w)``, ``C xd = [0; w x I_w w]``,
-``D = -[m g; 0]`` (no external load) and ``J = [l_i; R b_i x l_i]`` (columns per cable), ``l_i``
-the unit vector from the platform point towards the anchor. Input-output form of section 4 for
-the output ``y = [c; eta]`` (Z-Y-X Euler angles): ``y'' = P + W u``.
+World-frame form of eq. (2), $M \ddot x + C \dot x + D = J u$, with
+$\ddot x = [\ddot c; \alpha]$ ($\alpha$ the angular acceleration in the world frame),
+$M = \mathrm{diag}(m I, I_w)$, $C \dot x = [0;\ \omega \times I_w \omega]$,
+$D = -[m g;\ 0]$ (no external load) and $J = [l_i;\ R b_i \times l_i]$ (a column per cable),
+$l_i$ the unit vector from the platform point towards the anchor. The input-output form of
+section 4, for the output $y = [c; \eta]$ (Z-Y-X Euler angles), is eq. (4):
+$\ddot y = P + W u$.
 """
 
 from __future__ import annotations
@@ -86,7 +88,7 @@ class CableRobotDynamics:
         return cls(CableRobotParameters.from_model(model))
 
     def cable_vectors(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        """T_i = a_i - R b_i - c, one row per cable (section 2)."""
+        r"""$T_i = a_i - R b_i - c$, one row per cable (section 2)."""
         p = self.params
         return p.anchors - (rot @ p.attachments.T).T - position
 
@@ -94,7 +96,7 @@ class CableRobotDynamics:
         return np.linalg.norm(self.cable_vectors(position, rot), axis=1)
 
     def structure_matrix(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        """J of eq. (2): column i is [l_i; R b_i x l_i].
+        r"""$J$ of eq. (2): column $i$ is $[l_i;\ R b_i \times l_i]$.
 
         Written with Python floats: for six cables this is a third of the time of the same
         arithmetic on small numpy arrays (it runs every tick)."""
@@ -115,14 +117,14 @@ class CableRobotDynamics:
         return rot @ self.params.inertia_body @ rot.T
 
     def mass_matrix(self, rot: np.ndarray) -> np.ndarray:
-        """M of eq. (2)."""
+        r"""$M$ of eq. (2), $\mathrm{diag}(m I_3, I_w)$."""
         m = np.zeros((6, 6))
         m[:3, :3] = self.params.mass * np.eye(3)
         m[3:, 3:] = self.inertia_world(rot)
         return m
 
     def bias(self, rot: np.ndarray, omega: np.ndarray) -> np.ndarray:
-        """C xd + D of eq. (2): [-m g; w x I_w w]."""
+        r"""$C \dot x + D$ of eq. (2): $[-m g;\ \omega \times I_w \omega]$."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
         wx, wy, wz = omega.tolist()
         bx = r00 * wx + r10 * wy + r20 * wz  # R^T w: body frame
@@ -141,18 +143,18 @@ class CableRobotDynamics:
         return np.array([gx, gy, gz, wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx])
 
     def static_tensions(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        """Tensions J^-1 (-D) that hold the platform at rest against gravity."""
+        r"""Tensions $J^{-1}(-D)$ that hold the platform at rest against gravity."""
         return solve_small(self.structure_matrix(position, rot), self.bias(rot, np.zeros(3)))
 
     def accelerations(self, position, rot, omega, tensions) -> np.ndarray:
-        """[c_dd; alpha] from eq. (2)."""
+        r"""$[\ddot c;\ \alpha]$ from eq. (2)."""
         rhs = self.structure_matrix(position, rot) @ tensions - self.bias(rot, omega)
         return np.linalg.solve(self.mass_matrix(rot), rhs)
 
     def output_affine(self, pose: np.ndarray, pose_rate: np.ndarray):
-        """(P, W) with y'' = P + W u for y = pose = [c; eta] (section 4, eq. 4).
+        r"""$(P, W)$ with $\ddot y = P + W u$ for $y = [c; \eta]$ (section 4, eq. 4).
 
-        Includes the orientation-rate term: eta_dd = E^-1 (alpha - E_dot eta_dot).
+        Includes the orientation-rate term: $\ddot\eta = E^{-1}(\alpha - \dot E \dot\eta)$.
         """
         drift, gain = output_affine_batch(self, np.asarray(pose)[None], np.asarray(pose_rate)[None])
         return drift[0], gain[0]
