@@ -35,7 +35,8 @@ class RecoverySupervisor:
     warm-up tick when the robot watches for failures."""
 
     def __init__(self, inner, dyn, settings: RecoverySettings, period: float):
-        self.inner, self.dyn, self.settings, self.period = inner, dyn, settings, period
+        self.inner, self.dyn, self.period = inner, dyn, period
+        self.recovery_settings = settings  # ``settings`` is the wrapped controller's (all of them)
         self.recovery: FiveCableRecovery | None = None
         self.step_function: Any = None  # Rk4Step and RecoveryPlanner, built when first needed
         self.planner: Any = None
@@ -55,8 +56,8 @@ class RecoverySupervisor:
         from controllers.cable.five_cable_step import Rk4Step
         from controllers.cable.recovery_plan import RecoveryPlanner
 
-        self.step_function = Rk4Step(self.dyn, self.settings.horizon, self.settings.stage)
-        self.planner = RecoveryPlanner(self.dyn, self.settings)
+        self.step_function = Rk4Step(self.dyn, self.recovery_settings.horizon, self.recovery_settings.stage)
+        self.planner = RecoveryPlanner(self.dyn, self.recovery_settings)
 
     def step(self, obs) -> StepResult:
         failed = failed_cables(obs)
@@ -74,7 +75,7 @@ class RecoverySupervisor:
                     "the five-cable recovery handles one"
                 )
             self.recovery = FiveCableRecovery(
-                self.dyn, self.period, failed, obs, self.step_function, self.planner, self.settings
+                self.dyn, self.period, failed, obs, self.step_function, self.planner, self.recovery_settings
             )
         return self.recovery.step(obs)
 
