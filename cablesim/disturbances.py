@@ -16,6 +16,17 @@
   white noise of the given standard deviation is added to what it delivers, which is clamped to
   the actuator's ``ctrlrange``. The trace keeps the command (``ctrl``) and what the actuator
   delivered (``ctrl_actuator``); a delay then holds the latter back.
+* ``compute_latency``, ``compute_speed``: the controller's compute time in the loop. ``none``
+  (the default): a tick's command acts from its tick, however long it took. ``measured``: the
+  command computed at tick k acts only once the tick's own wall time, divided by
+  ``compute_speed`` (0.25: a computer 4x slower than this one), has passed in simulated time,
+  rounded up to physics steps; ``SECONDS``: a fixed latency. The previous command holds until
+  then (the first command is held before it, as with ``delay``), and ``delay`` comes on top.
+  A tick whose latency exceeds the period delays the next observation to the first tick
+  boundary after its command lands: the ticks between are *busy* (no new observation or
+  command; the trace's ``compute_busy``). The trace records each tick's latency
+  (``compute_latency_s``; NaN on busy ticks), the metrics its median, p99, max and the ticks
+  that overran.
 * ``push_force``, ``push_duration``, ``push_interval``: force pulses of this magnitude, in a
   random direction (the robot's ``push_axes``), on the robot's main body (``push_body``) at
   its centre of mass, lasting ``push_duration``; the gaps between pulse starts are uniform in
@@ -27,13 +38,15 @@
 from __future__ import annotations
 
 import collections
+import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from cablesim.compute import compute_model
 from cablesim.errors import SettingsError
-from cablesim.setting_fields import setting
+from cablesim.setting_fields import require, setting
 
 
 @dataclass(frozen=True)
@@ -47,6 +60,34 @@ class PlantDisturbances:
     push_interval: float = setting(
         1.0, "mean time between pulse starts (gaps uniform in [0.5, 1.5] of it)", "s", 0.0, 1e3, lo_open=True
     )
+    compute_latency: str = setting(
+        "none",
+        "the controller's compute time in the loop: none (a command acts at its tick), measured "
+        "(each tick's wall time / compute_speed) or a fixed latency in seconds",
+        "s",
+    )
+    compute_speed: float = setting(
+        1.0, "the target computer's speed against this one (0.25: 4x slower); scales measured", "", 0.0, 1e3,
+        lo_open=True,
+    )  # fmt: skip
+
+    def __post_init__(self):
+        self.latency()  # validates compute_latency
+
+    def latency(self) -> float | str | None:
+        """``compute_latency`` parsed: None (none), ``"measured"``, or a fixed latency in s."""
+        text = self.compute_latency.strip().lower()
+        if text in ("none", "measured"):
+            return None if text == "none" else text
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        require(
+            math.isfinite(value) and value >= 0.0,
+            f"compute_latency={self.compute_latency!r} is not none, measured or a latency >= 0 s",
+        )
+        return value
 
     def actuator(self) -> tuple[float, float]:
         """(noise std, response k) of the robot's actuators; (0, 1): ideal."""
@@ -73,14 +114,16 @@ def pulse_schedule(plant, axes: tuple[int, ...], duration: float, rng: np.random
 
 
 class DisturbanceDriver:
-    """Applies the delay and the pushes around each physics step; None when neither is set."""
+    """Applies the actuators' response, the compute latency, the delay and the pushes around
+    each physics step; None when none is set."""
 
     @classmethod
     def create(cls, model, robot, duration: float, rng: np.random.Generator):
         plant = robot.plant
         if not isinstance(plant, PlantDisturbances):
             return None
-        if plant.delay <= 0 and plant.push_force <= 0 and plant.actuator() == (0.0, 1.0):
+        quiet = plant.delay <= 0 and plant.push_force <= 0 and plant.actuator() == (0.0, 1.0)
+        if quiet and plant.latency() is None:
             return None
         return cls(model, robot, plant, duration, rng)
 
@@ -93,6 +136,11 @@ class DisturbanceDriver:
                 f"plant.delay={plant.delay:g} s is not a whole number of {dt:g} s physics steps"
             )
         self.delay = steps * dt
+        self.compute = compute_model(plant, dt)
+        self.latency_mode = self.compute.mode
+        self.latency = 0.0  # this tick's compute latency, whole physics steps
+        self.busy = False  # this tick holds the last command: the controller is still computing
+        self.queued = self.delay > 0 or self.latency_mode is not None
         self.queue: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (time due, ctrl)
         self.noise, self.response = plant.actuator()
         self.actuated = self.noise > 0 or self.response != 1.0
@@ -102,6 +150,7 @@ class DisturbanceDriver:
         self.ctrl_lo = np.where(limited, model.actuator_ctrlrange[:, 0], -np.inf)
         self.ctrl_hi = np.where(limited, model.actuator_ctrlrange[:, 1], np.inf)
         self.in_effect: np.ndarray | None = None
+        self.last_command: np.ndarray | None = None  # the last command queued
         self.pulses: list[Pulse] = []
         if plant.push_force > 0:
             if robot.push_body is None:
@@ -113,26 +162,36 @@ class DisturbanceDriver:
         self._zero = np.zeros(3)
         self.pushing = False
 
-    def commanded(self, data: mujoco.MjData, t: float) -> None:
-        """The robot has just written its command into ``data.ctrl``: the actuators respond to
-        it, then the delay holds it back."""
+    def held(self, data: mujoco.MjData) -> None:
+        """A busy tick: no new command; what is in effect stays."""
+        self.busy = True
+        if self.in_effect is not None:
+            data.ctrl[:] = self.in_effect
+
+    def commanded(self, data: mujoco.MjData, t: float, wall: float = 0.0) -> None:
+        """The robot has just written its command into ``data.ctrl``, computed in ``wall``
+        seconds: the actuators respond to it, then the compute latency and the delay hold it
+        back."""
+        self.busy = False
         if self.actuated:
             command = data.ctrl.copy()
             level = command if self.level is None else self.level + self.response * (command - self.level)
             self.level = level
             noise = self.noise * self.rng.standard_normal(command.shape) if self.noise > 0 else 0.0
             data.ctrl[:] = np.clip(level + noise, self.ctrl_lo, self.ctrl_hi)
-        if self.delay <= 0:
+        self.latency = self.compute.latency(wall)
+        if not self.queued:
             return
         ctrl = data.ctrl.copy()
         if self.in_effect is None:
             self.in_effect = ctrl.copy()
-        self.queue.append((t + self.delay, ctrl))
+        self.queue.append((t + self.latency + self.delay, ctrl))
+        self.last_command = ctrl
         data.ctrl[:] = self.in_effect
 
     def before_step(self, data: mujoco.MjData) -> None:
         t = data.time + 1e-9 * self.model.opt.timestep
-        if self.delay > 0:
+        if self.queued:
             while self.queue and self.queue[0][0] <= t:
                 self.in_effect = self.queue.popleft()[1]
             data.ctrl[:] = self.in_effect
@@ -160,9 +219,13 @@ class DisturbanceDriver:
     def row(self, data: mujoco.MjData) -> dict:
         out = {}
         if self.actuated:
-            out["ctrl_actuator"] = (self.queue[-1][1] if self.delay > 0 else data.ctrl).copy()
-        if self.delay > 0:
+            last = self.last_command if self.queued else None
+            out["ctrl_actuator"] = (data.ctrl if last is None else last).copy()
+        if self.queued:
             out["ctrl_in_effect"] = data.ctrl.copy()
+        if self.latency_mode is not None:
+            out["compute_latency_s"] = math.nan if self.busy else self.latency
+            out["compute_busy"] = float(self.busy)
         if self.pulses:
             out["push_force"] = np.array(self._force, dtype=float)
             out["qfrc_applied"] = data.qfrc_applied.copy()

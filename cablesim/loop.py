@@ -3,7 +3,9 @@ zero-order hold of the command between ticks, sinks called on every tick (and, f
 with an ``on_physics_step`` method such as the video, on every physics step).
 
 Order within tick k: observe, controller step, apply, sinks' ``on_tick`` (the state at t_k),
-then the tick's physics interval. Events raised during that interval (a grasp) are appended to
+then the tick's physics interval. With ``plant.compute_latency``, a tick whose command lands
+after the period leaves the next ticks *busy* (cablesim/disturbances.py): they observe nothing
+and hold the command in effect. Events raised during that interval (a grasp) are appended to
 tick k's ``events``. Without a robot hook or a per-step sink the interval is one bulk
 ``mj_step(..., nstep)`` call.
 """
@@ -11,16 +13,18 @@ tick k's ``events``. Without a robot hook or a per-step sink the interval is one
 from __future__ import annotations
 
 import gc
+import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 
 from cablesim import interrupt
+from cablesim.compute import INSTANT
 from cablesim.disturbances import DisturbanceDriver
 from cablesim.errors import CablesimError, ControllerError, ScenarioError, SimulationDiverged
-from cablesim.protocol import Controller, Robot, Sink, StepResult
+from cablesim.protocol import Controller, Robot, Sink, Status, StepResult
 
 
 @dataclass
@@ -90,6 +94,21 @@ def _step_controller(controller: Controller, obs, t: float) -> tuple[StepResult,
     return result, time.perf_counter() - t0
 
 
+def bind_compute(controller: Controller, disturbances: DisturbanceDriver | None) -> None:
+    """Tell a controller that computes beside its ticks (``bind_compute``) the plant's compute
+    model, so it lands that work in simulated time (cablesim/compute.py)."""
+    bind = getattr(controller, "bind_compute", None)
+    if bind is not None:
+        bind(disturbances.compute if disturbances is not None else INSTANT)
+
+
+def busy_result(result: StepResult, k: int) -> StepResult:
+    """What a busy tick records: tick ``k``'s command, still in effect; no solve of its own."""
+    return replace(
+        result, status=Status.OK, detail=f"busy: computing tick {k}", solver_iterations=0, solver_time_s=0.0
+    )
+
+
 def _reset_controller(controller: Controller, obs) -> None:
     try:
         controller.reset(obs)
@@ -108,6 +127,7 @@ class Stepper:
     def __init__(self, model, data, robot: Robot, period: float, sinks: list[Sink], disturbances=None):
         self.model, self.data, self.robot, self.sinks = model, data, robot, sinks
         self.n_sub = steps_per_tick(model, period)
+        self.period = self.n_sub * model.opt.timestep
         self.driver = disturbances
         self.hook = robot.after_physics_step if robot.per_physics_step else None
         self.step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
@@ -115,12 +135,24 @@ class Stepper:
         self.warnings = data.warning.number  # a live view of MuJoCo's warning counters
         self.bad_before = _bad_state_count(self.warnings)
 
-    def advance(self, k: int, obs, result: StepResult, wall: float) -> Tick:
-        """Tick ``k``: ``result`` (the controller's answer to ``obs``) applied, the interval run."""
+    def busy_ticks(self) -> int:
+        """After a tick: the ticks its compute latency keeps the controller busy, the tick itself
+        included (1: the next tick observes and computes; ``plant.compute_latency``)."""
+        if self.driver is None or self.driver.latency <= self.period:
+            return 1
+        return math.ceil(self.driver.latency / self.period - 1e-9)
+
+    def advance(self, k: int, obs, result: StepResult, wall: float, busy: bool = False) -> Tick:
+        """Tick ``k``: ``result`` (the controller's answer to ``obs``, computed in ``wall`` s)
+        applied, the interval run. ``busy``: the controller is still computing an earlier
+        tick, so no new command reaches the actuators (``result`` is that tick's)."""
         model, data, driver = self.model, self.data, self.driver
         applied = self.robot.apply(data, result.command)
         if driver is not None:
-            driver.commanded(data, float(data.time))
+            if busy:
+                driver.held(data)
+            else:
+                driver.commanded(data, float(data.time), max(wall - result.waited_s, 0.0))
             driver.before_step(data)
         row = self.robot.trace_row(data, obs) if self.sinks else {}  # nobody records: no row
         if driver is not None and self.sinks:
@@ -167,6 +199,7 @@ def simulate(
     for sink in sinks:
         sink.open(model, data, robot, n_ticks, period)
     stepper = Stepper(model, data, robot, period, sinks, disturbances)
+    bind_compute(controller, disturbances)
     outcome = RunOutcome(0, 0.0, 0.0)
     start = time.perf_counter()
     try:
@@ -174,10 +207,16 @@ def simulate(
         gc.collect()
         gc.freeze()  # what the reset built (plans, libraries) is never scanned by a tick's collection
         start = time.perf_counter()
+        free_at = 0  # the tick at which the controller can observe again (plant.compute_latency)
         for k in range(n_ticks):
-            obs = robot.observe(data)
-            result, wall = _step_controller(controller, obs, data.time)
-            stepper.advance(k, obs, result, wall)
+            if k >= free_at:
+                obs = robot.observe(data)
+                result, wall = _step_controller(controller, obs, data.time)
+                stepper.advance(k, obs, result, wall)
+                free_at = k + stepper.busy_ticks()
+                held = busy_result(result, k)
+            else:
+                stepper.advance(k, obs, held, 0.0, busy=True)
             outcome.ticks = k + 1
             interrupt.check(data.time)  # SIGINT / SIGTERM: stop after this tick
     except CablesimError as exc:

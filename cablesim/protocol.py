@@ -48,6 +48,7 @@ class StepResult:
     solver_time_s: float = float("nan")  # the solver's own time, as it reports it
     prediction: np.ndarray | None = None
     extra: dict[str, float] = field(default_factory=dict)
+    waited_s: float = 0.0  # wall time the tick only waited for a worker: not compute (cablesim/compute.py)
 
     @property
     def failed(self) -> bool:

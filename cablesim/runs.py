@@ -13,7 +13,7 @@ import numpy as np
 from cablesim import interrupt
 from cablesim.disturbances import DisturbanceDriver
 from cablesim.errors import CablesimError, ControllerError, RunInterrupted, ScenarioError, SettingsError
-from cablesim.loop import RunOutcome, simulate
+from cablesim.loop import RunOutcome, bind_compute, simulate
 from cablesim.model_files import compile_spec, load_spec
 from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
@@ -198,6 +198,7 @@ def build_controller(plant: Plant) -> Controller:
         raise ControllerError(
             f"controller '{r.controller_name}' failed to start: {type(exc).__name__}: {exc}"
         ) from exc
+    bind_compute(ctrl, plant.disturbances)  # before the warm-up: a worker it needs starts there
     warm_up(r.robot_cls, plant.model, r.task, r.plant, plant.nominal, ctrl)
     return ctrl
 

@@ -10,12 +10,17 @@ seeded generator (domain randomization on the plant settings that exist). The ac
 [-1, 1] per actuator, maps linearly onto the actuators' ``ctrlrange`` read from the compiled
 model; an action outside is clipped (as Gymnasium's MuJoCo environments do) and counted in
 ``info["clipped_actions"]``. ``record=True`` keeps the episode's trace (``env.trace()``,
-``env.metrics()``: the arrays and metrics of ``cablesim run``).
+``env.metrics()``: the arrays and metrics of ``cablesim run``). ``plant.compute_latency`` applies
+as in a run: ``measured`` takes the policy's own time (from the last ``step`` or ``reset``
+returning to this call), and a step whose latency overruns the period runs the busy ticks
+after it, holding the command (their rewards summed), so the next observation is the first
+the robot's computer could take.
 """
 
 from __future__ import annotations
 
 import importlib
+import time
 from collections.abc import Mapping
 from dataclasses import asdict
 from typing import Any
@@ -26,8 +31,9 @@ import numpy as np
 from gymnasium import spaces
 
 from cablesim.api import assignments
+from cablesim.disturbances import PlantDisturbances
 from cablesim.errors import ScenarioError, SettingsError
-from cablesim.loop import RunOutcome, Stepper
+from cablesim.loop import RunOutcome, Stepper, busy_result
 from cablesim.protocol import StepResult
 from cablesim.runs import Plant, build_plant, resolve
 
@@ -137,6 +143,9 @@ class CablesimEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
         self.task.reset(self)
+        plant = getattr(p.robot, "plant", None)
+        self._measured = isinstance(plant, PlantDisturbances) and plant.latency() == "measured"
+        self._returned = time.perf_counter()
         return self.task.observe(self), {"t": float(p.data.time), "seed": run_seed}
 
     def offer(self, action: np.ndarray, result: StepResult, wall: float) -> None:
@@ -156,17 +165,29 @@ class CablesimEnv(gym.Env):
             result, wall = offered[1], offered[2]
         else:
             clipped = np.clip(a.astype(float), -1.0, 1.0)
-            result, wall = StepResult(self.low + (clipped + 1.0) * 0.5 * (self.high - self.low)), 0.0
+            result = StepResult(self.low + (clipped + 1.0) * 0.5 * (self.high - self.low))
+            wall = time.perf_counter() - self._returned if self._measured else 0.0  # the policy's time
         before = self.observation
         tick = self.stepper.advance(self.k, before, result, wall)
-        self.k += 1
-        self.observation = self.robot.observe(self.data)
+        events = list(tick.events)
         reward = float(self.task.reward(self, before, tick))
+        busy = self.stepper.busy_ticks()  # plant.compute_latency: ticks the command takes to land
+        self.k += 1
         terminated = bool(self.task.terminated(self))
+        for _ in range(busy - 1):
+            if terminated or self.k >= self.n_ticks:
+                break
+            tick = self.stepper.advance(self.k, before, busy_result(result, self.k - 1), 0.0, busy=True)
+            events += tick.events
+            reward += float(self.task.reward(self, before, tick))
+            self.k += 1
+            terminated = bool(self.task.terminated(self))
+        self.observation = self.robot.observe(self.data)
         truncated = self.k >= self.n_ticks and not terminated
         if terminated or truncated:
             self._finish()
-        info = {"t": float(self.data.time), "clipped_actions": self.clipped, "tick_events": tick.events}
+        info = {"t": float(self.data.time), "clipped_actions": self.clipped, "tick_events": events}
+        self._returned = time.perf_counter()
         return self.task.observe(self), reward, terminated, truncated, info
 
     def _finish(self) -> None:

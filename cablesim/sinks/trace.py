@@ -161,6 +161,7 @@ def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
         controller_time_p99_ms=float(np.percentile(wall, 99) * 1e3) if wall.size else None,
         solver_failures=int(np.sum(trace["solver_failed"])) if "solver_failed" in trace else 0,
     )
+    out.update(latency_metrics(trace, out.get("period_s")))
     own = trace.get("solver_own_time_s")
     if own is not None and own.size and np.any(np.isfinite(own)):
         out["solver_own_time_median_ms"] = float(np.nanmedian(own) * 1e3)
@@ -172,6 +173,24 @@ def metrics_from_trace(trace: Mapping[str, np.ndarray]) -> dict:
     if nonfinite:
         out["nonfinite_as_null"] = nonfinite
     return out
+
+
+def latency_metrics(trace: Mapping[str, np.ndarray], period: float | None) -> dict:
+    """``plant.compute_latency``'s figures: the latency's median, p99 and max over the ticks
+    that computed, the ticks whose latency exceeded the period and the busy ticks they left."""
+    latency = trace.get("compute_latency_s")
+    if latency is None:
+        return {}
+    computed = latency[np.isfinite(latency)]
+    if not computed.size:
+        return {}
+    return {
+        "compute_latency_median_s": float(np.median(computed)),
+        "compute_latency_p99_s": float(np.percentile(computed, 99)),
+        "compute_latency_max_s": float(computed.max()),
+        "compute_overrun_ticks": int(np.sum(computed > period + 1e-12)) if period else 0,
+        "compute_busy_ticks": int(np.sum(trace["compute_busy"] > 0)),
+    }
 
 
 def run_health(metrics: dict, robot_health=None) -> dict:

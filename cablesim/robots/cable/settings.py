@@ -51,6 +51,7 @@ class CablePlant(PlantDisturbances):
         return self.tension_noise, self.tension_response
 
     def __post_init__(self):
+        super().__post_init__()
         require(self.inertia is None or len(self.inertia) == 3, "inertia needs three principal moments")
         require(len(self.length_bias) in (1, N_CABLES), f"length_bias needs one value or {N_CABLES}")
         self.failure()  # validates
