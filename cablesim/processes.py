@@ -5,13 +5,17 @@ ignored (the disposition is inherited through exec, so even a worker still impor
 print a KeyboardInterrupt traceback: a Ctrl+C on a terminal reaches the whole process group,
 and the parent decides what stops) and, on Linux, ask the kernel for SIGTERM when their parent
 dies (``PR_SET_PDEATHSIG``), so a parent killed outright leaves no idle worker behind.
-:func:`terminate_pool` stops the workers at once, runs in flight included.
+:func:`terminate_pool` stops the workers at once, runs in flight included. A
+:class:`WorkerSlot` is one such worker, shared by everything in a process that plans off the
+tick (the swing replans, the cable recovery's path).
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import ctypes
 import multiprocessing
+import multiprocessing.util
 import os
 import signal
 import sys
@@ -70,3 +74,29 @@ def terminate_pool(pool: ProcessPoolExecutor, grace_s: float = 2.0) -> None:
             process.kill()
             process.join()
     pool.shutdown(wait=True, cancel_futures=True)
+
+
+class WorkerSlot:
+    """One spawned worker, started on the first submission and shut down before the process
+    that owns it exits (before a process joins its children: a sweep's worker process would
+    wait for it for ever, its atexit hooks never run; and before the queues' own finalizers,
+    priority 10, close the pipe the stop goes through). A broken worker is replaced once."""
+
+    def __init__(self, initializer: Callable[[], None] | None = None) -> None:
+        self.pool: ProcessPoolExecutor | None = None
+        self.initializer = initializer
+
+    def submit(self, fn: Callable, *args) -> concurrent.futures.Future:
+        from concurrent.futures.process import BrokenProcessPool
+
+        for _ in range(2):
+            if self.pool is None:
+                self.pool = spawn_pool(1, self.initializer)
+                multiprocessing.util.Finalize(
+                    None, self.pool.shutdown, kwargs={"cancel_futures": True}, exitpriority=100
+                )
+            try:
+                return self.pool.submit(fn, *args)
+            except BrokenProcessPool:
+                self.pool = None
+        raise BrokenProcessPool("the planner's worker could not be started")

@@ -66,7 +66,8 @@ class _Inner:
 
 
 class _Recovery:
-    def __init__(self, dyn, period, failed, obs, step, planner, settings):
+    def __init__(self, dyn, period, failed, obs, step, path, settings):
+        assert path == "the path"  # planned by the detection tick (compute takes no time)
         self.failed = failed.copy()
 
     def step(self, obs) -> StepResult:
@@ -75,14 +76,16 @@ class _Recovery:
 
 def test_the_supervisor_takes_over_on_a_slack_cable_and_hands_back(monkeypatch):
     monkeypatch.setattr(recovery_supervisor, "FiveCableRecovery", _Recovery)
-    monkeypatch.setattr(RecoverySupervisor, "_prepare", lambda self: setattr(self, "planner", object()))
+    monkeypatch.setattr(
+        RecoverySupervisor, "_prepare", lambda self: setattr(self, "planner", lambda *args: "the path")
+    )
     inner = _Inner()
     sup = RecoverySupervisor(inner, None, RecoverySettings(), 0.01)
 
     def obs(*failed):
         flags = np.zeros(6, bool)
         flags[list(failed)] = True
-        return SimpleNamespace(failed_cables=flags)
+        return SimpleNamespace(failed_cables=flags, t=0.0, pose=np.zeros(6), pose_rate=np.zeros(6))
 
     sup.reset(obs())
     assert sup.step(obs()).command[0] == 7.0 and inner.steps == 1
@@ -107,3 +110,71 @@ def test_the_recovery_settings_are_bounded_by_the_one_criterion():
         cablesim.prepare(
             "cable-seed", controller="hold", settings={"controller.recovery.tilt_margin_deg": "16"}
         )
+
+
+def test_plan_latency_is_compute_or_seconds():
+    assert RecoverySettings().plan_delay() is None
+    assert RecoverySettings(plan_latency="0.05").plan_delay() == 0.05
+    for bad in ("-1", "nan", "later"):
+        with pytest.raises(ValueError, match="plan_latency"):
+            RecoverySettings(plan_latency=bad)
+    with pytest.raises(SettingsError, match="plan_latency"):
+        cablesim.prepare("cable-seed", settings={"controller.recovery.plan_latency": "-1"})
+
+
+@pytest.mark.slow  # the recovery's planner, in its worker process
+def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monkeypatch):
+    """Under plant.compute_latency, the tick that detects the snapped cable plans nothing: the
+    path goes to the worker (not one planner call in this process) and the tick makes one
+    real-time iteration of the recovery's MPC, as every tick after it (two where a diverging
+    one is restarted); the path lands later."""
+    from controllers.cable import five_cable_recovery, recovery_plan
+
+    calls = {"plan": 0, "iterate": 0}
+    per_tick: list[dict] = []
+    plan, iterate, step = (
+        recovery_plan.RecoveryPlanner.__call__,
+        five_cable_recovery.FiveCableRecovery._iterate,
+        five_cable_recovery.FiveCableRecovery.step,
+    )
+
+    def counted(name, f):
+        def wrapper(*args, **kwargs):
+            calls[name] += 1
+            return f(*args, **kwargs)
+
+        return wrapper
+
+    def recorded(self, obs):
+        before = dict(calls)
+        result = step(self, obs)
+        per_tick.append({k: calls[k] - before[k] for k in calls} | {"path": self.path is not None})
+        return result
+
+    monkeypatch.setattr(recovery_plan.RecoveryPlanner, "__call__", counted("plan", plan))
+    monkeypatch.setattr(five_cable_recovery.FiveCableRecovery, "_iterate", counted("iterate", iterate))
+    monkeypatch.setattr(five_cable_recovery.FiveCableRecovery, "step", recorded)
+    run = cablesim.run("cable-seed", duration=2.0, settings={**FAILURE, "plant.compute_latency": "measured"})
+    assert run.error is None
+    detection = per_tick[0]
+    assert detection == {"plan": 0, "iterate": 1, "path": False}
+    assert calls["plan"] == 0  # every path was planned in the worker
+    landed = next(i for i, tick in enumerate(per_tick) if tick["path"])
+    # one iteration a tick; two where a diverging one starts again from a plan that stays
+    assert landed > 0 and all(tick["iterate"] in (1, 2) for tick in per_tick)
+
+
+@pytest.mark.slow  # a closed loop with the recovery's planner in its worker
+def test_the_hardest_battery_case_with_a_50_ms_plan_meets_every_criterion():
+    """Cable 3 at 1 s (the battery's largest excursion), the path landing 50 ms after the
+    detection (planned in the worker, the recovery holding meanwhile)."""
+    settings = {"plant.cable_failure": "3@1", "controller.recovery.plan_latency": 0.05}
+    run = cablesim.run("cable-seed", duration=5.0, settings=settings)
+    m = run.metrics
+    assert m["failure_lost"] is False and m["failure_intact_tension_violation_ticks"] == 0
+    assert m["failure_excursion_max_m"] <= RECOVERY.excursion_m
+    assert m["failure_tilt_max_deg"] <= RECOVERY.tilt_deg
+    assert m["failure_time_to_rest_s"] is not None and m["failure_time_to_rest_s"] <= RECOVERY.rest_s
+    holding = np.char.find(run.trace["status_detail"].astype(str), "its path in flight") >= 0
+    t = run.trace["t"][holding]
+    assert t.size == 5 and t[0] == pytest.approx(1.01) and t[-1] == pytest.approx(1.05)

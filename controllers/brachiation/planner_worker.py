@@ -3,21 +3,18 @@
 One worker per process, shared by every swing-rti run in it (a sweep's runs reuse the worker
 and the NLPs it has built). It is spawned (a fresh process: no locks inherited), born with
 Ctrl+C ignored (the run stops it) and dies with its parent (:func:`cablesim.processes.spawn_pool`).
-It is shut down before a process that exits joins its children (a sweep's worker process would
-wait for it for ever: its atexit hooks never run), and before the queues' own finalizers
-(priority 10) close the pipe the stop goes through. A broken worker is replaced once.
+It is a :class:`cablesim.processes.WorkerSlot`: shut down before its process exits, replaced
+once if broken.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
-import multiprocessing.util
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numpy as np
 
-from cablesim.processes import spawn_pool
+from cablesim.processes import WorkerSlot
 from cablesim.robots.brachiation.dynamics import LinkChain
 from controllers.brachiation.swing_plan import PlannerSettings, SwingPlan, plan_swing
 
@@ -49,20 +46,9 @@ def _plan(request: ReplanRequest) -> SwingPlan:
     return request.plan()
 
 
-_worker: concurrent.futures.ProcessPoolExecutor | None = None
+_worker = WorkerSlot()
 
 
 def submit(request: ReplanRequest) -> concurrent.futures.Future:
     """``request`` planned in this process's planner worker (started on first use)."""
-    global _worker
-    for _ in range(2):
-        if _worker is None:
-            _worker = spawn_pool(1)
-            multiprocessing.util.Finalize(
-                None, _worker.shutdown, kwargs={"cancel_futures": True}, exitpriority=100
-            )
-        try:
-            return _worker.submit(_plan, request)
-        except BrokenProcessPool:
-            _worker = None
-    raise BrokenProcessPool("the planner's worker could not be started")
+    return _worker.submit(_plan, request)

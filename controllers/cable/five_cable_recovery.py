@@ -43,8 +43,9 @@ from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid
 from cablesim.robots.cable.recovery_criteria import RECOVERY
+from cablesim.rotations import rotation_from_euler
 from controllers.cable.five_cable_step import Rk4Step
-from controllers.cable.recovery_plan import RecoveryPlanner
+from controllers.cable.recovery_plan import RecoveryPath
 from controllers.cable.recovery_settings import RecoverySettings
 from controllers.common.condensing import condense
 from controllers.common.qp import QpStatus, solve_dense
@@ -54,6 +55,25 @@ linalg = lazy_module("scipy.linalg")
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def rest_target(
+    dyn, failed, settings: RecoverySettings, position, eta_now, pairs, yaw_range=None, yaw_samples=12
+):
+    """The resting orientation at ``position`` nearest ``eta_now`` (roll and pitch in ``pairs``,
+    yaw in ``yaw_range`` at ``yaw_samples``, default all yaws at the statics' own sampling) with
+    the five tensions inside their margins, and those tensions; (None, None) where there is none."""
+    failed = np.asarray(failed, bool)
+    margin = settings.tension_margin
+    umax = dyn.params.tension_max
+    kwargs = {} if yaw_range is None else {"yaw_range": yaw_range, "yaw_samples": yaw_samples}
+    eq = resting_orientations(dyn, position, failed, pairs, margin, umax - margin, **kwargs)
+    if not len(eq):
+        return None, None
+    i = eq.nearest(eta_now, settings.target_tilt_cost)
+    eta = eq.eta[i].copy()
+    eta[2] = eta_now[2] + _wrap(eta[2] - eta_now[2])  # the yaw nearest the current one
+    return eta, eq.tensions[i, np.flatnonzero(~failed)]
 
 
 class FiveCableRecovery:
@@ -66,9 +86,12 @@ class FiveCableRecovery:
         failed: np.ndarray,
         obs,
         step: Rk4Step,
-        planner: RecoveryPlanner,
+        path: RecoveryPath | None,
         settings: RecoverySettings,
     ):
+        """``path``: the path to rest planned from ``obs`` (:class:`RecoveryPlanner`), or None
+        while it is planned elsewhere: until :meth:`adopt`, the MPC holds the platform where
+        the cable snapped (the pose at detection, at rest, on the least-squares tensions)."""
         self.dyn = dyn
         self.settings = s = settings
         self.q = s.state_weights()
@@ -81,40 +104,62 @@ class FiveCableRecovery:
         self.rest_since: float | None = None
         self.tracking = False
         self.on_reference = False  # tracking, and the target has reached the reference
+        self.ticks = 0
+        self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
+        self.path: RecoveryPath | None = None
+        if path is None:
+            self._hold_here(obs)
+        else:
+            self.adopt(path, obs)
+
+    def _hold_here(self, obs) -> None:
+        """The target until a path lands: the pose at detection, at rest, on the five tensions
+        nearest (least squares, in bounds) to holding it; the plan: staying there."""
         x0 = np.concatenate([obs.pose, obs.pose_rate])
-        path = planner(obs.t, x0, obs.pose[:3], self.failed)
+        self.position, self.eta = obs.pose[:3].copy(), obs.pose[3:6].copy()
+        rot = rotation_from_euler(self.eta)
+        columns = self.dyn.structure_matrix(self.position, rot)[:, self.keep]
+        hold = np.linalg.lstsq(columns, self.dyn.bias(rot, np.zeros(3)), rcond=None)[0]
+        self.u_eq = np.clip(hold, 0.0, self.umax[self.keep])
+        self.terminal_root = np.sqrt(10.0 * self.q)[None, :] * np.eye(self.q.size)  # no rest: no Riccati
+        horizon = self.settings.horizon
+        self.states, self.plan = np.tile(x0, (horizon + 1, 1)), np.tile(self.u_eq, (horizon, 1))
+        self.plan_time = obs.t
+        self.first = False  # one iteration a tick: the tick fits its period
+
+    def adopt(self, path: RecoveryPath | None, obs, first_iterations: bool = True) -> None:
+        """Track ``path`` (planned from the state at detection) from this tick on, after
+        ``first_iterations`` iterations on this tick (else one: a tick that fits its period)."""
         if path is None:
             raise SolverError(
                 f"cable {self._names()} failed where five cables cannot bring the platform to rest "
-                f"within {max(s.path_times):g} s with tilt <= {math.degrees(s.path_tilt_max):.0f} deg"
+                f"within {max(self.settings.path_times):g} s with tilt <= "
+                f"{math.degrees(self.settings.path_tilt_max):.0f} deg"
             )
         self.path = path
-        end = self.path.states[-1]
+        end = path.states[-1]
         self.position, self.eta = end[:3].copy(), end[3:6].copy()
-        self.u_eq = self.path.tensions[-1, self.keep].copy()
+        self.u_eq = path.tensions[-1, self.keep].copy()
         self.terminal_root = np.linalg.cholesky(self._terminal()).T  # P = root' root
         self.states, self.plan = self._path_reference(obs.t)  # the path as the first plan
-        self.states[0] = x0
+        self.states[0] = np.concatenate([obs.pose, obs.pose_rate])
         self.plan_time = obs.t  # the time of the plan's first stage
-        self.first = True
-        self.ticks = 0
-        self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
+        self.first = first_iterations
 
     def _names(self) -> str:
         return ", ".join(str(i + 1) for i in np.flatnonzero(self.failed))
 
     # -- targets -------------------------------------------------------------------------
     def _target(self, position, eta_now, pairs, yaw_range):
-        margin = self.settings.tension_margin
-        lo, hi = margin, self.umax - margin
-        kwargs = {} if yaw_range is None else {"yaw_range": yaw_range, "yaw_samples": 12}
-        eq = resting_orientations(self.dyn, position, self.failed, pairs, lo, hi, **kwargs)
-        if not len(eq):
-            return None, None
-        i = eq.nearest(eta_now, self.settings.target_tilt_cost)
-        eta = eq.eta[i].copy()
-        eta[2] = eta_now[2] + _wrap(eta[2] - eta_now[2])  # the yaw nearest the current one
-        return eta, eq.tensions[i, self.keep]
+        return rest_target(self.dyn, self.failed, self.settings, position, eta_now, pairs, yaw_range)
+
+    def retarget(self, eta: np.ndarray, u_eq: np.ndarray) -> None:
+        """While the path is in flight: rest at ``eta`` on the five tensions ``u_eq`` where the
+        cable snapped (:func:`rest_target`, from the worker), the Riccati weight there."""
+        if self.path is not None or self.tracking:
+            return
+        self.eta, self.u_eq = np.asarray(eta, float).copy(), np.asarray(u_eq, float).copy()
+        self.terminal_root = np.linalg.cholesky(self._terminal()).T
 
     def _continue_target(self, position) -> bool:
         """Move the target to ``position`` with the orientation continued from the last one."""
@@ -145,6 +190,9 @@ class FiveCableRecovery:
         """The path's states at t + stage k (k = 0..horizon, interpolated; the rest pose after its
         end) and its tensions on the stages from those nodes (the resting ones after its end)."""
         horizon, stage = self.settings.horizon, self.settings.stage
+        if self.path is None:  # holding until the path lands
+            rest = np.concatenate([self.position, self.eta, np.zeros(6)])
+            return np.tile(rest, (horizon + 1, 1)), np.tile(self.u_eq, (horizon, 1))
         grid = (t + stage * np.arange(horizon + 1) - self.path.t0) / self.path.step
         nodes = np.arange(len(self.path.states))
         states = np.stack([np.interp(grid, nodes, column) for column in self.path.states.T], axis=1)
@@ -230,7 +278,13 @@ class FiveCableRecovery:
             command=command,
             status=Status.SOFTENED if self.solved else Status.FALLBACK,
             detail=f"cable {self._names()} slack: five-cable recovery "
-            + ("tracking" if self.tracking else "holding the position at the failure"),
+            + (
+                "tracking"
+                if self.tracking
+                else "holding the position at the failure"
+                if self.path is not None
+                else "holding the position at the failure, its path in flight"
+            ),
             solver_time_s=time.perf_counter() - start,
             prediction=self.states[1:, :6],
             extra={

@@ -65,14 +65,36 @@ class RecoverySettings:
         "", 0.0, 1.0,
     )  # fmt: skip
     path_max_iter: int = setting(150, "IPOPT iterations per path solve", "", 1, 100000)
+    plan_latency: str = setting(
+        "compute",
+        "when the path lands: compute (after its compute time under plant.compute_latency; at "
+        "once under none) or SECONDS after the detection (planned in a worker, the recovery "
+        "holding until then)",
+        "s",
+    )
 
     def __post_init__(self):
         require(len(self.path_times) > 0, "recovery.path_times needs at least one duration")
         require(len(self.path_guess_tensions) > 0, "recovery.path_guess_tensions needs at least one guess")
+        self.plan_delay()  # validates plan_latency
         require(
             self.tilt_margin_deg < RECOVERY.tilt_deg and self.path_tilt_margin_deg < RECOVERY.tilt_deg,
             f"the recovery's tilt margins must stay under the criterion's {RECOVERY.tilt_deg:g} deg",
         )
+
+    def plan_delay(self) -> float | None:
+        """``plan_latency`` parsed: None (``compute``) or the seconds after the detection."""
+        if self.plan_latency.strip().lower() == "compute":
+            return None
+        try:
+            value = float(self.plan_latency)
+        except ValueError:
+            value = math.nan
+        require(
+            math.isfinite(value) and value >= 0.0,
+            f"recovery.plan_latency={self.plan_latency!r} is not compute or a latency >= 0 s",
+        )
+        return value
 
     @property
     def tilt_max(self) -> float:

@@ -9,16 +9,32 @@ plus the group ``recovery`` (``--set controller.recovery.KEY``)."""
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
+import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from cablesim.compute import INSTANT, ComputeModel
 from cablesim.errors import SolverError
 from cablesim.protocol import StepResult
 from cablesim.setting_fields import nested
+from controllers.cable import recovery_worker
 from controllers.cable.five_cable_recovery import FiveCableRecovery
 from controllers.cable.recovery_settings import RecoverySettings
+
+
+@dataclass
+class PathInFlight:
+    """What the worker was asked on detection: the rest target's and the path's futures (each
+    None once adopted), the simulated and wall times they were sent."""
+
+    target: concurrent.futures.Future | None
+    path: concurrent.futures.Future | None
+    t_sent: float
+    wall_sent: float
 
 
 def failed_cables(obs) -> np.ndarray | None:
@@ -32,7 +48,10 @@ class RecoverySupervisor:
     reported slack, then the recovery does (a new one when another cable fails), until none is.
     The RK4 step's compiled code and the path planner (its NLP compiled, or loaded from the
     cache) are built on the first observation that carries ``failed_cables`` at all: the run's
-    warm-up tick when the robot watches for failures."""
+    warm-up tick when the robot watches for failures. Where compute takes simulated time
+    (``plant.compute_latency``), the path is planned in a worker (its planner built then too)
+    and lands after its compute time in simulated time; until then the recovery holds the
+    platform where the cable snapped, one real-time iteration a tick."""
 
     def __init__(self, inner, dyn, settings: RecoverySettings, period: float):
         self.inner, self.dyn, self.period = inner, dyn, period
@@ -40,6 +59,17 @@ class RecoverySupervisor:
         self.recovery: FiveCableRecovery | None = None
         self.step_function: Any = None  # Rk4Step and RecoveryPlanner, built when first needed
         self.planner: Any = None
+        self.compute = INSTANT  # how compute time maps onto simulated time (the loop binds it)
+        self.bind_compute(INSTANT)
+        self.in_flight: PathInFlight | None = None
+
+    def bind_compute(self, model: ComputeModel) -> None:
+        """The loop's compute model (cablesim/compute.py): where compute takes no simulated time
+        the detection tick plans the path itself; elsewhere a worker plans it, and it lands
+        after its own compute time in simulated time, the recovery holding until then
+        (``recovery.plan_latency`` SECONDS: that long after the detection, whatever the model)."""
+        delay = self.recovery_settings.plan_delay()
+        self.compute = model if delay is None else ComputeModel(delay, 1.0, 0.0)
 
     def __getattr__(self, name: str):
         """What the supervisor does not have is the wrapped controller's (its QP, its settings):
@@ -50,14 +80,18 @@ class RecoverySupervisor:
 
     def reset(self, observation) -> None:
         self.recovery = None
+        self.in_flight = None
         self.inner.reset(observation)
 
     def _prepare(self) -> None:
         from controllers.cable.five_cable_step import Rk4Step
         from controllers.cable.recovery_plan import RecoveryPlanner
 
-        self.step_function = Rk4Step(self.dyn, self.recovery_settings.horizon, self.recovery_settings.stage)
-        self.planner = RecoveryPlanner(self.dyn, self.recovery_settings)
+        settings = self.recovery_settings
+        self.step_function = Rk4Step(self.dyn, settings.horizon, settings.stage)
+        self.planner = RecoveryPlanner(self.dyn, settings)  # compiled (or loaded) before the run
+        if not self.compute.instant:
+            recovery_worker.warm(self.dyn, settings).result()  # the worker's planner, before the run
 
     def step(self, obs) -> StepResult:
         failed = failed_cables(obs)
@@ -74,10 +108,55 @@ class RecoverySupervisor:
                     f"cables {', '.join(str(i + 1) for i in np.flatnonzero(failed))} failed: "
                     "the five-cable recovery handles one"
                 )
-            self.recovery = FiveCableRecovery(
-                self.dyn, self.period, failed, obs, self.step_function, self.planner, self.recovery_settings
-            )
-        return self.recovery.step(obs)
+            self.recovery = self._start(failed, obs)
+        waited = self._land(obs)
+        result = self.recovery.step(obs)
+        return dataclasses.replace(result, waited_s=waited) if waited else result
+
+    def _start(self, failed: np.ndarray, obs) -> FiveCableRecovery:
+        """The recovery of a new failure: its path planned now, or asked of the worker."""
+        settings, x0 = self.recovery_settings, np.concatenate([obs.pose, obs.pose_rate])
+        if self.compute.instant:
+            path = self.planner(obs.t, x0, obs.pose[:3], failed)
+            return FiveCableRecovery(self.dyn, self.period, failed, obs, self.step_function, path, settings)
+        request = recovery_worker.PlanRequest(self.dyn, settings, obs.t, x0, obs.pose[:3].copy(), failed)
+        self.in_flight = PathInFlight(*recovery_worker.submit(request), obs.t, time.perf_counter())
+        return FiveCableRecovery(self.dyn, self.period, failed, obs, self.step_function, None, settings)
+
+    def _land(self, obs) -> float:
+        """Adopt what the worker answered once its compute time has passed in simulated time
+        (the rest target, then the path); return the wall time this tick waited for the worker
+        (where the simulation runs ahead of it)."""
+        flight, recovery = self.in_flight, self.recovery
+        if flight is None or recovery is None:
+            return 0.0
+        waited, answer = self._landed(flight.target, flight, obs.t)
+        if answer is not None:
+            flight.target = None
+            if answer.eta is not None and flight.path is not None:
+                recovery.retarget(answer.eta, answer.tensions)
+        if flight.target is None:
+            more, answer = self._landed(flight.path, flight, obs.t)
+            waited += more
+            if answer is not None:
+                self.in_flight = None
+                recovery.adopt(answer.path, obs, first_iterations=False)
+        return waited
+
+    def _landed(self, future, flight: PathInFlight, t: float):
+        """(wall time waited, the answer if it has landed by now in simulated time, else None)."""
+        if future is None:
+            return 0.0, None
+        elapsed = t - flight.t_sent + 1e-9
+        waited = 0.0
+        if not future.done():
+            if elapsed < self.compute.latency(time.perf_counter() - flight.wall_sent):
+                return 0.0, None  # still computing, in simulated time too
+            start = time.perf_counter()  # the simulation has caught up with the worker: wait for it
+            future.result()
+            waited = time.perf_counter() - start
+        answer = future.result()
+        return waited, (answer if elapsed >= self.compute.latency(answer.wall_s) else None)
 
 
 def supervised(inner_cls: Any) -> type:
