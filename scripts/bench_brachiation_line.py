@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench_report import write_table
+from bench_report import write_figure, write_table
 
 from cablesim.blas_threads import prefer_one_blas_thread
 
@@ -130,6 +130,39 @@ def main():
         mark = "yes" if row["meets"] else "no"
         lines.append(f"| {row['controller']} | {row['case']} | {' | '.join(cells)} | {mark} |")
     print(write_table("bench_brachiation_line", lines, out))
+    print(write_figure("bench_brachiation_line", layout_figure(rows, args.duration), out))
+
+
+def layout_figure(rows: list[dict], duration: float):
+    """The table's main series per case: grasps and obstacles passed, and the tick's median,
+    p99 and max against the period."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [f"{r['controller']}\n{r['case'].replace(' (obstacles ignored)', '')}" for r in rows]
+    x = np.arange(len(rows))
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    top.bar(x - 0.2, [r.get("grasps") or 0 for r in rows], 0.4, label="grasps")
+    passed = [r.get("obstacles_passed") or 0 for r in rows]
+    top.bar(x + 0.2, passed, 0.4, label="obstacles passed")
+    top.plot(x + 0.2, [r.get("obstacles") or 0 for r in rows], "k_", ms=14, label="obstacles")
+    for xi, r in zip(x, rows, strict=True):
+        if r.get("obstacle_contacts"):
+            top.annotate(f"{r['obstacle_contacts']} contact steps", (xi, 1), rotation=90, fontsize=7)
+    top.set(ylabel=f"count in {duration:g} s", title="brachiation-line: grasps and obstacles per case")
+    top.legend(fontsize=8)
+    for key, marker in (("tick_median_ms", "o"), ("tick_p99_ms", "s"), ("tick_max_ms", "^")):
+        bottom.plot(x, [r[key] for r in rows], marker, label=key.removeprefix("tick_").removesuffix("_ms"))
+    bottom.axhline(PERIOD * 1e3, color="k", lw=0.8, ls=":", label="the period")
+    bottom.set(yscale="log", ylabel="controller tick (ms)")
+    bottom.set_xticks(x, labels, rotation=60, ha="right", fontsize=7)
+    bottom.legend(fontsize=8, ncol=4)
+    for axis in (top, bottom):
+        axis.grid(True, axis="y", alpha=0.3)
+    figure.tight_layout()
+    return figure
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ import numpy as np
 import cablesim
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_report import write_table  # noqa: E402
+from bench_report import write_figure, write_table  # noqa: E402
 
 REFERENCES = ("paper", "circle")
 TIMES = (1.0, 1.5)
@@ -56,6 +56,35 @@ def one_case(args) -> dict:
         "tilt_deg": m["failure_tilt_max_deg"], "rest_s": rest, "lost": m["failure_lost"],
         "violation_ticks": m["failure_intact_tension_violation_ticks"], "detection_tick_s": tick, "met": met,
     }  # fmt: skip
+
+
+def excursion_figure(rows: list[dict]):
+    """The table's cases as a plot: the excursion until rest and the time to rest per case,
+    against their targets."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    for k, (reference, when) in enumerate(itertools.product(REFERENCES, TIMES)):
+        cases = [r for r in rows if r["reference"] == reference and r["t_fail"] == when]
+        cables = [r["cable"] + 0.15 * (k - 1.5) for r in cases]
+        label = f"{reference}, fails at {when:g} s"
+        left.plot(cables, [100 * r["excursion_m"] for r in cases], "o", color=f"C{k}", label=label)
+        rest = [r["rest_s"] if r["rest_s"] is not None else np.nan for r in cases]
+        right.plot(cables, rest, "o", color=f"C{k}", label=label)
+    left.axhline(100 * TARGETS["excursion"], color="k", lw=0.8, ls=":", label="target")
+    right.axhline(TARGETS["rest"], color="k", lw=0.8, ls=":", label="target")
+    left.set(xlabel="snapped cable", ylabel="excursion until rest (cm)", title="excursion")
+    right.set(xlabel="snapped cable", ylabel="time to rest (s)", title="time to rest")
+    for axis in (left, right):
+        axis.set_xticks(range(1, 7))
+        axis.grid(True, alpha=0.3)
+    left.legend(fontsize=7)
+    figure.suptitle("iol-lmpc, a cable snapping on cable-seed: every case of the table")
+    figure.tight_layout()
+    return figure
 
 
 def main() -> int:
@@ -101,6 +130,7 @@ def main() -> int:
         f"detection tick median {statistics.median(ticks):.2f} s, longest {max(ticks):.2f} s.",
     ]
     print(write_table("bench_cable_failure", lines, args.out))
+    print(write_figure("bench_cable_failure", excursion_figure(rows), args.out))
     return 0 if met == len(rows) and median_rest <= TARGETS["median_rest"] else 1
 
 

@@ -17,7 +17,7 @@ import platform
 import time
 from pathlib import Path
 
-from bench_report import write_table
+from bench_report import write_figure, write_table
 
 from cablesim.blas_threads import prefer_one_blas_thread
 
@@ -146,6 +146,31 @@ def form_agreement(recorded, ctrl) -> dict:
             worst["stagewise"], float(np.max(np.abs(stagewise.solve().x[:NY] - ref))) / scale
         )
     return {"qps": len(recorded), "max_rel_first_input_diff_to_osqp": worst}
+
+
+def horizon_figure(sweep: dict, horizons: list[int], repeats: int):
+    """The horizon table's ticks as a plot: median and p99 against N, one line per QP form."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ticks = sweep["ticks"]
+    figure, ax = plt.subplots(figsize=(7.5, 4.2))
+    for k, form in enumerate(FORMS):
+        colour = f"C{k}"
+        median = [ticks[f"{n}/{form}"]["tick_median_ms"] for n in horizons]
+        p99 = [ticks[f"{n}/{form}"]["tick_p99_ms"] for n in horizons]
+        ax.plot(horizons, median, "o-", color=colour, label=f"qp_form={form}: median")
+        ax.plot(horizons, p99, "s--", color=colour, alpha=0.6, label=f"qp_form={form}: p99")
+    ax.axhline(10.0, color="k", lw=0.8, ls=":", label="the period (10 ms)")
+    ax.set(xscale="log", yscale="log", xlabel="horizon N", ylabel="controller tick (ms)")
+    ax.set_xticks(horizons, [str(n) for n in horizons])
+    ax.set_title(f"iol-lmpc on cable-seed, DAQP, exact mapping (median of {repeats} runs)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    figure.tight_layout()
+    return figure
 
 
 def horizon_lines(sweep: dict, horizons: list[int], repeats: int) -> list[str]:
@@ -476,6 +501,7 @@ def main():
     ]
     lines += horizon_lines(results["horizons"], horizons, args.repeats)
     print(write_table("bench_cable_lmpc", lines, out, ("cvxpy", "do-mpc")))
+    print(write_figure("bench_cable_lmpc", horizon_figure(results["horizons"], horizons, args.repeats), out))
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Where a benchmark's Markdown table goes: ``OUT/NAME.md`` beside its JSON, and
-``docs/benchmarks/NAME.md``, which the docs' benchmarks page includes. Each file opens with the
+``docs/benchmarks/NAME.md``, which the docs' benchmarks page includes; its figure, made from the
+same results, goes to ``OUT/NAME.png`` and ``docs/images/benchmarks/NAME.png``. Each file opens with the
 command that made it, the date, the machine (CPU model, cores) and the versions of cablesim,
 MuJoCo and the solvers, so a table never stands apart from where it was measured."""
 
@@ -14,6 +15,7 @@ from importlib import metadata
 from pathlib import Path
 
 DOCS_TABLES = Path(__file__).resolve().parents[1] / "docs" / "benchmarks"
+DOCS_FIGURES = Path(__file__).resolve().parents[1] / "docs" / "images" / "benchmarks"
 PACKAGES = ("mujoco", "numpy", "scipy", "osqp", "daqp", "casadi")
 
 
@@ -67,3 +69,15 @@ def write_table(name: str, lines: list[str], out: Path, extra_packages: tuple[st
         folder.mkdir(parents=True, exist_ok=True)
         (folder / f"{name}.md").write_text(text)
     return text
+
+
+def write_figure(name: str, figure, out: Path) -> Path:
+    """Save the matplotlib ``figure`` as ``out/NAME.png`` and ``docs/images/benchmarks/NAME.png``
+    (shown beside the table on the docs' benchmarks page); return the docs copy."""
+    import matplotlib.pyplot as plt
+
+    for folder in (Path(out), DOCS_FIGURES):
+        folder.mkdir(parents=True, exist_ok=True)
+        figure.savefig(folder / f"{name}.png", dpi=110)
+    plt.close(figure)
+    return DOCS_FIGURES / f"{name}.png"

@@ -60,9 +60,11 @@ def test_every_command_scenario_and_controller_has_its_place(site):
         assert f"{page}/index.html" in site
 
 
-def rows_in(section: str, rows) -> None:
+def rows_in(section: str, rows, prefix: str = "") -> None:
+    """Every row in the table ``section``, its key shown without ``prefix`` (the controller
+    pages name it in the column's head)."""
     for row in rows:
-        key, value = row["key"], row["value"]
+        key, value = row["key"].removeprefix(prefix), row["value"]
         cell = f"<td><code>{value}</code></td>" if value else "<td></td>"
         assert f"<td><code>{key}</code></td>\n{cell}" in section, (key, value)
 
@@ -96,7 +98,9 @@ def test_every_controller_has_a_page_with_its_settings(site):
             rows = [r for r in rows if r["section"] == "controller"]
             table = page.split(f"<code>cablesim settings {scenario} --controller {controller}</code>):", 1)
             if len(table) == 2:  # this scenario heads its table; others share an identical one
-                rows_in(table[1].split("</table>", 1)[0], rows)
+                section = table[1].split("</table>", 1)[0]
+                assert not rows or "key (controller.…)" in section, (controller, scenario)
+                rows_in(section, rows, "controller.")
 
 
 def test_every_benchmark_writes_the_table_the_benchmarks_page_shows(site):
