@@ -16,10 +16,13 @@ import cablesim
 ROOT = Path(__file__).resolve().parents[1]
 pytest.importorskip("mkdocs", reason="the docs extra is not installed (pip install '.[docs]')")
 pytest.importorskip("material", reason="the docs extra is not installed (pip install '.[docs]')")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from docs_helpers import need_katex  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
+    need_katex()
     out = tmp_path_factory.mktemp("site")
     mkdocs = shutil.which("mkdocs", path=str(Path(sys.executable).parent)) or "mkdocs"
     built = subprocess.run(

@@ -14,6 +14,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import docs_site  # noqa: E402
 from browser_helpers import need_a_browser  # noqa: E402
+from docs_helpers import need_katex  # noqa: E402
 
 pytestmark = pytest.mark.slow
 
@@ -21,6 +22,8 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
     need_a_browser()
+    pytest.importorskip("mkdocs", reason="the docs extra is not installed (pip install '.[docs]')")
+    need_katex()
     return docs_site.build_site(tmp_path_factory.mktemp("docs") / "site")
 
 
@@ -45,7 +48,7 @@ def test_the_checks_fail_on_broken_math_and_a_cut_table(site, tmp_path):
         '<article class="md-content__inner md-typeset">',
         '<article class="md-content__inner md-typeset">'
         '<div style="overflow: hidden; width: 300px">'
-        f'<table style="display: table; overflow: visible; max-width: none"><tr>{cells}</tr></table></div>',
+        f'<table class="cut"><tr>{cells}</tr></table></div>',  # a class: the theme leaves it unwrapped
     )
     wide = " + ".join(f"x_{{{i}}}" for i in range(30))
     crowded = re.sub(
