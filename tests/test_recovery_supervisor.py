@@ -14,7 +14,7 @@ from cablesim.errors import SettingsError
 from cablesim.protocol import StepResult
 from cablesim.registry import load_controller_class
 from cablesim.robots.cable.recovery_criteria import RECOVERY
-from controllers.cable import recovery_supervisor
+from controllers.cable import five_cable_recovery
 from controllers.cable.hold import HoldController
 from controllers.cable.recovery_settings import RecoverySettings
 from controllers.cable.recovery_supervisor import RecoverySupervisor, supervised
@@ -75,7 +75,7 @@ class _Recovery:
 
 
 def test_the_supervisor_takes_over_on_a_slack_cable_and_hands_back(monkeypatch):
-    monkeypatch.setattr(recovery_supervisor, "FiveCableRecovery", _Recovery)
+    monkeypatch.setattr(five_cable_recovery, "FiveCableRecovery", _Recovery)
     monkeypatch.setattr(
         RecoverySupervisor, "_prepare", lambda self: setattr(self, "planner", lambda *args: "the path")
     )

@@ -17,9 +17,9 @@ from typing import Literal
 import numpy as np
 
 from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import require, setting
-from controllers.cable.horizon_map import HorizonMap
 from controllers.cable.lmpc_qp import (
     NY,
     CondensedLmpc,
@@ -27,10 +27,13 @@ from controllers.cable.lmpc_qp import (
     block_diagonal_slots,
     steady_state_target,
 )
-from controllers.cable.lmpc_stagewise import StagewiseLmpc
 from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
-from controllers.common.qp import KroneckerHessian, QpSolver, backend_options
+
+# the solver stack, imported when the controller is built (not when it is named: cablesim list)
+horizon_map = lazy_module("controllers.cable.horizon_map")
+lmpc_stagewise = lazy_module("controllers.cable.lmpc_stagewise")
+qp_layer = lazy_module("controllers.common.qp")
 
 WORKING_SET_FROM = 50  # auto: the working-set form from this horizon on (the measured crossover)
 WORKING_SET_ROWS = 48  # the working set's first size (it doubles when the binding rows need more)
@@ -138,7 +141,9 @@ class IolLmpcController:
         self.u_lo = np.full(umax.shape, margin)
         self.u_hi = umax - margin
         self.qp_form = qp_form_for(settings)
-        self.horizon_map = HorizonMap(model, n, settings.mapping, self.u_lo, self.u_hi, settings.codegen)
+        self.horizon_map = horizon_map.HorizonMap(
+            model, n, settings.mapping, self.u_lo, self.u_hi, settings.codegen
+        )
         soft_weight = settings.terminal_weight if settings.terminal == "soft" else 0.0
         self.qp = CondensedLmpc(period, n, settings.q, settings.r, settings.s, soft_weight)
         self.fallback_qp = (
@@ -171,16 +176,16 @@ class IolLmpcController:
         values = block_vals if extra is None else np.concatenate([block_vals, extra.ravel()])
         a_mat = slots.with_values(values)
         m = a_mat.shape[0]
-        solver = QpSolver(
-            backend_options(self.settings.qp_solver, self.settings.eps, self.settings.max_iter),
-            KroneckerHessian(qp.hessian1, NY),
+        solver = qp_layer.QpSolver(
+            qp_layer.backend_options(self.settings.qp_solver, self.settings.eps, self.settings.max_iter),
+            qp_layer.KroneckerHessian(qp.hessian1, NY),
             a_mat,
             unconstrained_first=self.settings.unconstrained_first,
             working_set=WORKING_SET_ROWS if self.qp_form == "working-set" else 0,
         )
         stagewise = None
         if self.qp_form == "stagewise":
-            stagewise = StagewiseLmpc(qp, hard, eps=min(self.settings.eps, 1e-6), max_iter=200)
+            stagewise = lmpc_stagewise.StagewiseLmpc(qp, hard, eps=min(self.settings.eps, 1e-6), max_iter=200)
         box_values = np.ones(n * NY)
         return {
             "qp": qp,

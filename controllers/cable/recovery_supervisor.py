@@ -13,17 +13,23 @@ import concurrent.futures
 import dataclasses
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cablesim.compute import INSTANT, ComputeModel
 from cablesim.errors import SolverError
+from cablesim.lazy import lazy_module
 from cablesim.protocol import StepResult
 from cablesim.setting_fields import nested
-from controllers.cable import recovery_worker
-from controllers.cable.five_cable_recovery import FiveCableRecovery
 from controllers.cable.recovery_settings import RecoverySettings
+
+if TYPE_CHECKING:
+    from controllers.cable.five_cable_recovery import FiveCableRecovery
+
+# imported when a failure is first watched for, not when the controller is named (cablesim list)
+five_cable = lazy_module("controllers.cable.five_cable_recovery")
+recovery_worker = lazy_module("controllers.cable.recovery_worker")
 
 
 @dataclass
@@ -118,10 +124,13 @@ class RecoverySupervisor:
         settings, x0 = self.recovery_settings, np.concatenate([obs.pose, obs.pose_rate])
         if self.compute.instant:
             path = self.planner(obs.t, x0, obs.pose[:3], failed)
-            return FiveCableRecovery(self.dyn, self.period, failed, obs, self.step_function, path, settings)
+            recovery = five_cable.FiveCableRecovery
+            return recovery(self.dyn, self.period, failed, obs, self.step_function, path, settings)
         request = recovery_worker.PlanRequest(self.dyn, settings, obs.t, x0, obs.pose[:3].copy(), failed)
-        self.in_flight = PathInFlight(*recovery_worker.submit(request), obs.t, time.perf_counter())
-        return FiveCableRecovery(self.dyn, self.period, failed, obs, self.step_function, None, settings)
+        target, path = recovery_worker.submit(request)
+        self.in_flight = PathInFlight(target, path, obs.t, time.perf_counter())
+        holding = five_cable.FiveCableRecovery
+        return holding(self.dyn, self.period, failed, obs, self.step_function, None, settings)
 
     def _land(self, obs) -> float:
         """Adopt what the worker answered once its compute time has passed in simulated time
