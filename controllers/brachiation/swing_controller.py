@@ -239,6 +239,7 @@ class SwingController:
                 "plan_cache_hit": float(self.source.cache_hit),
                 "paced_s": paced,
             },
+            waited_s=paced,  # waiting for a plan in flight is not compute (plant.compute_latency)
         )
 
     def _replan(self, obs, t, x_meas, x_ref, into, goal_stage, done, tracker) -> None:
