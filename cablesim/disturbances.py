@@ -46,7 +46,7 @@ import numpy as np
 
 from cablesim.compute import compute_model
 from cablesim.errors import SettingsError
-from cablesim.setting_fields import require, setting
+from cablesim.setting_fields import keyword_or_seconds, setting
 
 
 @dataclass(frozen=True)
@@ -76,18 +76,8 @@ class PlantDisturbances:
 
     def latency(self) -> float | str | None:
         """``compute_latency`` parsed: None (none), ``"measured"``, or a fixed latency in s."""
-        text = self.compute_latency.strip().lower()
-        if text in ("none", "measured"):
-            return None if text == "none" else text
-        try:
-            value = float(text)
-        except ValueError:
-            value = math.nan
-        require(
-            math.isfinite(value) and value >= 0.0,
-            f"compute_latency={self.compute_latency!r} is not none, measured or a latency >= 0 s",
-        )
-        return value
+        parsed = keyword_or_seconds(self.compute_latency, ("none", "measured"), "compute_latency")
+        return None if parsed == "none" else parsed
 
     def actuator(self) -> tuple[float, float]:
         """(noise std, response k) of the robot's actuators; (0, 1): ideal."""

@@ -228,3 +228,20 @@ def require(condition: bool, message: str) -> None:
     """Raise ValueError (turned into SettingsError by apply_overrides) unless ``condition``."""
     if not condition:
         raise ValueError(message)
+
+
+def keyword_or_seconds(value: str, keywords: tuple[str, ...], name: str) -> str | float:
+    """A text setting that is one of ``keywords`` or a time in seconds >= 0: the keyword (lower
+    case), or the seconds; anything else is refused with one line naming ``name``."""
+    text = value.strip().lower()
+    if text in keywords:
+        return text
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = math.nan
+    require(
+        math.isfinite(seconds) and seconds >= 0.0,
+        f"{name}={value!r} is not {', '.join(keywords)} or a latency >= 0 s",
+    )
+    return seconds

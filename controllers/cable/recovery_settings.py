@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cablesim.robots.cable.recovery_criteria import RECOVERY
-from cablesim.setting_fields import require, setting
+from cablesim.setting_fields import keyword_or_seconds, require, setting
 
 
 @dataclass(frozen=True)
@@ -84,17 +84,8 @@ class RecoverySettings:
 
     def plan_delay(self) -> float | None:
         """``plan_latency`` parsed: None (``compute``) or the seconds after the detection."""
-        if self.plan_latency.strip().lower() == "compute":
-            return None
-        try:
-            value = float(self.plan_latency)
-        except ValueError:
-            value = math.nan
-        require(
-            math.isfinite(value) and value >= 0.0,
-            f"recovery.plan_latency={self.plan_latency!r} is not compute or a latency >= 0 s",
-        )
-        return value
+        parsed = keyword_or_seconds(self.plan_latency, ("compute",), "recovery.plan_latency")
+        return None if parsed == "compute" else float(parsed)
 
     @property
     def tilt_max(self) -> float:
