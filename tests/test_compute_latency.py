@@ -149,3 +149,20 @@ def test_a_bad_latency_or_speed_is_one_line_and_exit_2(cablesim_cli, tmp_path, s
     done = cablesim_cli("run", "cable-seed", "--set", setting, "--out", tmp_path / "run", "--quiet")
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [f"cablesim: error: {line}"]
+
+
+def test_the_environment_runs_the_busy_ticks_inside_its_step():
+    """In the Gymnasium environment a step whose latency overruns the period runs the busy
+    ticks after it, the command held, so the next observation is the first the computer takes."""
+    gym = pytest.importorskip("gymnasium")
+    import cablesim.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("cablesim/CableRobot-v0", settings={"plant.compute_latency": 0.025}, record=True)
+    env.reset(seed=0)
+    times = []
+    for _ in range(4):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample() * 0.0)
+        times.append(info["t"])
+        assert not (terminated or truncated)
+    np.testing.assert_allclose(np.diff(times), 3 * PERIOD, atol=1e-12)  # 25 ms: three ticks a step
+    env.close()

@@ -169,20 +169,22 @@ class CablesimEnv(gym.Env):
             wall = time.perf_counter() - self._returned if self._measured else 0.0  # the policy's time
         before = self.observation
         tick = self.stepper.advance(self.k, before, result, wall)
-        events = list(tick.events)
-        reward = float(self.task.reward(self, before, tick))
-        busy = self.stepper.busy_ticks()  # plant.compute_latency: ticks the command takes to land
         self.k += 1
+        events = list(tick.events)
+        busy = self.stepper.busy_ticks()  # plant.compute_latency: ticks the command takes to land
+        self.observation = self.robot.observe(self.data)
+        reward = float(self.task.reward(self, before, tick))
         terminated = bool(self.task.terminated(self))
-        for _ in range(busy - 1):
+        for _ in range(busy - 1):  # the computer is busy: no observation, the command held
             if terminated or self.k >= self.n_ticks:
                 break
             tick = self.stepper.advance(self.k, before, busy_result(result, self.k - 1), 0.0, busy=True)
+            self.k += 1
             events += tick.events
             reward += float(self.task.reward(self, before, tick))
-            self.k += 1
             terminated = bool(self.task.terminated(self))
-        self.observation = self.robot.observe(self.data)
+        if busy > 1:
+            self.observation = self.robot.observe(self.data)  # the first the computer can take
         truncated = self.k >= self.n_ticks and not terminated
         if terminated or truncated:
             self._finish()
