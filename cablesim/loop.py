@@ -213,8 +213,10 @@ def simulate(
                 obs = robot.observe(data)
                 result, wall = _step_controller(controller, obs, data.time)
                 stepper.advance(k, obs, result, wall)
-                free_at = k + stepper.busy_ticks()
-                held = busy_result(result, k)
+                if stepper.driver is not None:  # (no driver: never busy, nothing to hold)
+                    free_at = k + stepper.busy_ticks()
+                    if free_at > k + 1:
+                        held = busy_result(result, k)
             else:
                 stepper.advance(k, obs, held, 0.0, busy=True)
             outcome.ticks = k + 1
