@@ -127,10 +127,9 @@ class DisturbanceDriver:
             )
         self.delay = steps * dt
         self.compute = compute_model(plant, dt)
-        self.latency_mode = self.compute.mode
         self.latency = 0.0  # this tick's compute latency, whole physics steps
         self.busy = False  # this tick holds the last command: the controller is still computing
-        self.queued = self.delay > 0 or self.latency_mode is not None
+        self.queued = self.delay > 0 or not self.compute.instant
         self.queue: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (time due, ctrl)
         self.noise, self.response = plant.actuator()
         self.actuated = self.noise > 0 or self.response != 1.0
@@ -213,7 +212,7 @@ class DisturbanceDriver:
             out["ctrl_actuator"] = (data.ctrl if last is None else last).copy()
         if self.queued:
             out["ctrl_in_effect"] = data.ctrl.copy()
-        if self.latency_mode is not None:
+        if not self.compute.instant:
             out["compute_latency_s"] = math.nan if self.busy else self.latency
             out["compute_busy"] = float(self.busy)
         if self.pulses:

@@ -43,6 +43,14 @@ def port(text: str) -> int:
     return value
 
 
+def scenario_arguments(parser, duration_help: str | None = None) -> None:
+    """The scenario, ``--controller`` and (given its help) ``--duration`` of a command that runs one."""
+    parser.add_argument("scenario")
+    parser.add_argument("--controller", help="controller plugin (default: the scenario's)")
+    if duration_help is not None:
+        parser.add_argument("--duration", type=finite, help=duration_help)
+
+
 def set_option(parser, help: str) -> None:
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help=help)
 

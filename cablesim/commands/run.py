@@ -13,6 +13,7 @@ from cablesim.commands.common import (
     EXIT_UNHEALTHY,
     finite,
     port,
+    scenario_arguments,
     seed_number,
     set_option,
     settings,
@@ -25,9 +26,7 @@ NAME = "run"
 
 def add_parser(sub) -> None:
     run = sub.add_parser(NAME, help="run a scenario headless and write its trace and metrics")
-    run.add_argument("scenario")
-    run.add_argument("--controller", help="controller plugin (default: the scenario's)")
-    run.add_argument("--duration", type=finite, help="simulated seconds (default: the scenario's)")
+    scenario_arguments(run, "simulated seconds (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: runs/SCENARIO)")
     set_option(run, "override a setting (see `cablesim settings SCENARIO`)")
     run.add_argument("--seed", type=seed_number, default=0, help="seed of the random plant perturbations")

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+from cablesim.commands.common import scenario_arguments
+
 NAME = "settings"
 
 
 def add_parser(sub) -> None:
     parser = sub.add_parser(NAME, help="list every --set key of a scenario's run")
-    parser.add_argument("scenario")
-    parser.add_argument("--controller", help="controller plugin (default: the scenario's)")
+    scenario_arguments(parser)
 
 
 def execute(args) -> int:

@@ -4,16 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cablesim.commands.common import backend_options, finite, set_option, settings
+from cablesim.commands.common import backend_options, scenario_arguments, set_option, settings
 
 NAME = "sweep"
 
 
 def add_parser(sub) -> None:
     sw = sub.add_parser(NAME, help="run a scenario over a grid of settings and seeds; one table row per run")
-    sw.add_argument("scenario")
-    sw.add_argument("--controller", help="controller plugin (default: the scenario's)")
-    sw.add_argument("--duration", type=finite, help="simulated seconds of each run (default: the scenario's)")
+    scenario_arguments(sw, "simulated seconds of each run (default: the scenario's)")
     sw.add_argument(
         "--vary",
         action="append",

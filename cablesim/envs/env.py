@@ -31,7 +31,6 @@ import numpy as np
 from gymnasium import spaces
 
 from cablesim.api import assignments
-from cablesim.disturbances import PlantDisturbances
 from cablesim.errors import ScenarioError, SettingsError
 from cablesim.loop import RunOutcome, Stepper, busy_result
 from cablesim.protocol import StepResult
@@ -143,8 +142,8 @@ class CablesimEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
         self.task.reset(self)
-        plant = getattr(p.robot, "plant", None)
-        self._measured = isinstance(plant, PlantDisturbances) and plant.latency() == "measured"
+        driver = self.stepper.driver  # the plant's compute model, as the loop applies it
+        self._measured = driver is not None and driver.compute.mode == "measured"
         self._returned = time.perf_counter()
         return self.task.observe(self), {"t": float(p.data.time), "seed": run_seed}
 

@@ -121,7 +121,7 @@ class FiveCableRecovery:
         columns = self.dyn.structure_matrix(self.position, rot)[:, self.keep]
         hold = np.linalg.lstsq(columns, self.dyn.bias(rot, np.zeros(3)), rcond=None)[0]
         self.u_eq = np.clip(hold, 0.0, self.umax[self.keep])
-        self.terminal_root = np.sqrt(10.0 * self.q)[None, :] * np.eye(self.q.size)  # no rest: no Riccati
+        self.terminal_root = np.linalg.cholesky(self._fallback_terminal()).T  # no rest: no Riccati
         horizon = self.settings.horizon
         self.states, self.plan = np.tile(x0, (horizon + 1, 1)), np.tile(self.u_eq, (horizon, 1))
         self.plan_time = obs.t
@@ -230,7 +230,11 @@ class FiveCableRecovery:
                 ad[0], bd[0][:, self.keep], q * h, r * h * np.eye(self.keep.size)
             )
         except (np.linalg.LinAlgError, ValueError):
-            return 10.0 * np.diag(self.q)
+            return self._fallback_terminal()
+
+    def _fallback_terminal(self) -> np.ndarray:
+        """The terminal weight where no Riccati solution is at hand: 10 Q."""
+        return 10.0 * np.diag(self.q)
 
     # -- the tick ------------------------------------------------------------------------
     def _at_rest(self, obs) -> bool:

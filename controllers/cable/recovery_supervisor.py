@@ -65,8 +65,7 @@ class RecoverySupervisor:
         self.recovery: FiveCableRecovery | None = None
         self.step_function: Any = None  # Rk4Step and RecoveryPlanner, built when first needed
         self.planner: Any = None
-        self.compute = INSTANT  # how compute time maps onto simulated time (the loop binds it)
-        self.bind_compute(INSTANT)
+        self.bind_compute(INSTANT)  # how compute time maps onto simulated time (the loop binds it)
         self.in_flight: PathInFlight | None = None
 
     def bind_compute(self, model: ComputeModel) -> None:
