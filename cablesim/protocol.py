@@ -105,8 +105,8 @@ class RobustnessLevels:
     """A robot's robustness battery (``cablesim robustness``; cablesim/sweeps/robustness.py):
     the controllers it scores by default, the run length, the nominal value of each model
     parameter to mismatch, the levels of sensor noise, pushes and the actuators' noise and
-    response (with the robot's names of those settings), and extra cases by
-    ``"category: case"`` label."""
+    response (with the robot's names of those settings), extra cases by
+    ``"category: case"`` label, and the robot's own curves for ``--levels``."""
 
     controllers: tuple[str, ...]
     duration: float
@@ -118,6 +118,8 @@ class RobustnessLevels:
     actuator_noise: tuple[str, tuple[float, ...]] = ("", ())  # (setting, levels)
     actuator_response: tuple[str, tuple[float, ...]] = ("", ())  # (setting, levels of k)
     extra: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    # the robot's own curves (--levels): category -> (low, high, cases(k, level) -> [(label, sets)], unit)
+    curves: Mapping[str, tuple[float, float, Callable[[int, float], list], str]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -147,6 +149,11 @@ class PlantBinding(Protocol):
     def reset(self, data: Any) -> None: ...
 
     def observe(self, data: Any) -> Any: ...
+
+    def check_run(self, duration: float) -> list[str]:
+        """Before the run: refuse (SettingsError, one line) what the robot cannot do over
+        ``duration``; return warning lines for what it can, but should be told of."""
+        ...
 
     def apply(self, data: Any, command: np.ndarray) -> np.ndarray: ...
 
@@ -284,9 +291,9 @@ class Robot(PlantBinding, Record, View, Analyses, Protocol):
 
 
 class RobotBase:
-    """The defaults of every optional hook of :class:`Robot`: no per-step hook, no tick events,
-    nothing to push, no constants, paths or health criteria, no extra summary lines, no
-    analyses, no figure sets besides the run's and no robustness battery."""
+    """The defaults of every optional hook of :class:`Robot`: no per-step hook, no run check, no
+    tick events, nothing to push, no constants, paths or health criteria, no extra summary
+    lines, no analyses, no figure sets besides the run's and no robustness battery."""
 
     name: ClassVar[str]
     gym_tasks: ClassVar[Mapping[str, str]] = {}
@@ -312,6 +319,9 @@ class RobotBase:
 
     def static_paths(self, duration: float) -> dict[str, np.ndarray]:
         return {}
+
+    def check_run(self, duration: float) -> list[str]:
+        return []
 
     @classmethod
     def health(cls, metrics: dict) -> list[tuple[str, str]]:

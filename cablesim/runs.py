@@ -3,6 +3,7 @@ which builds the plant, the robot adapter and the controller of a run."""
 
 from __future__ import annotations
 
+import sys
 from dataclasses import asdict, dataclass
 from functools import cache
 from typing import Any
@@ -183,6 +184,8 @@ def build_plant(r: ResolvedSettings, duration: float | None = None, seed: int = 
     data = mujoco.MjData(model)
     sensor_seed, disturbance_seed = np.random.SeedSequence(seed).spawn(2)  # apart from the spec's stream
     robot = robot_cls(model, r.task, r.plant, nominal, np.random.default_rng(sensor_seed))
+    for line in robot.check_run(duration):
+        print(f"cablesim: warning: {line}", file=sys.stderr)
     disturbances = DisturbanceDriver.create(model, robot, duration, np.random.default_rng(disturbance_seed))
     return Plant(r, model, model_xml, nominal, data, robot, disturbances, period, duration, seed)
 

@@ -24,6 +24,7 @@ from bench_report import write_table
 from cablesim.robots.cable import workspace as ws
 from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.fk_network import load_or_train
+from cablesim.robots.cable.reference_check import frame_box
 from cablesim.robots.cable.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.rotations import rotation_from_euler
 from cablesim.runs import prepare
@@ -79,7 +80,7 @@ def workspace_figures() -> dict:
         grid, _ = ws.compute(model, (0, 0, 0), np.zeros(6), n)
         out[f"res{n}"] = {"seconds": time.perf_counter() - start, "volume_m3": grid.volume}
     params = CableRobotParameters.from_model(model)
-    low, high = ws.domain(params)
+    low, high = frame_box(params)
     points = low + (high - low) * np.random.default_rng(0).random((1000, 3))
     structure = ws.structure_batch(params, rotation_from_euler(np.zeros(3)))
     w = ws.required_wrench(params, np.zeros(6))

@@ -16,7 +16,7 @@ from cablesim.protocol import Status
 from cablesim.robots import available_robots, load_robot
 from cablesim.robots.brachiation.dynamics import chain_from_model, energy
 from cablesim.robots.brachiation.settings import PAPER_AS_WRITTEN
-from cablesim.robots.cable.reference import CsvReference, PaperReference
+from cablesim.robots.cable.reference import CsvReference, EndingReference, PaperReference
 from cablesim.sinks.trace import metrics_from_trace
 from controllers.cable.lmpc_qp import double_integrator, steady_state_target
 
@@ -136,7 +136,7 @@ def test_csv_reference_interpolates_and_holds(tmp_path):
     pose, _, _ = paper.sample(t)
     path = tmp_path / "ref.csv"
     np.savetxt(path, np.column_stack([t, pose]), delimiter=",", header="t,x,y,z,roll,pitch,yaw")
-    ref = CsvReference(path)
+    ref = EndingReference(CsvReference(path), stop_s=0.0)
     probe = np.random.default_rng(1).uniform(0.5, 4.5, 50)
     got, rate, _ = ref.sample(probe)
     want, want_rate, _ = paper.sample(probe)

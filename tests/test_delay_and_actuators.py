@@ -181,17 +181,18 @@ def test_compensating_the_actuator_response_tracks_better(k):
     assert kept["tension_violation_ticks"] == 0
 
 
-def test_the_fast_observer_gain_takes_in_a_push_faster(nominal_cable_seed):
+def test_the_push_detector_takes_in_a_push_faster(nominal_cable_seed):
     """cable-seed under 60 N pushes (the battery's case, seed 0): iol-lmpc's settled error with
-    the fast gain for large residuals meets the battery's 5 mm; with it switched off
-    (observer_fast_above = 1e6: one gain) it does not; nominal tracking is the same."""
+    the observer's CUSUM push detector meets the battery's 5 mm; with the detector off
+    (push_threshold = 1e9: the steady-state Kalman gain alone) it does not; without pushes the
+    detector never fires, so nominal tracking is the same."""
     sets = {"plant.push_force": 60, "plant.push_duration": 0.1, "plant.push_interval": 1.0}
-    fast = cablesim.run("cable-seed", settings=sets).metrics
-    one = cablesim.run("cable-seed", settings={**sets, "controller.observer_fast_above": 1e6}).metrics
-    assert fast["position_rms_settled_m"] < 5e-3 < one["position_rms_settled_m"]
+    detected = cablesim.run("cable-seed", settings=sets).metrics
+    plain_gain = cablesim.run("cable-seed", settings={**sets, "controller.push_threshold": 1e9}).metrics
+    assert detected["position_rms_settled_m"] < 5e-3 < plain_gain["position_rms_settled_m"]
     nominal = nominal_cable_seed.metrics["position_rms_settled_m"]
-    plain = cablesim.run("cable-seed", settings={"controller.observer_fast_above": 1e6}).metrics
-    assert nominal == pytest.approx(plain["position_rms_settled_m"], rel=1e-9)
+    off = cablesim.run("cable-seed", settings={"controller.push_threshold": 1e9}).metrics
+    assert nominal == pytest.approx(off["position_rms_settled_m"], rel=1e-9)
 
 
 def test_the_rti_tracker_plans_only_torques_a_slow_motor_can_reach():

@@ -247,38 +247,3 @@ def test_reported_cost_is_the_whole_objective_of_eq_11():
     )
     q, constant = qp.objective_terms(xi0, xi_ref, v_ref, v_prev)
     assert 0.5 * v @ qp.hessian @ v + q @ v + constant == pytest.approx(direct, rel=1e-12)
-
-
-def test_disturbance_observer_converges_to_a_constant_disturbance(model):
-    """Against the closed form: with y'' = v + d - d_hat, d_hat_k = d (1 - (1 - L)^k) (one
-    gain: the fast gain switched off)."""
-    dyn = CableRobotDynamics.from_model(model)
-    settings = IolLmpcSettings(observer_gain=0.3, observer_fast_above=1e6)
-    ctrl = IolLmpcController(dyn, settings, 0.01)
-    d = np.array([0.4, -1.2, 2.0, 0.05, -0.02, 0.3])
-    v = np.array([0.1, 0.0, -0.3, 0.0, 0.01, 0.0])
-    ctrl.v_plan, ctrl.v_prev = np.zeros((25, 6)), v
-    rate = np.zeros(6)
-    ctrl._update_disturbance(rate, v)  # the first call only records the rate
-    for k in range(1, 40):
-        rate = rate + 0.01 * (v + d - ctrl.d_hat)  # one tick of the disturbed chain
-        ctrl._update_disturbance(rate, v)
-        np.testing.assert_allclose(ctrl.d_hat, d * (1 - 0.7**k), rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(ctrl.d_hat, d, rtol=1e-5)
-
-
-def test_a_large_residual_takes_the_fast_gain(model):
-    """With the fast gain: each output's error e = d - d_hat shrinks by (1 - 0.6) per tick while
-    |e| > 3 (m/s^2), by (1 - 0.3) after: the piecewise-geometric closed form."""
-    dyn = CableRobotDynamics.from_model(model)
-    ctrl = IolLmpcController(dyn, IolLmpcSettings(), 0.01)
-    d = np.array([0.4, -1.2, 6.0, 0.05, -0.02, -4.5])
-    v = np.zeros(6)
-    ctrl.v_plan, ctrl.v_prev = np.zeros((25, 6)), v
-    rate, error = np.zeros(6), d.copy()
-    ctrl._update_disturbance(rate, v)
-    for _ in range(30):
-        rate = rate + 0.01 * (v + d - ctrl.d_hat)
-        ctrl._update_disturbance(rate, v)
-        error = error * (1 - np.where(np.abs(error) > 3.0, 0.6, 0.3))
-        np.testing.assert_allclose(ctrl.d_hat, d - error, rtol=1e-9, atol=1e-9)

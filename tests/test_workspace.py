@@ -12,6 +12,7 @@ import pytest
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable import workspace as ws
 from cablesim.robots.cable.dynamics import CableRobotDynamics, CableRobotParameters
+from cablesim.robots.cable.reference_check import frame_box
 from cablesim.robots.cable.settings import CableTask
 from cablesim.robots.cable.wrench_workspace import lp_feasible, static_tensions, tension_margin
 from cablesim.rotations import rotation_from_euler
@@ -27,7 +28,7 @@ def model():
 )
 def test_feasibility_agrees_with_a_linear_program(orientation, wrench):
     params = CableRobotParameters.from_model(model())
-    low, high = ws.domain(params)
+    low, high = frame_box(params)
     points = low + (high - low) * np.random.default_rng(0).random((600, 3))
     structure = ws.structure_batch(params, rotation_from_euler(np.array(orientation)))
     w = ws.required_wrench(params, wrench)
@@ -57,7 +58,7 @@ def test_volume_converges_as_the_grid_refines():
     m = model()
     volumes = [ws.compute(m, (0, 0, 0), np.zeros(6), n)[0].volume for n in (20, 40)]
     assert abs(volumes[0] - volumes[1]) / volumes[1] < 0.01
-    box = np.prod(np.subtract(*reversed(ws.domain(CableRobotParameters.from_model(m)))))
+    box = np.prod(np.subtract(*reversed(frame_box(CableRobotParameters.from_model(m)))))
     assert 0.2 * box < volumes[1] < box
 
 

@@ -29,6 +29,7 @@ from controllers.cable.lmpc_qp import (
 )
 from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
+from controllers.common.disturbance_observer import DisturbanceKalman
 
 # the solver stack, imported when the controller is built (not when it is named: cablesim list)
 horizon_map = lazy_module("controllers.cable.horizon_map")
@@ -98,22 +99,20 @@ class IolLmpcSettings:
         1.0, "the actuators' response k to compensate (controllers/common/actuator.py); 1: ideal",
         "", 0.0, 2.0, lo_open=True,
     )  # fmt: skip
-    observer_gain: float = setting(
-        0.3,
-        "offset-free: share of each tick's acceleration residual taken into the estimate (Luenberger gain)",
-        "",
-        0.0,
-        1.0,
-        lo_open=True,
-    )
-
-    observer_fast_gain: float = setting(
-        0.6, "offset-free: the gain for an output whose residual exceeds observer_fast_above", "", 0.0, 1.0,
-        lo_open=True,
+    observer_accel_noise: float = setting(
+        1.0, "offset-free observer: std of the white unmodelled output acceleration (model error)",
+        "m/s^2, rad/s^2", 0.0, 1e4, lo_open=True,
     )  # fmt: skip
-    observer_fast_above: float = setting(
-        3.0, "offset-free: the residual (m/s^2, rad/s^2) above which observer_fast_gain applies (1e6: never)",
-        "", 0.0, 1e6,
+    observer_drift: float = setting(
+        3.5, "offset-free observer: std of the disturbance's random walk, per square root of a second",
+        "m/s^2/sqrt(s)", 0.0, 1e4, lo_open=True,
+    )  # fmt: skip
+    push_slack: float = setting(
+        0.5, "push detector: CUSUM slack k, in standard deviations of the rate innovation", "", 0.0, 100.0
+    )
+    push_threshold: float = setting(
+        3.0, "push detector: CUSUM alarm level h, in standard deviations (1e9: never)", "", 0.0, 1e9,
+        lo_open=True,
     )  # fmt: skip
 
     def __post_init__(self):
@@ -153,6 +152,10 @@ class IolLmpcController:
         )
         self.in_flight = InFlight(settings.delay, period, period)  # v: exact steps of the double integrator
         self.actuator = ActuatorInverse(settings.actuator_response, 0.0, umax)
+        self.observer = DisturbanceKalman(
+            NY, period, settings.observer_accel_noise, settings.observer_drift,
+            settings.push_slack, settings.push_threshold,
+        )  # fmt: skip
         self.problem = self._build(self.qp, hard=settings.terminal == "hard")
         self.fallback = self._build(self.fallback_qp, hard=False) if self.fallback_qp else None
         self.reset(None)
@@ -204,10 +207,11 @@ class IolLmpcController:
         self.v_plan = None
         self.v_prev = np.zeros(NY)
         self.d_hat = np.zeros(NY)  # estimated disturbance on y'' (offset-free)
-        self.last_rate: np.ndarray | None = None  # y_dot at the previous tick
         self._states = np.zeros((self.settings.horizon, 2 * NY))
         self.in_flight.reset()
         self.actuator.reset()
+        self.observer.reset()
+        self.last_t: float | None = None  # the last tick's time (ticks the loop skipped leave a gap)
 
     def _targets(self, t: float, reference):
         n, dt = self.settings.horizon, self.period
@@ -227,18 +231,19 @@ class IolLmpcController:
         return states
 
     def step(self, obs) -> StepResult:
-        xi0 = np.concatenate([obs.pose, obs.pose_rate])
         t = obs.t
+        # what acted over the last interval: the v's that arrived then, under a delay
+        acting = self.in_flight.mean_command(t - self.period, t) if self.in_flight.delay > 0 else None
+        xi0 = np.concatenate([obs.pose, obs.pose_rate])
+        if self.settings.offset_free:
+            self._update_disturbance(obs, self.v_prev if acting is None else acting)
+            if obs.estimate is not None:  # from the lengths: the observer's own [y, y'] (with d)
+                xi0 = self.observer.pose_and_rate()
         if self.in_flight.delay > 0:  # the state when this tick's v starts to act, under the v's in flight
-            acting = self.in_flight.mean_command(t - self.period, t)  # over the last interval
             xi0 = self.in_flight.predict(xi0, t, lambda x, v: np.concatenate([x[NY:], v]))
             t += self.in_flight.delay
-        else:
-            acting = self.v_prev
         xi_ref, v_ref = self._targets(t, obs.reference)
         states = self._horizon_states(xi0)
-        if self.settings.offset_free:
-            self._update_disturbance(obs.pose_rate, self.v_prev if acting is None else acting)
         # u = W^-1 (v - P - d_hat): the mapped bounds use the disturbance estimate
         drift, rows, lo, hi = self.horizon_map(states, self.d_hat)
         self.last_qp = {
@@ -284,21 +289,24 @@ class IolLmpcController:
             },
         )
 
-    def _update_disturbance(self, rate: np.ndarray, acting: np.ndarray) -> None:
-        """Luenberger observer of a constant disturbance d on y'' = P + W u + d: with
-        u = W^-1 (v - P - d_hat) the plant gives y'' = v + d - d_hat, so the residual of the
-        measured acceleration over the last tick, r = (y_dot_k - y_dot_k-1) / T - v, is
-        d - d_hat, with v what acted over that tick (v_k-1, or with a delay the v's that
-        arrived then); d_hat <- d_hat + L r, L = observer_gain (error decays as (1 - L)^k), or
-        observer_fast_gain for an output whose residual exceeds observer_fast_above (a sudden
-        force such as a push: taken in faster, while the small residuals of noise and model
-        error keep the slower gain that a loop delay needs)."""
-        if self.last_rate is not None and self.v_plan is not None:
-            residual = (rate - self.last_rate) / self.period - acting
-            sudden = np.abs(residual) > self.settings.observer_fast_above
-            gain = np.where(sudden, self.settings.observer_fast_gain, self.settings.observer_gain)
-            self.d_hat = self.d_hat + gain * residual
-        self.last_rate = np.array(rate, dtype=float)
+    def _update_disturbance(self, obs, acting: np.ndarray) -> None:
+        """Offset-free estimate of a disturbance d on y'' = P + W u + d: with
+        u = W^-1 (v - P - d_hat) the plant gives y'' = (v - d_hat) + d, so the acceleration
+        known over the last tick is the v that acted then (with a delay, the v's that arrived)
+        less the d_hat it was computed with. A Kalman filter per output on [y, y', d]
+        (controllers/common/disturbance_observer.py) fuses the measured pose and rate with the
+        noise the sensing path states (exact: the floors), and a CUSUM on its innovations
+        widens var(d) for a push."""
+        estimate = obs.estimate
+        if estimate is not None:  # measured lengths: the FK pose, the one white measurement
+            y, rate, pose_std, rate_std = estimate.fk.pose, obs.pose_rate, estimate.fk_std, None
+        else:
+            y, rate = obs.pose, obs.pose_rate
+            pose_std = np.zeros(NY) if obs.pose_std is None else obs.pose_std
+            rate_std = np.zeros(NY) if obs.rate_std is None else obs.rate_std
+        dt = None if self.last_t is None else obs.t - self.last_t
+        self.last_t = obs.t
+        self.d_hat = self.observer.step(acting - self.d_hat, y, rate, pose_std, rate_std, dt)
 
     def _solve(self, problem, xi0, xi_ref, v_ref, rows, lo, hi):
         """One QP: rows W_j^-1 and bounds (n, 6) from the horizon map."""

@@ -82,7 +82,7 @@ class CableRobot(RobotBase):
         self.model = model
         self.task = task
         self.plant = plant or CablePlant()
-        self.reference = make_reference(task.reference)
+        self.reference = make_reference(task)
         params = CableRobotDynamics.from_model(model).params
         self.umax, self.anchors = params.tension_max, params.anchors
         self._tension = _sensor_slice(model, names.TENSION_SENSORS)
@@ -116,6 +116,7 @@ class CableRobot(RobotBase):
         true_pose, true_rate, rot, omega = free_joint_pose(data.qpos, data.qvel)
         t = float(data.time)
         pose, rate, estimate, lengths = true_pose, true_rate, None, None
+        pose_std = rate_std = None
         if self.sensing is not None or self._length_faults.active:
             # mj_step computes the sensors before it integrates: bring the position-stage
             # sensors (the lengths) to the state at t. The next mj_step recomputes them anyway.
@@ -131,6 +132,7 @@ class CableRobot(RobotBase):
                 else:
                     estimate = self.sensing.step(true_lengths, t)
                 pose, rate, lengths = estimate.pose, estimate.rate, estimate.lengths
+                pose_std, rate_std = estimate.pose_std, estimate.rate_std
                 rot = rotation_from_euler(pose[3:])
                 omega = euler_rate_matrix(pose[3:]) @ rate[3:]
         noise = self.plant.sensor_noise
@@ -139,6 +141,8 @@ class CableRobot(RobotBase):
             rate = rate + self._rng.normal(0.0, noise, 6)
             rot = rotation_from_euler(pose[3:])
             omega = euler_rate_matrix(pose[3:]) @ rate[3:]
+            pose_std = np.hypot(noise, np.zeros(6) if pose_std is None else pose_std)
+            rate_std = np.hypot(noise, np.zeros(6) if rate_std is None else rate_std)
         if self.failure.watched:  # only a configured failure can slacken a cable
             self.failure.detect(data, data.sensordata[self._tension])
         self._reset_pending = False
@@ -156,6 +160,8 @@ class CableRobot(RobotBase):
             lengths=lengths,
             estimate=estimate,
             failed_cables=self.failure.failed.copy() if self.failure.watched else None,
+            pose_std=pose_std,
+            rate_std=rate_std,
         )
 
     def apply(self, data: mujoco.MjData, command: np.ndarray) -> np.ndarray:
@@ -217,6 +223,14 @@ class CableRobot(RobotBase):
     def prediction_points(self, obs: CableObservation, prediction: np.ndarray) -> np.ndarray:
         """The predicted poses' positions."""
         return np.asarray(prediction, dtype=float)[:, :3]
+
+    def check_run(self, duration: float) -> list[str]:
+        """The reference over the run: in the anchors' box, and in the wrench-feasible workspace
+        as ``task.workspace_check`` says (:func:`~cablesim.robots.cable.reference_check.check_reference`)."""
+        from cablesim.robots.cable.reference_check import check_reference
+
+        warning = check_reference(self.model, self.task, duration)
+        return [] if warning is None else [warning]
 
     def static_paths(self, duration: float) -> dict[str, np.ndarray]:
         return {"/world/reference/path": reference_positions(self.reference, duration)}

@@ -128,7 +128,7 @@ class WorkspaceAnalysis:
         grid, meta = ws.compute(model, tuple(orientation), tuple(wrench), n)
         reference = ws.reference_check(model, task, duration, tuple(wrench))
         summary = ws.write(out, grid, meta, reference, n)
-        path = reference_positions(make_reference(task.reference), duration)
+        path = reference_positions(make_reference(task), duration)
         summary["figures"] = [str(p) for p in ws.figures(out, grid, path)]
         if rerun is not None:
             ws.write_rerun(rerun, grid, path)
@@ -156,7 +156,7 @@ class WorkspaceAnalysis:
         grid, meta = fws.compute(model, cable, max_tilt_deg, n)
         reference = fws.reference_check(model, task, duration, cable, max_tilt_deg)
         summary = ws.write(out, grid, meta, reference, n)
-        path = reference_positions(make_reference(task.reference), duration)
+        path = reference_positions(make_reference(task), duration)
         title = f"Post-failure workspace, cable {cable} failed, tilt <= {max_tilt_deg:g} deg"
         summary["figures"] = [str(p) for p in ws.figures(out, grid, path, title)]
         if rerun is not None:

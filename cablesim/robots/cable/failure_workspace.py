@@ -15,7 +15,7 @@ from cablesim.errors import SettingsError
 from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
 from cablesim.robots.cable.five_cable_statics import rest_margins, tilt_grid
 from cablesim.robots.cable.reference import make_reference
-from cablesim.robots.cable.workspace import REFERENCE_SAMPLES_PER_S, domain
+from cablesim.robots.cable.reference_check import frame_box, sample_times
 from cablesim.robots.cable.wrench_workspace import Workspace, cell_axes
 
 TILT_STEP_DEG = 5.0  # the (roll, pitch) grid of the resting orientations searched
@@ -41,7 +41,7 @@ def compute(model: mujoco.MjModel, cable: int, max_tilt_deg: float, resolution: 
     if not 2 <= resolution <= MAX_RESOLUTION:
         raise SettingsError(f"--resolution with --failed-cable: 2..{MAX_RESOLUTION}, got {resolution}")
     dyn = CableRobotDynamics.from_model(model)
-    low, high = domain(dyn.params)
+    low, high = frame_box(dyn.params)
     axes = cell_axes(low, high, resolution)
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     margin = margins(dyn, points, cable, max_tilt_deg).reshape((resolution,) * 3)
@@ -61,7 +61,7 @@ def margins(dyn: CableRobotDynamics, points: np.ndarray, cable: int, max_tilt_de
 def reference_check(model: mujoco.MjModel, task, duration: float, cable: int, max_tilt_deg: float) -> dict:
     """The share of the reference's positions (100 per second) inside the post-failure workspace."""
     dyn = CableRobotDynamics.from_model(model)
-    t = np.linspace(0.0, duration, max(2, int(round(duration * REFERENCE_SAMPLES_PER_S)) + 1))
-    poses, _, _ = make_reference(task.reference).sample(t)
+    t = sample_times(duration)
+    poses, _, _ = make_reference(task).sample(t)
     inside = np.isfinite(margins(dyn, poses[:, :3], cable, max_tilt_deg))
     return {"samples": int(t.size), "fraction_inside": float(inside.mean()), "inside": bool(inside.all())}

@@ -65,7 +65,7 @@ class FkTraining:
 def training_box(task) -> tuple[np.ndarray, np.ndarray]:
     """The task's workspace: the reference's poses over ``task.fk_span`` seconds and the initial
     pose, widened by ``task.fk_margin`` (m) and ``task.fk_angle_margin`` (rad)."""
-    poses, _, _ = make_reference(task.reference).sample(np.linspace(0.0, task.fk_span, 2001))
+    poses, _, _ = make_reference(task).sample(np.linspace(0.0, task.fk_span, 2001))
     poses = np.vstack([poses, np.asarray(task.initial_pose)[None]])
     margin = np.array([task.fk_margin] * 3 + [task.fk_angle_margin] * 3)
     return poses.min(axis=0) - margin, poses.max(axis=0) + margin

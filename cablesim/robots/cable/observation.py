@@ -28,3 +28,6 @@ class CableObservation:
     lengths: np.ndarray | None  # the measured cable lengths (when sensed or faulted)
     estimate: Estimate | None = None  # the sensing chain's tick, with task.sensing=lengths
     failed_cables: np.ndarray | None = None  # cables detected slack (bool per cable)
+    # the stated standard deviations of ``pose`` and ``pose_rate`` (None: exact, the true state)
+    pose_std: np.ndarray | None = None
+    rate_std: np.ndarray | None = None

@@ -9,9 +9,15 @@ import numpy as np
 
 from cablesim.errors import SettingsError
 
+PAPER_T_END = 5.0  # s: paper 000 section 6 runs its reference for 5 s
+
 
 class PaperReference:
-    """X(t) = [0.2 sin t, 0.4 sin t, 1 + 0.2 t^2 - 0.03 t^3, 0, 0, 0] (paper 000, section 6)."""
+    """X(t) = [0.2 sin t, 0.4 sin t, 1 + 0.2 t^2 - 0.03 t^3, 0, 0, 0] (paper 000, section 6),
+    defined over the paper's 5 s (:class:`EndingReference` says what follows)."""
+
+    t_start = 0.0
+    t_end = PAPER_T_END
 
     def sample(self, t: np.ndarray):
         """Pose, rate and acceleration at times ``t``; each of shape (len(t), 6)."""
@@ -29,6 +35,62 @@ class PaperReference:
         """The pose at one time, without the array machinery of :meth:`sample`."""
         s = math.sin(t)
         return np.array([0.2 * s, 0.4 * s, 1.0 + 0.2 * t * t - 0.03 * t**3, 0.0, 0.0, 0.0])
+
+
+class EndingReference:
+    """A reference defined over [t_start, t_end], held outside it.
+
+    Before ``t_start`` it holds its first pose at rest. After ``t_end`` it comes to rest over
+    ``stop_s`` along the quartic that starts from its end pose p0, rate v0 and acceleration a0
+    and ends with zero rate and acceleration,
+
+        p(tau) = p0 + v0 tau + a0 tau^2 / 2 + c3 tau^3 + c4 tau^4,
+        c3 = -(v0 / T^2 + 2 a0 / (3 T)),  c4 = (v0 + a0 T / 2) / (2 T^3),
+
+    (it travels v0 T / 2 + a0 T^2 / 12 more), and then holds that final pose. ``stop_s`` 0
+    holds the end pose at once: a step in rate that a controller previewing the reference
+    brakes for before ``t_end``.
+    """
+
+    def __init__(self, defined, stop_s: float):
+        self.defined = defined
+        self.t_start, self.t_end = float(defined.t_start), float(defined.t_end)
+        self.stop_s = float(stop_s)
+        p0, v0, a0 = (x[0] for x in defined.sample(np.array([self.t_end])))
+        self._start = defined.sample(np.array([self.t_start]))[0][0]
+        if self.stop_s > 0:
+            T = self.stop_s
+            self._stop = (p0, v0, a0, -(v0 / T**2 + 2 * a0 / (3 * T)), (v0 + a0 * T / 2) / (2 * T**3))
+        else:
+            self._stop = (p0, 0 * v0, 0 * a0, 0 * v0, 0 * v0)
+
+    @property
+    def rest_time(self) -> float:
+        """From this time on the reference holds its final pose."""
+        return self.t_end + self.stop_s
+
+    def sample(self, t: np.ndarray):
+        """Pose, rate and acceleration at times ``t``; each of shape (len(t), 6)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        inside = (t >= self.t_start) & (t <= self.t_end)
+        if inside.all():
+            return self.defined.sample(t)
+        pose, rate, acc = np.zeros((3, t.size, 6))
+        if inside.any():
+            pose[inside], rate[inside], acc[inside] = self.defined.sample(t[inside])
+        pose[t < self.t_start] = self._start
+        after = t > self.t_end
+        tau = np.minimum(t[after] - self.t_end, self.stop_s)[:, None]
+        p0, v0, a0, c3, c4 = self._stop
+        pose[after] = p0 + v0 * tau + a0 * tau**2 / 2 + c3 * tau**3 + c4 * tau**4
+        rate[after] = v0 + a0 * tau + 3 * c3 * tau**2 + 4 * c4 * tau**3
+        acc[after] = a0 + 6 * c3 * tau + 12 * c4 * tau**2
+        return pose, rate, acc
+
+    def pose_at(self, t: float) -> np.ndarray:
+        if self.t_start <= t <= self.t_end:
+            return self.defined.pose_at(t)
+        return self.sample(np.array([t]))[0][0]
 
 
 COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
@@ -82,8 +144,7 @@ def read_reference_csv(path: str | Path) -> np.ndarray:
 
 class CsvReference:
     """A reference read from a CSV with columns t, x, y, z, roll, pitch, yaw (SI units), see
-    :func:`read_reference_csv`. Interpolated by a C2 cubic spline; held at its end values
-    (and at rest) outside its time span.
+    :func:`read_reference_csv`, over its rows' time span. Interpolated by a C2 cubic spline.
     """
 
     def __init__(self, path: str | Path):
@@ -96,24 +157,17 @@ class CsvReference:
 
     def sample(self, t: np.ndarray):
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        tc = np.clip(t, self.t_start, self.t_end)
-        outside = (t > self.t_end) | (t < self.t_start)
-        pose = self._spline(tc)
-        rate = self._spline(tc, 1)
-        acc = self._spline(tc, 2)
-        rate[outside] = 0.0
-        acc[outside] = 0.0
-        return pose, rate, acc
+        return self._spline(t), self._spline(t, 1), self._spline(t, 2)
 
     def pose_at(self, t: float) -> np.ndarray:
-        return self.sample(np.asarray(t))[0][0]
+        return self._spline(t)
 
 
 SHIPPED = {"circle": "cable_reference_circle.csv"}  # task.reference names of shipped CSVs (models/)
 
 
-def make_reference(source: str):
-    """``"paper"``, the name of a shipped reference (``SHIPPED``) or a CSV path."""
+def defined_reference(source: str):
+    """``"paper"``, the name of a shipped reference (``SHIPPED``) or a CSV path, over its span."""
     if source == "paper":
         return PaperReference()
     if source in SHIPPED:
@@ -121,6 +175,12 @@ def make_reference(source: str):
 
         return CsvReference(str(shipped_model(SHIPPED[source])))
     return CsvReference(source)
+
+
+def make_reference(task) -> EndingReference:
+    """The task's reference (``task.reference``), held after its end as ``task.reference_stop``
+    says."""
+    return EndingReference(defined_reference(task.reference), task.reference_stop)
 
 
 def reference_positions(reference, duration: float) -> np.ndarray:

@@ -24,6 +24,7 @@ from cablesim.robots.cable.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.kinematics import FkResult, NewtonFk
 
 INITIAL_RATE_STD = 0.05  # m/s and rad/s: the platform starts at rest, give or take
+LENGTH_STD_FLOOR = 1e-6  # m: the least length noise the filter assumes (exact lengths: the FK's own)
 NETWORK_FIT_M = 0.01  # a network pose whose lengths miss the measured ones by more is refused
 
 
@@ -33,6 +34,9 @@ class Estimate:
 
     pose: np.ndarray  # the filter's pose
     rate: np.ndarray  # and its rate
+    pose_std: np.ndarray  # the filter's standard deviations of them (its covariance's diagonal)
+    rate_std: np.ndarray
+    fk_std: np.ndarray  # the FK pose's (inf where the FK refused the lengths)
     lengths: np.ndarray  # measured (with the plant's faults)
     fk: FkResult
     fk_time_s: float
@@ -56,15 +60,34 @@ class LengthSensing:
             from cablesim.robots.cable.fk_network import load_or_train
 
             self.network, _, _ = load_or_train(nominal, task)
-        position, angle = task.estimator_position_noise, task.estimator_angle_noise
+        # the lengths' stated noise: white noise and an encoder's quantization (q^2 / 12)
+        stated = math.hypot(faults.noise_std, faults.resolution / math.sqrt(12))
+        self.length_std = max(stated, LENGTH_STD_FLOOR)
+        self.stated = (task.estimator_position_noise, task.estimator_angle_noise)
         self.filter = DoubleIntegratorKalman(
             accel_std=np.array([task.estimator_accel_noise] * 3 + [task.estimator_angular_accel_noise] * 3),
-            meas_std=np.array([position] * 3 + [angle] * 3),
-            initial_std=np.array([10 * position] * 3 + [10 * angle] * 3),
+            meas_std=np.full(6, self.length_std),  # each update gives the FK pose's own
+            initial_std=np.full(6, 10 * self.length_std),  # reset sets it from the first FK pose
             rate_std=np.full(6, INITIAL_RATE_STD),
         )
         self.t_last: float | None = None
         self.last_tensions = np.zeros(N_CABLES)
+
+    def fk_pose_std(self, pose: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+        """The FK pose's standard deviations: white length noise sigma_l through the inverse
+        kinematics' Jacobian J = dl/dpose at ``pose``, sqrt(diag(J^-1 J^-T)) sigma_l (first
+        order); or the stated ``task.estimator_*_noise``."""
+        position, angle = self.stated
+        if position is not None and angle is not None:
+            return np.array([position] * 3 + [angle] * 3)
+        _, rows = self.newton.residual_and_jacobian(pose.tolist(), lengths.tolist())
+        inverse = np.linalg.inv(np.array(rows))
+        std = self.length_std * np.sqrt(np.einsum("ij,ij->i", inverse, inverse))
+        if position is not None:
+            std[:3] = position
+        if angle is not None:
+            std[3:] = angle
+        return std
 
     def forward_kinematics(self, lengths: np.ndarray, guess: np.ndarray) -> FkResult:
         if self.network is None:
@@ -87,10 +110,19 @@ class LengthSensing:
         start = time.perf_counter()
         fk = self.forward_kinematics(lengths, np.asarray(initial_pose, dtype=float))
         fk_time = time.perf_counter() - start
-        self.filter.reset(fk.pose if fk.ok else np.asarray(initial_pose, dtype=float))
+        start_pose = fk.pose if fk.ok else np.asarray(initial_pose, dtype=float)
+        fk_std = self.fk_pose_std(start_pose, lengths)
+        self.filter.initial_var = (10 * fk_std) ** 2
+        self.filter.reset(start_pose)
         self.t_last = t
         self.last_tensions = np.zeros(N_CABLES)
-        return Estimate(self.filter.position.copy(), self.filter.rate.copy(), lengths, fk, fk_time)
+        return self._estimate(lengths, fk, fk_time, fk_std if fk.ok else np.full(6, np.inf))
+
+    def _estimate(self, lengths: np.ndarray, fk: FkResult, fk_time: float, fk_std: np.ndarray) -> Estimate:
+        f = self.filter
+        return Estimate(
+            f.position.copy(), f.rate.copy(), np.sqrt(f.p00), np.sqrt(f.p11), fk_std, lengths, fk, fk_time
+        )
 
     def applied(self, tensions: np.ndarray) -> None:
         """The tensions applied over the coming period (the filter's known input)."""
@@ -107,6 +139,8 @@ class LengthSensing:
         start = time.perf_counter()
         fk = self.forward_kinematics(lengths, self.filter.position)
         fk_time = time.perf_counter() - start
+        fk_std = np.full(6, np.inf)
         if fk.ok:
-            self.filter.update(fk.pose)
-        return Estimate(self.filter.position.copy(), self.filter.rate.copy(), lengths, fk, fk_time)
+            fk_std = self.fk_pose_std(fk.pose, lengths)
+            self.filter.update(fk.pose, fk_std)
+        return self._estimate(lengths, fk, fk_time, fk_std)

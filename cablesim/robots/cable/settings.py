@@ -88,6 +88,19 @@ class CableTask:
         "'paper' (paper 000 section 6), 'circle' (shipped: a 0.25 m circle, 6 s) or a CSV file "
         "(docs/reliability.md, 'Reference CSV')",
     )
+    reference_stop: float = setting(
+        1.0,
+        "after its end (the paper's 5 s, a CSV's last row) the reference comes to rest over this "
+        "time and holds its final pose; 0: it holds its end pose at once",
+        "s",
+        0.0,
+        60.0,
+    )
+    workspace_check: Literal["refuse", "warn", "off"] = setting(
+        "refuse",
+        "before the run: a reference that leaves the wrench-feasible workspace is refused, "
+        "warned of, or not checked (leaving the anchors' box is always refused)",
+    )
     settle_time: float = setting(1.5, "the 'settled' metrics count from this time on", "s", 0.0, 3600.0)
     umax: float | None = setting(
         None,
@@ -115,12 +128,16 @@ class CableTask:
     fk_angle_margin: float = setting(
         0.02, "FK network: orientation margin around the reference", "rad", 0.0, 1.0
     )
-    estimator_position_noise: float = setting(
-        2e-4, "Kalman filter: std of the FK position it fuses", "m", 0.0, 1.0, lo_open=True
-    )
-    estimator_angle_noise: float = setting(
-        5e-4, "Kalman filter: std of the FK angles it fuses", "rad", 0.0, 1.0, lo_open=True
-    )
+    estimator_position_noise: float | None = setting(
+        None,
+        "Kalman filter: std of the FK position it fuses (none: the length noise through the FK)",
+        "m", 0.0, 1.0, lo_open=True,
+    )  # fmt: skip
+    estimator_angle_noise: float | None = setting(
+        None,
+        "Kalman filter: std of the FK angles it fuses (none: the length noise through the FK)",
+        "rad", 0.0, 1.0, lo_open=True,
+    )  # fmt: skip
     estimator_accel_noise: float = setting(
         2.0, "Kalman filter: std of the unmodelled linear acceleration", "m/s^2", 0.0, 1e4, lo_open=True
     )
@@ -171,7 +188,7 @@ SCENARIOS = (
         duration=5.0,
         default_controller="iol-lmpc",
         period=0.01,
-        task=CableTask(umax=50.0),
+        task=CableTask(umax=50.0, workspace_check="warn"),  # its point: the bound binds
         plant=CablePlant(),
     ),
 )

@@ -12,19 +12,17 @@ import mujoco
 import numpy as np
 
 from cablesim.errors import SettingsError
-from cablesim.robots.cable.dynamics import CableRobotParameters, structure_matrix_batch
+from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.kinematics import PITCH_LIMIT
 from cablesim.robots.cable.reference import make_reference
+from cablesim.robots.cable.reference_check import frame_box, sample_times, static_margins, structure_batch
 from cablesim.robots.cable.wrench_workspace import (
     Workspace,
-    static_tensions,
-    tension_margin,
     wrench_feasible_workspace,
 )
 from cablesim.rotations import rotation_from_euler
 
 MAX_RESOLUTION = 200
-REFERENCE_SAMPLES_PER_S = 100
 
 
 def check_orientation(orientation) -> np.ndarray:
@@ -48,22 +46,9 @@ def check_wrench(wrench) -> np.ndarray:
     return w
 
 
-def structure_batch(params: CableRobotParameters, rot: np.ndarray):
-    """points (n, 3) -> structure matrices (n, 6, 6) at the fixed rotation ``rot``."""
-    return lambda points: structure_matrix_batch(params, points, rot)
-
-
 def required_wrench(params: CableRobotParameters, extra: np.ndarray) -> np.ndarray:
     """What the cables must supply at rest: ``-(m g + w_ext)``."""
     return -(np.concatenate([params.mass * params.gravity, np.zeros(3)]) + extra)
-
-
-def domain(params: CableRobotParameters) -> tuple[np.ndarray, np.ndarray]:
-    """The frame's box: x and y over the anchors' footprint, z from the floor to the anchors."""
-    a = params.anchors
-    return np.array([a[:, 0].min(), a[:, 1].min(), 0.0]), np.array(
-        [a[:, 0].max(), a[:, 1].max(), a[:, 2].max()]
-    )
 
 
 def compute(model: mujoco.MjModel, orientation, wrench, resolution: int) -> tuple[Workspace, dict]:
@@ -72,7 +57,7 @@ def compute(model: mujoco.MjModel, orientation, wrench, resolution: int) -> tupl
     params = CableRobotParameters.from_model(model)
     eta = check_orientation(orientation)
     w = required_wrench(params, check_wrench(wrench))
-    low, high = domain(params)
+    low, high = frame_box(params)
     ws = wrench_feasible_workspace(
         structure_batch(params, rotation_from_euler(eta)), w, params.tension_max, low, high, resolution
     )
@@ -88,13 +73,9 @@ def reference_check(model: mujoco.MjModel, task, duration: float, wrench) -> dic
     """Static feasibility along the reference, each pose at its own orientation."""
     params = CableRobotParameters.from_model(model)
     w = required_wrench(params, check_wrench(wrench))
-    t = np.linspace(0.0, duration, max(2, int(round(duration * REFERENCE_SAMPLES_PER_S)) + 1))
-    poses, _, _ = make_reference(task.reference).sample(t)
-    margin = np.empty(t.size)
-    for eta in np.unique(poses[:, 3:], axis=0):  # one batch per distinct orientation
-        rows = np.all(poses[:, 3:] == eta, axis=1)
-        u, _ = static_tensions(structure_batch(params, rotation_from_euler(eta)), poses[rows, :3], w)
-        margin[rows] = tension_margin(u, params.tension_max)
+    t = sample_times(duration)
+    poses, _, _ = make_reference(task).sample(t)
+    margin = static_margins(params, poses, w)
     outside = margin < 0
     intervals = []
     start = None

@@ -45,9 +45,9 @@ class DoubleIntegratorKalman:
         self.p01 = p01 + dt * p11 + q * half * dt
         self.p11 = p11 + q * dt * dt
 
-    def update(self, measured: np.ndarray) -> None:
-        """Fuse a measurement of the positions."""
-        s = self.p00 + self.r
+    def update(self, measured: np.ndarray, meas_std: np.ndarray | None = None) -> None:
+        """Fuse a measurement of the positions (of ``meas_std``, default the constructor's)."""
+        s = self.p00 + (self.r if meas_std is None else meas_std * meas_std)
         k0 = self.p00 / s
         k1 = self.p01 / s
         innovation = measured - self.position
