@@ -303,16 +303,18 @@ def robustness(
     backend: str = "local",
     workers: int = 1,
     address: str | None = None,
+    levels: int | None = None,
 ) -> dict:
     """The robot's robustness battery for each controller, scored per category
-    (``robustness.json``, ``robustness.md``, ``robustness.png`` in ``out``)."""
+    (``robustness.json``, ``robustness.md``, ``robustness.png`` in ``out``); with ``levels``,
+    each category swept at that many levels instead (``curve_*.png``, one per category)."""
     from cablesim.outputs import check_dir
     from cablesim.sweeps.robustness import run_battery
 
     out = check_dir(Path(out), "--out")
     return run_battery(
         scenario, list(controllers) if controllers else None, out, seeds, duration,
-        list(categories) if categories else None, backend, workers, address,
+        list(categories) if categories else None, backend, workers, address, levels,
     )  # fmt: skip
 
 

@@ -23,6 +23,12 @@ def add_parser(sub) -> None:
     rb.add_argument("--duration", type=finite, help="simulated seconds of each run (default: the robot's)")
     rb.add_argument("--seeds", type=int, default=2, help="seeds per case (2)")
     rb.add_argument("--categories", help="comma-separated subset of the battery's categories")
+    rb.add_argument(
+        "--levels",
+        type=int,
+        help="sweep each category from its nominal value to its largest at this many levels "
+        "(2 to 101; the protocol's 21) and score the mean success over them",
+    )
     backend_options(rb)
     rb.add_argument("--out", required=True, help="output folder; rerunning the same command resumes it")
 
@@ -34,6 +40,7 @@ def execute(args) -> int:
     result = api.robustness(
         args.scenario, out=args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
         categories=categories, backend=args.backend, workers=args.workers, address=args.address,
+        levels=args.levels,
     )  # fmt: skip
     out = Path(args.out)
     print((out / "robustness.md").read_text(), end="")

@@ -83,12 +83,19 @@ def run_battery(
     backend: str = "local",
     workers: int = 1,
     address: str | None = None,
+    levels: int | None = None,
 ) -> dict:
+    """The battery (``levels`` None) or its curves at ``levels`` levels per category
+    (:mod:`cablesim.sweeps.robustness_curves`), for each controller."""
     from cablesim.robots import load_robot
     from cablesim.runs import get_scenario
+    from cablesim.sweeps import robustness_curves as rc
 
     robot_cls = load_robot(get_scenario(scenario).robot)
-    cases = battery(robot_cls)
+    if levels is None:
+        cases: list[Case] = battery(robot_cls)
+    else:
+        cases = list(rc.curve_cases(robot_cls, rc.check_levels(levels), _timestep(robot_cls)))
     spec = robot_cls.robustness
     assert spec is not None  # battery() refused a robot without one
     known = sorted({c.category for c in cases})
@@ -100,11 +107,14 @@ def run_battery(
     controllers = controllers or list(spec.controllers)
     duration = spec.duration if duration is None else duration
     scores: dict[str, dict[str, dict]] = {}
+    curves: dict[str, dict[str, dict]] = {}
     per_case: dict[int, dict[str, tuple[int, int]]] = {}
-    runnable = {c: _distinct_cases(c, cases) for c in controllers}
+    runs_of = {c: _runs_of_cases(c, cases) for c in controllers}
+    runnable = {c: kept for c, (kept, _) in runs_of.items()}
+    first_seed = 0 if levels is None else rc.EVALUATION_SEED
     with interrupt.handle_signals():  # one stop request ends the whole battery
         for controller in controllers:
-            plan = SweepPlan(scenario, controller, duration, (), [], seeds)
+            plan = SweepPlan(scenario, controller, duration, (), [], seeds, first_seed=first_seed)
             kept = runnable[controller]  # (case index, its settings for this controller)
             plan.extra_columns = {
                 j: {"category": cases[i].category, "case_label": cases[i].label}
@@ -122,14 +132,23 @@ def run_battery(
                     f"(rows kept in {out}); the same command resumes",
                     exc.signum,
                 ) from None
+            if levels is not None:
+                curves[controller] = rc.curves(robot_cls, cases, rows, runs_of[controller][1])
+                continue
             scores[controller] = _category_scores(robot_cls, cases, rows)
             for i, score in _case_scores(robot_cls, cases, rows, kept).items():
                 per_case.setdefault(i, {})[controller] = score
+    criterion = " ".join((robot_cls.robustness_success.__doc__ or "").split())
+    if levels is not None:
+        units = {**rc.UNITS, **{c: unit for c, (_, _, _, unit) in spec.curves.items()}}
+        summary = {"scenario": scenario, "duration_s": duration, "seeds": seeds, "first_seed": first_seed,
+                   "levels": levels, "criterion": criterion, "units": units, "curves": curves}  # fmt: skip
+        return rc.write(summary, out)
     result = {
         "scenario": scenario,
         "duration_s": duration,
         "seeds": seeds,
-        "criterion": " ".join((robot_cls.robustness_success.__doc__ or "").split()),
+        "criterion": criterion,
         "cases": [
             {"category": c.category, "label": c.label, "sets": list(c.sets), "compensate": dict(c.compensate)}
             for c in cases
@@ -144,6 +163,12 @@ def run_battery(
     (out / "robustness.md").write_text(markdown(result))
     result["figure"] = str(figure(result, out))
     return result
+
+
+def _timestep(robot_cls) -> float:
+    import mujoco
+
+    return float(mujoco.MjModel.from_xml_path(str(robot_cls.model_path())).opt.timestep)
 
 
 def _category_scores(robot_cls, cases: list[Case], rows: list[dict]) -> dict[str, dict]:
@@ -167,6 +192,10 @@ def _case_scores(robot_cls, cases: list[Case], rows: list[dict], kept) -> dict[i
 
 
 def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]]:
+    return _runs_of_cases(controller, cases)[0]
+
+
+def _runs_of_cases(controller: str, cases: list[Case]) -> tuple[list[tuple[int, dict]], dict[int, int]]:
     """(index, settings) of the cases this controller runs: each case's settings plus the
     compensations the controller declares (``compensates``: what -> its setting), without a case
     that then repeats an earlier one (a controller that compensates no delay runs its delay
@@ -175,7 +204,9 @@ def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]
     from cablesim.registry import load_controller_class
 
     declared = getattr(load_controller_class(controller), "compensates", {})
-    seen, kept = set(), []
+    seen: dict[tuple, int] = {}
+    kept: list[tuple[int, dict]] = []
+    kept_of: dict[int, int] = {}  # case index -> the index of its run in ``kept``
     for i, case in enumerate(cases):
         sets = dict(s.split("=", 1) for s in case.sets)
         for what, value in case.compensate:
@@ -183,9 +214,10 @@ def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]
                 sets[f"controller.{declared[what]}"] = f"{value:g}"
         key = tuple(sorted(sets.items()))
         if key not in seen:
-            seen.add(key)
+            seen[key] = len(kept)
             kept.append((i, sets))
-    return kept
+        kept_of[i] = seen[key]
+    return kept, kept_of
 
 
 def _successes(robot_cls, rows: list[dict]) -> int:

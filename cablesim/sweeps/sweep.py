@@ -36,6 +36,7 @@ class SweepPlan:
     samples: int | None = None
     keep_traces: bool = False
     extra_columns: dict[int, dict] = field(default_factory=dict)  # case -> fixed columns (robustness)
+    first_seed: int = 0  # the seeds are first_seed, first_seed + 1, ...
 
     def requests(self, out: Path, cases: list[dict[str, str]] | None = None) -> list[RunRequest]:
         from cablesim.runs import resolve
@@ -49,7 +50,7 @@ class SweepPlan:
         for index, case in enumerate(cases):
             sets = (*self.base_sets, *(f"{k}={v}" for k, v in case.items()))
             resolve(self.scenario, self.controller, list(sets))  # every case's settings, checked up front
-            for seed in range(self.seeds):
+            for seed in range(self.first_seed, self.first_seed + self.seeds):
                 request = RunRequest(
                     self.scenario, self.controller, self.duration, sets, seed, index, tuple(case.items())
                 )

@@ -10,15 +10,24 @@ from cablesim.protocol import RobustnessLevels
 from cablesim.robots.cable.dynamics import N_CABLES
 from cablesim.robots.cable.recovery_criteria import RECOVERY
 
+REFERENCES = (("paper", ()), ("circle", ("task.reference=circle", "task.initial_pose=0,0,1.2,0,0,0")))
+
+
 SNAPPED_CABLE_CASES = {  # every cable, early and late, on the paper's reference and the shipped circle
     f"snapped cable: cable {i} at {t:g} s, {name}": (f"plant.cable_failure={i}@{t:g}", *sets)
-    for name, sets in (
-        ("paper", ()),
-        ("circle", ("task.reference=circle", "task.initial_pose=0,0,1.2,0,0,0")),
-    )
+    for name, sets in REFERENCES
     for t in (1.0, 1.5)  # the battery runs 5 s: 3.5 s or more left to come to rest
     for i in range(1, N_CABLES + 1)
 }
+
+
+def snapped_cable_curve(k: int, t: float) -> list[tuple[str, tuple[str, ...]]]:
+    """Level k of the snapped-cable curve: cable k mod 6 + 1 snaps at ``t``, on the paper's
+    reference for even k // 6 and on the circle otherwise (every cable on both over 12 levels)."""
+    name, sets = REFERENCES[(k // N_CABLES) % 2]
+    cable = k % N_CABLES + 1
+    return [(f"cable {cable} at {t:.3g} s, {name}", (f"plant.cable_failure={cable}@{t:.6g}", *sets))]
+
 
 LEVELS = RobustnessLevels(
     controllers=("iol-lmpc", "iol-pd", "ctc-tdqp"),
@@ -31,6 +40,7 @@ LEVELS = RobustnessLevels(
     actuator_noise=("plant.tension_noise", (0.5, 1.0, 2.0)),  # N, against tensions of 20-60 N
     actuator_response=("plant.tension_response", (0.1, 0.5, 1.5, 2.0)),
     extra=SNAPPED_CABLE_CASES,
+    curves={"snapped cable": (1.0, 2.0, snapped_cable_curve, "failure time, s")},
 )
 
 
