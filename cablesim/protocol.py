@@ -33,6 +33,7 @@ class Status(StrEnum):
     UNCONVERGED = "unconverged"  # the solver stopped short; its iterate was used
     FALLBACK = "fallback"  # the solve failed; an earlier plan or a safe command was used
     FAILED = "failed"  # the solve failed and nothing better was at hand
+    STRANDED = "stranded"  # nowhere left to go short of the task's goal (the detail says where)
 
     @property
     def is_failure(self) -> bool:

@@ -235,3 +235,29 @@ def test_swing_line_passes_three_obstacles_without_contact():
     grasps = [e["x"] for e in m["events"] if e["kind"] == "grasp" and e["t"] > 0]
     keep_out = ((1.55, 1.8), (2.7, 3.0), (3.85, 4.07))  # each obstacle and its 5 cm margin
     assert grasps and not any(a <= x <= b for x in grasps for a, b in keep_out)
+
+
+@pytest.mark.slow
+def test_the_executed_swings_clearance_equals_mujocos_along_a_recorded_run():
+    """The trace's obstacle_clearance (each tick, of the state the robot is in: the swing as
+    flown, interpolated library swings and tracking error included) against mj_geomDistance on
+    the recorded states, replayed in MuJoCo."""
+    import cablesim
+
+    sets = dict(s.split("=", 1) for s in THREE)
+    run = cablesim.run("brachiation-line", duration=6.0, settings=sets).check()
+    m, arrays = line_run(*THREE).model, run.trace  # the plant's model: the task's, unperturbed
+    d = mujoco.MjData(m)
+    links = [m.geom(n).id for n in ("arm_1", "arm_2", "body")]
+    obstacles = [m.geom(f"obstacle_{k}").id for k in range(3)]
+    compared = 0
+    for qpos, recorded in zip(arrays["qpos"], arrays["obstacle_clearance"][:, 0], strict=True):
+        d.qpos[:] = qpos
+        mujoco.mj_forward(m, d)
+        theirs = min(mujoco.mj_geomDistance(m, d, g, link, 10.0, None) for g in obstacles for link in links)
+        if theirs > 1e-6 and np.isfinite(recorded):
+            assert recorded == pytest.approx(theirs, abs=1e-9)
+            compared += 1
+    assert compared > 200
+    assert run.metrics["obstacle_contacts"] == 0
+    assert run.metrics["obstacle_clearance_min_m"] >= 0.0

@@ -60,6 +60,27 @@ def test_the_tracker_takes_the_rti_step_and_falls_back_at_its_deadline(traverse)
     )
 
 
+def test_a_diverging_step_never_gives_a_nan_torque(traverse):
+    """A non-finite guess (a diverged QP's iterate) or measured state makes the RTI step
+    diverge: the fallback's torque is finite, the feed-forward where the feedback term is not
+    finite, and 0 where the feed-forward is not either."""
+    run, _ = traverse
+    model, settings = run.controller.model, SwingRtiSettings()
+    plan = run.controller.source.gaits[1]
+    n, period = settings.horizon, run.period
+    x_ref, u_ref = _reference(plan, period, n)
+    part = SwingTracker(model, settings, period)
+    part.warm_start(1, x_ref, u_ref)
+    part.trackers[1].feedback[:] = np.nan  # the gain of a QP that diverged
+    x = x_ref[0].copy()
+    x[1] = np.nan
+    done = part.step(1, x, x_ref, u_ref, np.array([0.7, -0.012]), n, np.ones(n), None)
+    assert done.diverged and done.status == Status.FALLBACK and np.isfinite(done.u)
+    assert done.u == pytest.approx(np.clip(u_ref[0], -model.torque_max, model.torque_max))
+    assert part.fallback(np.nan, np.full(6, np.nan), np.zeros(6)) == 0.0
+    assert part.fallback(1e9, np.zeros(6), np.zeros(6)) == model.torque_max
+
+
 def test_the_replanner_hands_over_a_plan_and_keeps_its_interval(traverse):
     """sync: a request is planned at once and polled with the time its plan starts; a second
     request within ``replan_interval`` is not made; a plan asked before a catch is the one in

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from cablesim.protocol import Status
 from cablesim.robots.brachiation.dynamics import free_hand_position
 from controllers.brachiation.swing_plan import SwingPlan, plan_swing, post_grasp_state, whole_turns
 
@@ -101,6 +102,9 @@ class GaitSchedule:
     def grasp_x(self) -> float | None:
         """The task's grasp point: none named."""
         return None
+
+    def at_rest(self) -> tuple[Status, str]:
+        return Status.OK, "the line's end: resting"  # a gait always has a plan: never asked
 
     def extra(self) -> dict[str, float]:
         return {}

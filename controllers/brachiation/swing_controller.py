@@ -28,6 +28,7 @@ from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
 
 PREDICTION_STEP = 1e-3  # s: RK4 steps of the delay's prediction
+DIVERGED_REPLAN = 2  # this many diverged RTI steps in a row ask for a plan from the measured state
 
 
 class SwingSource(Protocol):
@@ -56,6 +57,8 @@ class SwingSource(Protocol):
     def grasp_x(self) -> float | None: ...  # the grasp point named to the robot
 
     def extra(self) -> dict[str, float]: ...  # its figures for the trace
+
+    def at_rest(self) -> tuple[Status, str]: ...  # why there is no plan (the line's end, stranded)
 
 
 def state_error(weights: np.ndarray, q_angle: float):
@@ -98,6 +101,7 @@ class SwingController:
         self.turns = np.zeros(NX)
         self.fresh = True
         self.resting = False
+        self.diverged_run = 0
         self.replanner.reset()
         self.source.reset()
         self.in_flight.reset()
@@ -215,6 +219,7 @@ class SwingController:
         )
         if done.diverged:  # start again from the plan next tick
             self.fresh = True
+        self.diverged_run = self.diverged_run + 1 if done.diverged else 0
         tracker = self.tracker.trackers[hand]
         self._replan(obs, t, x_meas, x_ref, into, goal_stage, done, tracker)
         sent = self._send(obs, done.u)
@@ -243,10 +248,11 @@ class SwingController:
         )
 
     def _replan(self, obs, t, x_meas, x_ref, into, goal_stage, done, tracker) -> None:
-        """The replanner asked for a new plan (strayed, or late) and for the next swing (soon
-        before the catch, where the source plans ahead)."""
+        """The replanner asked for a new plan (strayed, late, or a run of diverged steps) and
+        for the next swing (soon before the catch, where the source plans ahead)."""
         late = t - self.t_plan > self.plan.duration + self.settings.late_after
-        if self.error(x_meas, x_ref[0]) > self.settings.replan_error or late:
+        astray = self.error(x_meas, x_ref[0]) > self.settings.replan_error
+        if astray or late or self.diverged_run >= DIVERGED_REPLAN:
             self.replanner.request(obs, x_meas, None if done.diverged else tracker)
         if (
             self.source.plans_ahead
@@ -256,7 +262,7 @@ class SwingController:
             self.replanner.plan_next_phase(obs, tracker, goal_stage - 1)  # the guess was shifted by a stage
 
     def _rest(self, obs) -> StepResult:
-        """Nowhere to go (the line's end): the shoulder's rate damped."""
+        """Nowhere to go (the line's end, or stranded short of it): the shoulder's rate damped."""
         limit = self.model.torque_max
         torque = float(np.clip(-self.settings.rest_damping * obs.theta_dot[1], -limit, limit))
         sent = motor_torque(
@@ -267,8 +273,8 @@ class SwingController:
             "replans": float(self.replanner.replans), "plan_cache_hit": float(self.source.cache_hit),
             "paced_s": 0.0,
         }  # fmt: skip
+        status, detail = self.source.at_rest()
         return StepResult(
-            command=BrachiationCommand(sent), cost=np.nan, status=Status.OK,
-            detail="the line's end: resting", solver_iterations=0, solver_time_s=0.0,
-            extra={**extra, **self.source.extra()},
+            command=BrachiationCommand(sent), cost=np.nan, status=status, detail=detail,
+            solver_iterations=0, solver_time_s=0.0, extra={**extra, **self.source.extra()},
         )  # fmt: skip

@@ -3,14 +3,20 @@
 The opening is swing-rti's (the entry swing from the start pose and its transitions onto the
 gait of the task's ``grasp_step``, whose grasp points must be clear: a layout that puts one in
 an obstacle's keep-out is refused at reset). From then on, at each grasp, the next spacing is
-chosen (:mod:`controllers.brachiation.grasp_choice`; searched during the swing before, a
-millisecond a tick, for the grasp that swing plans, and checked against the grasp made) from
-the swing library
+chosen (searched during the swing before, a millisecond a tick, for the grasp that swing plans,
+and checked against the grasp made) from the swing library
 (:mod:`controllers.brachiation.swing_library`: a gait per grid spacing and a swing for every
 pair, planned offline and cached; built before the run), and the library's swing from the
 spacing just made to the chosen one is tracked by swing-rti's real-time iteration, its goal the
 chosen grasp point, which the command names to the robot (its ``grasp_x``: the catch rule's
 target, where the hand closes).
+
+Each grasp is the first of a sequence of grasps to the line's end
+(:mod:`controllers.brachiation.grasp_sequence`, a dynamic program over the reachable grasps,
+their swings' clearances and landings). Before the run the sequence from the opening's last
+grasp must exist, or the layout is refused with the stretch named. During each swing the
+sequence is searched again from the grasp that swing plans; at the catch its first swing is
+checked against the grasp as made, and searched again from there when it no longer fits.
 
 A missed catch (the swing's time over and the free hand falling, or ``MISS_AFTER`` past it)
 is followed by the library's retry for the spacing (a swing back and forth to the same grasp
@@ -18,9 +24,11 @@ point, planned offline from that swing's end), where it keeps the clearance
 (``extra_retries``); else, and before the opening's end, by swing-rti's late replan.
 A replan from the measured state (swing-rti's, towards the chosen spacing's gait) knows no
 obstacles: it is taken only when it keeps the clearance, else the library's swing stays
-(``extra_replans_rejected``); a choice short of a test is counted (``extra_choices_short``).
-Where no spacing reaches a clear grasp point on the line (its end), the robot rests: the
-shoulder's rate is damped (``rest_damping``).
+(``extra_replans_rejected``).
+At the line's end (no spacing reaches the line) the robot rests: the shoulder's rate is damped
+(``rest_damping``). A grasp from which no sequence reaches the end (a miss no retry recovered)
+strands the robot: it rests too, with the status ``stranded`` and the point in its detail and in
+``extra_stranded_at_x`` (the run's ``stranded_at_m``, health "failed").
 """
 
 from __future__ import annotations
@@ -33,17 +41,18 @@ from typing import Any
 import numpy as np
 
 from cablesim.errors import SettingsError
+from cablesim.protocol import Status
 from cablesim.robots.brachiation.dynamics import BrachiationModel
 from cablesim.setting_fields import nested, setting
+from controllers.brachiation import grasp_sequence
 from controllers.brachiation.gait_schedule import GaitSchedule
-from controllers.brachiation.grasp_choice import (
-    Choice,
-    GridGeometry,
-    LineView,
-    choose_spacing,
-    search,
-    still_passes,
-    swing_clearance,
+from controllers.brachiation.grasp_choice import Choice, GridGeometry, LineView, still_passes, swing_clearance
+from controllers.brachiation.grasp_sequence import (
+    CHANGE_WEIGHT,
+    FRAGILE_WEIGHT,
+    GraspSequence,
+    LineGraph,
+    Stranded,
 )
 from controllers.brachiation.swing_controller import SwingController
 from controllers.brachiation.swing_library import LibrarySettings, SwingLibrary
@@ -52,6 +61,7 @@ from controllers.brachiation.swing_rti import SwingRtiSettings
 
 CHOICE_BUDGET_S = 1e-3  # per tick, for the next grasp's choice during a swing
 MISS_AFTER = 0.1  # s past a swing's end without a catch: missed, even with the hand still rising
+SNAP = 0.01  # m: a spacing made this near a grid spacing is taken as it (the grasp lands mm off)
 
 
 def _progress(what: str, done: int, total: int) -> None:
@@ -74,6 +84,20 @@ class SwingLineSettings(SwingRtiSettings):
         "m",
         0.0,
         0.3,
+    )
+    change_weight: float = setting(
+        CHANGE_WEIGHT,
+        "grasp search: a grasp's cost per metre its spacing changes (beside its distance from the preferred)",
+        "1",
+        0.0,
+        100.0,
+    )
+    fragile_weight: float = setting(
+        FRAGILE_WEIGHT,
+        "grasp search: a grasp's cost per neighbouring cell (5 cm off) where a catch would be stranded",
+        "m",
+        0.0,
+        100.0,
     )
     rest_damping: float = setting(
         2.0, "at the line's end: the shoulder torque -k theta2_dot", "N m s/rad", 0.0, 100.0
@@ -112,12 +136,12 @@ class LineSource:
         self.target_x: float | None = None
         self.fixed = np.zeros(2)
         self.rejected = 0
-        self.short_choices = 0
         self.retries = 0
         self.hand_height = np.nan  # the free hand's height at the last tick
         self.no_retry: SwingPlan | None = None  # the plan whose miss has no retry
-        self.ahead: Any = None  # the next grasp's choice in progress (a generator), and its result
-        self.ahead_result: Choice | None = None
+        self.ahead: Any = None  # the next grasp's sequence in progress (a generator), and its result
+        self.ahead_result: GraspSequence | Stranded | None = None
+        self.stranded: Stranded | None = None
         self.current: tuple[dict[int, SwingPlan], float] | None = None  # the library's gaits, spacing
         self.opening.reset()
 
@@ -130,7 +154,7 @@ class LineSource:
         self.view = LineView(
             m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
             float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
-            s.grasp_tolerance,
+            s.grasp_tolerance, float(obs.catch_band), float(obs.catch_radius),
         )  # fmt: skip
         self._check_opening(obs)
         built: dict = {}
@@ -143,7 +167,22 @@ class LineSource:
         geometry = {id(lib): GridGeometry(lib, m.capsules) for lib in built.values()}
         self.grids = {hand: geometry[id(lib)] for hand, lib in self.libraries.items()}
         self.libraries_cached = all(lib.cache_hit for lib in built.values())
+        self.graph = LineGraph(self.grids, self.view, s.change_weight, s.fragile_weight)
+        self._check_sequence(obs)
         return warm_up
+
+    def _check_sequence(self, obs) -> None:
+        """Before the run: a sequence of grasps from the opening's last grasp to the line's end
+        (the same search the controller makes at every grasp)."""
+        count = len(self.opening.opening)
+        step = self.opening.goal(obs.fixed_hand)[1]
+        start = np.asarray(obs.fixed_hand_position, dtype=float) + np.array([count * step, 0.0])
+        hand = obs.fixed_hand if count % 2 == 0 else 3 - obs.fixed_hand
+        if self.graph.last_grasp(float(start[0])):
+            return
+        found = grasp_sequence.plan_to_end(self.graph, step, start, hand, self.settings.preferred_spacing)
+        if isinstance(found, Stranded):
+            raise SettingsError(f"swing-line: task.obstacles: {found.line(self.view)}")
 
     def _check_opening(self, obs) -> None:
         """The opening's grasp points (``grasp_step`` apart) must be clear of the obstacles."""
@@ -169,34 +208,55 @@ class LineSource:
         if obs.grasps < len(self.opening.opening) or first:
             self.target_x = None
             return self.opening.phase_plan(obs, x_meas, first)
-        made = float(obs.fixed_hand_position[0] - obs.free_hand_position[0])  # the spacing just made
+        made = self._on_grid(float(obs.fixed_hand_position[0] - obs.free_hand_position[0]))
+        if self.graph.last_grasp(float(self.fixed[0])):
+            return None  # the line's end
         choice = self._ahead_choice(obs.fixed_hand, made)
-        if choice is None:  # none made ahead, or it no longer fits: choose now
-            choice = choose_spacing(
-                self.grids[obs.fixed_hand], made, self.fixed, self.view, self.settings.preferred_spacing
+        if choice is None:  # none made ahead, or it no longer fits: search from the grasp as made
+            found = grasp_sequence.plan_to_end(
+                self.graph, made, self.fixed, obs.fixed_hand, self.settings.preferred_spacing
             )
-        if choice is None:
-            return None
-        self.short_choices += not choice.strict
+            if isinstance(found, Stranded):
+                self.stranded = found
+                return None
+            choice = Choice(found.first, found.clearance)
         spacing = choice.spacing
         self.made = made
         self.current = ({hand: lib.gait(spacing) for hand, lib in self.libraries.items()}, spacing)
         plan = self.libraries[obs.fixed_hand].swing(made, spacing)
         self.target_x = float(self.fixed[0] + spacing)
         ahead = np.array([self.target_x, self.fixed[1]])  # the grasp this swing will make
-        self.ahead = search(
-            self.grids[3 - obs.fixed_hand], spacing, ahead, self.view, self.settings.preferred_spacing
+        self.ahead = grasp_sequence.search(
+            self.graph, spacing, ahead, 3 - obs.fixed_hand, self.settings.preferred_spacing
         )
         self.ahead_result = None
         return plan
 
+    def _on_grid(self, made: float) -> float:
+        """The spacing just made, as the nearest grid spacing where it is within SNAP of one: the
+        library's swing from that row (the one the grasp search planned with), which the tracker
+        takes from the state a few mm off; else as made (interpolated)."""
+        spacings = self.graph.spacings
+        k = int(np.argmin(np.abs(spacings - made)))
+        return float(spacings[k]) if abs(spacings[k] - made) <= SNAP else made
+
     def _ahead_choice(self, hand: int, made: float) -> Choice | None:
-        """The choice made during the last swing for the grasp it planned, if it is complete
-        and still passes with the grasp as made."""
-        if self.ahead is not None or self.ahead_result is None:
-            return None  # none, or its search did not finish
-        choice = self.ahead_result
+        """The first grasp of the sequence searched during the last swing (from the grasp it
+        planned), if the search is complete and that swing still passes from the grasp as made."""
+        if self.ahead is not None or not isinstance(self.ahead_result, GraspSequence):
+            return None  # none, its search did not finish, or it found none from the planned grasp
+        found = self.ahead_result
+        choice = Choice(found.first, found.clearance)
         return choice if still_passes(self.grids[hand], choice, made, self.fixed, self.view) else None
+
+    def at_rest(self) -> tuple[Status, str]:
+        """Why there is no plan: the line's end, or stranded short of it."""
+        if self.stranded is None:
+            return Status.OK, "the line's end: resting"
+        return (
+            Status.STRANDED,
+            f"stranded at x = {self.stranded.furthest_x:.3g} m: {self.stranded.line(self.view)}",
+        )
 
     def target_relative(self, obs) -> np.ndarray:
         """The chosen grasp point relative to the fixed hand (the task's in the opening)."""
@@ -243,8 +303,8 @@ class LineSource:
         return {
             "grasp_target_x": np.nan if self.target_x is None else self.target_x,
             "replans_rejected": float(self.rejected),
-            "choices_short": float(self.short_choices),
             "retries": float(self.retries),
+            "stranded_at_x": np.nan if self.stranded is None else float(self.fixed[0]),
         }
 
 

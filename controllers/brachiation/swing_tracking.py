@@ -2,7 +2,8 @@
 OCP (:mod:`controllers.brachiation.rti_tracker`, one tracker per chain), and its deadline
 fallback: a step that diverges, or (``real_time``) takes longer than ``wall_time_cap``, is
 replaced by the plan's feed-forward plus the last QP's feedback gain, as a robot would at its
-deadline."""
+deadline; where that is not finite (a gain from a diverged QP), by the feed-forward alone, and
+where that is not either, by no torque: the command is always finite."""
 
 from __future__ import annotations
 
@@ -76,8 +77,18 @@ class SwingTracker:
         over = self.real_time and wall > self.wall_time_cap
         status, detail = Status.OK, "rti step"
         if over or diverged:  # no usable step in time: feed-forward + the last QP's feedback
-            u = float(np.clip(u_ref[0] + feedback @ (x_meas - x_ref[0]), -self.torque_max, self.torque_max))
+            u = self.fallback(float(u_ref[0]), feedback, x_meas - x_ref[0])
             status = Status.FALLBACK
             detail = "diverged step" if diverged else "over the wall-time cap"
             detail += ": plan feed-forward + last feedback"
         return TrackedStep(u, iterations, cost, wall, over, diverged, status, detail)
+
+    def fallback(self, feed_forward: float, feedback: np.ndarray, error: np.ndarray) -> float:
+        """feed-forward + feedback . error, clipped; the feed-forward alone where the feedback
+        term is not finite, and 0 where neither is."""
+        u = feed_forward if np.isfinite(feed_forward) else 0.0
+        with np.errstate(all="ignore"):
+            correction = float(feedback @ error)
+        if np.isfinite(correction):
+            u += correction
+        return float(np.clip(u, -self.torque_max, self.torque_max))

@@ -16,7 +16,7 @@ from cablesim.errors import ControllerError, SettingsError
 from cablesim.model_files import shipped_model
 from cablesim.protocol import RobotBase
 from cablesim.robots.brachiation import names, record
-from cablesim.robots.brachiation.clearance import LinkCapsules, clearance
+from cablesim.robots.brachiation.clearance import geom_segments, segment_obstacle_distance
 from cablesim.robots.brachiation.command import BrachiationCommand, motor_torque
 from cablesim.robots.brachiation.display import DISPLAY
 from cablesim.robots.brachiation.dynamics import (
@@ -102,7 +102,7 @@ class BrachiationRobot(RobotBase):
         self.obstacles = task.layout()
         self.line_end = np.inf if task.line_length is None else float(task.line_length)
         self.keep_out = keep_out(self.obstacles, task.obstacle_margin)
-        self._capsules = LinkCapsules.from_model(model)
+        self._link_geoms = [model.geom(n).id for n in names.LINK_GEOMS]
         if self.obstacles:
             self._check_layout(model)
         self.supervisor = GraspSupervisor(model, task, self.obstacles, self.keep_out, self.line_end)
@@ -175,6 +175,8 @@ class BrachiationRobot(RobotBase):
             grasps=self.phase.grasps,
             keep_out=self.keep_out,
             line_end=self.line_end,
+            catch_band=self.task.catch_line_tolerance,
+            catch_radius=np.inf if self.task.catch_target_radius is None else self.task.catch_target_radius,
         )
 
     def apply(self, data: mujoco.MjData, command: BrachiationCommand | np.ndarray) -> np.ndarray:
@@ -218,14 +220,20 @@ class BrachiationRobot(RobotBase):
             "joint_q": data.qpos[self._qadr].copy(),
             "grasps_refused": np.array([len(self.supervisor.refused)]),
             "obstacle_contact_steps": np.array([self.supervisor.contact_steps]),
-            "obstacle_clearance": np.array([self._clearance(theta, obs.fixed_hand_position)]),
+            "obstacle_clearance": np.array([self._clearance(data, obs.fixed_hand_position)]),
         }
 
-    def _clearance(self, theta: np.ndarray, fixed: np.ndarray) -> float:
+    def _clearance(self, data: mujoco.MjData, fixed: np.ndarray) -> float:
+        """The links' least distance to an obstacle within reach, on the capsules as MuJoCo
+        placed them (the swing as flown)."""
         near = tuple(o for o in self.obstacles if abs(o.centre - fixed[0]) < 2.0)
         if not near:
             return np.nan
-        return float(clearance(self._capsules, theta[None, :], fixed, near, self.line_height).min())
+        mujoco.mj_kinematics(self.model, data)  # the capsules at this qpos (mj_step's are a step old)
+        start, end, radii = geom_segments(self.model, data, self._link_geoms)
+        return float(
+            min((segment_obstacle_distance(start, end, o, self.line_height) - radii).min() for o in near)
+        )
 
     def constants(self) -> dict[str, np.ndarray]:
         rule = self.task.catch_rule()

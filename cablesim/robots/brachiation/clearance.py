@@ -55,6 +55,18 @@ class LinkCapsules:
         return start, end, np.array([self.arm_radius, self.arm_radius, self.body_radius])
 
 
+def geom_segments(
+    model: mujoco.MjModel, data: mujoco.MjData, geoms
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The capsules ``geoms`` as MuJoCo placed them: their axes' ends in the line's plane (x, z),
+    each (k, 2), and their radii (k,), for the distance along the swing as flown."""
+    geoms = np.asarray(geoms)
+    axis = data.geom_xmat[geoms].reshape(-1, 3, 3)[:, :, 2] * model.geom_size[geoms, 1][:, None]
+    centre = data.geom_xpos[geoms]
+    start, end = centre - axis, centre + axis
+    return start[:, [0, 2]], end[:, [0, 2]], model.geom_size[geoms, 0].copy()
+
+
 def _point_segment(c: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """|c - segment pq| for broadcastable (..., 2) arrays."""
     d = q - p

@@ -90,4 +90,7 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
         out["plan_cache_hit"] = bool(trace["extra_plan_cache_hit"][0])
     if "extra_replans" in trace:
         out["replans"] = int(trace["extra_replans"][-1])
+    if "extra_stranded_at_x" in trace:  # a controller that can be stranded short of the line's end
+        stranded = trace["extra_stranded_at_x"][np.isfinite(trace["extra_stranded_at_x"])]
+        out["stranded_at_m"] = float(stranded[0]) if stranded.size else None
     return out

@@ -7,6 +7,7 @@ THETA_JOINTS = ("theta1", "theta2", "theta3")  # hand 1's chain: the paper's the
 SHOULDER = "shoulder"  # the one motor, on theta2
 LINE = "line"  # the line's body (its height: the body's z)
 BODY = "body"  # the body link (pushed by plant.push_*)
+LINK_GEOMS = ("arm_1", "arm_2", "body")  # the links' capsules (obstacle contacts and clearance)
 CAMERA = "track"  # the video's camera
 OBSTACLE_PREFIX = "obstacle_"  # geoms obstacle_0, obstacle_1, ... (cablesim/robots/brachiation/obstacles.py)
 FRICTION_TENDONS = ("pivot_2", "body_2")  # hand 2's chain: its pivot and body-joint friction

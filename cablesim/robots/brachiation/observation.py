@@ -22,3 +22,5 @@ class BrachiationObservation:
     grasps: int
     keep_out: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # no-grasp x intervals
     line_end: float = np.inf  # no grasp beyond this x
+    catch_band: float = np.inf  # the catch rule: the free hand this near the line's height ...
+    catch_radius: float = np.inf  # ... and this near the grasp point closes it

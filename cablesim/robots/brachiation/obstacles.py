@@ -18,10 +18,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from cablesim.robots.brachiation import names
+
 CYLINDER_RADIUS = 0.04  # m: a Stockbridge damper's clamp and a spacer's body are 3-5 cm
 SHAPES = ("cylinder", "sphere")
 OBSTACLE_BIT = 2  # contype of the obstacles, conaffinity of the robot's link geoms
-ROBOT_GEOMS = ("arm_1", "arm_2", "body")
+ROBOT_GEOMS = names.LINK_GEOMS
 
 # The random layouts (task.obstacle_seed) and the shipped brachiation-line layout: lengths
 # uniform in [0.10, 0.25] m, gaps (end to next start) uniform in [0.6, 1.8] m (mean 1.2 m), one

@@ -70,8 +70,11 @@ def robustness_success(row: dict) -> bool:
 
 def health(metrics: dict) -> list[tuple[str, str]]:
     """A hand above the line (the line would stop it: the model is left) by over 5 cm
-    (degraded) or 25 cm (failed); the theta2 stop passed by over 1 mrad (degraded)."""
+    (degraded) or 25 cm (failed); the theta2 stop passed by over 1 mrad (degraded); stranded
+    short of the line's end (failed)."""
     out = []
+    if metrics.get("stranded_at_m") is not None:
+        out.append(("failed", f"stranded at x = {metrics['stranded_at_m']:.3g} m, short of the line's end"))
     above = metrics.get("hand_above_line_max_m", 0.0)
     if above > ABOVE_LINE_FAILED_M:
         out.append(("failed", f"a hand rose {above:.3g} m above the line"))

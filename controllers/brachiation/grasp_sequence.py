@@ -1,0 +1,357 @@
+"""A sequence of grasps to the line's end (``swing-line``): a dynamic program over what the robot
+can reach, so that the next grasp is never one that leads into a stretch it cannot leave.
+
+The line is discretised at x_n = x_a + n h from an anchor x_a (the first grasp searched from), h
+the greatest common divisor of the library's grid spacings (5 cm for the shipped robot), so
+every grid spacing is a whole number k_j of cells. A state is a grasp: its cell n, the grid
+spacing i just made (the library swing's row) and the hand that holds. From it, spacing j leads
+on when
+
+  * the grasp point x_n + s_j, with ``grasp_tolerance`` + :data:`LOOK_AHEAD_EXTRA` either side,
+    is on the line and outside every keep-out interval;
+  * the library's swing i -> j lands within the tolerance (``landing[i, j]``);
+  * along that swing every link capsule keeps ``margin`` + :data:`LOOK_AHEAD_EXTRA` from every
+    obstacle (the exact distance of :mod:`cablesim.robots.brachiation.clearance`, on the plan
+    sampled at twice its stages).
+
+These tests are made once per cell and cached. A grasp is made within a few centimetres of its
+planned point, and a swing's clearance changes by at most |dx| when the fixed hand moves by dx
+(the whole robot moves with it): the extra room keeps the tests true for a grasp up to
+LOOK_AHEAD_EXTRA off its cell. A grasp further off is taken at its nearest cell: the search
+starts again from each grasp as made, its first swing tested exactly (a spacing off the grid,
+with ``margin``), so a sequence that no longer holds is replaced at the next grasp. A grasp
+whose cell's point plus the shortest spacing is past the line's end is a last grasp. The cost
+to go, with a grasp costing its spacing's distance from the preferred one and
+:data:`CHANGE_WEIGHT` times its change from the last (large changes are the hardest swings to
+track), is
+
+    V(n, i, hand) = min_j  |s_j - preferred| + CHANGE_WEIGHT |s_j - s_i| + V(n + k_j, j, other hand)
+
+(+ the early catches and the fragile neighbours below),
+
+V = 0 at a last grasp and inf where no spacing leads on. The catch rule closes the hand where it
+first comes within its band of the line and its radius of the point, so a swing whose hand is
+planned near the line short of its point (within the band plus :data:`SKIM_SLACK`) may be
+caught there: the V of such a move is the worst over its catch as planned and each early catch
+the rule allows (with the spacing it makes, as its nearest grid row). A catch is also made a few
+centimetres off its point by the tracking alone, so a grasp costs :data:`FRAGILE_WEIGHT` more
+for each neighbouring cell (5 cm off) where a catch would have no sequence on: of two ways, the
+search takes the one that a small miss does not strand. It is computed backwards from the
+line's end, one cell at a time. The next grasp
+is the first swing that minimises its own cost plus V (of two alike, the longer).
+The table of V does not depend on where a search starts: it is built once (a cell a step, before
+the run) and every later search reads it, so the search from a grasp is its first swing's exact
+tests and a look-up. :func:`search` yields after each cell it builds, so a controller can
+spread a build over the ticks of a swing; :func:`plan_to_end` runs it to the end. Where no
+sequence exists, :class:`Stranded` names the furthest grasp any sequence reaches and the
+obstacles beyond it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator, Iterator
+from dataclasses import dataclass
+from functools import reduce
+
+import numpy as np
+
+from cablesim.robots.brachiation.clearance import segments_clearance
+from controllers.brachiation.grasp_choice import LOOK_AHEAD_EXTRA, GridGeometry, LineView, swing_clearance
+
+SKIM_SLACK = 0.01  # m: a planned hand this much outside the catch band may still enter it (tracking)
+ANCHOR_BEHIND = 1.0  # m: the cells start this far behind the first grasp searched from
+FRAGILE_WEIGHT = 0.3  # a grasp's cost per neighbouring cell (a catch 5 cm off) with no sequence on
+CHANGE_WEIGHT = 1.0  # a grasp's cost per metre of change of spacing, beside its distance from the preferred
+
+
+@dataclass(frozen=True)
+class GraspSequence:
+    """The grasps to the line's end: their x and spacings (the first is the next grasp), the
+    first swing's clearance, and the cost."""
+
+    points: tuple[float, ...]
+    spacings: tuple[float, ...]
+    clearance: float
+    cost: float
+
+    @property
+    def first(self) -> float:
+        return self.spacings[0]
+
+
+@dataclass(frozen=True)
+class Stranded:
+    """No sequence: the furthest grasp a sequence reaches, the obstacles in reach beyond it."""
+
+    furthest_x: float
+    blocking: tuple[int, ...]
+    spacing_range: tuple[float, float]
+
+    def line(self, view: LineView) -> str:
+        lo, hi = self.spacing_range
+        if self.blocking:
+            a, b = view.obstacles[self.blocking[0]], view.obstacles[self.blocking[-1]]
+            names = ", ".join(str(k) for k in self.blocking)
+            what = f"obstacle{'s' * (len(self.blocking) > 1)} {names} (x {a.start:g} to {b.end:g} m)"
+        else:
+            what = "the stretch ahead"
+        return (
+            f"no grasp sequence reaches the line's end ({view.line_end:g} m): from x = "
+            f"{self.furthest_x:.3g} m, the furthest grasp reachable, no library swing of spacing "
+            f"{lo:g} to {hi:g} m gets past {what}"
+        )
+
+
+def cell_size(spacings: np.ndarray) -> float:
+    """The greatest common divisor of the grid spacings (to a micrometre)."""
+    return reduce(math.gcd, (int(round(s * 1e6)) for s in spacings)) * 1e-6
+
+
+class LineGraph:
+    """Which library swings lead on from a grasp at each cell of the line, per hand (the module
+    text), tested once per cell and cached: build it once per run."""
+
+    def __init__(
+        self,
+        grids: dict[int, GridGeometry],
+        view: LineView,
+        change_weight: float = CHANGE_WEIGHT,
+        fragile_weight: float = FRAGILE_WEIGHT,
+    ):
+        self.grids, self.view = grids, view
+        self.change_weight, self.fragile_weight = change_weight, fragile_weight
+        lib = next(iter(grids.values())).library
+        self.spacings = lib.spacings
+        self.cell = cell_size(lib.spacings)
+        self.steps = np.round(lib.spacings / self.cell).astype(int)
+        self.usable = {h: g.library.landing <= g.library.settings.landing_tolerance for h, g in grids.items()}
+        # hands that share a library share its tests
+        self._alias = {h: min(k for k in grids if grids[k].library is grids[h].library) for h in grids}
+        self._stacked = {h: self._stack(grids[h]) for h in set(self._alias.values())}
+        self.skims = {h: self._skims(grids[h]) for h in set(self._alias.values())}
+        self.anchor: float | None = None
+        self._cache: dict[tuple[int, int], np.ndarray] = {}
+        self.tables: dict[float, CostToGo] = {}  # by preferred spacing, for the current anchor
+
+    @staticmethod
+    def _stack(grid: GridGeometry):
+        m = len(grid.library.spacings)
+        pairs = [(i, j) for i in range(m) for j in range(m) if (i, j) in grid.segments]
+        start = np.stack([grid.segments[p][0] for p in pairs])
+        end = np.stack([grid.segments[p][1] for p in pairs])
+        return pairs, start, end, grid.radii
+
+    def _skims(self, grid: GridGeometry) -> np.ndarray:
+        """(m, m) cells: how far short of its point each grid swing's free hand is planned within
+        the catch band (plus SKIM_SLACK) and the catch radius, where it may be caught early."""
+        view, m = self.view, len(self.spacings)
+        out = np.zeros((m, m), dtype=int)
+        for (i, j), (_, end, _) in grid.segments.items():
+            hand, point = end[:, 1, :], float(self.spacings[j])
+            near = (np.abs(hand[:, 1]) <= view.catch_band + SKIM_SLACK) & (hand[:, 0] < point)
+            near &= hand[:, 0] >= point - view.catch_radius
+            if near.any():
+                out[i, j] = int(math.ceil((point - hand[near, 0].min()) / self.cell - 1e-9))
+        return out
+
+    def skim(self, hand: int) -> np.ndarray:
+        return self.skims[self._alias[hand]]
+
+    def catchable(self, xs: np.ndarray) -> np.ndarray:
+        """Where the catch rule lets a hand close: on the line, outside every keep-out interval."""
+        ok = xs <= self.view.line_end
+        zones = self.view.keep_out
+        if len(zones):
+            ok &= ~((zones[None, :, 0] <= xs[:, None]) & (xs[:, None] <= zones[None, :, 1])).any(axis=1)
+        return ok
+
+    def cell_of(self, x: float) -> int:
+        """The cell nearest a grasp at ``x``: the cells are anchored ANCHOR_BEHIND behind the
+        first grasp asked for (so a grasp made a little short of it has a cell too), and again
+        behind one further back (the cache and the cost to go then start again)."""
+        if self.anchor is None or x < self.anchor - self.cell / 2:
+            self.anchor, self._cache = float(x) - ANCHOR_BEHIND, {}
+        return int(round((x - self.anchor) / self.cell))
+
+    def x_of(self, n: int) -> float:
+        assert self.anchor is not None
+        return self.anchor + n * self.cell
+
+    def free(self, xs: np.ndarray) -> np.ndarray:
+        """Grasp points ``xs`` with ``grasp_tolerance`` + LOOK_AHEAD_EXTRA either side on the
+        line and clear."""
+        view = self.view
+        half = view.grasp_tolerance + LOOK_AHEAD_EXTRA
+        ok = xs + half <= view.line_end
+        zones = view.keep_out
+        if len(zones):
+            hit = (zones[None, :, 0] <= xs[:, None] + half) & (xs[:, None] - half <= zones[None, :, 1])
+            ok &= ~hit.any(axis=1)
+        return ok
+
+    def moves(self, n: int, hand: int) -> np.ndarray:
+        """(m, m) bool: from a grasp at cell ``n`` held by ``hand`` after grid spacing i, grid
+        spacing j leads on."""
+        key = (n, self._alias[hand])
+        if key not in self._cache:
+            self._cache[key] = self._moves(self.x_of(n), key[1])
+        return self._cache[key]
+
+    def _moves(self, x: float, hand: int) -> np.ndarray:
+        ok = self.usable[hand] & self.free(x + self.spacings)[None, :]
+        near = self.view.near(x)
+        if near and ok.any():
+            pairs, start, end, radii = self._stacked[hand]
+            rows = [k for k, (i, j) in enumerate(pairs) if ok[i, j]]
+            fixed = np.array([x, self.view.line_y])
+            gaps = segments_clearance(start[rows], end[rows], radii, fixed, near, self.view.line_y)
+            gaps = gaps.min(axis=tuple(range(1, gaps.ndim)))
+            clear = np.zeros_like(ok)
+            for k, gap in zip(rows, gaps, strict=True):
+                clear[pairs[k]] = gap >= self.view.margin + LOOK_AHEAD_EXTRA
+            ok &= clear
+        return ok
+
+    def last_grasp(self, x: float) -> bool:
+        """No spacing reaches the line from ``x``: the sequence ends here."""
+        return x + self.spacings[0] > self.view.line_end
+
+
+def first_moves(graph: LineGraph, made: float, fixed: np.ndarray, hand: int) -> Iterator[tuple[int, float]]:
+    """(j, clearance) of the grid spacings the swing from the grasp as made can take (exact),
+    one at a time."""
+    lib, view = graph.grids[hand].library, graph.view
+    for j, b in enumerate(lib.spacings):
+        b = float(b)
+        if not view.point_free(float(fixed[0]) + b) or not lib.usable(made, b):
+            continue
+        gap = swing_clearance(lib.swing(made, b), fixed, view)
+        if gap >= view.margin:
+            yield j, gap
+
+
+class CostToGo:
+    """V and the best next spacing at every cell from the anchor to the line's end (the module
+    text): they do not depend on where a search starts, so one table serves every grasp along
+    the line. :meth:`build` makes it a cell at a time."""
+
+    def __init__(self, graph: LineGraph, preferred: float):
+        self.graph, self.preferred, self.anchor = graph, preferred, graph.anchor
+        spacings, steps, cell = graph.spacings, graph.steps, graph.cell
+        m = len(spacings)
+        self.last = int(math.ceil((graph.view.line_end - graph.x_of(0)) / cell)) + 1
+        size = self.last + steps.max() + 2
+        self.cost = np.abs(spacings - preferred)[None, :] + graph.change_weight * np.abs(
+            spacings[None, :] - spacings[:, None]
+        )
+        self.V = np.full((size, m, 2), np.inf)  # the hand index: 0 for hand 1, 1 for hand 2
+        self.best = np.full((self.last + 1, m, 2), -1, dtype=int)
+        self.caught = graph.catchable(graph.x_of(0) + np.arange(size) * cell)
+        self.short = [
+            np.abs((steps[:, None] - d) * cell - spacings[None, :]).argmin(axis=1) for d in range(9)
+        ]
+        self.longer = np.abs((steps[:, None] + 1) * cell - spacings[None, :]).argmin(axis=1)
+
+    @classmethod
+    def build(cls, graph: LineGraph, preferred: float) -> Generator[None, None, CostToGo]:
+        table = cls(graph, preferred)
+        m = len(graph.spacings)
+        for n in range(table.last, -1, -1):
+            if graph.last_grasp(graph.x_of(n)):
+                table.V[n] = 0.0
+                continue
+            for h in (1, 2):
+                ahead = table.cost + table.onward(n + graph.steps, graph.skim(h), 2 - h)
+                total = np.where(graph.moves(n, h), ahead, np.inf)
+                table.best[n, :, h - 1] = np.argmin(total, axis=1)
+                table.V[n, :, h - 1] = total[np.arange(m), table.best[n, :, h - 1]]
+            yield
+        return table
+
+    def onward(self, targets: np.ndarray, skim: np.ndarray, held: int) -> np.ndarray:
+        """(m, m): V after the swing i -> j, the worst of its catch as planned and the early
+        catches its skim allows (each with the spacing it makes, as its nearest grid row), plus
+        FRAGILE_WEIGHT for each neighbouring cell of its point where a catch would be stranded."""
+        V, caught, m = self.V, self.caught, len(self.graph.spacings)
+        planned = V[targets, np.arange(m), held]
+        for d in (-1, 1):
+            cells = targets + d
+            rows = self.short[1] if d < 0 else self.longer
+            planned = planned + self.graph.fragile_weight * (
+                caught[cells] & ~np.isfinite(V[cells, rows, held])
+            )
+        worst = np.repeat(planned[None, :], m, axis=0)
+        for d in range(1, min(int(skim.max()), len(self.short) - 1) + 1):
+            cells = targets - d
+            early = np.where(caught[cells], V[cells, self.short[d], held], -np.inf)
+            worst = np.where(skim >= d, np.maximum(worst, early[None, :]), worst)
+        return worst
+
+
+def search(
+    graph: LineGraph, made: float, fixed: np.ndarray, hand: int, preferred: float
+) -> Generator[None, None, GraspSequence | Stranded]:
+    """The cheapest sequence from the grasp at ``fixed`` (world x, y) held by ``hand`` after a
+    swing of spacing ``made``, in steps (the module text): the cost to go of the line's cells
+    (built once, a cell a step, and kept by the graph), then the first swing from the grasp as
+    made."""
+    x0 = float(fixed[0])
+    n0 = graph.cell_of(x0)
+    table = graph.tables.get(preferred)
+    if table is None or table.anchor != graph.anchor:
+        table = yield from CostToGo.build(graph, preferred)
+        graph.tables[preferred] = table
+    spacings, steps = graph.spacings, graph.steps
+    row = int(np.argmin(np.abs(spacings - made)))
+    after = table.onward(n0 + steps, graph.skim(hand), 2 - hand)[row]
+    first = []
+    for j, gap in first_moves(graph, made, fixed, hand):
+        total = abs(spacings[j] - preferred) + graph.change_weight * abs(spacings[j] - made) + after[j]
+        if np.isfinite(total):
+            first.append((total, j, gap))
+        yield
+    if not first:
+        return _stranded(graph, made, fixed, hand)
+    total, j, gap = min(first, key=lambda f: (f[0], -spacings[f[1]]))
+    points, chosen = [x0 + float(spacings[j])], [float(spacings[j])]
+    n, h = n0 + int(steps[j]), 3 - hand
+    while not graph.last_grasp(graph.x_of(n)):
+        j = int(table.best[n, j, h - 1])
+        n, h = n + int(steps[j]), 3 - h
+        points.append(graph.x_of(n))
+        chosen.append(float(spacings[j]))
+    return GraspSequence(tuple(points), tuple(chosen), float(gap), float(total))
+
+
+def _stranded(graph: LineGraph, made: float, fixed: np.ndarray, hand: int) -> Stranded:
+    """The furthest grasp reachable from the start (forward over the same tests)."""
+    x0, steps = float(fixed[0]), graph.steps
+    n0 = graph.cell_of(x0)
+    frontier = {(n0 + int(steps[j]), j, 3 - hand) for j, _ in first_moves(graph, made, fixed, hand)}
+    seen, furthest = set(frontier), x0
+    while frontier:
+        n, i, h = frontier.pop()
+        furthest = max(furthest, graph.x_of(n))
+        for j in np.nonzero(graph.moves(n, h)[i])[0]:
+            state = (n + int(steps[j]), int(j), 3 - h)
+            if state not in seen:
+                seen.add(state)
+                frontier.add(state)
+    view, lo, hi = graph.view, float(graph.spacings[0]), float(graph.spacings[-1])
+    beyond = tuple(
+        k
+        for k, o in enumerate(view.obstacles)
+        if o.end > furthest and o.start < furthest + hi + view.grasp_tolerance
+    )
+    return Stranded(furthest, beyond, (lo, hi))
+
+
+def plan_to_end(graph: LineGraph, made: float, fixed: np.ndarray, hand: int, preferred: float):
+    """:func:`search` run to its end: a :class:`GraspSequence` or :class:`Stranded`."""
+    steps = search(graph, made, fixed, hand, preferred)
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
