@@ -147,10 +147,12 @@ def test_auto_chooses_the_form_by_the_horizon_deterministically():
 
 
 @pytest.mark.slow
-def test_a_long_horizon_tracks_as_the_default_does(nominal_cable_seed):
+def test_a_long_horizon_tracks_as_the_default_does():
     """N = 100 on the paper's trajectory keeps N = 25's settled error within 10 % (or better),
-    with no tension request outside its bounds."""
-    base = nominal_cable_seed.metrics
-    long = cablesim.run("cable-seed", settings={"controller.horizon": 100}).metrics
+    with no tension request outside its bounds. The runs end at 4 s, so that N = 100's preview
+    (1 s) stays inside the paper's 5 s: past them the reference comes to rest, and a preview
+    that sees the stop brakes for it."""
+    base = cablesim.run("cable-seed", duration=4.0).metrics
+    long = cablesim.run("cable-seed", duration=4.0, settings={"controller.horizon": 100}).metrics
     assert long["tension_violation_ticks"] == 0 and long["solver_failures"] == 0
     assert long["position_rms_settled_m"] <= 1.1 * base["position_rms_settled_m"]
