@@ -444,12 +444,12 @@ def test_a_case_that_repeats_another_for_a_controller_is_run_once():
     cases run uncompensated, so each uncompensated case repeats one of them and is left out (no
     score); swing-rti runs them all."""
     from cablesim.robots.brachiation import BrachiationRobot
-    from cablesim.sweeps.robustness import _distinct_cases, battery
+    from cablesim.sweeps.robustness import _runs_of_cases, battery
 
     cases = battery(BrachiationRobot)
     uncompensated = [i for i, c in enumerate(cases) if c.category.endswith(" uncompensated")]
-    nmpc = dict(_distinct_cases("nmpc", cases))
-    rti = dict(_distinct_cases("swing-rti", cases))
+    nmpc = dict(_runs_of_cases("nmpc", cases)[0])
+    rti = dict(_runs_of_cases("swing-rti", cases)[0])
     assert len(uncompensated) == 2
     assert all(i not in nmpc and i in rti for i in uncompensated)
     assert len(rti) == len(cases) and len(nmpc) == len(cases) - 2

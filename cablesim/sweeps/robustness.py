@@ -92,77 +92,86 @@ def run_battery(
     from cablesim.sweeps import robustness_curves as rc
 
     robot_cls = load_robot(get_scenario(scenario).robot)
+    spec = robot_cls.robustness
     if levels is None:
         cases: list[Case] = battery(robot_cls)
     else:
         cases = list(rc.curve_cases(robot_cls, rc.check_levels(levels), _timestep(robot_cls)))
-    spec = robot_cls.robustness
-    assert spec is not None  # battery() refused a robot without one
-    known = sorted({c.category for c in cases})
-    if categories:
-        unknown = [c for c in categories if c not in known]
-        if unknown:
-            raise SettingsError(f"unknown battery category {unknown[0]!r}; choose from: {', '.join(known)}")
-        cases = [c for c in cases if c.category in categories]
+    assert spec is not None  # battery() and curve_cases() refused a robot without one
+    cases = _selected(cases, categories)
     controllers = controllers or list(spec.controllers)
     duration = spec.duration if duration is None else duration
-    scores: dict[str, dict[str, dict]] = {}
-    curves: dict[str, dict[str, dict]] = {}
-    per_case: dict[int, dict[str, tuple[int, int]]] = {}
-    runs_of = {c: _runs_of_cases(c, cases) for c in controllers}
-    runnable = {c: kept for c, (kept, _) in runs_of.items()}
     first_seed = 0 if levels is None else rc.EVALUATION_SEED
+    runs_of = {c: _runs_of_cases(c, cases) for c in controllers}
+    rows_of: dict[str, list[dict]] = {}
     with interrupt.handle_signals():  # one stop request ends the whole battery
         for controller in controllers:
             plan = SweepPlan(scenario, controller, duration, (), [], seeds, first_seed=first_seed)
-            kept = runnable[controller]  # (case index, its settings for this controller)
-            plan.extra_columns = {
-                j: {"category": cases[i].category, "case_label": cases[i].label}
-                for j, (i, _) in enumerate(kept)
-            }
-            try:
-                _, rows = run_sweep(
-                    plan, out / controller, backend, workers, address, cases=[s for _, s in kept]
-                )
-            except SweepInterrupted as exc:
-                done = sum(len(list((out / c / "rows").glob("*.json"))) for c in controllers)
-                total = sum(len(k) for k in runnable.values()) * seeds
-                raise SweepInterrupted(
-                    f"interrupted by {signal.Signals(exc.signum).name} after {done} of {total} runs "
-                    f"(rows kept in {out}); the same command resumes",
-                    exc.signum,
-                ) from None
-            if levels is not None:
-                curves[controller] = rc.curves(robot_cls, cases, rows, runs_of[controller][1])
-                continue
-            scores[controller] = _category_scores(robot_cls, cases, rows)
-            for i, score in _case_scores(robot_cls, cases, rows, kept).items():
-                per_case.setdefault(i, {})[controller] = score
+            rows_of[controller] = _run_controller(plan, cases, runs_of, out, backend, workers, address)
     criterion = " ".join((robot_cls.robustness_success.__doc__ or "").split())
+    head = {"scenario": scenario, "duration_s": duration, "seeds": seeds, "criterion": criterion}
     if levels is not None:
         units = {**rc.UNITS, **{c: unit for c, (_, _, _, unit) in spec.curves.items()}}
-        summary = {"scenario": scenario, "duration_s": duration, "seeds": seeds, "first_seed": first_seed,
-                   "levels": levels, "criterion": criterion, "units": units, "curves": curves}  # fmt: skip
-        return rc.write(summary, out)
-    result = {
-        "scenario": scenario,
-        "duration_s": duration,
-        "seeds": seeds,
-        "criterion": criterion,
+        curves = {c: rc.curves(robot_cls, cases, rows_of[c], runs_of[c][1]) for c in controllers}
+        return rc.write(
+            {**head, "first_seed": first_seed, "levels": levels, "units": units, "curves": curves}, out
+        )
+    result = {**head, **_battery_scores(robot_cls, cases, rows_of, runs_of)}
+    (out / "robustness.json").write_text(json.dumps(result, indent=2))
+    (out / "robustness.md").write_text(markdown(result))
+    result["figure"] = str(figure(result, out))
+    return result
+
+
+def _selected(cases: list[Case], categories: list[str] | None) -> list[Case]:
+    """The cases of the named categories (None: all); an unknown name refused."""
+    if not categories:
+        return cases
+    known = sorted({c.category for c in cases})
+    unknown = [c for c in categories if c not in known]
+    if unknown:
+        raise SettingsError(f"unknown battery category {unknown[0]!r}; choose from: {', '.join(known)}")
+    return [c for c in cases if c.category in categories]
+
+
+def _run_controller(plan: SweepPlan, cases: list[Case], runs_of: dict, out: Path, backend, workers, address):
+    """The plan's controller's distinct runs through the sweep (rows with their category and
+    label); a stop request is reported for the whole battery."""
+    controller = str(plan.controller)
+    kept = runs_of[controller][0]  # (case index, its settings for this controller)
+    plan.extra_columns = {
+        j: {"category": cases[i].category, "case_label": cases[i].label} for j, (i, _) in enumerate(kept)
+    }
+    try:
+        _, rows = run_sweep(plan, out / controller, backend, workers, address, cases=[s for _, s in kept])
+        return rows
+    except SweepInterrupted as exc:
+        done = sum(len(list((out / c / "rows").glob("*.json"))) for c in runs_of)
+        total = sum(len(k) for k, _ in runs_of.values()) * plan.seeds
+        raise SweepInterrupted(
+            f"interrupted by {signal.Signals(exc.signum).name} after {done} of {total} runs "
+            f"(rows kept in {out}); the same command resumes",
+            exc.signum,
+        ) from None
+
+
+def _battery_scores(robot_cls, cases: list[Case], rows_of: dict, runs_of: dict) -> dict:
+    """The battery's cases, its scores per controller and category, and its successes per case."""
+    per_case: dict[int, dict[str, tuple[int, int]]] = {}
+    for controller, rows in rows_of.items():
+        for i, score in _case_scores(robot_cls, cases, rows, runs_of[controller][0]).items():
+            per_case.setdefault(i, {})[controller] = score
+    return {
         "cases": [
             {"category": c.category, "label": c.label, "sets": list(c.sets), "compensate": dict(c.compensate)}
             for c in cases
         ],
-        "scores": scores,
+        "scores": {c: _category_scores(robot_cls, cases, rows) for c, rows in rows_of.items()},
         "per_case": [
             {"category": c.category, "label": c.label, **{k: list(v) for k, v in per_case[i].items()}}
             for i, c in enumerate(cases)
         ],
     }
-    (out / "robustness.json").write_text(json.dumps(result, indent=2))
-    (out / "robustness.md").write_text(markdown(result))
-    result["figure"] = str(figure(result, out))
-    return result
 
 
 def _timestep(robot_cls) -> float:
@@ -191,16 +200,12 @@ def _case_scores(robot_cls, cases: list[Case], rows: list[dict], kept) -> dict[i
     return out
 
 
-def _distinct_cases(controller: str, cases: list[Case]) -> list[tuple[int, dict]]:
-    return _runs_of_cases(controller, cases)[0]
-
-
 def _runs_of_cases(controller: str, cases: list[Case]) -> tuple[list[tuple[int, dict]], dict[int, int]]:
     """(index, settings) of the cases this controller runs: each case's settings plus the
     compensations the controller declares (``compensates``: what -> its setting), without a case
     that then repeats an earlier one (a controller that compensates no delay runs its delay
     cases uncompensated, so the uncompensated case is theirs already and it gets no score of
-    its own)."""
+    its own); and for every case, the index of its run in that list."""
     from cablesim.registry import load_controller_class
 
     declared = getattr(load_controller_class(controller), "compensates", {})
