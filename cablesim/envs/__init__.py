@@ -5,14 +5,18 @@ controller plugin an expert policy of an environment."""
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
+from cablesim.rendering import prefer_headless_gl
 
-import gymnasium as gym
-import numpy as np
+prefer_headless_gl()  # before MuJoCo is imported: an rgb_array render works headless
 
-from cablesim.errors import SettingsError
-from cablesim.robots import available_robots, load_robot
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+from cablesim.errors import SettingsError  # noqa: E402
+from cablesim.robots import available_robots, load_robot  # noqa: E402
 
 
 def _register() -> None:

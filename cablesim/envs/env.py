@@ -77,7 +77,7 @@ class CablesimEnv(gym.Env):
             )
         self.plant = self._build(self._draw(np.random.default_rng(0)), 0)
         self.episode = 0
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer: Any = None  # mujoco.Renderer, or cablesim.rendering.ContextRenderer
         ctrl = self.plant.model.actuator_ctrlrange
         self.low, self.high = ctrl[:, 0].copy(), ctrl[:, 1].copy()
         n = len(self.low)
@@ -200,13 +200,10 @@ class CablesimEnv(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            from cablesim.rendering import choose_gl_backend
+            from cablesim.rendering import open_renderer
 
-            choose_gl_backend(announce=lambda m: None)
             model = self.model
-            model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
-            model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
-            self._renderer = mujoco.Renderer(model, self.height, self.width)
+            self._renderer = open_renderer(model, self.height, self.width)
             names = [model.camera(i).name for i in range(model.ncam)]
             camera = self.robot.display.video_camera
             self._camera = camera if camera in names else -1

@@ -19,10 +19,11 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from cablesim.errors import RenderError, SettingsError
+from cablesim.errors import SettingsError
 from cablesim.loop import RunOutcome, Tick
 from cablesim.outputs import temporary_name
 from cablesim.protocol import Display, OverlayLine
+from cablesim.rendering import open_renderer
 
 
 @dataclass(frozen=True)
@@ -83,15 +84,7 @@ class VideoSink:
                 f"{', '.join(names) or 'none (free camera only)'}"
             )
         self.camera = camera if camera in names else -1
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, s.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, s.height)
-        try:
-            self.renderer = mujoco.Renderer(model, s.height, s.width)
-        except Exception as exc:  # the GL libraries raise their own types
-            raise RenderError(
-                f"could not open an offscreen GL context for the video "
-                f"({type(exc).__name__}: {exc}); tried MUJOCO_GL=egl, then osmesa"
-            ) from None
+        self.renderer = open_renderer(model, s.height, s.width)  # a RenderError names the backends
         if not s.shadows:
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
