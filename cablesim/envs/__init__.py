@@ -1,7 +1,9 @@
 """Gymnasium environments of the installed robots (``pip install 'cablesim[gym]'``), registered
 on import: every robot's ``gym_tasks`` (``cablesim/CableRobot-v0``, ``cablesim/Brachiation-v0``),
-each a :class:`cablesim.envs.env.CablesimEnv` on the robot's task. :func:`expert` makes a
-controller plugin an expert policy of an environment."""
+each a :class:`cablesim.envs.env.CablesimEnv` on the robot's task, with a native vector
+environment (:class:`cablesim.envs.vector.CablesimVectorEnv`) as its ``vector_entry_point``.
+:func:`expert` makes a controller plugin an expert policy of an environment; :func:`make_vec`
+is ``gymnasium.make_vec`` with typed errors."""
 
 from __future__ import annotations
 
@@ -23,7 +25,12 @@ def _register() -> None:
     for name in available_robots():
         for env_id, task in load_robot(name).gym_tasks.items():
             if env_id not in gym.registry:
-                gym.register(env_id, entry_point="cablesim.envs.env:CablesimEnv", kwargs={"task": task})
+                gym.register(
+                    env_id,
+                    entry_point="cablesim.envs.env:CablesimEnv",
+                    vector_entry_point="cablesim.envs.vector:CablesimVectorEnv",
+                    kwargs={"task": task},
+                )
 
 
 _register()
@@ -61,4 +68,22 @@ def expert(env: gym.Env, controller: str) -> Callable[[np.ndarray], np.ndarray]:
     return policy
 
 
-__all__ = ["expert"]
+VECTORIZATION_MODES = ("vector_entry_point", "sync", "async")
+
+
+def make_vec(env_id: str, num_envs: int = 1, vectorization_mode: str = "vector_entry_point", **kwargs):
+    """``gymnasium.make_vec`` with cablesim's typed errors: an unknown ``vectorization_mode`` or
+    a ``num_envs`` below 1 raises :class:`~cablesim.errors.SettingsError` naming it (Gymnasium's
+    own raises a ValueError). ``vector_entry_point`` (the default) is
+    :class:`cablesim.envs.vector.CablesimVectorEnv`."""
+    if vectorization_mode not in VECTORIZATION_MODES:
+        raise SettingsError(
+            f"vectorization_mode {vectorization_mode!r} is unknown; "
+            f"expected one of {', '.join(VECTORIZATION_MODES)}"
+        )
+    if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+        raise SettingsError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=vectorization_mode, **kwargs)
+
+
+__all__ = ["expert", "make_vec"]

@@ -6,7 +6,8 @@ task ends it early (terminated).
 ``gym.make(ID, scenario=..., duration=..., settings={...}, randomize={...})`` takes the
 scenario names, duration and ``"section.key"`` settings of :func:`cablesim.run`; ``randomize``
 maps settings to ``(low, high)`` ranges drawn uniformly at every ``reset`` from the episode's
-seeded generator (domain randomization on the plant settings that exist). The action, in
+seeded generator (domain randomization on the plant settings that exist; ``reset``'s
+``info["randomized"]`` holds the values drawn, as the run resolved them). The action, in
 [-1, 1] per actuator, maps linearly onto the actuators' ``ctrlrange`` read from the compiled
 model; an action outside is clipped (as Gymnasium's MuJoCo environments do) and counted in
 ``info["clipped_actions"]``. ``record=True`` keeps the episode's trace (``env.trace()``,
@@ -63,13 +64,21 @@ class CablesimEnv(gym.Env):
         self.sets = assignments(settings)
         self.randomize = dict(randomize or {})
         for key, bounds in self.randomize.items():
-            low, high = (float(b) for b in bounds)
+            try:
+                low, high = (float(b) for b in bounds)
+            except (TypeError, ValueError):
+                raise SettingsError(f"randomize {key}: {bounds!r} is not a (low, high) pair") from None
             if not (np.isfinite(low) and np.isfinite(high) and low <= high):
                 raise SettingsError(f"randomize {key}: ({low}, {high}) is not a finite range low <= high")
         if render_mode not in (None, "rgb_array"):
             raise SettingsError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         self.render_mode, self.width, self.height, self.record = render_mode, width, height, record
         resolved = resolve(self.scenario, None, self.sets)  # the typed errors of cablesim.run
+        for key in self.randomize:
+            try:
+                resolve(self.scenario, None, [*self.sets, f"{key}={self.randomize[key][0]!r}"])
+            except SettingsError as exc:
+                raise SettingsError(f"randomize {key}: {exc}") from None
         if resolved.scenario.robot != self.task.robot:
             raise ScenarioError(
                 f"scenario '{self.scenario}' is of the {resolved.scenario.robot} robot; "
@@ -89,8 +98,10 @@ class CablesimEnv(gym.Env):
 
     # -- the plant -------------------------------------------------------------------------
     def _draw(self, rng: np.random.Generator) -> list[str]:
-        drawn = [f"{key}={rng.uniform(low, high):.12g}" for key, (low, high) in self.randomize.items()]
-        return [*self.sets, *drawn]
+        """The settings of an episode: the fixed ones and a draw of each randomized one (kept in
+        ``self.drawn``, as the run resolves it: to 12 significant digits)."""
+        self.drawn = {key: float(f"{rng.uniform(lo, hi):.12g}") for key, (lo, hi) in self.randomize.items()}
+        return [*self.sets, *(f"{key}={value!r}" for key, value in self.drawn.items())]
 
     def _build(self, sets: list[str], seed: int) -> Plant:
         return build_plant(resolve(self.scenario, None, sets), self.duration, seed)
@@ -145,7 +156,8 @@ class CablesimEnv(gym.Env):
         driver = self.stepper.driver  # the plant's compute model, as the loop applies it
         self._measured = driver is not None and driver.compute.mode == "measured"
         self._returned = time.perf_counter()
-        return self.task.observe(self), {"t": float(p.data.time), "seed": run_seed}
+        info = {"t": float(p.data.time), "seed": run_seed, "randomized": dict(self.drawn)}
+        return self.task.observe(self), info
 
     def offer(self, action: np.ndarray, result: StepResult, wall: float) -> None:
         """A controller's full answer for the next step (:func:`cablesim.envs.expert`): used as
