@@ -38,6 +38,12 @@ from cablesim.protocol import StepResult
 from cablesim.runs import Plant, build_plant, resolve
 
 
+def commands_of(actions: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Actions in [-1, 1] (clipped there) mapped linearly onto [low, high]; any leading shape."""
+    clipped = np.clip(actions.astype(float), -1.0, 1.0)
+    return low + (clipped + 1.0) * 0.5 * (high - low)
+
+
 def load_task(path: str):
     module, _, name = path.partition(":")
     return getattr(importlib.import_module(module), name)
@@ -171,13 +177,20 @@ class CablesimEnv(gym.Env):
         a = np.asarray(action, dtype=np.float32).reshape(self.action_space.shape)
         offered, self.offered = self.offered, None
         outside = int(np.count_nonzero((a < -1.0) | (a > 1.0)))
-        self.clipped += outside
         if offered is not None and np.array_equal(offered[0], a):
             result, wall = offered[1], offered[2]
         else:
-            clipped = np.clip(a.astype(float), -1.0, 1.0)
-            result = StepResult(self.low + (clipped + 1.0) * 0.5 * (self.high - self.low))
+            result = StepResult(commands_of(a, self.low, self.high))
             wall = time.perf_counter() - self._returned if self._measured else 0.0  # the policy's time
+        return self.step_command(result, wall, outside)
+
+    def step_command(self, result: StepResult, wall: float, outside: int):
+        """``step`` once the action is a command: ``result`` applied for the tick, computed in
+        ``wall`` s, with ``outside`` action entries clipped (the vector environment maps the
+        actions of all its environments at once and enters here)."""
+        if self._closed:
+            raise gym.error.ResetNeeded("the episode has ended: call reset()")
+        self.clipped += outside
         before = self.observation
         tick = self.stepper.advance(self.k, before, result, wall)
         self.k += 1

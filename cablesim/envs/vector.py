@@ -22,6 +22,7 @@ infos are).
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -29,8 +30,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from cablesim.envs.env import CablesimEnv
+from cablesim.envs.env import CablesimEnv, commands_of
 from cablesim.errors import SettingsError
+from cablesim.protocol import StepResult
 
 MODES = {
     "next_step": AutoresetMode.NEXT_STEP,
@@ -116,7 +118,7 @@ class CablesimVectorEnv(VectorEnv):
         return answers
 
     # -- gymnasium -------------------------------------------------------------------------
-    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict | None = None):
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int | np.integer):
@@ -157,12 +159,19 @@ class CablesimVectorEnv(VectorEnv):
             ended = np.flatnonzero(self._autoreset_envs).tolist()
             raise SettingsError(f"environments {ended} have ended: reset them (options={{'reset_mask': m}})")
 
+        envs = self.envs
+        lows, highs = np.array([e.low for e in envs]), np.array([e.high for e in envs])
+        commands = commands_of(actions, lows, highs)  # all at once: a single env's arithmetic
+        outside = np.count_nonzero((actions < -1.0) | (actions > 1.0), axis=1).tolist()
+
         def step_one(i: int):
-            env = self.envs[i]
+            env = envs[i]
             if mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
                 obs, info = env.reset()
                 return obs, 0.0, False, False, info, None
-            obs, reward, terminated, truncated, info = env.step(actions[i])
+            obs, reward, terminated, truncated, info = env.step_command(
+                StepResult(commands[i]), 0.0, outside[i]
+            )
             final = None
             if mode == AutoresetMode.SAME_STEP and (terminated or truncated):
                 final = {"final_obs": obs, "final_info": info}

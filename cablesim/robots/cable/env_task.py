@@ -1,9 +1,12 @@
 """``cablesim/CableRobot-v0``: track the scenario's reference with the six cable tensions.
 
-Observation (30, float32): the pose error (reference - pose: x, y, z, roll, pitch, yaw; the pose
+Observation (36, float32): the pose error (reference - pose: x, y, z, roll, pitch, yaw; the pose
 the controllers see, so ``task.sensing`` applies), the twist (linear velocity, angular velocity,
-world frame) and a preview, the reference 0.1, 0.2 and 0.3 s ahead minus the pose. Reward per
-tick: ``-(W_POSITION |e_p|^2 + W_ORIENTATION |e_o|^2 + W_EFFORT |u / umax|^2)``. Terminated when
+world frame), a preview (the reference 0.1, 0.2 and 0.3 s ahead minus the pose) and the pose
+itself (the tensions that hold the platform depend on where it is, through the structure matrix). Reward per
+tick: ``ALIVE - (W_POSITION |e_p|^2 + W_ORIENTATION |e_o|^2 + W_EFFORT |u / umax|^2)``: positive
+while the platform tracks within about 1 cm, so that leaving the box early (terminated) never
+pays better than staying. Terminated when
 the platform leaves the anchors' box (or the state is not finite); truncated at the duration.
 """
 
@@ -16,6 +19,7 @@ import numpy as np
 from cablesim.robots.cable.dynamics import CableRobotParameters
 
 PREVIEW_S = (0.1, 0.2, 0.3)
+ALIVE = 1.0  # a tick inside the anchors' box
 W_POSITION = 1e4  # 1 / m^2: 1 cm of error costs 1 a tick
 W_ORIENTATION = 1e3  # 1 / rad^2
 W_EFFORT = 1e-2  # on the tensions as fractions of umax
@@ -28,7 +32,7 @@ class CableTrackingTask:
     def observation_bounds(self, env) -> tuple[np.ndarray, np.ndarray]:
         """Pose errors within 10 m and 4 pi rad, rates within 100 m/s and 100 rad/s."""
         pose = np.r_[np.full(3, 10.0), np.full(3, 4 * np.pi)]
-        high = np.concatenate([pose, np.full(6, 100.0), np.tile(pose, len(PREVIEW_S))])
+        high = np.concatenate([pose, np.full(6, 100.0), np.tile(pose, len(PREVIEW_S)), pose])
         return -high, high
 
     def reset(self, env) -> None:
@@ -44,7 +48,7 @@ class CableTrackingTask:
         obs = env.observation
         ahead = self.previews[min(env.k, len(self.previews) - 1)]
         return np.concatenate(
-            [obs.pose_ref - obs.pose, obs.velocity, obs.omega, (ahead - obs.pose).ravel()]
+            [obs.pose_ref - obs.pose, obs.velocity, obs.omega, (ahead - obs.pose).ravel(), obs.pose]
         ).astype(np.float32)
 
     def reward(self, env, before, tick) -> float:
@@ -52,7 +56,7 @@ class CableTrackingTask:
         position = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
         orientation = e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
         effort = sum((u / m) ** 2 for u, m in zip(tick.applied.tolist(), self.umax, strict=True))
-        return -(W_POSITION * position + W_ORIENTATION * orientation + W_EFFORT * effort)
+        return ALIVE - (W_POSITION * position + W_ORIENTATION * orientation + W_EFFORT * effort)
 
     def terminated(self, env) -> bool:
         if not math.isfinite(env.data.qpos.sum()):
