@@ -24,6 +24,7 @@ def test_every_example_is_tested():
         "small_sweep.py",
         "read_saved_run.py",
         "gym_expert.py",
+        "gym_vector.py",
         "custom_gait.py",
     }
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
@@ -68,3 +69,13 @@ def test_gym_expert():
     random_return = float(out.split("random policy return")[1].split()[0])
     expert_return = float(out.split("iol-lmpc expert return")[1].split()[0])
     assert expert_return > 10 * random_return  # returns are negative: the expert's 10x nearer 0
+
+
+def test_gym_vector():
+    pytest.importorskip("gymnasium", reason="the gym extra is not installed (pip install '.[gym]')")
+    out = run_example("gym_vector.py")
+    masses = [float(m) for m in out.split("masses drawn (kg): [")[1].split("]")[0].split(",")]
+    left = int(out.split("episodes ended:")[1].split()[0])
+    lasted = int(out.split("left the anchors' box,")[1].split()[0])
+    assert len(set(masses)) == 8 and all(8.0 <= m <= 12.0 for m in masses)
+    assert left + lasted >= 8  # every environment ended its first episode within the second
