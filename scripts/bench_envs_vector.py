@@ -87,14 +87,16 @@ def physics_ratio(env_id: str, n: int, steps: int) -> float:
             for future in [pool.submit(shard, g) for g in shards]:
                 future.result()
 
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            serial()
-        t1 = time.perf_counter()
-        for _ in range(calls):
-            pooled()
-        t2 = time.perf_counter()
-    return (t1 - t0) / (t2 - t1)
+        serial_s = pooled_s = 0.0
+        for _ in range(max(1, calls // 10)):  # interleaved in blocks of 10 calls
+            t0 = time.perf_counter()
+            for _ in range(10):
+                serial()
+            t1 = time.perf_counter()
+            for _ in range(10):
+                pooled()
+            serial_s, pooled_s = serial_s + t1 - t0, pooled_s + time.perf_counter() - t1
+    return serial_s / pooled_s
 
 
 def main() -> int:

@@ -28,12 +28,14 @@ def actions_for(space, steps, seed):
 @pytest.mark.parametrize(
     "env_id, kwargs",
     [
-        (CABLE, {"duration": 0.3, "randomize": RANDOM}),
+        (CABLE, {"duration": 0.3, "randomize": RANDOM}),  # the task's batched answers
+        (CABLE, {"duration": 0.3, "settings": {"plant.compute_latency": "0.025"}}),  # busy ticks: per env
         ("cablesim/Brachiation-v0", {"duration": 0.3, "settings": {"plant.sensor_noise": 1e-3}}),
     ],
 )
 def test_vector_trajectories_equal_single_environments_with_the_same_seeds(env_id, kwargs):
-    """Two episodes each (next-step autoreset in between), with threads: to 1e-12."""
+    """Two episodes each (next-step autoreset in between), with threads: to 1e-12. The cable
+    task answers for all its environments at once, except where a step spans busy ticks."""
     n, steps = 3, 70
     envs = make_vec(env_id, n, **kwargs)
     assert isinstance(envs.unwrapped, CablesimVectorEnv) and envs.unwrapped.threads >= 1
@@ -167,3 +169,22 @@ def test_render_gives_each_environments_frame():
     frames = envs.render()
     assert len(frames) == 2 and all(f.shape == (24, 32, 3) for f in frames)
     envs.close()
+
+
+def test_the_stable_baselines_adapter_resets_in_the_same_step_and_keeps_the_last_observation():
+    pytest.importorskip("stable_baselines3", reason="the rl extra is not installed (pip install '.[rl]')")
+    from cablesim.envs.sb3 import StableBaselinesVecEnv
+
+    venv = StableBaselinesVecEnv(CABLE, 2, seed=4, duration=2.0)
+    obs = venv.reset()
+    assert obs.shape == (2, 36)
+    slack = -np.ones((2, 6), dtype=np.float32)
+    for _ in range(200):
+        obs, rewards, dones, infos = venv.step(slack)
+        if dones.any():
+            break
+    assert dones.all() and rewards.dtype == np.float32
+    for i in range(2):
+        assert infos[i]["terminal_observation"].shape == (36,) and not infos[i]["TimeLimit.truncated"]
+        assert not np.array_equal(infos[i]["terminal_observation"], obs[i])  # obs: the new episode's
+    venv.close()

@@ -147,7 +147,8 @@ def _fit(
     model = TransformedTargetRegressor(
         regressor=make_pipeline(StandardScaler(), network), transformer=StandardScaler()
     )
-    model.fit(data.observations.astype(np.float64), data.actions.astype(np.float64))
+    targets = data.actions.astype(np.float64)
+    model.fit(data.observations.astype(np.float64), targets[:, 0] if targets.shape[1] == 1 else targets)
     return ClonedPolicy(model, data.actions.shape[1])
 
 

@@ -188,15 +188,7 @@ class CablesimEnv(gym.Env):
         """``step`` once the action is a command: ``result`` applied for the tick, computed in
         ``wall`` s, with ``outside`` action entries clipped (the vector environment maps the
         actions of all its environments at once and enters here)."""
-        if self._closed:
-            raise gym.error.ResetNeeded("the episode has ended: call reset()")
-        self.clipped += outside
-        before = self.observation
-        tick = self.stepper.advance(self.k, before, result, wall)
-        self.k += 1
-        events = list(tick.events)
-        busy = self.stepper.busy_ticks()  # plant.compute_latency: ticks the command takes to land
-        self.observation = self.robot.observe(self.data)
+        before, tick, events, busy = self.advance_command(result, wall, outside)
         reward = float(self.task.reward(self, before, tick))
         terminated = bool(self.task.terminated(self))
         for _ in range(busy - 1):  # the computer is busy: no observation, the command held
@@ -209,12 +201,29 @@ class CablesimEnv(gym.Env):
             terminated = bool(self.task.terminated(self))
         if busy > 1:
             self.observation = self.robot.observe(self.data)  # the first the computer can take
+        truncated, info = self.conclude(terminated, events)
+        return self.task.observe(self), reward, terminated, truncated, info
+
+    def advance_command(self, result: StepResult, wall: float, outside: int):
+        """The tick's physics and the robot's next observation: (the observation before, the
+        tick, its events, the ticks the compute latency keeps the controller busy)."""
+        if self._closed:
+            raise gym.error.ResetNeeded("the episode has ended: call reset()")
+        self.clipped += outside
+        before = self.observation
+        tick = self.stepper.advance(self.k, before, result, wall)
+        self.k += 1
+        busy = self.stepper.busy_ticks()  # plant.compute_latency: ticks the command takes to land
+        self.observation = self.robot.observe(self.data)
+        return before, tick, list(tick.events), busy
+
+    def conclude(self, terminated: bool, events: list) -> tuple[bool, dict]:
+        """After the step's ticks: whether the episode is truncated, and the step's info."""
         truncated = self.k >= self.n_ticks and not terminated
         if terminated or truncated:
             self._finish()
-        info = {"t": float(self.data.time), "clipped_actions": self.clipped, "tick_events": events}
         self._returned = time.perf_counter()
-        return self.task.observe(self), reward, terminated, truncated, info
+        return truncated, {"t": float(self.data.time), "clipped_actions": self.clipped, "tick_events": events}
 
     def _finish(self) -> None:
         self._closed = True

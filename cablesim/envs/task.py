@@ -1,7 +1,11 @@
 """What a robot's Gymnasium task defines on top of the shared environment
 (:class:`cablesim.envs.env.CablesimEnv`): its default scenario, the observation vector and its
 space, the reward, and when an episode ends early. Actions are the robot's commands,
-normalized to [-1, 1] over the actuators' ``ctrlrange`` of the compiled model."""
+normalized to [-1, 1] over the actuators' ``ctrlrange`` of the compiled model.
+
+A task may also define ``observe_many(envs)``, ``reward_many(envs, befores, ticks)`` and
+``terminated_many(envs)`` (static methods over a list of environments, arrays of N rows) for
+the vector environment; each row must equal the single environment's answer to the bit."""
 
 from __future__ import annotations
 

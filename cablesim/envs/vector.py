@@ -94,6 +94,7 @@ class CablesimVectorEnv(VectorEnv):
         self.threads = int(threads) if threads is not None else default_threads(self.num_envs)
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         self._shards = [range(i, self.num_envs, self.threads) for i in range(self.threads)]
+        self._task_many = self._many_task(first)
         space = self.single_observation_space  # a Box: the batch is one array
         self._observations = np.zeros((self.num_envs, *tuple(space.shape or ())), dtype=space.dtype)
         self._env_obs: list[Any] = [None] * self.num_envs
@@ -101,6 +102,16 @@ class CablesimVectorEnv(VectorEnv):
         self._terminations = np.zeros(self.num_envs, dtype=np.bool_)
         self._truncations = np.zeros(self.num_envs, dtype=np.bool_)
         self._autoreset_envs = np.zeros(self.num_envs, dtype=np.bool_)
+
+    @staticmethod
+    def _many_task(env: CablesimEnv):
+        """The task's class where it answers for many environments at once and no step can
+        span busy ticks (a compute latency longer than the period); else None."""
+        task = type(env.task)
+        if not all(hasattr(task, m) for m in ("observe_many", "reward_many", "terminated_many")):
+            return None
+        latency = env.plant.settings.plant.latency()
+        return task if latency is None or latency <= env.plant.period else None
 
     # -- the threads -----------------------------------------------------------------------
     def _each(self, work) -> list:
@@ -164,6 +175,9 @@ class CablesimVectorEnv(VectorEnv):
         commands = commands_of(actions, lows, highs)  # all at once: a single env's arithmetic
         outside = np.count_nonzero((actions < -1.0) | (actions > 1.0), axis=1).tolist()
 
+        if self._task_many is not None:
+            return self._step_many(commands, outside)
+
         def step_one(i: int):
             env = envs[i]
             if mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
@@ -185,6 +199,68 @@ class CablesimVectorEnv(VectorEnv):
             if final is not None:
                 infos = self._add_info(infos, final, i)
             infos = self._add_info(infos, info, i)
+        np.stack(self._env_obs, out=self._observations)
+        self._autoreset_envs = self._terminations | self._truncations
+        return (
+            self._observations.copy(),
+            self._rewards.copy(),
+            self._terminations.copy(),
+            self._truncations.copy(),
+            infos,
+        )
+
+    def _step_many(self, commands: np.ndarray, outside: list[int]):
+        """``step`` where the task answers for many environments at once: the physics and the
+        robot's observation on the threads, then the task's reward, end and observation vector
+        over all the environments that stepped, in one call each."""
+        envs, mode, task = self.envs, self.autoreset_mode, self._task_many
+        n = self.num_envs
+
+        def advance_one(i: int):
+            if mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
+                return None, envs[i].reset()
+            return envs[i].advance_command(StepResult(commands[i]), 0.0, outside[i]), None
+
+        answers = self._each(advance_one)
+        stepped = [i for i, (advanced, _) in enumerate(answers) if advanced is not None]
+        infos: dict[str, Any] = {}
+        self._rewards[:] = 0.0
+        self._terminations[:] = self._truncations[:] = False
+        if stepped:
+            group = [envs[i] for i in stepped]
+            befores = [answers[i][0][0] for i in stepped]
+            ticks = [answers[i][0][1] for i in stepped]
+            self._rewards[stepped] = task.reward_many(group, befores, ticks)
+            self._terminations[stepped] = task.terminated_many(group)
+            observations = task.observe_many(group)
+            t, clipped = np.zeros(n), np.zeros(n, dtype=np.int64)
+            events = np.full(n, None, dtype=object)
+            mask = np.zeros(n, dtype=np.bool_)
+            for j, i in enumerate(stepped):
+                truncated, info = envs[i].conclude(bool(self._terminations[i]), answers[i][0][2])
+                self._truncations[i] = truncated
+                self._env_obs[i] = observations[j]
+                if mode == AutoresetMode.SAME_STEP and (truncated or self._terminations[i]):
+                    infos = self._add_info(infos, {"final_obs": observations[j], "final_info": info}, i)
+                    self._env_obs[i], reset_info = envs[i].reset()
+                    infos = self._add_info(infos, reset_info, i)
+                    continue
+                t[i], clipped[i], events[i], mask[i] = (
+                    info["t"],
+                    info["clipped_actions"],
+                    info["tick_events"],
+                    True,
+                )
+            for key, values in (("t", t), ("clipped_actions", clipped), ("tick_events", events)):
+                if mask.any():
+                    if key in infos:  # reset infos of this step have it too
+                        infos[key][mask], infos[f"_{key}"][mask] = values[mask], True
+                    else:
+                        infos[key], infos[f"_{key}"] = values, mask.copy()
+        for i, (advanced, reset) in enumerate(answers):
+            if advanced is None:
+                self._env_obs[i], info = reset
+                infos = self._add_info(infos, info, i)
         np.stack(self._env_obs, out=self._observations)
         self._autoreset_envs = self._terminations | self._truncations
         return (

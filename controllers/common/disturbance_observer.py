@@ -28,7 +28,6 @@ the detector scales with the noise: a noisier sensor raises ``S``, not the alarm
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_discrete_are
 
 NX = 3  # [y, y', d]; z = [y, y'] or, where the rate is not measured on its own, [y]
 WIDEST = 1e4  # an alarm widens var(d) to at most this multiple of its steady state (100x the std)
@@ -55,6 +54,8 @@ def steady_state(period: float, accel_std: float, drift_std: float, r: np.ndarra
     output, measuring [y, y'] (R 2 x 2) or [y] (R 1 x 1)."""
     a, _ = transition(period)
     c = np.eye(NX)[: r.shape[0]]
+    from scipy.linalg import solve_discrete_are  # when built: listing the controllers stays light
+
     p = solve_discrete_are(a.T, c.T, process_noise(period, accel_std, drift_std), r)
     k = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
     return p, k

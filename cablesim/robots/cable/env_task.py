@@ -63,3 +63,37 @@ class CableTrackingTask:
             return True
         position = env.observation.true_pose[:3].tolist()
         return any(p < lo or p > hi for p, lo, hi in zip(position, self.low, self.high, strict=True))
+
+    # -- the same for many environments at once (cablesim.envs.vector): the same arithmetic,
+    # column by column, so each row equals the single environment's to the bit
+    @staticmethod
+    def observe_many(envs) -> np.ndarray:
+        obs = [env.observation for env in envs]
+        pose = np.array([o.pose for o in obs])
+        ahead = np.array([env.task.previews[min(env.k, len(env.task.previews) - 1)] for env in envs])
+        columns = [
+            np.array([o.pose_ref for o in obs]) - pose,
+            np.array([o.velocity for o in obs]),
+            np.array([o.omega for o in obs]),
+            (ahead - pose[:, None, :]).reshape(len(envs), -1),
+            pose,
+        ]
+        return np.concatenate(columns, axis=1).astype(np.float32)
+
+    @staticmethod
+    def reward_many(envs, befores, ticks) -> np.ndarray:
+        e = np.array([b.pose_ref - b.true_pose for b in befores])
+        position = e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1] + e[:, 2] * e[:, 2]
+        orientation = e[:, 3] * e[:, 3] + e[:, 4] * e[:, 4] + e[:, 5] * e[:, 5]
+        share = np.array([t.applied for t in ticks]) / np.array([env.task.umax for env in envs])
+        effort = np.zeros(len(envs))
+        for column in share.T:  # left to right, as the scalar sum
+            effort = effort + column * column
+        return ALIVE - (W_POSITION * position + W_ORIENTATION * orientation + W_EFFORT * effort)
+
+    @staticmethod
+    def terminated_many(envs) -> np.ndarray:
+        finite = np.isfinite([env.data.qpos.sum() for env in envs])
+        position = np.array([env.observation.true_pose[:3] for env in envs])
+        low, high = np.array([env.task.low for env in envs]), np.array([env.task.high for env in envs])
+        return ~finite | np.any((position < low) | (position > high), axis=1)
