@@ -89,14 +89,20 @@ def test_next_step_autoreset_at_a_termination():
     np.testing.assert_allclose(obs[0], first, rtol=0, atol=1e-12)
 
 
-def test_same_step_autoreset_keeps_the_final_observation():
-    envs = falling(autoreset_mode="same_step")
+def step_to_the_first_termination(envs):
+    """Reset (seed 0), then slack cables until an environment terminates: that step's answer."""
     envs.reset(seed=0)
     slack = -np.ones(envs.action_space.shape, dtype=np.float32)
     for _ in range(200):
-        obs, _, terminated, _, info = envs.step(slack)
-        if terminated.any():
-            break
+        answer = envs.step(slack)
+        if answer[2].any():
+            return answer
+    raise AssertionError("no environment terminated in 200 steps")
+
+
+def test_same_step_autoreset_keeps_the_final_observation():
+    envs = falling(autoreset_mode="same_step")
+    obs, _, _, _, info = step_to_the_first_termination(envs)
     assert info["_final_obs"].all()
     assert not np.array_equal(info["final_obs"][0], obs[0])  # obs is the new episode's
     assert np.all(info["t"] == 0.0) and np.all(info["final_info"]["t"] > 0.0)
@@ -104,12 +110,8 @@ def test_same_step_autoreset_keeps_the_final_observation():
 
 def test_disabled_autoreset_needs_a_masked_reset():
     envs = falling(autoreset_mode="disabled")
-    envs.reset(seed=0)
+    _, _, terminated, _, _ = step_to_the_first_termination(envs)
     slack = -np.ones(envs.action_space.shape, dtype=np.float32)
-    for _ in range(200):
-        _, _, terminated, _, _ = envs.step(slack)
-        if terminated.any():
-            break
     with pytest.raises(SettingsError, match="have ended: reset them"):
         envs.step(slack)
     _, info = envs.reset(options={"reset_mask": terminated.copy()})

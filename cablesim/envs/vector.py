@@ -199,15 +199,7 @@ class CablesimVectorEnv(VectorEnv):
             if final is not None:
                 infos = self._add_info(infos, final, i)
             infos = self._add_info(infos, info, i)
-        np.stack(self._env_obs, out=self._observations)
-        self._autoreset_envs = self._terminations | self._truncations
-        return (
-            self._observations.copy(),
-            self._rewards.copy(),
-            self._terminations.copy(),
-            self._truncations.copy(),
-            infos,
-        )
+        return self._batch(infos)
 
     def _step_many(self, commands: np.ndarray, outside: list[int]):
         """``step`` where the task answers for many environments at once: the physics and the
@@ -261,6 +253,10 @@ class CablesimVectorEnv(VectorEnv):
             if advanced is None:
                 self._env_obs[i], info = reset
                 infos = self._add_info(infos, info, i)
+        return self._batch(infos)
+
+    def _batch(self, infos: dict[str, Any]):
+        """The step's answer from the environments' own: batched, and who resets next."""
         np.stack(self._env_obs, out=self._observations)
         self._autoreset_envs = self._terminations | self._truncations
         return (
