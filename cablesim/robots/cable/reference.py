@@ -82,15 +82,24 @@ class EndingReference:
         after = t > self.t_end
         tau = np.minimum(t[after] - self.t_end, self.stop_s)[:, None]
         p0, v0, a0, c3, c4 = self._stop
-        pose[after] = p0 + v0 * tau + a0 * tau**2 / 2 + c3 * tau**3 + c4 * tau**4
+        pose[after] = self._stopping_pose(tau)
         rate[after] = v0 + a0 * tau + 3 * c3 * tau**2 + 4 * c4 * tau**3
         acc[after] = a0 + 6 * c3 * tau + 12 * c4 * tau**2
         return pose, rate, acc
 
+    def _stopping_pose(self, tau: np.ndarray) -> np.ndarray:
+        """The quartic's pose at ``tau`` (n, 1) after ``t_end``."""
+        p0, v0, a0, c3, c4 = self._stop
+        return p0 + v0 * tau + a0 * tau**2 / 2 + c3 * tau**3 + c4 * tau**4
+
     def pose_at(self, t: float) -> np.ndarray:
+        """The pose at one time (every tick asks): the defined reference's own, the start, or
+        the quartic, without :meth:`sample`'s masks (the same arithmetic, to the bit)."""
         if self.t_start <= t <= self.t_end:
             return self.defined.pose_at(t)
-        return self.sample(np.array([t]))[0][0]
+        if t < self.t_start:
+            return self._start.copy()
+        return self._stopping_pose(np.array([[min(t - self.t_end, self.stop_s)]]))[0]
 
 
 COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
