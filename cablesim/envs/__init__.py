@@ -81,8 +81,9 @@ def make_vec(env_id: str, num_envs: int = 1, vectorization_mode: str = "vector_e
             f"vectorization_mode {vectorization_mode!r} is unknown; "
             f"expected one of {', '.join(VECTORIZATION_MODES)}"
         )
-    if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
-        raise SettingsError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    from cablesim.envs.vector import check_num_envs
+
+    check_num_envs(num_envs)  # Gymnasium's sync and async modes would take 0
     return gym.make_vec(env_id, num_envs=num_envs, vectorization_mode=vectorization_mode, **kwargs)
 
 

@@ -52,6 +52,13 @@ def autoreset_mode_of(value: str | AutoresetMode) -> AutoresetMode:
     raise SettingsError(f"autoreset_mode {value!r} is unknown; expected one of {', '.join(MODES)}")
 
 
+def check_num_envs(num_envs) -> int:
+    """``num_envs`` as an int >= 1, or the typed error naming it."""
+    if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
+        raise SettingsError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    return int(num_envs)
+
+
 def default_threads(num_envs: int) -> int:
     available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     return max(1, min(num_envs, available))
@@ -70,8 +77,7 @@ class CablesimVectorEnv(VectorEnv):
         autoreset_mode: str | AutoresetMode = "next_step",
         **env_kwargs: Any,
     ):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or num_envs < 1:
-            raise SettingsError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        check_num_envs(num_envs)
         if threads is not None and (not isinstance(threads, int | np.integer) or threads < 1):
             raise SettingsError(f"threads must be an integer >= 1, got {threads!r}")
         if env_kwargs.pop("record", False):
@@ -95,6 +101,9 @@ class CablesimVectorEnv(VectorEnv):
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         self._shards = [range(i, self.num_envs, self.threads) for i in range(self.threads)]
         self._task_many = self._many_task(first)
+        # each environment's actuator ranges (read from its compiled model once, as it does)
+        self._lows = np.array([env.low for env in self.envs])
+        self._highs = np.array([env.high for env in self.envs])
         space = self.single_observation_space  # a Box: the batch is one array
         self._observations = np.zeros((self.num_envs, *tuple(space.shape or ())), dtype=space.dtype)
         self._env_obs: list[Any] = [None] * self.num_envs
@@ -171,8 +180,7 @@ class CablesimVectorEnv(VectorEnv):
             raise SettingsError(f"environments {ended} have ended: reset them (options={{'reset_mask': m}})")
 
         envs = self.envs
-        lows, highs = np.array([e.low for e in envs]), np.array([e.high for e in envs])
-        commands = commands_of(actions, lows, highs)  # all at once: a single env's arithmetic
+        commands = commands_of(actions, self._lows, self._highs)  # all at once: a single env's arithmetic
         outside = np.count_nonzero((actions < -1.0) | (actions > 1.0), axis=1).tolist()
 
         if self._task_many is not None:
