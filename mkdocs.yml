@@ -19,10 +19,13 @@ nav:
       - cablesim sweep: commands/sweep.md
       - cablesim robustness: commands/robustness.md
       - cablesim train-fk: commands/train-fk.md
+      - cablesim import-caspr: commands/import-caspr.md
+      - cablesim stiffness: commands/stiffness.md
   - Python API: api.md
   - API reference: reference.md
   - Robots:
       - The cable robot: robots/cable.md
+      - Any cable robot: robots/any-cable-robot.md
       - The brachiation robot: robots/brachiation.md
   - Controllers:
       - iol-lmpc: controllers/iol-lmpc.md

@@ -358,16 +358,23 @@ def _offered(robot_cls: type[Robot], analysis: str) -> Analysis | None:
 
 
 def _task_model(scenario: Scenario, robot_cls: type[Robot], settings: Mapping[str, Any] | None):
-    """The scenario's task with ``task.KEY`` settings and the model it compiles to."""
+    """The scenario's task with ``task.KEY`` settings and the nominal model it compiles to; of
+    the plant, only the robot itself (``plant.robot``) applies."""
     from cablesim.runs import compile_model
     from cablesim.setting_fields import apply_overrides, split_assignments
 
     groups = split_assignments(assignments(settings))
-    other = sorted(set(groups) - {"task"})
+    other = sorted(set(groups) - {"task", "plant"})
     if other:
-        raise SettingsError(f"only task.KEY settings apply here, not {other[0]}.KEY")
+        raise SettingsError(f"only task.KEY settings (and plant.robot) apply here, not {other[0]}.KEY")
+    plant_sets = groups.get("plant", {})
+    if set(plant_sets) - {"robot"}:
+        raise SettingsError(
+            f"of the plant, only plant.robot applies here, not plant.{sorted(set(plant_sets) - {'robot'})[0]}"
+        )
     task = apply_overrides(scenario.task, groups.get("task", {}), "task")
-    return task, compile_model(robot_cls, task, None)
+    plant = apply_overrides(scenario.plant, plant_sets, "plant")
+    return task, compile_model(robot_cls, task, plant, perturb=False)
 
 
 def analyze(

@@ -130,6 +130,7 @@ class Stepper:
         self.period = self.n_sub * model.opt.timestep
         self.driver = disturbances
         self.hook = robot.after_physics_step if robot.per_physics_step else None
+        self.pre_hook = robot.before_physics_step if robot.per_physics_step else None
         self.step_sinks = [s.on_physics_step for s in sinks if hasattr(s, "on_physics_step")]
         self.bulk = self.hook is None and not self.step_sinks and self.driver is None
         self.warnings = data.warning.number  # a live view of MuJoCo's warning counters
@@ -167,6 +168,8 @@ class Stepper:
             for i in range(self.n_sub):
                 if driver is not None and i > 0:
                     driver.before_step(data)
+                if self.pre_hook is not None:
+                    self.pre_hook(data)
                 mujoco.mj_step(model, data)
                 if self.hook is not None:
                     tick.events.extend(self.hook(data))

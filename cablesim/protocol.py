@@ -135,15 +135,16 @@ class AnalysisReport:
 class PlantBinding(Protocol):
     """The robot on the MuJoCo plant: reset, observe, apply, and the hooks around physics.
 
-    ``per_physics_step`` True asks the loop to call ``after_physics_step(data)`` after every
-    physics step (a grasp supervisor) and to return its events; False lets the loop step the
-    physics in bulk. ``tick_events()`` gives the events of the tick just applied (a cable
+    ``per_physics_step`` True asks the loop to call ``before_physics_step(data)`` before every
+    physics step (a winch's drive) and ``after_physics_step(data)`` after it (a grasp
+    supervisor), returning its events; False lets the loop step the physics in bulk.
+    ``tick_events()`` gives the events of the tick just applied (a cable
     failure). ``plant`` is the plant settings the run perturbs; ``push_body`` / ``push_axes``
     name the body and the world axes of ``plant.push_*`` pulses (None: the robot cannot be
     pushed)."""
 
     plant: Any
-    per_physics_step: ClassVar[bool]
+    per_physics_step: bool
     push_body: ClassVar[str | None]
     push_axes: ClassVar[tuple[int, ...]]
 
@@ -157,6 +158,8 @@ class PlantBinding(Protocol):
         ...
 
     def apply(self, data: Any, command: np.ndarray) -> np.ndarray: ...
+
+    def before_physics_step(self, data: Any) -> None: ...
 
     def after_physics_step(self, data: Any) -> list[dict]: ...
 
@@ -223,7 +226,9 @@ class Analysis(Protocol):
     function ``cablesim.analyze(NAME, SCENARIO, **options)`` (``cablesim.NAME``, dashes as
     underscores), whose options the core does not know: ``add_arguments`` adds them to its
     parser, ``options`` makes them ``run``'s keyword arguments, ``run`` computes it on the
-    scenario's task and its nominal model, writes what it writes and returns its report."""
+    scenario's task and its nominal model, writes what it writes and returns its report. An
+    analysis whose ``scenario_argument`` is False takes no SCENARIO and no ``--set`` (its own
+    positionals instead): it runs on the first scenario of its robot."""
 
     name: str
     help: str
@@ -277,9 +282,10 @@ class Robot(PlantBinding, Record, View, Analyses, Protocol):
     ) -> None: ...
 
     @classmethod
-    def model_path(cls, task: Any = None) -> Path:
-        """The MJCF of ``task`` (None: the robot's default model); a task may pick one of the
-        robot's shipped variants."""
+    def model_spec(cls, task: Any = None, plant: Any = None) -> Any:
+        """The MjSpec of ``task`` and ``plant`` (None: the robot's default model), before any
+        edit: a task may pick one of the robot's shipped variants, a plant the robot itself (a
+        cable robot's description). :class:`RobotBase` loads :meth:`model_path`'s file."""
         ...
 
     @classmethod
@@ -299,7 +305,7 @@ class RobotBase:
     name: ClassVar[str]
     gym_tasks: ClassVar[Mapping[str, str]] = {}
     plant: Any = None
-    per_physics_step: ClassVar[bool] = False
+    per_physics_step: bool = False
     push_body: ClassVar[str | None] = None
     push_axes: ClassVar[tuple[int, ...]] = (0, 1, 2)
     summary_keys: ClassVar[tuple[str, ...]] = ()
@@ -308,6 +314,25 @@ class RobotBase:
     analyses: ClassVar[tuple[Analysis, ...]] = ()
     figure_sets: ClassVar[Mapping[str, str]] = {}
     robustness: ClassVar[RobustnessLevels | None] = None
+
+    @classmethod
+    def model_path(cls, task: Any = None) -> Path:
+        """The MJCF file of ``task`` (a robot whose model is a file overrides this)."""
+        raise ScenarioError(f"the {cls.name} robot has no model file; use model_spec")
+
+    @classmethod
+    def model_spec(cls, task: Any = None, plant: Any = None) -> Any:
+        from cablesim.model_files import load_spec
+
+        return load_spec(cls.model_path(task))
+
+    @classmethod
+    def model_source(cls, task: Any = None, plant: Any = None) -> Path:
+        """The file :meth:`model_spec` reads (an MJCF, or a description it is generated from)."""
+        return cls.model_path(task)
+
+    def before_physics_step(self, data: Any) -> None:
+        return None
 
     def after_physics_step(self, data: Any) -> list[dict]:
         return []

@@ -15,7 +15,7 @@ from cablesim import interrupt
 from cablesim.disturbances import DisturbanceDriver
 from cablesim.errors import CablesimError, ControllerError, RunInterrupted, ScenarioError, SettingsError
 from cablesim.loop import RunOutcome, bind_compute, simulate
-from cablesim.model_files import compile_spec, load_spec
+from cablesim.model_files import compile_spec
 from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
 from cablesim.robots import available_robots, load_robot
@@ -133,18 +133,21 @@ def resolve(name: str, controller: str | None = None, sets: list[str] | None = N
     return ResolvedSettings(scenario, robot_cls, cls, controller_name, settings, plant, task, run)
 
 
-def compile_model_xml(robot_cls, task, plant, seed: int = 0) -> tuple[mujoco.MjModel, str]:
-    """The robot's model with the task's MjSpec edits, and the plant's perturbations when
-    ``plant`` is given (None: the nominal model the controller knows); with its MJCF."""
-    spec = load_spec(robot_cls.model_path(task))
-    robot_cls.edit_spec(spec, task, plant, np.random.default_rng(seed))
+def compile_model_xml(
+    robot_cls, task, plant, seed: int = 0, perturb: bool = True
+) -> tuple[mujoco.MjModel, str]:
+    """The robot's model (``plant`` may choose the robot) with the task's MjSpec edits, and the
+    plant's perturbations when ``perturb`` and ``plant`` is given (else the nominal model the
+    controller knows); with its MJCF."""
+    spec = robot_cls.model_spec(task, plant)
+    robot_cls.edit_spec(spec, task, plant if perturb else None, np.random.default_rng(seed))
     model = compile_spec(spec)
     return model, spec.to_xml()
 
 
-def compile_model(robot_cls, task, plant, seed: int = 0) -> mujoco.MjModel:
+def compile_model(robot_cls, task, plant, seed: int = 0, perturb: bool = True) -> mujoco.MjModel:
     """:func:`compile_model_xml` without the MJCF."""
-    return compile_model_xml(robot_cls, task, plant, seed)[0]
+    return compile_model_xml(robot_cls, task, plant, seed, perturb)[0]
 
 
 SECTIONS = ("controller", "plant", "task", "run")
@@ -179,7 +182,7 @@ def build_plant(r: ResolvedSettings, duration: float | None = None, seed: int = 
     if duration < period * (1 - 1e-9):
         raise SettingsError(f"--duration {duration:g} s is shorter than one control period ({period:g} s)")
     robot_cls = r.robot_cls
-    nominal = compile_model(robot_cls, r.task, None, seed)
+    nominal = compile_model(robot_cls, r.task, r.plant, seed, perturb=False)
     model, model_xml = compile_model_xml(robot_cls, r.task, r.plant, seed)
     data = mujoco.MjData(model)
     sensor_seed, disturbance_seed = np.random.SeedSequence(seed).spawn(2)  # apart from the spec's stream

@@ -12,7 +12,7 @@ from cablesim.robots import load_robot
 def main(root: Path) -> None:
     assert Path(cablesim.__file__).is_relative_to(root), cablesim.__file__
     for name, scenario in cablesim.scenarios().items():
-        path = load_robot(scenario.robot).model_path()
+        path = load_robot(scenario.robot).model_source(scenario.task, scenario.plant)
         assert Path(path).is_relative_to(root), path
         run = cablesim.run(name, duration=scenario.period).check()
         print(name, run.metrics["ticks"])

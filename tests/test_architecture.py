@@ -55,7 +55,7 @@ def test_standalone_brachiation_mjcf_has_the_documented_friction():
     """The shipped file alone (no adapter): qfrc_passive = -Fv(theta_dot) with Fv read by the
     analytic model, and the hand-2 tendons carry none."""
     robot = load_robot("brachiation")
-    model = compile_spec(load_spec(robot.model_path()))
+    model = compile_spec(robot.model_spec())
     data = mujoco.MjData(model)
     rng = np.random.default_rng(3)
     names = ("theta1", "theta2", "theta3")
@@ -72,7 +72,7 @@ def test_standalone_brachiation_mjcf_has_the_documented_friction():
 @pytest.mark.parametrize("name", sorted(available_robots()))
 def test_every_model_takes_random_controls_without_a_warning(name):
     """mujoco_menagerie's check: random controls over the full control range, 2 s."""
-    model = compile_spec(load_spec(load_robot(name).model_path()))
+    model = compile_spec(load_robot(name).model_spec())
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
     lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]

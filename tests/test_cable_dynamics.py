@@ -4,24 +4,28 @@ import mujoco
 import numpy as np
 import pytest
 
-from cablesim.model_files import compile_spec, load_spec
-from cablesim.robots.cable import CableRobot, CableTask
+from cablesim.model_files import compile_spec
+from cablesim.robots.cable import CablePlant, CableRobot, CableTask
 from cablesim.robots.cable.dynamics import CableRobotDynamics
 from cablesim.rotations import rotation_from_quat
+from controllers.cable.tension_distribution import distribute
 
 RTOL = 1e-9
 
 
-@pytest.fixture(scope="module")
-def model():
-    return compile_spec(load_spec(CableRobot.model_path()))
+@pytest.fixture(scope="module", params=["seed", "ipanema2", "cogiro", "robocrane"])
+def model(request):
+    """Each shipped robot: 6 and 8 cables, a centre of mass off the platform frame (ipanema2,
+    cogiro) and products of inertia (cogiro)."""
+    return compile_spec(CableRobot.model_spec(plant=CablePlant(robot=request.param)))
 
 
 def random_states(model, n=20, seed=1):
     rng = np.random.default_rng(seed)
     data = mujoco.MjData(model)
+    home = model.body("platform").pos
     for _ in range(n):
-        data.qpos[:3] = rng.uniform([-0.4, -0.4, 0.8], [0.4, 0.4, 2.2])
+        data.qpos[:3] = home + rng.uniform([-0.4, -0.4, -0.7], [0.4, 0.4, 0.7])
         data.qpos[3:7] = _small_rotation(rng)
         data.qvel[:] = rng.normal(scale=[0.5, 0.5, 0.5, 1.0, 1.0, 1.0])
         mujoco.mj_forward(model, data)
@@ -103,7 +107,7 @@ def test_forward_accelerations_match_mujoco(model):
     dyn = CableRobotDynamics.from_model(model)
     rng = np.random.default_rng(3)
     for data in random_states(model, n=5):
-        u = rng.uniform(0, 100, 6)
+        u = rng.uniform(*model.actuator_ctrlrange.T)
         data.ctrl[:] = u
         mujoco.mj_forward(model, data)
         rot = rotation_from_quat(data.qpos[3:7])
@@ -121,9 +125,14 @@ def test_static_tensions_hold_platform_still(model):
     robot.reset(data)
     start = data.qpos[:3].copy()
     rot = rotation_from_quat(data.qpos[3:7])
-    u = dyn.static_tensions(start, rot)
-    assert np.all(u > 0)
-    np.testing.assert_allclose(dyn.structure_matrix(start, rot) @ u, [0, 0, 98.1, 0, 0, 0], atol=1e-9)
+    p = dyn.params
+    found = distribute(
+        "qp", dyn.structure_matrix(start, rot), dyn.bias(rot, np.zeros(3)), p.tension_min, p.tension_max
+    )
+    u = found.tensions
+    assert found.feasible and np.all(u >= p.tension_min - 1e-9) and np.all(u <= p.tension_max + 1e-9)
+    weight = [0, 0, 9.81 * p.mass, 0, 0, 0]
+    np.testing.assert_allclose(dyn.structure_matrix(start, rot) @ u, weight, atol=1e-9 * max(1.0, p.mass))
     data.ctrl[:] = u
     drift = 0.0
     while data.time < 1.0:
@@ -136,8 +145,10 @@ def test_negative_command_is_never_a_push(model):
     robot = CableRobot(model, CableTask())
     data = mujoco.MjData(model)
     robot.reset(data)
-    applied = robot.apply(data, np.array([-50.0, 20.0, -1e-3, 150.0, 30.0, 0.0]))
-    assert np.all(applied >= 0) and np.all(applied <= 100)
+    lo, hi = model.actuator_ctrlrange.T
+    command = np.resize([-50.0, 20.0, -1e-3, 1e6, 30.0, 0.0, -7.0, 9e3], model.nu)
+    applied = robot.apply(data, command)
+    assert np.all(applied >= lo) and np.all(applied <= hi)
     mujoco.mj_forward(model, data)
     assert np.all(data.actuator_force >= 0)
     assert np.all(data.sensordata >= 0)

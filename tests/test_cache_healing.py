@@ -6,7 +6,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -72,11 +71,11 @@ def test_truncated_codegen_library_is_rebuilt(capsys):
 
 
 def test_truncated_fk_weights_are_retrained(capsys):
-    model = mujoco.MjModel.from_xml_path(str(CableRobot.model_path()))
+    model = CableRobot.model_spec().compile()
     task = CableTask(fk_samples=600, fk_iterations=20, fk_span=1.0)
     quiet = lambda m: None  # noqa: E731
     first, hit, accuracy = load_or_train(model, task, quiet)
-    path = cache_file(model, training_settings(task))
+    path = cache_file(model, training_settings(task, model))
     truncate(path)
     capsys.readouterr()
     again, hit, accuracy_again = load_or_train(model, task, quiet)

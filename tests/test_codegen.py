@@ -5,47 +5,73 @@ import numpy as np
 import pytest
 
 from cablesim import codegen
-from cablesim.model_files import compile_spec, load_spec
+from cablesim.model_files import compile_spec
 from cablesim.robots.cable.adapter import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotDynamics, output_affine_batch
-from controllers.cable.constraint_mapping import box_bounds, exact_rows
+from cablesim.robots.cable.settings import CablePlant
+from cablesim.robots.cable.wrench_zonotope import facets, subset_inverses
+from controllers.cable.constraint_mapping import box_bounds
 from controllers.cable.horizon_map import HorizonMap
 
 N = 7
 
 
-@pytest.fixture(scope="module")
-def dyn():
-    return CableRobotDynamics.from_model(compile_spec(load_spec(CableRobot.model_path())))
+@pytest.fixture(scope="module", params=["seed", "ipanema2"])
+def dyn(request):
+    return CableRobotDynamics.from_model(
+        compile_spec(CableRobot.model_spec(plant=CablePlant(robot=request.param)))
+    )
 
 
-def _states(seed=0):
+def _states(dyn, seed=0):
     rng = np.random.default_rng(seed)
-    poses = np.hstack([rng.uniform(-0.3, 0.3, (N, 3)) + [0, 0, 1.5], rng.uniform(-0.4, 0.4, (N, 3))])
+    home = dyn.params.home
+    poses = np.hstack([rng.uniform(-0.3, 0.3, (N, 3)) + home, rng.uniform(-0.4, 0.4, (N, 3))])
     return np.hstack([poses, rng.normal(size=(N, 6))])
+
+
+def _halfspaces(rows, lo, hi):
+    """Rows of unit length, signed so that the largest entry is positive, with their bounds:
+    the same half-spaces whatever scale a method gives its rows."""
+    norm = np.linalg.norm(rows, axis=-1)
+    big = np.take_along_axis(rows, np.abs(rows).argmax(axis=-1)[..., None], axis=-1)[..., 0]
+    sign = np.sign(big) / norm
+    lo_s, hi_s = lo * sign, hi * sign
+    return rows * sign[..., None], np.minimum(lo_s, hi_s), np.maximum(lo_s, hi_s)
 
 
 @pytest.mark.parametrize("mapping", ["exact", "box"])
 def test_compiled_horizon_map_equals_the_numpy_model(dyn, mapping):
-    """P, W^-1 and the mapped bounds from the CasADi form of eq. (4) in generated C agree with
-    output_affine_batch (numpy, written separately) and the mapping of section 5.1 to 1e-10."""
-    u_lo, u_hi = np.full(6, 0.5), np.full(6, 59.5)
+    """P, W and the mapped bounds from the CasADi form of eq. (4) in generated C agree with
+    output_affine_batch (numpy, written separately) and with the mapping of section 5.1 made
+    another way (exact: every 6-subset's inverse, :func:`facets`; box: eq. 7-9), to 1e-9."""
+    m = dyn.params.n_cables
+    u_lo, u_hi = np.full(m, 0.5), np.full(m, 59.5)
     hmap = HorizonMap(dyn, N, mapping, u_lo, u_hi)
     assert hmap.compiled is not None, "these machines have a C compiler"
-    states, d = _states(), np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03])
-    drift, rows, lo, hi = hmap(states, d)
+    states, d = _states(dyn), np.array([0.1, -0.2, 0.3, 0.01, 0.02, -0.03])
+    drift, gain, inverse, rows, lo, hi = (np.array(a) for a in hmap(states, d))
     p, w = output_affine_batch(dyn, states[:, :6], states[:, 6:])
     np.testing.assert_allclose(drift, p + d, atol=1e-12)
-    np.testing.assert_allclose(rows @ w, np.broadcast_to(np.eye(6), (N, 6, 6)), atol=1e-10)
+    np.testing.assert_allclose(gain, w, atol=1e-12)
+    base = list(hmap.base)
+    np.testing.assert_allclose(inverse @ w[:, :, base], np.broadcast_to(np.eye(6), (N, 6, 6)), atol=1e-10)
     if mapping == "exact":
-        _, lo_ref, hi_ref = exact_rows(p + d, w, u_lo, u_hi)
+        ref = facets(w, subset_inverses(w), p + d, u_lo, u_hi)
+        got, want = _halfspaces(rows, lo, hi), _halfspaces(*ref)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_allclose(a, b, atol=1e-9 * max(1.0, np.abs(b).max()))
+        if m == 6:
+            np.testing.assert_allclose(rows @ w, np.broadcast_to(np.eye(6), (N, 6, 6)), atol=1e-10)
     else:
         lo_ref, hi_ref = box_bounds(p + d, w, u_lo, u_hi)
-    np.testing.assert_allclose(lo, lo_ref, atol=1e-10 * np.abs(lo_ref).max())
-    np.testing.assert_allclose(hi, hi_ref, atol=1e-10 * np.abs(hi_ref).max())
+        np.testing.assert_allclose(lo, lo_ref, atol=1e-10 * np.abs(lo_ref).max())
+        np.testing.assert_allclose(hi, hi_ref, atol=1e-10 * np.abs(hi_ref).max())
     numpy_path = HorizonMap(dyn, N, mapping, u_lo, u_hi, codegen=False)(states, d)
-    for a, b in zip((drift, lo, hi), (numpy_path[0], numpy_path[2], numpy_path[3]), strict=True):
-        np.testing.assert_allclose(a, b, atol=1e-10 * max(1.0, np.abs(b).max()))
+    for a, b in zip(
+        (drift, rows, lo, hi), (numpy_path.drift, numpy_path.rows, numpy_path.lo, numpy_path.hi), strict=True
+    ):
+        np.testing.assert_allclose(a, b, atol=1e-9 * max(1.0, np.abs(b).max()))
 
 
 def _function(scale: float):

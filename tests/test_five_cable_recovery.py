@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import cablesim
-from cablesim.model_files import compile_spec, load_spec
+from cablesim.model_files import compile_spec
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotDynamics, structure_matrix_batch
 from cablesim.robots.cable.five_cable_statics import rest_margins, resting_orientations, tilt_grid, tilt_of
@@ -26,13 +26,13 @@ FAILED = 2  # cable 3, from 0
 
 @pytest.fixture(scope="module")
 def model():
-    return compile_spec(load_spec(CableRobot.model_path()))
+    return compile_spec(CableRobot.model_spec())
 
 
 @pytest.fixture(scope="module")
 def five_cable_model():
     """The robot with the failed cable's actuator (and the sensors that read it) deleted."""
-    spec = load_spec(CableRobot.model_path())
+    spec = CableRobot.model_spec()
     name = f"tension_{FAILED + 1}"
     for sensor in [s for s in spec.sensors if s.objname == name]:
         spec.delete(sensor)

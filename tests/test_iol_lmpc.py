@@ -10,23 +10,30 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cablesim.cli import main
-from cablesim.model_files import compile_spec, load_spec
+from cablesim.model_files import compile_spec
 from cablesim.protocol import Status
 from cablesim.robots.cable import CableObservation, CableRobot, CableTask
 from cablesim.robots.cable.dynamics import CableRobotDynamics, output_affine_batch
 from cablesim.robots.cable.reference import PaperReference
+from cablesim.robots.cable.wrench_zonotope import facets, subset_inverses
 from cablesim.rotations import (
     euler_rate_matrix,
     euler_rate_matrix_dot,
     rotation_from_quat,
 )
-from controllers.cable.constraint_mapping import box_bounds, exact_rows, tensions
+from controllers.cable.constraint_mapping import box_bounds
 from controllers.cable.iol_lmpc import IolLmpcController, IolLmpcSettings
+from controllers.cable.tension_distribution import distribute
+
+
+def tensions(drift, gain, v):
+    """u = W^-1 (v - P) (section 4; six cables)."""
+    return np.linalg.solve(gain, v - drift)
 
 
 @pytest.fixture(scope="module")
 def model():
-    return compile_spec(load_spec(CableRobot.model_path()))
+    return compile_spec(CableRobot.model_spec())
 
 
 def random_state(model, data, rng):
@@ -75,7 +82,7 @@ def test_iol_gives_commanded_output_acceleration_in_mujoco(model):
 
 
 def _affine_at_random_state(seed):
-    model = compile_spec(load_spec(CableRobot.model_path()))
+    model = compile_spec(CableRobot.model_spec())
     dyn = CableRobotDynamics.from_model(model)
     rng = np.random.default_rng(seed)
     pose = np.concatenate([rng.uniform([-0.3, -0.3, 0.9], [0.3, 0.3, 2.0]), rng.uniform(-0.3, 0.3, 3)])
@@ -92,10 +99,11 @@ def test_exact_constraints_map_into_tension_bounds_and_box_contains_them(seed, w
     # a point of the exact set: v = P + W u for u in the box
     u = lo + (np.asarray(weights) + 1) / 2 * (hi - lo)
     v = drift[0] + gain[0] @ u
-    rows, l_exact, h_exact = exact_rows(drift, gain, lo, hi)
+    rows, l_exact, h_exact = facets(gain, subset_inverses(gain), drift, lo, hi)
     g = rows[0] @ v
     assert np.all(g >= l_exact[0] - 1e-9) and np.all(g <= h_exact[0] + 1e-9)
-    u_back = tensions(drift[0], gain[0], v)
+    np.testing.assert_allclose(rows[0], np.linalg.inv(gain[0]), atol=1e-12)  # six cables: W^-1
+    u_back = distribute("qp", gain[0], v - drift[0], lo, hi).tensions
     assert np.all(u_back >= -1e-9) and np.all(u_back <= umax + 1e-9)
     vmin, vmax = box_bounds(drift, gain, lo, hi)
     assert np.all(v >= vmin[0] - 1e-9) and np.all(v <= vmax[0] + 1e-9)
@@ -133,7 +141,7 @@ def test_osqp_solution_matches_an_independent_solver(model, mapping):
     qp = ctrl.qp
     q, _ = qp.objective_terms(xi0, xi_ref, v_ref, ctrl.v_prev)
     if mapping == "exact":
-        rows, lo, hi = exact_rows(drift, gain, ctrl.u_lo, ctrl.u_hi)
+        rows, lo, hi = facets(gain, subset_inverses(gain), drift, ctrl.u_lo, ctrl.u_hi)
         a = np.zeros((30, 30))
         for j in range(5):
             a[6 * j : 6 * j + 6, 6 * j : 6 * j + 6] = rows[j]

@@ -21,7 +21,7 @@ SCENARIOS = all_scenarios()
 
 @pytest.mark.parametrize("name", sorted(available_robots()))
 def test_model_steps_one_second_without_warnings(name):
-    model = compile_spec(load_spec(load_robot(name).model_path()))
+    model = compile_spec(load_robot(name).model_spec())
     data = mujoco.MjData(model)
     mujoco.mj_resetData(model, data)
     if name == "cable":

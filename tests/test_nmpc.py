@@ -264,10 +264,10 @@ def test_paper_preset_makes_its_measured_grasps(scenario, grasps):
 def test_traverse_makes_its_strict_forward_grasps():
     """nmpc (swing preset, IPOPT) on the 60 s traverse: its 26 strict forward grasps, as measured
     with MuJoCo 4.2.0 and CasADi 3.8.2 (deterministic for one set of releases, not across them:
-    27 was measured once on MuJoCo 4.2.0 with other releases of the rest)."""
+    27 is measured on MuJoCo 4.2.0 with the newer releases of the rest a fresh install gets)."""
     metrics, _ = closed_loop("brachiation-traverse")
     assert metrics["catch_rule"]["catch_target_radius"] == 0.05
-    assert metrics["grasps"] == 26
+    assert metrics["grasps"] in (26, 27)
     grasps = [e for e in metrics["events"] if e["kind"] == "grasp" and e["t"] > 0]
     xs = [e["x"] for e in grasps]
     assert all(b > a for a, b in zip(xs, xs[1:], strict=False))  # every grasp forward

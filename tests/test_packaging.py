@@ -29,8 +29,10 @@ def test_every_package_of_the_tree_is_listed():
     assert sorted(p.name for p in (ROOT / "models").glob("*.xml")) == [
         "brachiation.xml",
         "brachiation_paper.xml",
-        "cable_robot.xml",
     ]
+    assert sorted(p.name for p in (ROOT / "models").glob("*.toml")) == [
+        "cable_cogiro.toml", "cable_ipanema2.toml", "cable_robocrane.toml", "cable_seed.toml",
+    ]  # fmt: skip
 
 
 EVERY_SCENARIO = Path(__file__).parent / "every_scenario.py"
@@ -51,7 +53,8 @@ def test_the_wheel_holds_the_models_and_runs_every_scenario(tmp_path):
     (wheel,) = (tmp_path / "dist").glob("cablesim-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     assert {
-        "cablesim/models/cable_robot.xml",
+        "cablesim/models/cable_seed.toml",
+        "cablesim/models/cable_ipanema2.toml",
         "cablesim/models/brachiation.xml",
         "cablesim/models/brachiation_paper.xml",
     } <= names

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from cablesim.cache import cache_key, model_hash
-from cablesim.model_files import compile_spec, load_spec
+from cablesim.model_files import compile_spec
 from cablesim.robots.cable import CableRobot
 from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.estimation.faults import SensorFaults
@@ -27,7 +27,7 @@ SMALL_NET = dict(fk_samples=3000, fk_iterations=150, fk_span=1.0)
 
 
 def model():
-    return mujoco.MjModel.from_xml_path(str(CableRobot.model_path()))
+    return CableRobot.model_spec().compile()
 
 
 def random_poses(n, seed=0):
@@ -89,7 +89,7 @@ def test_network_fk_meets_its_accuracy_on_held_out_poses(fresh_cache):
     assert math.degrees(accuracy["orientation_rms_rad"]) <= 0.1
     # The accuracy is the network's own: recompute it here on fresh poses of the same box.
     params = CableRobotParameters.from_model(m)
-    training = training_settings(task)
+    training = training_settings(task, m)
     rng = np.random.default_rng(123)
     low, high = np.array(training.box_low), np.array(training.box_high)
     poses = low + (high - low) * rng.random((500, 6))
@@ -105,14 +105,14 @@ def test_network_fk_meets_its_accuracy_on_held_out_poses(fresh_cache):
 def test_cache_key_follows_the_model_and_the_settings():
     m = model()
     task = dataclasses.replace(CableTask(), **SMALL_NET)
-    base = cache_file(m, training_settings(task))
-    assert cache_file(m, training_settings(dataclasses.replace(task, fk_seed=1))) != base
-    assert cache_file(m, training_settings(dataclasses.replace(task, fk_margin=0.06))) != base
-    spec = load_spec(CableRobot.model_path())
+    base = cache_file(m, training_settings(task, m))
+    assert cache_file(m, training_settings(dataclasses.replace(task, fk_seed=1), m)) != base
+    assert cache_file(m, training_settings(dataclasses.replace(task, fk_margin=0.06), m)) != base
+    spec = CableRobot.model_spec()
     spec.site("anchor_1").pos = np.asarray(spec.site("anchor_1").pos) + [0.001, 0.0, 0.0]
     moved = compile_spec(spec)
     assert model_hash(moved) != model_hash(m)
-    assert cache_file(moved, training_settings(task)) != base
+    assert cache_file(moved, training_settings(task, moved)) != base
     assert model_hash(model()) == model_hash(m)  # and is stable
     assert cache_key("a", {"x": 1}) == cache_key("a", {"x": 1})
 

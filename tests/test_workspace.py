@@ -5,7 +5,6 @@ import json
 import subprocess
 import sys
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -19,7 +18,7 @@ from cablesim.rotations import rotation_from_euler
 
 
 def model():
-    return mujoco.MjModel.from_xml_path(str(CableRobot.model_path()))
+    return CableRobot.model_spec().compile()
 
 
 @pytest.mark.parametrize(
@@ -51,7 +50,7 @@ def test_structure_matrix_is_the_dynamics_one_and_balances_gravity():
     u, _ = static_tensions(
         ws.structure_batch(dyn.params, rot), point[None], ws.required_wrench(dyn.params, np.zeros(6))
     )
-    np.testing.assert_allclose(u[0], dyn.static_tensions(point, rot), atol=1e-9)
+    np.testing.assert_allclose(u[0], np.linalg.solve(jac, dyn.bias(rot, np.zeros(3))), atol=1e-9)
 
 
 def test_volume_converges_as_the_grid_refines():
@@ -113,7 +112,7 @@ def test_workspace_command(tmp_path):
         (["--orientation", "4,0,0"], "roll and yaw"),
         (["--orientation", "0,0"], "3 comma-separated"),
         (["--wrench", "1,2,nan,0,0,0"], "finite"),
-        (["--set", "plant.mass=3"], "only task.KEY"),
+        (["--set", "plant.mass=3"], "only plant.robot"),
     ],
 )
 def test_workspace_bad_input(tmp_path, args, needle, cablesim_cli):

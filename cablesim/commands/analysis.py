@@ -13,10 +13,11 @@ def add_parsers(sub) -> dict:
     offered = api.analyses()
     for name, analysis in offered.items():
         parser = sub.add_parser(name, help=analysis.help)
-        parser.add_argument(
-            "scenario", nargs="?", help="a scenario of a robot with this command (default: the first)"
-        )
-        set_option(parser, "override a task setting (e.g. task.umax=50)")
+        if getattr(analysis, "scenario_argument", True):
+            parser.add_argument(
+                "scenario", nargs="?", help="a scenario of a robot with this command (default: the first)"
+            )
+            set_option(parser, "override a task setting (e.g. task.umax=50)")
         analysis.add_arguments(parser)
     return offered
 
@@ -24,7 +25,8 @@ def add_parsers(sub) -> dict:
 def execute(args) -> int:
     from cablesim import api
 
-    scenario, _, analysis = api.analysis_scenario(args.scenario, args.command)
-    report = api.analyze(args.command, scenario.name, settings=settings(args.sets), **analysis.options(args))
+    scenario, _, analysis = api.analysis_scenario(getattr(args, "scenario", None), args.command)
+    sets = settings(getattr(args, "sets", None) or [])
+    report = api.analyze(args.command, scenario.name, settings=sets, **analysis.options(args))
     print_report(report)
     return 0

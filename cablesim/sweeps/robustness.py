@@ -175,9 +175,7 @@ def _battery_scores(robot_cls, cases: list[Case], rows_of: dict, runs_of: dict) 
 
 
 def _timestep(robot_cls) -> float:
-    import mujoco
-
-    return float(mujoco.MjModel.from_xml_path(str(robot_cls.model_path())).opt.timestep)
+    return float(robot_cls.model_spec().option.timestep)
 
 
 def _category_scores(robot_cls, cases: list[Case], rows: list[dict]) -> dict[str, dict]:

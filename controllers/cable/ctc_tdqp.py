@@ -1,7 +1,8 @@
 """``ctc-tdqp`` baseline, as CASPR users would build it: computed-torque control with PID in
-task space (integral on the position and orientation errors, see ``loop_gains``), then a
-bounded least-squares tension distribution min ||J u - w||^2 s.t. u_min <= u <= umax (scipy's
-lsq_linear)."""
+task space (integral on the position and orientation errors, see ``loop_gains``), then the
+tension distribution ``tension_distribution`` (controllers/cable/tension_distribution.py) on
+[u_min, umax]; where it finds no tensions, the bounded least squares min ||J u - w||^2 s.t.
+u_min <= u <= umax (scipy's lsq_linear)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from cablesim.protocol import Status, StepResult
 from cablesim.rotations import euler_rate_matrix, rotation_from_euler
 from cablesim.setting_fields import setting
 from controllers.cable.iol_pd import PidBaseline, PidSettings
+from controllers.cable.tension_distribution import distribute
 
 optimize = lazy_module("scipy.optimize")
 
@@ -40,8 +42,8 @@ class CtcTdqpController(PidBaseline):
 
     def __init__(self, model, settings: CtcTdqpSettings, period: float):
         super().__init__(model, settings, period)
-        umax = model.params.tension_max
-        self.bounds = (np.full(umax.shape, min(settings.tension_min, umax.min())), umax)
+        umax, umin = model.params.tension_max, model.params.tension_min
+        self.bounds = (np.maximum(umin, np.minimum(settings.tension_min, umax)), umax)
 
     def step(self, obs) -> StepResult:
         t_tick, obs = self.predicted(obs)
@@ -58,13 +60,19 @@ class CtcTdqpController(PidBaseline):
             obs.rotation, obs.omega
         )
         jac = self.dyn.structure_matrix(obs.position, obs.rotation)
-        sol = optimize.lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
-        residual = float(np.linalg.norm(jac @ sol.x - wrench))
-        self.in_flight.record(t_tick, sol.x)
+        found = distribute(self.method, jac, wrench, *self.bounds)
+        if found.feasible:
+            u, status, detail, iterations = found.tensions, Status.OK, str(self.method), found.iterations
+        else:
+            sol = optimize.lsq_linear(jac, wrench, bounds=self.bounds, method="bvls", tol=1e-10)
+            u, detail, iterations = sol.x, str(sol.message), int(sol.nit)
+            status = Status.OK if sol.success else Status.FAILED
+        residual = float(np.linalg.norm(jac @ u - wrench))
+        self.in_flight.record(t_tick, u)
         return StepResult(
-            command=self.actuator.command(sol.x),
+            command=self.actuator.command(u),
             cost=residual,
-            status=Status.OK if sol.success else Status.FAILED,
-            detail=str(sol.message),
-            solver_iterations=int(sol.nit),
+            status=status,
+            detail=detail,
+            solver_iterations=iterations,
         )

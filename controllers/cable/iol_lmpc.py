@@ -4,7 +4,9 @@ Each tick: measure the pose y and its rate, evaluate y'' = P(X) + W(X) u along t
 (§4, eq. 4) and map 0 <= u <= umax onto v (§5.1, ``mapping``) in one compiled call
 (controllers/cable/horizon_map.py), solve the QP of eq. (10)-(14) through the QP layer (DAQP by
 default; built once, warm-started; condensed, on a working set of its bound rows at long
-horizons, or stage-wise with HPIPM: ``qp_form``), and apply u = W^-1 (v_0 - P) (eq. 16).
+horizons, or stage-wise with HPIPM: ``qp_form``), and apply tensions with W u = v_0 - P: eq. (16)
+u = W^-1 (v_0 - P) with six cables, a tension distribution with more
+(controllers/cable/tension_distribution.py; the exact mapping guarantees one exists).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from controllers.cable.lmpc_qp import (
     block_diagonal_slots,
     steady_state_target,
 )
+from controllers.cable.tension_distribution import Method, distribute, distribution_setting
 from controllers.common.actuator import ActuatorInverse
 from controllers.common.delay import InFlight
 from controllers.common.disturbance_observer import DisturbanceKalman
@@ -70,6 +73,7 @@ class IolLmpcSettings:
         "exact", "tension bounds onto v: exact coupled rows or eq. (7)-(9)"
     )
     margin: float = setting(0.5, "kept from each tension bound (exact mapping)", "N", 0.0, 1e4)
+    tension_distribution: Method = distribution_setting()
     terminal: Literal["soft", "hard"] = setting(
         "soft", "terminal condition: Riccati weight or the paper's equality"
     )
@@ -133,12 +137,13 @@ class IolLmpcController:
         self.settings = settings
         self.period = period
         n = settings.horizon
-        umax = model.params.tension_max
+        umax, umin = model.params.tension_max, model.params.tension_min
         margin = settings.margin if settings.mapping == "exact" else 0.0
-        if np.any(umax - 2 * margin <= 0):
+        if np.any(umax - umin - 2 * margin <= 0):
             raise SolverError("margin leaves no room between the tension bounds")
-        self.u_lo = np.full(umax.shape, margin)
+        self.u_lo = umin + margin
         self.u_hi = umax - margin
+        self.umin, self.umax = umin, umax
         self.qp_form = qp_form_for(settings)
         self.horizon_map = horizon_map.HorizonMap(
             model, n, settings.mapping, self.u_lo, self.u_hi, settings.codegen
@@ -151,7 +156,7 @@ class IolLmpcController:
             else None
         )
         self.in_flight = InFlight(settings.delay, period, period)  # v: exact steps of the double integrator
-        self.actuator = ActuatorInverse(settings.actuator_response, 0.0, umax)
+        self.actuator = ActuatorInverse(settings.actuator_response, umin, umax)
         self.observer = DisturbanceKalman(
             NY, period, settings.observer_accel_noise, settings.observer_drift,
             settings.push_slack, settings.push_threshold,
@@ -164,10 +169,11 @@ class IolLmpcController:
     def _build(self, qp: CondensedLmpc, hard: bool):
         n = self.settings.horizon
         nv = n * NY
+        k = self.horizon_map.k
         extra = qp.last_rows if hard else None
         if self.settings.mapping == "exact":
-            slots = block_diagonal_slots(n, NY, extra)
-            block_vals = np.tile(np.eye(NY).ravel(), n)
+            slots = block_diagonal_slots(n, NY, extra, rows=k)
+            block_vals = np.tile(np.eye(k, NY).ravel(), n)
         else:
             rows = np.arange(nv)
             n_extra = 0 if extra is None else extra.shape[0]
@@ -188,7 +194,9 @@ class IolLmpcController:
         )
         stagewise = None
         if self.qp_form == "stagewise":
-            stagewise = lmpc_stagewise.StagewiseLmpc(qp, hard, eps=min(self.settings.eps, 1e-6), max_iter=200)
+            stagewise = lmpc_stagewise.StagewiseLmpc(
+                qp, hard, eps=min(self.settings.eps, 1e-6), max_iter=200, rows_per_stage=k
+            )
         box_values = np.ones(n * NY)
         return {
             "qp": qp,
@@ -244,8 +252,8 @@ class IolLmpcController:
             t += self.in_flight.delay
         xi_ref, v_ref = self._targets(t, obs.reference)
         states = self._horizon_states(xi0)
-        # u = W^-1 (v - P - d_hat): the mapped bounds use the disturbance estimate
-        drift, rows, lo, hi = self.horizon_map(states, self.d_hat)
+        # W u = v - P - d_hat: the mapped bounds use the disturbance estimate
+        drift, gain, inverse, rows, lo, hi = self.horizon_map(states, self.d_hat)
         self.last_qp = {
             "xi0": xi0,
             "xi_ref": xi_ref,
@@ -269,7 +277,7 @@ class IolLmpcController:
         else:
             v = result["x"].reshape(-1, NY)
         self.last_qp["v0"] = v[0].copy()
-        u = rows[0] @ (v[0] - drift[0])  # eq. (16), W^-1 from the mapping
+        u, distributed = self._tensions(gain[0], inverse[0], v[0] - drift[0])  # eq. (16)
         self.v_plan = v
         self.v_prev = v[0]
         self.in_flight.record(obs.t, v[0])
@@ -283,11 +291,24 @@ class IolLmpcController:
             solver_time_s=result["solve_time"],
             prediction=plan[:, :NY],
             extra={
+                "tension_distribution_ok": float(distributed),
                 "disturbance_norm": math.sqrt(self.d_hat @ self.d_hat),
                 "v0_norm": math.sqrt(v[0] @ v[0]),
                 "qp_update_time_s": result["update_time"],
             },
         )
+
+    def _tensions(self, gain: np.ndarray, inverse: np.ndarray, accel: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Tensions with W u = ``accel`` within the margin's bounds, else within the bounds
+        (the box mapping's v may need tensions outside: then the method's best effort); the
+        base cables' W_B^-1 accel is the particular solution (with six cables, the answer)."""
+        method = self.settings.tension_distribution
+        particular = np.zeros(gain.shape[1])
+        particular[self.horizon_map.base_index] = inverse @ accel
+        found = distribute(method, gain, accel, self.u_lo, self.u_hi, particular)
+        if not found.feasible:
+            found = distribute(method, gain, accel, self.umin, self.umax, particular)
+        return found.tensions, found.feasible
 
     def _update_disturbance(self, obs, acting: np.ndarray) -> None:
         """Offset-free estimate of a disturbance d on y'' = P + W u + d: with
@@ -309,7 +330,7 @@ class IolLmpcController:
         self.d_hat = self.observer.step(acting - self.d_hat, y, rate, pose_std, rate_std, dt)
 
     def _solve(self, problem, xi0, xi_ref, v_ref, rows, lo, hi):
-        """One QP: rows W_j^-1 and bounds (n, 6) from the horizon map."""
+        """One QP: the mapping's rows (n, k, 6) and bounds (n, k) from the horizon map."""
         qp = problem["qp"]
         q, constant = qp.objective_terms(xi0, xi_ref, v_ref, self.v_prev)
         exact = self.settings.mapping == "exact"
@@ -346,11 +367,10 @@ class IolLmpcController:
         ax = problem["slots"].with_values(values) @ x
         if not (self.settings.unconstrained_first and (ax >= lo).all() and (ax <= hi).all()):
             sw = problem["stagewise"]
-            box = rows if self.settings.mapping == "exact" else np.broadcast_to(np.eye(NY), rows.shape)
-            n = self.settings.horizon
+            n, k = self.settings.horizon, rows.shape[1]
             target = xi_ref[-1] if problem["hard"] else None
-            sw.update(xi0, xi_ref, v_ref, self.v_prev, box, lo[: n * NY].reshape(n, NY),
-                      hi[: n * NY].reshape(n, NY), target)  # fmt: skip
+            sw.update(xi0, xi_ref, v_ref, self.v_prev, rows, lo[: n * k].reshape(n, k),
+                      hi[: n * k].reshape(n, k), target)  # fmt: skip
             if self.v_plan is not None:
                 sw.warm_start(self.v_plan, self.plan)
             res = sw.solve()

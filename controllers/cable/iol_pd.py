@@ -1,6 +1,7 @@
 """``iol-pd`` baseline: input-output linearization with a PID outer loop (paper 000 §4),
-v = y_ref'' + Kd (y_ref' - y') + Kp (y_ref - y) + Ki int (y_ref - y) dt, u = W^-1 (v - P) clipped
-to [0, umax]. The integral removes the offset a constant model mismatch leaves."""
+v = y_ref'' + Kd (y_ref' - y') + Kp (y_ref - y) + Ki int (y_ref - y) dt, and tensions with
+W u = v - P (u = W^-1 (v - P) with six cables; ``tension_distribution`` with more) clipped to
+the tension bounds. The integral removes the offset a constant model mismatch leaves."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 from cablesim.protocol import Status, StepResult
 from cablesim.setting_fields import setting
 from controllers.cable.in_flight import predicted_observation, tension_in_flight
+from controllers.cable.tension_distribution import Method, distribute, distribution_setting
 from controllers.common.actuator import ActuatorInverse
 
 
@@ -45,6 +47,7 @@ class PidSettings:
         1.0, "the actuators' response k to compensate (controllers/common/actuator.py); 1: ideal",
         "", 0.0, 2.0, lo_open=True,
     )  # fmt: skip
+    tension_distribution: Method = distribution_setting()
 
 
 @dataclass(frozen=True)
@@ -96,7 +99,9 @@ class PidBaseline:
         self.kp, self.kd, self.ki = loop_gains(settings)
         self.integral = ErrorIntegral(6, settings.integral_band, period)
         self.in_flight = tension_in_flight(settings.delay, period)
-        self.actuator = ActuatorInverse(settings.actuator_response, 0.0, model.params.tension_max)
+        self.method = settings.tension_distribution
+        self.umin, self.umax = model.params.tension_min, model.params.tension_max
+        self.actuator = ActuatorInverse(settings.actuator_response, self.umin, self.umax)
 
     def reset(self, observation) -> None:
         self.integral.reset()
@@ -118,8 +123,8 @@ class IolPdController(PidBaseline):
         integral = self.integral.add(error)
         v = acc + self.kd * (rate - obs.pose_rate) + self.kp * error + self.ki * integral
         drift, gain = self.dyn.output_affine(obs.pose, obs.pose_rate)
-        raw = np.linalg.solve(gain, v - drift)
-        u = np.clip(raw, 0.0, self.dyn.params.tension_max)
+        raw = distribute(self.method, gain, v - drift, self.umin, self.umax).tensions
+        u = np.clip(raw, self.umin, self.umax)
         self.in_flight.record(t_tick, u)
         clipped = bool(np.any(u != raw))
         return StepResult(

@@ -172,20 +172,23 @@ class SlotMatrix:
         return np.asarray(values, dtype=float)[self.perm]
 
 
-def block_diagonal_slots(n_blocks: int, size: int, extra_rows: np.ndarray | None = None):
-    """Slots of blockdiag(G_0..G_{n-1}) (dense size x size blocks), row-major per block,
-    optionally followed by the dense rows ``extra_rows``."""
+def block_diagonal_slots(
+    n_blocks: int, size: int, extra_rows: np.ndarray | None = None, rows: int | None = None
+):
+    """Slots of blockdiag(G_0..G_{n-1}) (dense ``rows`` x size blocks, square by default),
+    row-major per block, optionally followed by the dense rows ``extra_rows``."""
+    k = size if rows is None else rows
     rr, cc = [], []
     for j in range(n_blocks):
-        r, c = np.meshgrid(np.arange(size), np.arange(size), indexing="ij")
-        rr.append(j * size + r.ravel())
+        r, c = np.meshgrid(np.arange(k), np.arange(size), indexing="ij")
+        rr.append(j * k + r.ravel())
         cc.append(j * size + c.ravel())
-    rows = np.concatenate(rr)
+    rows_ = np.concatenate(rr)
     cols = np.concatenate(cc)
-    n_rows = n_blocks * size
+    n_rows = n_blocks * k
     if extra_rows is not None:
         er, ec = np.meshgrid(np.arange(extra_rows.shape[0]), np.arange(extra_rows.shape[1]), indexing="ij")
-        rows = np.concatenate([rows, n_rows + er.ravel()])
+        rows_ = np.concatenate([rows_, n_rows + er.ravel()])
         cols = np.concatenate([cols, ec.ravel()])
         n_rows += extra_rows.shape[0]
-    return SlotMatrix(rows, cols, (n_rows, n_blocks * size))
+    return SlotMatrix(rows_, cols, (n_rows, n_blocks * size))

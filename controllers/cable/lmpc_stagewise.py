@@ -46,15 +46,23 @@ class StagewiseLmpc:
     terminal weight), built once on the QP layer's HPIPM backend; each tick gives it
     the linear term, the bound rows G_k and their bounds."""
 
-    def __init__(self, condensed: CondensedLmpc, hard: bool, eps: float = 1e-6, max_iter: int = 200):
+    def __init__(
+        self,
+        condensed: CondensedLmpc,
+        hard: bool,
+        eps: float = 1e-6,
+        max_iter: int = 200,
+        rows_per_stage: int = NY,
+    ):
         n = condensed.n
         self.n, self.hard = n, hard
+        self.k = k = rows_per_stage  # the mapping's rows G_k per stage (k x 6)
         self.q, self.r, self.s = condensed.weights
         self.terminal = condensed.terminal
         self.x_at = np.arange(n + 1) * (NX + NU)
         self.u_index = (self.x_at[:n, None] + NX + np.arange(NU)[None, :]).ravel()
         nz = n * (NX + NU) + NX
-        ng = [NY] * n + [NXI if hard else 0]
+        ng = [k] * n + [NXI if hard else 0]
         self.hessian = self._hessian(nz)
         # constraint rows: per stage the gap rows [A 0; 0 0] x_k + [B; I] u_k - x_{k+1} = 0,
         # then G_k u_k; the hard terminal's rows xi_N = xi_d last
@@ -64,28 +72,28 @@ class StagewiseLmpc:
         rows: list[np.ndarray] = []
         cols: list[np.ndarray] = []
         values: list[np.ndarray] = []
-        self.bound_rows = np.zeros((n, NY), dtype=int)
+        self.bound_rows = np.zeros((n, k), dtype=int)
         row = 0
-        for k in range(n):
-            x, u = self.x_at[k], self.x_at[k] + NX
+        for stage in range(n):
+            x, u = self.x_at[stage], self.x_at[stage] + NX
             for c0, block in ((x, a_aug), (u, b_aug)):
                 _dense_block(rows, cols, row, c0, block)
                 values.append(block.ravel())
             rows.append(row + np.arange(NX))  # -x_{k+1}: a diagonal, as HPIPM's interface wants
-            cols.append(self.x_at[k + 1] + np.arange(NX))
+            cols.append(self.x_at[stage + 1] + np.arange(NX))
             values.append(-np.ones(NX))
             row += NX
-            self.bound_rows[k] = row + np.arange(NY)
-            _dense_block(rows, cols, row, u, np.eye(NY))
-            values.append(np.eye(NY).ravel())
-            row += NY
+            self.bound_rows[stage] = row + np.arange(k)
+            _dense_block(rows, cols, row, u, np.eye(k, NY))
+            values.append(np.eye(k, NY).ravel())
+            row += k
         if hard:
             _dense_block(rows, cols, row, self.x_at[n], np.eye(NXI))
             values.append(np.eye(NXI).ravel())
             row += NXI
         self.slots = SlotMatrix(np.concatenate(rows), np.concatenate(cols), (row, nz))
         self.values = np.concatenate(values)
-        self.g_slots = np.concatenate([self._g_slot_range(k) for k in range(n)])
+        self.g_slots = np.concatenate([self._g_slot_range(j) for j in range(n)])
         self.l, self.u = np.zeros(row), np.zeros(row)
         self.lin = np.zeros(nz)
         options = HpipmOptions(stages=(n, [NX] * (n + 1), [NU] * n + [0], ng), eps=eps, max_iter=max_iter)
@@ -94,11 +102,11 @@ class StagewiseLmpc:
         self.ubx = np.full(nz, np.inf)
 
     def _g_slot_range(self, k: int) -> np.ndarray:
-        """Where G_k's 36 values sit in ``self.values`` (the blocks are appended per stage:
-        A (NX*NX), B (NX*NU), -I (NX), G (NY*NY))."""
-        per_stage = NX * NX + NX * NU + NX + NY * NY
+        """Where G_k's 6 x k values sit in ``self.values`` (the blocks are appended per stage:
+        A (NX*NX), B (NX*NU), -I (NX), G (k*NY))."""
+        per_stage = NX * NX + NX * NU + NX + self.k * NY
         start = k * per_stage + NX * NX + NX * NU + NX
-        return np.arange(start, start + NY * NY)
+        return np.arange(start, start + self.k * NY)
 
     def _hessian(self, nz: int):
         """2 x the weights of eq. (11) per stage (0.5 z'Hz + g'z is the cost)."""
@@ -122,7 +130,7 @@ class StagewiseLmpc:
 
     def update(self, xi0, xi_ref, v_ref, v_prev, rows, lo, hi, target=None) -> None:
         """One tick: the measured state and last input, the references (n, 12) for j = 1..n
-        and (n, 6), the bound rows G_k (n, 6, 6) with their bounds (n, 6), the hard terminal's
+        and (n, 6), the bound rows G_k (n, k, 6) with their bounds (n, k), the hard terminal's
         target xi_d,N."""
         n, lin = self.n, self.lin
         lin[:] = 0.0

@@ -1,6 +1,15 @@
 """The snapped-cable recovery as a supervisor around any cable controller: it watches the
-observation's ``failed_cables`` (the robot's detection), runs the five-cable recovery
-(:mod:`controllers.cable.five_cable_recovery`) from the first tick that reports a slack cable,
+observation's ``failed_cables`` (the robot's detection). From the first tick that reports a
+slack cable it drives with
+
+* the same controller built on the robot that is left (its m - 1 cables), where six or more
+  are left: it goes on tracking the reference, its tensions distributed over the intact cables
+  and the snapped one commanded 0 (built for each single failure before the run); where those
+  cables cannot hold the reference over the next seconds, it tracks a move to the nearest
+  position they hold instead (:mod:`controllers.cable.rest_target`);
+* the five-cable recovery (:mod:`controllers.cable.five_cable_recovery`), where five are left:
+  the platform brought to rest at an orientation the five can hold;
+
 and hands control back, the wrapped controller reset on that tick's observation, once no cable
 is reported slack. The wrapped controller knows nothing of cable failures.
 
@@ -24,12 +33,15 @@ from cablesim.protocol import StepResult
 from cablesim.setting_fields import nested
 from controllers.cable.recovery_settings import RecoverySettings
 
+DOF = 6  # a platform needs this many cables to be held in every direction
+
 if TYPE_CHECKING:
     from controllers.cable.five_cable_recovery import FiveCableRecovery
 
 # imported when a failure is first watched for, not when the controller is named (cablesim list)
 five_cable = lazy_module("controllers.cable.five_cable_recovery")
 recovery_worker = lazy_module("controllers.cable.recovery_worker")
+rest_target = lazy_module("controllers.cable.rest_target")
 
 
 @dataclass
@@ -59,8 +71,12 @@ class RecoverySupervisor:
     and lands after its compute time in simulated time; until then the recovery holds the
     platform where the cable snapped, one real-time iteration a tick."""
 
-    def __init__(self, inner, dyn, settings: RecoverySettings, period: float):
+    def __init__(self, inner, dyn, settings: RecoverySettings, period: float, build=None):
         self.inner, self.dyn, self.period = inner, dyn, period
+        self.build = build  # dyn -> the wrapped controller on that robot (None: no redundancy used)
+        self.reduced: dict[tuple[int, ...], Any] = {}  # failed cables -> (the robot left, its controller)
+        self.active: Any = None  # the reduced controller driving, or None
+        self.rest: Any = None  # its move to rest, where the cables left cannot hold the reference
         self.recovery_settings = settings  # ``settings`` is the wrapped controller's (all of them)
         self.recovery: FiveCableRecovery | None = None
         self.step_function: Any = None  # Rk4Step and RecoveryPlanner, built when first needed
@@ -86,9 +102,16 @@ class RecoverySupervisor:
     def reset(self, observation) -> None:
         self.recovery = None
         self.in_flight = None
+        self.active = self.rest = None
         self.inner.reset(observation)
 
     def _prepare(self) -> None:
+        m = self.dyn.params.n_cables
+        if self.build is not None and m - 1 >= DOF:  # redundant: a controller for each single failure
+            for cable in range(m):
+                self._reduced((cable,))
+            self.planner = False  # prepared: no five-cable recovery on this robot
+            return
         from controllers.cable.five_cable_step import Rk4Step
         from controllers.cable.recovery_plan import RecoveryPlanner
 
@@ -103,10 +126,12 @@ class RecoverySupervisor:
         if failed is not None and self.planner is None:
             self._prepare()
         if failed is None or not failed.any():
-            if self.recovery is not None:  # hand back: the slack cable is reported taut again
-                self.recovery = None
+            if self.recovery is not None or self.active is not None:  # hand back: reported taut again
+                self.recovery = self.active = None
                 self.inner.reset(obs)
             return self.inner.step(obs)
+        if self.build is not None and self.dyn.params.n_cables - failed.sum() >= DOF:
+            return self._step_reduced(failed, obs)
         if self.recovery is None or not np.array_equal(failed, self.recovery.failed):
             if failed.sum() > 1:
                 raise SolverError(
@@ -117,6 +142,30 @@ class RecoverySupervisor:
         waited = self._land(obs)
         result = self.recovery.step(obs)
         return dataclasses.replace(result, waited_s=waited) if waited else result
+
+    def _reduced(self, cables: tuple[int, ...]):
+        if cables not in self.reduced:
+            left = self.dyn.without(cables)
+            self.reduced[cables] = (left, self.build(left))
+        return self.reduced[cables]
+
+    def _step_reduced(self, failed: np.ndarray, obs) -> StepResult:
+        """The controller of the cables left drives; the snapped ones are commanded 0."""
+        cables = tuple(int(i) for i in np.flatnonzero(failed))
+        left, controller = self._reduced(cables)
+        if self.active is not controller:
+            self.rest = rest_target.rest_reference(left.params, obs)
+        seen = obs
+        if self.rest is not None:
+            seen = dataclasses.replace(obs, reference=self.rest, pose_ref=self.rest.pose_at(obs.t))
+        if self.active is not controller:
+            controller.reset(seen)
+            self.active = controller
+        result = controller.step(seen)
+        command = np.zeros(self.dyn.params.n_cables)
+        command[~failed] = result.command
+        extra = {**result.extra, "recovery_on_reference": float(self.rest is None)}
+        return dataclasses.replace(result, command=command, extra=extra)
 
     def _start(self, failed: np.ndarray, obs) -> FiveCableRecovery:
         """The recovery of a new failure: its path planned now, or asked of the worker."""
@@ -180,8 +229,9 @@ def supervised(inner_cls: Any) -> type:
 
     def __init__(self, model, settings, period: float):
         RecoverySupervisor.__init__(
-            self, inner_cls(model, settings, period), model, settings.recovery, period
-        )
+            self, inner_cls(model, settings, period), model, settings.recovery, period,
+            build=lambda dyn: inner_cls(dyn, settings, period),
+        )  # fmt: skip
 
     namespace = {
         "robot": inner_cls.robot,

@@ -128,7 +128,7 @@ class WorkspaceAnalysis:
         grid, meta = ws.compute(model, tuple(orientation), tuple(wrench), n)
         reference = ws.reference_check(model, task, duration, tuple(wrench))
         summary = ws.write(out, grid, meta, reference, n)
-        path = reference_positions(make_reference(task), duration)
+        path = reference_positions(make_reference(task, model), duration)
         summary["figures"] = [str(p) for p in ws.figures(out, grid, path)]
         if rerun is not None:
             ws.write_rerun(rerun, grid, path)
@@ -156,7 +156,7 @@ class WorkspaceAnalysis:
         grid, meta = fws.compute(model, cable, max_tilt_deg, n)
         reference = fws.reference_check(model, task, duration, cable, max_tilt_deg)
         summary = ws.write(out, grid, meta, reference, n)
-        path = reference_positions(make_reference(task), duration)
+        path = reference_positions(make_reference(task, model), duration)
         title = f"Post-failure workspace, cable {cable} failed, tilt <= {max_tilt_deg:g} deg"
         summary["figures"] = [str(p) for p in ws.figures(out, grid, path, title)]
         if rerun is not None:
@@ -233,7 +233,7 @@ class FkTraining:
         if progress is not None and hasattr(progress, "close"):
             progress.close()
         result = {
-            "cache_file": str(fk_network.cache_file(model, fk_network.training_settings(task))),
+            "cache_file": str(fk_network.cache_file(model, fk_network.training_settings(task, model))),
             "cache_hit": hit,
             **accuracy,
         }
@@ -249,4 +249,120 @@ class FkTraining:
         return AnalysisReport(result, lines)
 
 
-ANALYSES: tuple[Analysis, ...] = (WorkspaceAnalysis(), FkTraining())
+class StiffnessAnalysis:
+    """``cablesim stiffness``: the platform's stiffness K = K_cables + K_geometric at a pose, the
+    winches locked, with the tensions that hold it there, its six natural frequencies, and the
+    lowest one over the workspace grid at the pose's orientation
+    (:mod:`cablesim.robots.cable.stiffness`)."""
+
+    name = "stiffness"
+    help = "the platform's stiffness matrix and natural frequencies at a pose and over the workspace"
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument(
+            "--pose", type=_floats(6), metavar="X,Y,Z,R,P,Y",
+            help="the pose (m, rad; default: the task's initial pose, or the robot's start, level)",
+        )  # fmt: skip
+        parser.add_argument(
+            "--resolution", type=int, default=12, metavar="M", help="M x M x M grid cells (12)"
+        )
+        parser.add_argument("--out", required=True, help="output folder (stiffness.json and a figure)")
+
+    def options(self, args: argparse.Namespace) -> dict[str, Any]:
+        return {"pose": args.pose, "resolution": args.resolution, "out": args.out}
+
+    def run(
+        self, scenario: Scenario, task, model, *, pose=None, resolution: int = 12, out: str
+    ) -> AnalysisReport:
+        import json
+
+        from cablesim.outputs import check_dir
+        from cablesim.robots.cable import stiffness
+        from cablesim.robots.cable import workspace as ws
+        from cablesim.robots.cable.dynamics import CableRobotDynamics
+        from cablesim.robots.cable.reference import initial_pose
+
+        dyn = CableRobotDynamics.from_model(model)
+        at = np.asarray(initial_pose(task, model) if pose is None else pose, dtype=float)
+        ws.check_orientation(at[3:])
+        tensions = stiffness.held_tensions(dyn, at)
+        if tensions is None:
+            raise SettingsError(
+                f"--pose {','.join(f'{v:g}' for v in at)}: no bounded tensions hold the platform there"
+            )
+        k, cables, geometric = stiffness.stiffness_matrix(dyn, at, tensions)
+        freqs = stiffness.natural_frequencies(dyn, at, k)
+        grid, _ = ws.compute(model, tuple(at[3:]), np.zeros(6), resolution)
+        lowest = stiffness.lowest_frequency_grid(dyn, grid, at[3:])
+        folder = check_dir(Path(out), "--out")
+        figure = stiffness.figure(folder, grid, lowest, at)
+        finite = np.isfinite(lowest)
+        where = grid.points()[finite][int(np.argmin(lowest[finite]))] if finite.any() else None
+        summary = {
+            "pose": at.tolist(),
+            "tensions_N": tensions.tolist(),
+            "stiffness": k.tolist(),
+            "stiffness_cables": cables.tolist(),
+            "stiffness_geometric": geometric.tolist(),
+            "natural_frequencies_hz": freqs.tolist(),
+            "grid_lowest_frequency_hz": np.where(finite, lowest, -1.0).tolist(),
+            "grid_axes_m": [a.tolist() for a in grid.axes],
+            "lowest_over_grid_hz": float(lowest[finite].min()) if finite.any() else None,
+            "lowest_over_grid_at_m": None if where is None else where.tolist(),
+            "figures": [str(figure)],
+        }
+        (folder / "stiffness.json").write_text(json.dumps(summary, indent=1))
+        lines = [
+            ("pose", ", ".join(f"{v:.3f}" for v in at)),
+            ("natural frequencies", ", ".join(f"{f:.1f}" for f in freqs) + " Hz"),
+            (
+                "K_geometric / K_cables",
+                f"{np.abs(geometric).max() / np.abs(cables).max():.2e} (largest entries)",
+            ),
+        ]
+        if where is not None:
+            place = f"({where[0]:.2f}, {where[1]:.2f}, {where[2]:.2f}) m"
+            lines.append(("lowest over the grid", f"{summary['lowest_over_grid_hz']:.1f} Hz at {place}"))
+        lines.append(("written", f"{folder / 'stiffness.json'}, {figure}"))
+        return AnalysisReport(summary, tuple(lines))
+
+
+class ImportCaspr:
+    """``cablesim import-caspr BODIES.xml CABLES.xml -o ROBOT.toml``: a CASPR single-link model
+    as a robot description (:mod:`cablesim.robots.cable.caspr`), validated, for
+    ``--set plant.robot=ROBOT.toml``."""
+
+    name = "import-caspr"
+    help = "convert a CASPR model (bodies and cables XML) into a cable robot description (TOML)"
+    scenario_argument = False  # its positionals are the two files
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("bodies", help="CASPR bodies file (one SPATIAL_EULER_XYZ link)")
+        parser.add_argument("cables", help="CASPR cables file (its default set of cable_ideal)")
+        parser.add_argument(
+            "-o", "--out", required=True, metavar="ROBOT.toml", help="the description to write"
+        )
+
+    def options(self, args: argparse.Namespace) -> dict[str, Any]:
+        return {"bodies": args.bodies, "cables": args.cables, "out": args.out}
+
+    def run(self, scenario: Scenario, task, model, *, bodies: str, cables: str, out: str) -> AnalysisReport:
+        from cablesim.errors import OutputError
+        from cablesim.robots.cable.caspr import import_caspr
+
+        desc = import_caspr(bodies, cables)
+        path = Path(out)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(desc.to_toml())
+        except OSError as exc:
+            raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
+        lines = (
+            ("robot", f"{desc.name}: {desc.n_cables} cables, {desc.mass:g} kg"),
+            ("written", str(path)),
+            ("use it", f"cablesim run cable-tour --set plant.robot={path}"),
+        )
+        return AnalysisReport({"description": str(path), "cables": desc.n_cables, "name": desc.name}, lines)
+
+
+ANALYSES: tuple[Analysis, ...] = (WorkspaceAnalysis(), FkTraining(), StiffnessAnalysis(), ImportCaspr())

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 
 from cablesim.protocol import RobustnessLevels
-from cablesim.robots.cable.dynamics import N_CABLES
 from cablesim.robots.cable.recovery_criteria import RECOVERY
 
+SEED_CABLES = 6  # the battery runs on the seed robot (cable-seed)
 REFERENCES = (("paper", ()), ("circle", ("task.reference=circle", "task.initial_pose=0,0,1.2,0,0,0")))
 
 
@@ -17,15 +17,15 @@ SNAPPED_CABLE_CASES = {  # every cable, early and late, on the paper's reference
     f"snapped cable: cable {i} at {t:g} s, {name}": (f"plant.cable_failure={i}@{t:g}", *sets)
     for name, sets in REFERENCES
     for t in (1.0, 1.5)  # the battery runs 5 s: 3.5 s or more left to come to rest
-    for i in range(1, N_CABLES + 1)
+    for i in range(1, SEED_CABLES + 1)
 }
 
 
 def snapped_cable_curve(k: int, t: float) -> list[tuple[str, tuple[str, ...]]]:
     """Level k of the snapped-cable curve: cable k mod 6 + 1 snaps at ``t``, on the paper's
     reference for even k // 6 and on the circle otherwise (every cable on both over 12 levels)."""
-    name, sets = REFERENCES[(k // N_CABLES) % 2]
-    cable = k % N_CABLES + 1
+    name, sets = REFERENCES[(k // SEED_CABLES) % 2]
+    cable = k % SEED_CABLES + 1
     return [(f"cable {cable} at {t:.3g} s, {name}", (f"plant.cable_failure={cable}@{t:.6g}", *sets))]
 
 

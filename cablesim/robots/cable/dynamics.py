@@ -1,16 +1,18 @@
-r"""Newton-Euler model of the 6-cable robot, paper 000 eq. (1)-(3), read from the compiled MJCF.
+r"""Newton-Euler model of a cable robot with m >= 6 cables, paper 000 eq. (1)-(3), read from the
+compiled MJCF.
 
 World-frame form of eq. (2), $M \ddot x + C \dot x + D = J u$, with
 $\ddot x = [\ddot c; \alpha]$ ($\alpha$ the angular acceleration in the world frame),
 $M = \mathrm{diag}(m I, I_w)$, $C \dot x = [0;\ \omega \times I_w \omega]$,
 $D = -[m g;\ 0]$ (no external load) and $J = [l_i;\ R b_i \times l_i]$ (a column per cable),
-$l_i$ the unit vector from the platform point towards the anchor. The input-output form of
-section 4, for the output $y = [c; \eta]$ (Z-Y-X Euler angles), is eq. (4):
-$\ddot y = P + W u$.
+$l_i$ the unit vector from the platform point towards the anchor; $J$ is 6 x m. The
+input-output form of section 4, for the output $y = [c; \eta]$ (Z-Y-X Euler angles), is
+eq. (4): $\ddot y = P + W u$, $W$ 6 x m.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -27,7 +29,16 @@ from cablesim.rotations import (
     rotation_from_euler,
 )
 
-N_CABLES = 6
+DOF = 6  # the platform's degrees of freedom
+
+
+def cable_count(model: mujoco.MjModel) -> int:
+    """m: the tendons ``cable_1`` .. ``cable_m`` of the model."""
+    names_ = {model.tendon(i).name for i in range(model.ntendon)}
+    m = 0
+    while names.cable(m + 1) in names_:
+        m += 1
+    return m
 
 
 def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -45,21 +56,38 @@ def solve_small(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 class CableRobotParameters:
     mass: float
     inertia_body: np.ndarray  # 3x3, about the centre of mass, platform frame
-    anchors: np.ndarray  # 6x3 a_i, world frame
-    attachments: np.ndarray  # 6x3 b_i, platform frame
+    anchors: np.ndarray  # (m, 3) a_i, world frame
+    attachments: np.ndarray  # (m, 3) b_i, platform frame
     gravity: np.ndarray  # 3
-    tension_max: np.ndarray  # 6, upper end of each motor's ctrlrange
+    tension_max: np.ndarray  # (m,), upper end of each motor's ctrlrange
+    tension_min: np.ndarray  # (m,), lower end of each motor's ctrlrange
+    home: np.ndarray  # (3,), the platform's position at t = 0 in the model (its description's start)
+    ea: np.ndarray  # (m,) N, each cable's axial stiffness E A (the tendons' user data)
+    damping: np.ndarray  # (m,) N s, each cable's damping per unit length
+
+    @property
+    def n_cables(self) -> int:
+        return len(self.anchors)
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> CableRobotParameters:
         """Read every parameter from the compiled model (the single source of truth)."""
+        m = cable_count(model)
+        if m < DOF:
+            raise ModelError(f"cable robot model has {m} cables (cable_1 ..); a spatial platform needs {DOF}")
         try:
             body = model.body(names.PLATFORM)
-            anchors = np.array([model.site(names.anchor(i + 1)).pos for i in range(N_CABLES)])
-            attach = np.array([model.site(names.attachment(i + 1)).pos for i in range(N_CABLES)])
-            umax = np.array([model.actuator(names.motor(i + 1)).ctrlrange[1] for i in range(N_CABLES)])
+            anchors = np.array([model.site(names.anchor(i + 1)).pos for i in range(m)])
+            attach = np.array([model.site(names.attachment(i + 1)).pos for i in range(m)])
+            ranges = np.array([model.actuator(names.motor(i + 1)).ctrlrange for i in range(m)])
+            tendons = [model.tendon(names.cable(i + 1)).id for i in range(m)]
         except KeyError as exc:
             raise ModelError(f"cable robot model lacks an element: {exc}") from exc
+        if model.nuser_tendon < 2:
+            raise ModelError(
+                "cable robot model lacks the tendons' user data (E A, damping): use a description"
+            )
+        tendon_user = np.asarray(model.tendon_user)[tendons, :2]
         if np.linalg.norm(body.ipos) > 1e-12:
             raise ModelError("platform centre of mass must sit at the origin of the b_i frame")
         return cls(
@@ -68,7 +96,11 @@ class CableRobotParameters:
             anchors=anchors,
             attachments=attach,
             gravity=np.array(model.opt.gravity),
-            tension_max=umax,
+            tension_max=ranges[:, 1].copy(),
+            tension_min=ranges[:, 0].copy(),
+            home=np.array(body.pos, dtype=float),
+            ea=tendon_user[:, 0].copy(),
+            damping=tendon_user[:, 1].copy(),
         )
 
 
@@ -87,6 +119,23 @@ class CableRobotDynamics:
     def from_model(cls, model: mujoco.MjModel) -> CableRobotDynamics:
         return cls(CableRobotParameters.from_model(model))
 
+    def without(self, cables) -> CableRobotDynamics:
+        """The same platform held by every cable but ``cables`` (indices from 0): the robot
+        that is left after they snap."""
+        keep = np.setdiff1d(np.arange(self.params.n_cables), np.asarray(cables, dtype=int))
+        p = self.params
+        return CableRobotDynamics(
+            dataclasses.replace(
+                p,
+                anchors=p.anchors[keep],
+                attachments=p.attachments[keep],
+                tension_max=p.tension_max[keep],
+                tension_min=p.tension_min[keep],
+                ea=p.ea[keep],
+                damping=p.damping[keep],
+            )
+        )
+
     def cable_vectors(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
         r"""$T_i = a_i - R b_i - c$, one row per cable (section 2)."""
         p = self.params
@@ -98,8 +147,8 @@ class CableRobotDynamics:
     def structure_matrix(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
         r"""$J$ of eq. (2): column $i$ is $[l_i;\ R b_i \times l_i]$.
 
-        Written with Python floats: for six cables this is a third of the time of the same
-        arithmetic on small numpy arrays (it runs every tick)."""
+        Written with Python floats: for six to ten cables this is a third of the time of the
+        same arithmetic on small numpy arrays (it runs every tick)."""
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot.tolist()
         px, py, pz = position.tolist()
         cols = []
@@ -142,10 +191,6 @@ class CableRobotDynamics:
         gx, gy, gz = self._weight
         return np.array([gx, gy, gz, wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx])
 
-    def static_tensions(self, position: np.ndarray, rot: np.ndarray) -> np.ndarray:
-        r"""Tensions $J^{-1}(-D)$ that hold the platform at rest against gravity."""
-        return solve_small(self.structure_matrix(position, rot), self.bias(rot, np.zeros(3)))
-
     def accelerations(self, position, rot, omega, tensions) -> np.ndarray:
         r"""$[\ddot c;\ \alpha]$ from eq. (2)."""
         rhs = self.structure_matrix(position, rot) @ tensions - self.bias(rot, omega)
@@ -162,14 +207,14 @@ class CableRobotDynamics:
 
 def cable_vectors_batch(params: CableRobotParameters, positions: np.ndarray, rot: np.ndarray):
     """R b_i and T_i = a_i - R b_i - c (section 2) for a batch: positions (n, 3), rotations
-    (n, 3, 3) or one (3, 3) for all -> two (n, 3, 6) stacks, one column per cable."""
+    (n, 3, 3) or one (3, 3) for all -> two (n, 3, m) stacks, one column per cable."""
     arm = rot @ params.attachments.T
     arm = arm[None] if arm.ndim == 2 else arm
     return arm, params.anchors.T[None] - arm - positions[:, :, None]
 
 
 def cable_units_and_moments(params: CableRobotParameters, positions: np.ndarray, rot: np.ndarray):
-    """The two row blocks of J (eq. 2) for a batch: l_i and R b_i x l_i, each (n, 3, 6)."""
+    """The two row blocks of J (eq. 2) for a batch: l_i and R b_i x l_i, each (n, 3, m)."""
     arm, vec = cable_vectors_batch(params, positions, rot)
     unit = vec / np.sqrt((vec * vec).sum(axis=1, keepdims=True))
     if arm.shape[0] != unit.shape[0]:  # one rotation for every position
@@ -178,12 +223,12 @@ def cable_units_and_moments(params: CableRobotParameters, positions: np.ndarray,
 
 
 def structure_matrix_batch(params: CableRobotParameters, positions: np.ndarray, rot: np.ndarray):
-    """J of eq. (2) for a batch, (n, 6, 6): column i is [l_i; R b_i x l_i]."""
+    """J of eq. (2) for a batch, (n, 6, m): column i is [l_i; R b_i x l_i]."""
     return np.concatenate(cable_units_and_moments(params, positions, rot), axis=1)
 
 
 def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.ndarray):
-    """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, 6).
+    """Batched :meth:`CableRobotDynamics.output_affine`: (n, 6) poses -> P (n, 6), W (n, 6, m).
 
     With I_w^-1 = R I_b^-1 R^T, the angular rows are eta_dd = E^-1 (I_w^-1 (moments u - w x I_w w)
     - E_dot eta_dot); E^-1 in closed form (Z-Y-X angles, pitch != +-pi/2)."""
@@ -203,7 +248,7 @@ def output_affine_batch(dyn: CableRobotDynamics, poses: np.ndarray, rates: np.nd
     drift = np.empty((n, 6))
     drift[:, :3] = p.gravity
     drift[:, 3:] = -(e_inv_i_w_inv @ gyro)[:, :, 0] - (e_inv @ (e_dot @ eta_dot[:, :, None]))[:, :, 0]
-    w = np.empty((n, 6, 6))
+    w = np.empty((n, 6, p.n_cables))
     w[:, :3, :] = unit / p.mass
     w[:, 3:, :] = e_inv_i_w_inv @ moment
     return drift, w

@@ -2,14 +2,16 @@
 expression of one state, for code generation; the numpy form is
 :func:`cablesim.robots.cable.dynamics.output_affine_batch`, and the tests hold the two equal.
 
-W = blockdiag(I / m, E^-1 I_w^-1) J, so the mapping rows of section 5.1 are
-W^-1 = J^-1 blockdiag(m I, I_w E): one 6 x 6 solve per state, no inverse of W itself.
+W = blockdiag(I / m, E^-1 I_w^-1) J (6 x m), so the mapping rows of section 5.1 come from
+W_B^-1 = J_B^-1 blockdiag(m I, I_w E) for a base B of six cables: one 6 x 6 solve per state, no
+inverse of W itself (:mod:`cablesim.robots.cable.wrench_zonotope` makes the facets from it).
 """
 
 from __future__ import annotations
 
 from cablesim.lazy import lazy_module
 from cablesim.robots.cable.dynamics import CableRobotDynamics
+from cablesim.robots.cable.wrench_zonotope import base_cables
 
 ca = lazy_module("casadi")
 
@@ -42,8 +44,10 @@ def _euler_maps(eta, eta_dot):
     return e, e_inv, e_dot
 
 
-def output_map(dyn: CableRobotDynamics):
-    """CasADi function (pose 6, rate 6) -> (P 6, W 6x6, W^-1 6x6)."""
+def output_map(dyn: CableRobotDynamics, base=None):
+    """CasADi function (pose 6, rate 6) -> (P 6, W 6 x m, W_B^-1 6 x 6) for the 6-subset ``base``
+    of the cables (None: :func:`cablesim.robots.cable.wrench_zonotope.base_cables`; with six
+    cables W^-1 itself)."""
     p = dyn.params
     pose, rate = ca.SX.sym("pose", 6), ca.SX.sym("rate", 6)
     pos, eta, eta_dot = pose[:3], pose[3:], rate[3:]
@@ -63,4 +67,6 @@ def output_map(dyn: CableRobotDynamics):
     drift = ca.vertcat(ca.DM(p.gravity), -e_inv @ (i_w_inv @ gyro) - e_inv @ (e_dot @ eta_dot))
     gain = ca.vertcat(j[:3, :] / p.mass, e_inv @ i_w_inv @ j[3:, :])
     scale = ca.diagcat(p.mass * ca.DM.eye(3), i_w @ e)
-    return ca.Function("cable_output_map", [pose, rate], [drift, gain, ca.solve(j, scale)])
+    base = base_cables(p) if base is None else base
+    inverse = ca.solve(j[:, [int(c) for c in base]], scale)
+    return ca.Function("cable_output_map", [pose, rate], [drift, gain, inverse])

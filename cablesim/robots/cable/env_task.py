@@ -1,4 +1,4 @@
-"""``cablesim/CableRobot-v0``: track the scenario's reference with the six cable tensions.
+"""``cablesim/CableRobot-v0``: track the scenario's reference with the m cable tensions (the action).
 
 Observation (36, float32): the pose error (reference - pose: x, y, z, roll, pitch, yaw; the pose
 the controllers see, so ``task.sensing`` applies), the twist (linear velocity, angular velocity,

@@ -58,8 +58,11 @@ def failure_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     out["failure_tilt_max_deg"] = float(np.max(tilt))
     intact = np.delete(trace["command"][after], cable, axis=1)
     umax = np.delete(np.asarray(trace["const_umax"]), cable)
+    umin = np.delete(
+        np.asarray(trace["const_umin"]) if "const_umin" in trace else np.zeros(len(umax) + 1), cable
+    )
     out["failure_intact_tension_violation_ticks"] = int(
-        np.any((intact < -1e-6) | (intact > umax + 1e-6), axis=1).sum()
+        np.any((intact < umin - 1e-6) | (intact > umax + 1e-6), axis=1).sum()
     )
     outside = np.any((p[:, :3] < box[0]) | (p[:, :3] > box[1]))
     out["failure_lost"] = bool(not finite or np.max(tilt) > RECOVERY.lost_tilt_deg or outside)

@@ -8,16 +8,15 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from cablesim.robots.cable.dynamics import N_CABLES
-
 
 class CableFailure:
     """``CableFailure(model, failure)``: ``failure`` is (cable index from 0, time) or None (then
     nothing fails and nothing is watched)."""
 
-    def __init__(self, model: mujoco.MjModel, failure: tuple[int, float] | None):
+    def __init__(self, model: mujoco.MjModel, failure: tuple[int, float] | None, m: int | None = None):
         self.model = model
         self.failure = failure
+        self.m = model.nu if m is None else m  # the cables' tension actuators are the first m
         self.gain = model.actuator_gainprm[:, 0].copy()
         self.reset()
 
@@ -28,7 +27,7 @@ class CableFailure:
 
     def reset(self) -> None:
         self.model.actuator_gainprm[:, 0] = self.gain
-        self.failed = np.zeros(N_CABLES, dtype=bool)  # detected slack cables (latched)
+        self.failed = np.zeros(self.m, dtype=bool)  # detected slack cables (latched)
         self.in_plant = False
         self.events: list[dict] = []
 
@@ -45,7 +44,7 @@ class CableFailure:
         """A cable whose winch pulled (ctrl >= 1 N over the last physics step: the command in
         effect, which a loop delay holds back) but whose tension sensor reads nothing has gone
         slack."""
-        self.failed |= (data.ctrl >= 1.0) & (np.abs(tensions) < 1e-9)
+        self.failed |= (data.ctrl[: self.m] >= 1.0) & (np.abs(tensions) < 1e-9)
 
     def take_events(self) -> list[dict]:
         events, self.events = self.events, []

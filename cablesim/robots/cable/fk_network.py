@@ -1,15 +1,15 @@
-"""Neural-network forward kinematics (paper 000 section 6, its ref. [24]): an MLP maps the six
+"""Neural-network forward kinematics (paper 000 section 6, its ref. [24]): an MLP maps the m
 cable lengths to the pose.
 
 Trained offline on an inverse-kinematics dataset the package makes itself: poses drawn
 uniformly from the task's workspace box (:func:`training_box`), their lengths by
 :func:`cable_lengths_batch`. The network is scikit-learn's ``MLPRegressor`` (tanh, L-BFGS) on
 standardized lengths; it learns the residual of a cubic least-squares fit of the pose (every
-monomial of the six standardized lengths up to degree 3, 84 terms), which takes the bulk of the
-map (to about 3 mm) and leaves the network its finer curvature. The trained weights are cached as plain arrays
-(``.npz``, no pickle) keyed by the compiled model's hash and the training settings, and
-evaluated here with numpy (a few 6 x 64 products: microseconds, against sklearn's ~0.1 ms
-per call of input checks).
+monomial of the m standardized lengths up to degree 3: 84 terms for six cables, 165 for eight),
+which takes the bulk of the map (to about 3 mm) and leaves the network its finer curvature. The
+trained weights are cached as plain arrays (``.npz``, no pickle) keyed by the compiled model's
+hash and the training settings, and evaluated here with numpy (a few m x 64 products:
+microseconds, against sklearn's ~0.1 ms per call of input checks).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import sys
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from functools import cache
 
 import mujoco
 import numpy as np
@@ -27,27 +28,33 @@ from cablesim.cache import cache_key, cache_path, discard, load_arrays, model_ha
 from cablesim.errors import SettingsError
 from cablesim.robots.cable.dynamics import CableRobotParameters
 from cablesim.robots.cable.kinematics import cable_lengths_batch
-from cablesim.robots.cable.reference import make_reference
+from cablesim.robots.cable.reference import initial_pose, make_reference
 
 FORMAT_VERSION = 2  # bump when the training or the stored arrays change
 CHUNK_ITERATIONS = 50  # L-BFGS iterations between two progress reports
 HELD_OUT = 2000
 FIT_DEGREE = 3
-# Monomials as index triples into [1, x_0 .. x_5]: (0, 0, 0) is 1, (0, 0, i + 1) is x_i, ...
-_TERMS = np.array(
-    [(0, 0, 0)]
-    + [
-        (0,) * (3 - d) + tuple(i + 1 for i in c)
-        for d in range(1, FIT_DEGREE + 1)
-        for c in itertools.combinations_with_replacement(range(6), d)
-    ]
-).T
+
+
+@cache
+def monomial_terms(m: int) -> np.ndarray:
+    """Monomials of m inputs as index triples into [1, x_0 .. x_{m-1}]: (0, 0, 0) is 1,
+    (0, 0, i + 1) is x_i, ... (3, k) for k = C(m + 3, 3) terms."""
+    return np.array(
+        [(0, 0, 0)]
+        + [
+            (0,) * (3 - d) + tuple(i + 1 for i in c)
+            for d in range(1, FIT_DEGREE + 1)
+            for c in itertools.combinations_with_replacement(range(m), d)
+        ]
+    ).T
 
 
 def monomials(x: np.ndarray) -> np.ndarray:
-    """(n, 6) -> (n, 84): 1 and every product of up to three of the six inputs."""
+    """(n, m) -> (n, k): 1 and every product of up to three of the m inputs."""
+    terms = monomial_terms(x.shape[1])
     ext = np.hstack([np.ones((x.shape[0], 1)), x])
-    return ext[:, _TERMS[0]] * ext[:, _TERMS[1]] * ext[:, _TERMS[2]]
+    return ext[:, terms[0]] * ext[:, terms[1]] * ext[:, terms[2]]
 
 
 @dataclass(frozen=True)
@@ -62,17 +69,18 @@ class FkTraining:
     box_high: tuple[float, ...]
 
 
-def training_box(task) -> tuple[np.ndarray, np.ndarray]:
-    """The task's workspace: the reference's poses over ``task.fk_span`` seconds and the initial
-    pose, widened by ``task.fk_margin`` (m) and ``task.fk_angle_margin`` (rad)."""
-    poses, _, _ = make_reference(task).sample(np.linspace(0.0, task.fk_span, 2001))
-    poses = np.vstack([poses, np.asarray(task.initial_pose)[None]])
+def training_box(task, model) -> tuple[np.ndarray, np.ndarray]:
+    """The task's workspace on the robot ``model``: the reference's poses over ``task.fk_span``
+    seconds and the initial pose, widened by ``task.fk_margin`` (m) and ``task.fk_angle_margin``
+    (rad)."""
+    poses, _, _ = make_reference(task, model).sample(np.linspace(0.0, task.fk_span, 2001))
+    poses = np.vstack([poses, initial_pose(task, model)[None]])
     margin = np.array([task.fk_margin] * 3 + [task.fk_angle_margin] * 3)
     return poses.min(axis=0) - margin, poses.max(axis=0) + margin
 
 
-def training_settings(task) -> FkTraining:
-    low, high = training_box(task)
+def training_settings(task, model) -> FkTraining:
+    low, high = training_box(task, model)
     return FkTraining(
         task.fk_samples,
         tuple(task.fk_layers),
@@ -95,20 +103,21 @@ class NetworkFk:
         self.arrays = arrays
         self.length_mean = arrays["length_mean"]
         self.length_std = arrays["length_std"]
-        self.fit = arrays["fit"]  # (84, 6): monomials of the standardized lengths -> pose
+        self.fit = arrays["fit"]  # (k, 6): monomials of the standardized lengths -> pose
         self.residual_std = arrays["residual_std"]
         n_layers = int(arrays["n_layers"])
         self.weights = [arrays[f"w{i}"] for i in range(n_layers)]
         self.biases = [arrays[f"b{i}"] for i in range(n_layers)]
         self.length_low = arrays["length_low"]
         self.length_high = arrays["length_high"]
-        self._ext = np.ones(7)
+        self._ext = np.ones(len(self.length_mean) + 1)
+        self._terms = monomial_terms(len(self.length_mean))
         self._hidden = list(zip(self.weights[:-1], self.biases[:-1], strict=True))
         self._out_w = self.weights[-1] * self.residual_std  # the output layer, rescaled once
         self._out_b = self.biases[-1] * self.residual_std
 
     def predict(self, lengths: np.ndarray) -> np.ndarray:
-        """Poses (n, 6) of lengths (n, 6), or one pose of one set of six lengths."""
+        """Poses (n, 6) of lengths (n, m), or one pose of one set of m lengths."""
         lengths = np.asarray(lengths, dtype=float)
         if lengths.ndim == 1:
             return self.predict_one(lengths)
@@ -128,7 +137,8 @@ class NetworkFk:
         h = x
         for w, b in self._hidden:
             h = np.tanh(h @ w + b)
-        terms = ext[_TERMS[0]] * ext[_TERMS[1]] * ext[_TERMS[2]]
+        t0, t1, t2 = self._terms
+        terms = ext[t0] * ext[t1] * ext[t2]
         return terms @ self.fit + h @ self._out_w + self._out_b
 
     def inside(self, lengths: np.ndarray) -> bool:
@@ -225,7 +235,7 @@ def load_or_train(
     """The cached network of this model and task, training it once when missing.
     Returns (network, cache_hit, accuracy)."""
     params = CableRobotParameters.from_model(model)
-    training = training_settings(task)
+    training = training_settings(task, model)
     path = cache_file(model, training)
     arrays = None if retrain else load_arrays(path, ("format", "n_layers"))
     if arrays is not None and int(arrays["format"]) == FORMAT_VERSION:

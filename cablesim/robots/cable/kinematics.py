@@ -22,7 +22,7 @@ PITCH_LIMIT = 1.5  # rad: a pose beyond it is refused (Z-Y-X angles are singular
 
 
 def cable_lengths_batch(params: CableRobotParameters, poses: np.ndarray) -> np.ndarray:
-    """Lengths (n, 6) of poses (n, 6) = [x, y, z, roll, pitch, yaw]."""
+    """Lengths (n, m) of poses (n, 6) = [x, y, z, roll, pitch, yaw]."""
     poses = np.atleast_2d(poses)
     _, vec = cable_vectors_batch(params, poses[:, :3], rotation_from_euler(poses[:, 3:]))
     return np.sqrt((vec * vec).sum(axis=1))
@@ -43,8 +43,11 @@ def _rotation_floats(pose: list[float]):
 
 
 def _solve(a: np.ndarray, b: list[float]) -> list[float]:
-    """a^-1 b as floats (numpy's LAPACK solve; a LinAlgError when ``a`` is singular)."""
-    return np.linalg.solve(a, b).tolist()
+    """a^-1 b as floats (numpy's LAPACK solve; a LinAlgError when ``a`` is singular); for more
+    rows than columns (more cables than degrees of freedom) the least-squares step a^+ b."""
+    if a.shape[0] == a.shape[1]:
+        return np.linalg.solve(a, b).tolist()
+    return np.linalg.lstsq(a, b, rcond=None)[0].tolist()
 
 
 @dataclass
@@ -59,7 +62,8 @@ class FkResult:
 
 
 class NewtonFk:
-    """Damped Newton (Levenberg-Marquardt) on the six length equations ``L(x) = L_measured``.
+    """Damped Newton (Levenberg-Marquardt) on the m length equations ``L(x) = L_measured`` (with
+    m > 6, Gauss-Newton's least-squares fit of the pose to all m lengths).
 
     First the chord iteration (:meth:`_chord`); when it stops contracting even with a fresh
     Jacobian, Newton's step while it reduces the residual, Levenberg-Marquardt's damped step
@@ -81,6 +85,7 @@ class NewtonFk:
         self.max_iterations = max_iterations
         self.tol_m = tol_m
         self.fit_m = fit_m
+        self.redundant = len(self.pairs) > 6  # more lengths than the pose has coordinates: least squares
         self.last: np.ndarray | None = None
         self._inverse: list | None = None  # the chord iteration's inverted Jacobian, kept across calls
 
@@ -102,8 +107,9 @@ class NewtonFk:
 
     def _inverse_jacobian(self, pose: list[float], target: list[float]) -> list | None:
         _, jac = self.residual_and_jacobian(pose, target)
-        try:
-            return np.linalg.inv(np.array(jac)).tolist()
+        a = np.array(jac)
+        try:  # m > 6 lengths: the Gauss-Newton chord a^+ (every length counts)
+            return (np.linalg.inv(a) if a.shape[0] == a.shape[1] else np.linalg.pinv(a)).tolist()
         except np.linalg.LinAlgError:
             return None
 
@@ -112,20 +118,24 @@ class NewtonFk:
         at a rate of about (distance from where the Jacobian was taken) / (platform size), so a
         Jacobian from the last tick's pose and a guess to a millimetre take three or four steps
         of one length evaluation each. Returns (pose, r, steps), or None when a step fails to
-        shrink the residual tenfold."""
-        size = max(map(abs, r))
+        shrink the residual tenfold. With more lengths than degrees of freedom (a least-squares
+        fit, whose residual is the lengths' noise) the steps must shrink tenfold instead, and it
+        has converged when a step is below ``tol_m``."""
+        size, moved = max(map(abs, r)), math.inf
         for steps in range(1, CHORD_ITERATIONS + 1):
-            r0, r1, r2, r3, r4, r5 = r
             trial = [
-                p - (a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3 + a4 * r4 + a5 * r5)
-                for p, (a0, a1, a2, a3, a4, a5) in zip(pose, inverse, strict=True)
+                p - sum(a * v for a, v in zip(row, r, strict=True))
+                for p, row in zip(pose, inverse, strict=True)
             ]
             r_trial = self.residual(trial, target)
             trial_size = max(map(abs, r_trial))
-            if not trial_size < CHORD_CONTRACTION * size:
+            step = max(abs(a - b) for a, b in zip(trial, pose, strict=True))
+            if not (
+                trial_size < CHORD_CONTRACTION * size or (self.redundant and step < CHORD_CONTRACTION * moved)
+            ):
                 return None
-            pose, r, size = trial, r_trial, trial_size
-            if size <= self.tol_m:
+            pose, r, size, moved = trial, r_trial, trial_size, step
+            if size <= self.tol_m or (self.redundant and step <= self.tol_m):
                 return pose, r, steps
         return None
 
@@ -210,6 +220,8 @@ class NewtonFk:
             if math.isfinite(cost_trial) and cost_trial < cost:
                 pose, r, jac, cost = trial, r_trial, jac_trial, cost_trial
                 damping = 0.0 if damping <= 1e-6 else damping / 10
+                if self.redundant and max(map(abs, step)) <= self.tol_m:
+                    break  # the least-squares fit: converged in its pose
             else:
                 damping = max(10 * damping, 1e-6)
                 if damping > 1e8:

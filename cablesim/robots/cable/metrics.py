@@ -42,11 +42,25 @@ TRACE_SCHEMA = {
     "fk_time_s": "wall time of the tick's forward kinematics (s)",
     "fk_error_norm": "position part of fk_error, its length (m)",
     "estimate_error_norm": "position part of estimate_error, its length (m)",
+    "stretch": "with plant.cable_model=elastic: each cable's stretch L - L0 (m)",
+    "stretch_pose_error": "with elastic cables: the position error an FK that took the paid-out lengths for "
+    "the geometric ones would make, first order (m)",
+    "winch_torque": "with plant.winch=motor: each drum's motor torque (N m; positive winds in)",
+    "drum_speed": "with plant.winch=motor: each drum's speed (rad/s; positive winds in)",
+    "paid_out": "with plant.winch=motor: each cable's unstretched length L0 from its encoder (m)",
+    "tension_request": "with plant.winch=motor: the tension each winch was asked for (N); 'tension' is "
+    "what its load cell measured",
     "failed_cables": "with plant.cable_failure: the cables the robot has detected slack (1 each)",
     "const_umax": "upper tension bound of each cable (N), the motors' ctrlrange",
+    "const_umin": "lower tension bound of each cable (N), the motors' ctrlrange",
     "const_anchor_box": "the anchors' box, rows min and max of x, y, z (m): z from the floor (0) up",
     "const_settle_time": "settled metrics count from this time on (s)",
 }
+
+
+def tension_floor(trace: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Each cable's lower tension bound (a trace written before robots had one: 0)."""
+    return np.asarray(trace["const_umin"]) if "const_umin" in trace else np.zeros_like(trace["const_umax"])
 
 
 def metrics(trace: Mapping[str, np.ndarray]) -> dict:
@@ -57,8 +71,8 @@ def metrics(trace: Mapping[str, np.ndarray]) -> dict:
     pos_err = trace["position_error"]
     settled = t >= float(trace["const_settle_time"])
     cmd = trace["command"]
-    umax = trace["const_umax"]
-    violations = np.any((cmd < -1e-6) | (cmd > umax + 1e-6), axis=1)
+    umax, umin = trace["const_umax"], tension_floor(trace)
+    violations = np.any((cmd < umin - 1e-6) | (cmd > umax + 1e-6), axis=1)
     return {
         "position_rms_m": rms(pos_err),
         "position_rms_settled_m": rms(pos_err[settled]) if settled.any() else None,
@@ -74,6 +88,7 @@ def metrics(trace: Mapping[str, np.ndarray]) -> dict:
         if "event_kind" in trace
         else 0,
         **sensing_metrics(trace),
+        **elastic_metrics(trace, settled),
         **failure_metrics(trace),
     }
 
@@ -84,12 +99,8 @@ def health(metrics: dict) -> list[tuple[str, str]]:
     it counts as degraded only: five cables cannot hold six degrees of freedom)."""
     out = []
     if metrics.get("tension_violation_ticks"):
-        out.append(
-            (
-                "degraded",
-                f"{metrics['tension_violation_ticks']} ticks requested tensions outside [0, umax] (clamped)",
-            )
-        )
+        ticks = metrics["tension_violation_ticks"]
+        out.append(("degraded", f"{ticks} ticks requested tensions outside their bounds (clamped)"))
     if metrics.get("cable_failures"):
         out.append(("degraded", f"{metrics['cable_failures']} cable(s) failed during the run"))
     if metrics.get("fk_failures"):
@@ -101,6 +112,24 @@ def health(metrics: dict) -> list[tuple[str, str]]:
         out.append(("failed", f"settled position error up to {worst:.3g} m"))
     elif worst is not None and worst > SETTLED_ERROR_DEGRADED_M:
         out.append(("degraded", f"settled position error up to {worst * 1e3:.3g} mm"))
+    return out
+
+
+def elastic_metrics(trace: Mapping[str, np.ndarray], settled: np.ndarray) -> dict:
+    """With elastic cables: the stretch, the pose error ignoring it would make, slack ticks;
+    with motor winches the settled tension tracking error (measured minus requested)."""
+    if "stretch" not in trace:
+        return {}
+    out = {
+        "stretch_max_m": float(np.max(trace["stretch"])),
+        "stretch_pose_error_max_m": float(np.max(trace["stretch_pose_error"])),
+        "stretch_pose_error_median_m": float(np.median(trace["stretch_pose_error"])),
+        "slack_ticks": int(np.count_nonzero(np.any(trace["stretch"] <= 0.0, axis=1))),
+    }
+    if "tension_request" in trace and settled.any():
+        error = trace["tension"][settled] - trace["tension_request"][settled]
+        out["tension_tracking_rms_settled_N"] = rms(error.ravel())
+        out["tension_tracking_max_settled_N"] = float(np.max(np.abs(error)))
     return out
 
 

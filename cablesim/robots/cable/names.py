@@ -1,5 +1,6 @@
-"""The names in the cable robot's MJCF (models/cable_robot.xml) that the code reads: one place,
-so that a renamed element is one edit. Cables are numbered from 1."""
+"""The names in a cable robot's MJCF (generated from its description by
+:mod:`cablesim.robots.cable.model_builder`) that the code reads: one place, so that a renamed
+element is one edit. Cables are numbered from 1."""
 
 from __future__ import annotations
 
@@ -17,10 +18,30 @@ def attachment(i: int) -> str:
     return f"attach_{i}"
 
 
+def cable(i: int) -> str:
+    """The spatial tendon of cable ``i``."""
+    return f"cable_{i}"
+
+
 def motor(i: int) -> str:
     """The actuator pulling cable ``i`` (its ctrlrange is [0, umax])."""
     return f"tension_{i}"
 
 
-TENSION_SENSORS = "tension"  # the tendon force sensors tension_1 .. tension_6
-LENGTH_SENSORS = "length"  # the tendon length sensors length_1 .. length_6
+def spring(i: int) -> str:
+    """The actuator that is cable ``i``'s elastic force."""
+    return f"elastic_{i}"
+
+
+def drum(i: int) -> str:
+    """The slide joint (and body) of cable ``i``'s drum."""
+    return f"drum_{i}"
+
+
+def winch_motor(i: int) -> str:
+    """The motor of cable ``i``'s drum (control: its torque, N m)."""
+    return f"winch_{i}"
+
+
+TENSION_SENSORS = "tension"  # the tendon force sensors tension_1 .. tension_m
+LENGTH_SENSORS = "length"  # the tendon length sensors length_1 .. length_m

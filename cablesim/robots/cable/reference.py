@@ -175,10 +175,21 @@ class CsvReference:
 SHIPPED = {"circle": "cable_reference_circle.csv"}  # task.reference names of shipped CSVs (models/)
 
 
-def defined_reference(source: str):
-    """``"paper"``, the name of a shipped reference (``SHIPPED``) or a CSV path, over its span."""
+def defined_reference(source: str, model=None, task=None):
+    """``"paper"``, ``"tour"`` (of ``model``'s workspace, :mod:`cablesim.robots.cable.tour`), the
+    name of a shipped reference (``SHIPPED``) or a CSV path, over its span."""
     if source == "paper":
         return PaperReference()
+    if source == "tour":
+        from cablesim.robots.cable.dynamics import CableRobotParameters
+        from cablesim.robots.cable.tour import workspace_tour
+
+        if model is None:
+            raise SettingsError("task.reference=tour needs the robot's model")
+        if task is None:
+            raise SettingsError("task.reference=tour needs the task")
+        start = initial_pose(task, model)[:3]
+        return workspace_tour(CableRobotParameters.from_model(model), start, task.tour_without)
     if source in SHIPPED:
         from cablesim.model_files import shipped_model
 
@@ -186,10 +197,25 @@ def defined_reference(source: str):
     return CsvReference(source)
 
 
-def make_reference(task) -> EndingReference:
-    """The task's reference (``task.reference``), held after its end as ``task.reference_stop``
-    says."""
-    return EndingReference(defined_reference(task.reference), task.reference_stop)
+def make_reference(task, model=None) -> EndingReference:
+    """The task's reference (``task.reference``) on the robot ``model`` (a tour needs it), held
+    after its end as ``task.reference_stop`` says."""
+    return EndingReference(defined_reference(task.reference, model, task), task.reference_stop)
+
+
+def start_position(model) -> np.ndarray:
+    """The platform frame's position at t = 0 (the compiled body's position: the description's
+    start, at the centre of mass)."""
+    from cablesim.robots.cable import names
+
+    return np.array(model.body(names.PLATFORM).pos, dtype=float)
+
+
+def initial_pose(task, model) -> np.ndarray:
+    """``task.initial_pose``, or the description's start, level."""
+    if task.initial_pose is not None:
+        return np.asarray(task.initial_pose, dtype=float)
+    return np.concatenate([start_position(model), np.zeros(3)])
 
 
 def reference_positions(reference, duration: float) -> np.ndarray:

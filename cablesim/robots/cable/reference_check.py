@@ -9,7 +9,7 @@ import numpy as np
 from cablesim.errors import SettingsError
 from cablesim.robots.cable.dynamics import CableRobotParameters, structure_matrix_batch
 from cablesim.robots.cable.reference import make_reference
-from cablesim.robots.cable.wrench_workspace import static_tensions, tension_margin
+from cablesim.robots.cable.wrench_zonotope import margins
 from cablesim.rotations import rotation_from_euler
 
 SAMPLES_PER_S = 100
@@ -21,7 +21,7 @@ def sample_times(duration: float) -> np.ndarray:
 
 
 def structure_batch(params: CableRobotParameters, rot: np.ndarray):
-    """points (n, 3) -> structure matrices (n, 6, 6) at the fixed rotation ``rot``."""
+    """points (n, 3) -> structure matrices (n, 6, m) at the fixed rotation ``rot``."""
     return lambda points: structure_matrix_batch(params, points, rot)
 
 
@@ -34,13 +34,11 @@ def frame_box(params: CableRobotParameters) -> tuple[np.ndarray, np.ndarray]:
 
 
 def static_margins(params: CableRobotParameters, poses: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """Per pose, the static tensions' smallest distance to [0, umax] (N; < 0: infeasible)."""
-    margin = np.empty(len(poses))
-    for eta in np.unique(poses[:, 3:], axis=0):  # one batch per distinct orientation
-        rows = np.all(poses[:, 3:] == eta, axis=1)
-        u, _ = static_tensions(structure_batch(params, rotation_from_euler(eta)), poses[rows, :3], wrench)
-        margin[rows] = tension_margin(u, params.tension_max)
-    return margin
+    """Per pose, how far bounded tensions are from holding it (N; < 0: infeasible): the exact
+    margin of :func:`cablesim.robots.cable.wrench_zonotope.margins` (m = 6: the static tensions'
+    smallest distance to their bounds)."""
+    jac = structure_matrix_batch(params, poses[:, :3], rotation_from_euler(poses[:, 3:]))
+    return margins(jac, np.broadcast_to(wrench, (len(poses), 6)), params.tension_min, params.tension_max)
 
 
 def _point(p: np.ndarray) -> str:
@@ -54,7 +52,7 @@ def check_reference(model: mujoco.MjModel, task, duration: float) -> str | None:
     instead, and ``"off"`` skips it (the box is always checked)."""
     params = CableRobotParameters.from_model(model)
     t = sample_times(duration)
-    poses, _, _ = make_reference(task).sample(t)
+    poses, _, _ = make_reference(task, model).sample(t)
     low, high = frame_box(params)
     out_of_box = np.any((poses[:, :3] < low) | (poses[:, :3] > high), axis=1)
     if out_of_box.any():
@@ -73,7 +71,7 @@ def check_reference(model: mujoco.MjModel, task, duration: float) -> str | None:
     i = int(np.argmax(margin < 0))
     line = (
         f"task.reference={task.reference!r} leaves the wrench-feasible workspace at t = {t[i]:.2f} s, "
-        f"at {_point(poses[i])}: holding it needs tensions {-margin[i]:.1f} N outside [0, umax] "
+        f"at {_point(poses[i])}: holding it needs tensions {-margin[i]:.1f} N outside their bounds "
         "(task.workspace_check=warn runs it anyway)"
     )
     if task.workspace_check == "refuse":

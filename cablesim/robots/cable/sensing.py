@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cablesim.robots.cable.dynamics import N_CABLES, CableRobotDynamics
+from cablesim.robots.cable.dynamics import CableRobotDynamics
 from cablesim.robots.cable.estimation.faults import SensorFaults
 from cablesim.robots.cable.estimation.kalman import DoubleIntegratorKalman
 from cablesim.robots.cable.kinematics import FkResult, NewtonFk
@@ -53,15 +53,17 @@ class LengthSensing:
     ):
         self.dyn = CableRobotDynamics.from_model(nominal)
         self.faults = faults
-        self.newton = NewtonFk(self.dyn.params)  # the solver, or the fit check of a network pose
+        # the lengths' stated noise: white noise and an encoder's quantization (q^2 / 12)
+        stated = math.hypot(faults.noise_std, faults.resolution / math.sqrt(12))
+        # a least-squares fit to m > 6 lengths misses them by their noise: a pose fits within 6 sigma
+        fit = max(1e-6, 6 * stated) if self.dyn.params.n_cables > 6 else 1e-6
+        self.newton = NewtonFk(self.dyn.params, fit_m=fit)  # the solver, or the fit check of a network pose
         self.refine = "newton" in task.fk
         self.network = None
         if "network" in task.fk:  # trained once (with a message) when the cache lacks it
             from cablesim.robots.cable.fk_network import load_or_train
 
             self.network, _, _ = load_or_train(nominal, task)
-        # the lengths' stated noise: white noise and an encoder's quantization (q^2 / 12)
-        stated = math.hypot(faults.noise_std, faults.resolution / math.sqrt(12))
         self.length_std = max(stated, LENGTH_STD_FLOOR)
         self.stated = (task.estimator_position_noise, task.estimator_angle_noise)
         self.filter = DoubleIntegratorKalman(
@@ -71,7 +73,7 @@ class LengthSensing:
             rate_std=np.full(6, INITIAL_RATE_STD),
         )
         self.t_last: float | None = None
-        self.last_tensions = np.zeros(N_CABLES)
+        self.last_tensions = np.zeros(self.dyn.params.n_cables)
 
     def fk_pose_std(self, pose: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         """The FK pose's standard deviations: white length noise sigma_l through the inverse
@@ -81,7 +83,8 @@ class LengthSensing:
         if position is not None and angle is not None:
             return np.array([position] * 3 + [angle] * 3)
         _, rows = self.newton.residual_and_jacobian(pose.tolist(), lengths.tolist())
-        inverse = np.linalg.inv(np.array(rows))
+        jac = np.array(rows)  # m > 6: the least-squares fit's J^+, J^+ J^+T = (J^T J)^-1
+        inverse = np.linalg.inv(jac) if jac.shape[0] == jac.shape[1] else np.linalg.pinv(jac)
         std = self.length_std * np.sqrt(np.einsum("ij,ij->i", inverse, inverse))
         if position is not None:
             std[:3] = position
@@ -103,9 +106,12 @@ class LengthSensing:
             return FkResult(pose, 0, miss, False, f"network pose misses the lengths by {miss:.3g} m")
         return FkResult(pose, 0, miss, True)
 
-    def reset(self, true_lengths: np.ndarray, t: float, initial_pose: np.ndarray) -> Estimate:
-        """Start from the first measurement; the platform is assumed at rest."""
+    def reset(self, true_lengths: np.ndarray, t: float, initial_pose: np.ndarray, correct=None) -> Estimate:
+        """Start from the first measurement; the platform is assumed at rest. ``correct`` maps
+        the measured lengths to the FK's (an elastic cable's stretch added; None: as measured)."""
         lengths = self.faults.apply(true_lengths)
+        if correct is not None:
+            lengths = correct(lengths)
         self.newton.reset(initial_pose)
         start = time.perf_counter()
         fk = self.forward_kinematics(lengths, np.asarray(initial_pose, dtype=float))
@@ -115,7 +121,7 @@ class LengthSensing:
         self.filter.initial_var = (10 * fk_std) ** 2
         self.filter.reset(start_pose)
         self.t_last = t
-        self.last_tensions = np.zeros(N_CABLES)
+        self.last_tensions = np.zeros(self.dyn.params.n_cables)
         return self._estimate(lengths, fk, fk_time, fk_std if fk.ok else np.full(6, np.inf))
 
     def _estimate(self, lengths: np.ndarray, fk: FkResult, fk_time: float, fk_std: np.ndarray) -> Estimate:
@@ -128,7 +134,7 @@ class LengthSensing:
         """The tensions applied over the coming period (the filter's known input)."""
         self.last_tensions = np.array(tensions, dtype=float)
 
-    def step(self, true_lengths: np.ndarray, t: float) -> Estimate:
+    def step(self, true_lengths: np.ndarray, t: float, correct=None) -> Estimate:
         assert self.t_last is not None, "LengthSensing.reset comes first"
         dt = t - self.t_last
         if dt > 0:
@@ -136,6 +142,8 @@ class LengthSensing:
             self.filter.predict(drift + gain @ self.last_tensions, dt)
         self.t_last = t
         lengths = self.faults.apply(true_lengths)
+        if correct is not None:
+            lengths = correct(lengths)
         start = time.perf_counter()
         fk = self.forward_kinematics(lengths, self.filter.position)
         fk_time = time.perf_counter() - start

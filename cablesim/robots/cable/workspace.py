@@ -59,7 +59,13 @@ def compute(model: mujoco.MjModel, orientation, wrench, resolution: int) -> tupl
     w = required_wrench(params, check_wrench(wrench))
     low, high = frame_box(params)
     ws = wrench_feasible_workspace(
-        structure_batch(params, rotation_from_euler(eta)), w, params.tension_max, low, high, resolution
+        structure_batch(params, rotation_from_euler(eta)),
+        w,
+        params.tension_min,
+        params.tension_max,
+        low,
+        high,
+        resolution,
     )
     return ws, {
         "orientation_rad": eta.tolist(),
@@ -74,7 +80,7 @@ def reference_check(model: mujoco.MjModel, task, duration: float, wrench) -> dic
     params = CableRobotParameters.from_model(model)
     w = required_wrench(params, check_wrench(wrench))
     t = sample_times(duration)
-    poses, _, _ = make_reference(task).sample(t)
+    poses, _, _ = make_reference(task, model).sample(t)
     margin = static_margins(params, poses, w)
     outside = margin < 0
     intervals = []

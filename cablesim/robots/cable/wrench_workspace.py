@@ -69,6 +69,18 @@ def static_tensions(
     return u, singular
 
 
+def closed_form_batch(jac: np.ndarray, wrench: np.ndarray, umin: np.ndarray, umax: np.ndarray) -> np.ndarray:
+    """Pott's closed form for a batch, (n, 6, m) and (n, 6) -> (n, m): u_m + J^+ (w - J u_m)."""
+    mid = 0.5 * (umin + umax)
+    rest = wrench - jac @ mid
+    gram = jac @ np.swapaxes(jac, 1, 2)
+    ok = np.linalg.cond(gram) < 1e20
+    u = np.full((len(jac), jac.shape[2]), np.nan)
+    sol = np.linalg.solve(gram[ok], rest[ok][..., None])
+    u[ok] = mid + (np.swapaxes(jac[ok], 1, 2) @ sol)[..., 0]
+    return u
+
+
 def tension_margin(u: np.ndarray, umax: np.ndarray) -> np.ndarray:
     """min over cables of min(u_i, umax_i - u_i), -inf for a NaN row."""
     margin = np.minimum(u, umax - u).min(axis=1)
@@ -78,27 +90,45 @@ def tension_margin(u: np.ndarray, umax: np.ndarray) -> np.ndarray:
 def wrench_feasible_workspace(
     structure: Callable[[np.ndarray], np.ndarray],
     wrench: np.ndarray,
+    umin: np.ndarray,
     umax: np.ndarray,
     low: np.ndarray,
     high: np.ndarray,
     resolution: int,
 ) -> Workspace:
-    """The grid of ``resolution``^3 cells over [low, high], each tested at its centre."""
+    """The grid of ``resolution``^3 cells over [low, high], each tested at its centre, for any
+    number of cables: the margin is the exact one of the reachable wrenches' zonotope
+    (:func:`cablesim.robots.cable.wrench_zonotope.margins`), the tensions Pott's closed form."""
+    from cablesim.robots.cable.wrench_zonotope import margins
+
     axes = cell_axes(np.asarray(low, float), np.asarray(high, float), resolution)
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    u, _ = static_tensions(structure, grid, wrench)
-    margin = tension_margin(u, umax)
+    jac = structure(grid)
+    target = np.broadcast_to(wrench, (len(grid), 6))
+    margin = margins(jac, target, umin, umax)
+    u = closed_form_batch(jac, target, umin, umax)
+    u[~np.isfinite(margin)] = np.nan
     shape = (resolution,) * 3
     cell = float(np.prod((np.asarray(high, float) - np.asarray(low, float)) / resolution))
     return Workspace(axes, cell, u.reshape(*shape, -1), margin.reshape(shape), margin.reshape(shape) >= 0)
 
 
-def lp_feasible(jac: np.ndarray, wrench: np.ndarray, umax: np.ndarray) -> bool:
-    """Is there a ``u`` with ``0 <= u <= umax`` and ``J u = wrench``? (HiGHS, zero objective)."""
+def lp_feasible(
+    jac: np.ndarray, wrench: np.ndarray, umax: np.ndarray, umin: np.ndarray | None = None
+) -> bool:
+    """Is there a ``u`` with ``umin <= u <= umax`` (``umin`` None: 0) and ``J u = wrench``?"""
+    return feasible_tensions(jac, wrench, np.zeros(jac.shape[1]) if umin is None else umin, umax) is not None
+
+
+def feasible_tensions(
+    jac: np.ndarray, wrench: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray | None:
+    """Tensions ``lo <= u <= hi`` with ``J u = wrench`` from a linear program (scipy's HiGHS, zero
+    objective), or None where none exist: the oracle the other methods are tested against."""
     from scipy.optimize import linprog
 
     m = jac.shape[1]
     result = linprog(
-        np.zeros(m), A_eq=jac, b_eq=wrench, bounds=list(zip(np.zeros(m), umax, strict=True)), method="highs"
+        np.zeros(m), A_eq=jac, b_eq=wrench, bounds=list(zip(lo, hi, strict=True)), method="highs"
     )
-    return result.status == 0
+    return result.x if result.status == 0 else None
