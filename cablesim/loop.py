@@ -73,13 +73,14 @@ def steps_per_tick(model: mujoco.MjModel, period: float) -> int:
 
 
 _W = mujoco.mjtWarning
-_BAD_STATE = slice(int(_W.mjWARN_BADQPOS), int(_W.mjWARN_BADQACC) + 1)  # BADQPOS, BADQVEL, BADQACC
-assert int(_W.mjWARN_BADQVEL) == int(_W.mjWARN_BADQPOS) + 1
+# BADQPOS, BADQVEL, BADQACC and BADCTRL (MuJoCo zeroes a non-finite or huge control and goes on)
+_BAD_STATE = slice(int(_W.mjWARN_BADQPOS), int(_W.mjWARN_BADCTRL) + 1)
+assert int(_W.mjWARN_BADCTRL) == int(_W.mjWARN_BADQPOS) + 3
 
 
 def _bad_state_count(counts: np.ndarray) -> int:
-    """MuJoCo resets a non-finite or huge state itself and only counts a warning: read the
-    counters (``counts`` is the live view ``data.warning.number``)."""
+    """MuJoCo resets a non-finite or huge state, and zeroes such a control, itself and only
+    counts a warning: read the counters (``counts`` is the live view ``data.warning.number``)."""
     return sum(counts[_BAD_STATE].tolist())
 
 
@@ -177,7 +178,8 @@ class Stepper:
                     on_step(data)
         if _bad_state_count(self.warnings) > self.bad_before:
             raise SimulationDiverged(
-                f"simulation diverged at t = {data.time:.4f} s (non-finite or huge state; MuJoCo reset it)"
+                f"simulation diverged at t = {data.time:.4f} s "
+                "(non-finite or huge state or control; MuJoCo reset it)"
             )
         return tick
 

@@ -191,3 +191,67 @@ def test_encoder_lengths_with_the_stretch_corrected_give_the_ideal_sensing_run()
     assert off > 10 * np.max(np.abs(corrected["fk_error"][:, :3]))
     # the metric says how large the error of ignoring the stretch is, to first order
     assert np.median(raw["stretch_pose_error"]) == pytest.approx(np.median(raw["fk_error_norm"]), rel=0.2)
+
+
+@pytest.mark.parametrize("robot", ["seed", "ipanema2", "cogiro", "robocrane"])
+def test_a_drum_pays_out_any_cable_the_frame_allows_without_folding_its_branch(robot):
+    """The tendon is L + b0 + s for every pay-out s down to minus the longest cable the frame
+    allows (the anchors' diameter plus the platform's reach): the drum's branch b0 never
+    passes through its anchor, where |b0 + s| would grow again and a paid-out cable stretch."""
+    from cablesim.robots.cable import CablePlant, CableRobot, names
+    from cablesim.robots.cable.settings import edit_plant
+
+    plant = CablePlant(robot=robot, cable_model="elastic", winch="motor")
+    spec = CableRobot.model_spec(plant=plant)
+    edit_plant(spec, plant, np.random.default_rng(0))
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    m = sum(1 for i in range(model.ntendon) if model.tendon(i).name.startswith("cable"))
+    anchors = np.array([model.site(names.anchor(i + 1)).pos for i in range(m)])
+    reach = max(np.linalg.norm(model.site(names.attachment(i + 1)).pos) for i in range(m))
+    longest = float(np.max(np.linalg.norm(anchors[:, None] - anchors[None], axis=-1))) + reach
+    for pay_out in (0.0, 0.15, 0.5 * longest, longest):
+        for i in range(m):
+            data.qpos[model.joint(names.drum(i + 1)).qposadr[0]] = -pay_out
+        mujoco.mj_forward(model, data)
+        for i in range(m):
+            geometric = np.linalg.norm(
+                data.site(names.anchor(i + 1)).xpos - data.site(names.attachment(i + 1)).xpos
+            )
+            branch = np.linalg.norm(model.site(f"drum_site_{i + 1}").pos)
+            assert data.ten_length[model.tendon(names.cable(i + 1)).id] == pytest.approx(
+                geometric + branch - pay_out, abs=1e-9
+            )
+
+
+def test_a_drum_paid_out_past_its_branch_stops_the_run():
+    from cablesim.errors import SimulationDiverged
+    from cablesim.robots.cable import CablePlant, CableRobot, names
+    from cablesim.robots.cable.settings import edit_plant
+
+    plant = CablePlant(cable_model="elastic", winch="motor")
+    spec = CableRobot.model_spec(plant=plant)
+    edit_plant(spec, plant, np.random.default_rng(0))
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    drive = winch.WinchDrive(model, 6)
+    drive.reset(data, np.full(6, 20.0))
+    data.qpos[model.joint(names.drum(4)).qposadr[0]] = -1.01 * drive.branch[3]
+    with pytest.raises(SimulationDiverged, match="cable 4 paid out"):
+        drive.before_step(data)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["cable-seed", "cable-ipanema2"])
+def test_motor_winches_hold_the_closed_loop(scenario):
+    """Elastic cables on motor winches, iol-lmpc asking for tensions: settled within 0.5 mm,
+    no cable slack, no request outside the bounds; the load cells follow the requests."""
+    import cablesim
+
+    run = cablesim.run(scenario, settings={"plant.cable_model": "elastic", "plant.winch": "motor"})
+    m = run.metrics
+    assert m["position_rms_settled_m"] <= 5e-4
+    assert m["slack_ticks"] == 0
+    assert m["tension_violation_ticks"] == 0
+    assert m["tension_tracking_rms_settled_N"] < 1.0

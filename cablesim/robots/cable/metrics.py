@@ -116,15 +116,20 @@ def health(metrics: dict) -> list[tuple[str, str]]:
 
 
 def elastic_metrics(trace: Mapping[str, np.ndarray], settled: np.ndarray) -> dict:
-    """With elastic cables: the stretch, the pose error ignoring it would make, slack ticks;
-    with motor winches the settled tension tracking error (measured minus requested)."""
+    """With elastic cables: the stretch, the pose error ignoring it would make, the ticks on
+    which a cable asked to pull above its lower bound is slack (one at its bound may be: the
+    seed's is 0 N); with motor winches the settled tension tracking error (measured minus
+    requested)."""
     if "stretch" not in trace:
         return {}
+    m = trace["stretch"].shape[1]
+    request = trace["tension_request"] if "tension_request" in trace else trace["ctrl"][:, :m]
+    pulling = request > tension_floor(trace) + 1e-6
     out = {
         "stretch_max_m": float(np.max(trace["stretch"])),
         "stretch_pose_error_max_m": float(np.max(trace["stretch_pose_error"])),
         "stretch_pose_error_median_m": float(np.median(trace["stretch_pose_error"])),
-        "slack_ticks": int(np.count_nonzero(np.any(trace["stretch"] <= 0.0, axis=1))),
+        "slack_ticks": int(np.count_nonzero(np.any((trace["stretch"] <= 0.0) & pulling, axis=1))),
     }
     if "tension_request" in trace and settled.any():
         error = trace["tension"][settled] - trace["tension_request"][settled]

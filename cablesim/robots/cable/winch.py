@@ -37,8 +37,8 @@ cell measured at the last physics step, and friction compensation from its encod
 saturated at the torque limit (the integral stops winding up there) and, at the speed limit,
 at the torque that holds the speed. With the platform held, T / T* = (1 + Kp)(k + c s) /
 (M s^2 + (c (1 + Kp) + b / r^2) s + k (1 + Kp)) (M = J / r^2): the cable's zero cancels its slow
-pole, so the tension follows its request up to ~ c (1 + Kp) / M (~200 Hz for the defaults);
-Kp is bounded by the explicit loop's step, Kp c dt / M < 1.
+pole, so the tension follows its request up to ~ c (1 + Kp) / M (~1 kHz for the defaults on the
+seed robot's 2-3 m cables); Kp is bounded by the explicit loop's step, Kp c dt / M < 1.
 """
 
 from __future__ import annotations
@@ -48,11 +48,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from cablesim.errors import ModelError, SettingsError
+from cablesim.errors import ModelError, SettingsError, SimulationDiverged
 from cablesim.robots.cable import names
 from cablesim.robots.cable.description import GRAVITY, WINCH_DEFAULTS
 
-BRANCH_M = 0.15  # m: the drawn branch from an anchor to its drum at s = 0
+BRANCH_SPAN = 2.0  # the branch from an anchor to its drum at s = 0, in frame diameters (below)
 WINCH_KEYS = tuple(WINCH_DEFAULTS)
 USER_WINCH = slice(2, 2 + len(WINCH_KEYS))  # the winch's entries of a tendon's user data
 TENSION_KP = 3.0  # the PI loop's proportional gain on the tension error
@@ -92,6 +92,9 @@ def add_winches(spec: mujoco.MjSpec, m: int) -> None:
     spec.option.timestep = TIMESTEP
     anchors = np.array([spec.site(names.anchor(i + 1)).pos for i in range(m)], dtype=float)
     centre = anchors.mean(axis=0)
+    # b0 = 2 frame diameters: a cable paid out by s < -b0 would fold its branch back through its
+    # anchor (the branch's length |b0 + s| grows again), and no cable inside the frame is as long
+    branch = BRANCH_SPAN * float(np.max(np.linalg.norm(anchors[:, None] - anchors[None], axis=-1)))
     for i in range(1, m + 1):
         tendon = spec.tendon(names.cable(i))
         user = np.asarray(tendon.userdata, dtype=float)
@@ -110,7 +113,7 @@ def add_winches(spec: mujoco.MjSpec, m: int) -> None:
         viscous, coulomb = winch["viscous"] / r**2, winch["coulomb"] / r
         body.add_joint(name=names.drum(i), type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis.tolist(),
                        damping=[viscous, 0, 0], frictionloss=coulomb)  # fmt: skip
-        body.add_site(name=f"drum_site_{i}", pos=(BRANCH_M * axis).tolist(), size=[0.02, 0, 0])
+        body.add_site(name=f"drum_site_{i}", pos=(branch * axis).tolist(), size=[0.02, 0, 0])
         tendon.wrap_pulley(1.0)
         tendon.wrap_site(f"winch_base_{i}")
         tendon.wrap_site(f"drum_site_{i}")
@@ -192,6 +195,7 @@ class WinchDrive:
         self.qadr = np.array([j.qposadr[0] for j in joints])
         self.vadr = np.array([j.dofadr[0] for j in joints])
         self.tendon = np.array(tendons)
+        self.branch = np.array([np.linalg.norm(model.site(f"drum_site_{i + 1}").pos) for i in range(m)])
         self.r = w.radius
         self.speed_limit = w.speed_max * w.radius  # m/s on the slide
         self.l_start = np.zeros(m)  # the geometric lengths at the start: the encoders' zero
@@ -205,7 +209,7 @@ class WinchDrive:
     def reset(self, data: mujoco.MjData, tensions: np.ndarray) -> None:
         """At the start pose (after mj_forward, drums at 0): wind each cable in by its stretch
         under ``tensions``, so the platform starts held."""
-        self.l_start = data.ten_length[self.tendon] - BRANCH_M
+        self.l_start = data.ten_length[self.tendon] - self.branch
         self.rest = data.ten_length[self.tendon].copy()
         stretch = tensions * self.l_start / (self.ea + tensions)  # e = T L0 / EA with L0 = L - e
         data.qpos[self.qadr] = stretch
@@ -240,6 +244,11 @@ class WinchDrive:
     def before_step(self, data: mujoco.MjData) -> None:
         s = data.qpos[self.qadr]
         v = data.qvel[self.vadr]
+        if np.any(s <= -self.branch):
+            i = int(np.argmin(s + self.branch))
+            raise SimulationDiverged(
+                f"cable {i + 1} paid out {-s[i]:.3g} m, past its drum's {self.branch[i]:.3g} m branch"
+            )
         self._set_springs(data, s)
         w = self.winches
         wanted = data.ctrl[self.request]
