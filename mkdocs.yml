@@ -27,6 +27,7 @@ nav:
       - The cable robot: robots/cable.md
       - Any cable robot: robots/any-cable-robot.md
       - The brachiation robot: robots/brachiation.md
+      - On a power line: robots/powerline.md
   - Controllers:
       - iol-lmpc: controllers/iol-lmpc.md
       - iol-pd: controllers/iol-pd.md

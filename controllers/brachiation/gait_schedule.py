@@ -68,6 +68,7 @@ class GaitSchedule:
                 end_body=(gait.states[0] + turns)[[2, 5]],
                 guess=replace(gait, states=gait.states + turns),
                 line=line,
+                slope=obs.line_slope,
             )
             hits.append(plan.cache_hit)
             self.opening.append(plan)

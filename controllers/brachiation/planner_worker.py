@@ -22,7 +22,8 @@ from controllers.brachiation.swing_plan import PlannerSettings, SwingPlan, plan_
 @dataclass(frozen=True)
 class ReplanRequest:
     """One replan: from ``start`` back onto the gait ``guess`` (its body state ``end_body`` at
-    the end); ``line`` is the line's height above the fixed hand."""
+    the end); ``line`` is the line's height above the fixed hand at the grasp point, ``slope``
+    its rise per metre."""
 
     chain: LinkChain
     spacing: float
@@ -33,11 +34,13 @@ class ReplanRequest:
     end_body: np.ndarray
     guess: SwingPlan
     line: float
+    slope: float = 0.0
 
     def plan(self) -> SwingPlan:
         return plan_swing(
             self.chain, self.spacing, self.u_max, self.theta_max, self.settings, kind="replan",
             start=self.start, end_body=self.end_body, guess=self.guess, cache=False, line=self.line,
+            slope=self.slope,
         )  # fmt: skip
 
 

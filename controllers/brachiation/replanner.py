@@ -40,15 +40,18 @@ class Replanner:
         self.last_request = -np.inf
         self.replans = 0
 
-    def submit(self, hand: int, start: np.ndarray, line: float) -> concurrent.futures.Future:
+    def submit(
+        self, hand: int, start: np.ndarray, line: float, slope: float = 0.0
+    ) -> concurrent.futures.Future:
         """A plan from ``start`` back onto the goal's gait (``line``: the line's height above the
-        fixed hand), in the worker (async) or at once (sync)."""
+        fixed hand at the grasp point, ``slope`` its rise per metre), in the worker (async) or at
+        once (sync)."""
         gait, spacing = self.goal(hand)
         shifted = gait.in_turns_of(start)
         m = self.model
         request = ReplanRequest(
             m.chains[hand], spacing, m.torque_max, m.theta_max, self.settings.planner,
-            start.copy(), shifted.states[0][[2, 5]], shifted, line,
+            start.copy(), shifted.states[0][[2, 5]], shifted, line, slope,
         )  # fmt: skip
         if self.settings.replan == "async":
             return planner_worker.submit(request)
@@ -84,7 +87,7 @@ class Replanner:
         lead = 0 if tracker is None else min(round(s.replan_lead / self.period), s.horizon)
         start = x_meas if lead == 0 else tracker.x_bar[lead - 1]  # the guess is already shifted
         line = float(obs.target_relative[1])
-        self.pending = (self.submit(obs.fixed_hand, start, line), obs.t + lead * self.period)
+        self.pending = (self.submit(obs.fixed_hand, start, line, obs.line_slope), obs.t + lead * self.period)
 
     def plan_next_phase(self, obs, tracker, stage: int) -> None:
         """Before the catch: the next swing planned from the grasp the RTI predicts (its state
@@ -104,7 +107,7 @@ class Replanner:
         grasp_height = free_hand_position(chain, tracker.x_bar[stage][:3])[1]
         line = float(obs.target_relative[1] - grasp_height)  # above the hand that will grasp
         self.replans += 1
-        self.upcoming = (key, self.submit(key[0], start, line))
+        self.upcoming = (key, self.submit(key[0], start, line, obs.line_slope))
 
     def enter_phase(self, key: tuple[int, int], t: float) -> bool:
         """A new phase: the plan asked for before its catch is the one in flight, its time from

@@ -205,6 +205,9 @@ class LineSource:
         """The opening's plan, then the library's swing from the spacing just made to the one
         chosen (None: no grasp left on the line, rest)."""
         self.fixed = np.asarray(obs.fixed_hand_position, dtype=float)
+        if obs.line_under_fixed is not None:  # a moving line: the hand where it is on the line, the
+            # line drawn at the view's height (the obstacles ride on it)
+            self.fixed = np.array([self.fixed[0], self.view.line_y + self.fixed[1] - obs.line_under_fixed])
         if obs.grasps < len(self.opening.opening) or first:
             self.target_x = None
             return self.opening.phase_plan(obs, x_meas, first)

@@ -8,10 +8,12 @@ chain coordinates, with the line at height h above the fixed hand:
     subject to  x_{k+1} = F(x_k, u_k, T/N)                          (eq. 3, RK4)
                 hand(x_N) = (d, h - depth)                          (the grasp point)
                 |u_k| <= u_max, |theta2_k| <= theta_max - margin    (motor, shoulder stop)
-                hand_y(x_k) <= h - clearance sin(pi k / N)          (never above the line)
-                hand_y(x_k) <= h - approach_depth, k >= N / 2       (no catch before the end)
+                hand_y(x_k) <= l(x_k) - clearance sin(pi k / N)     (never above the line)
+                hand_y(x_k) <= l(x_k) - approach_depth, k >= N / 2  (no catch before the end)
                 T_min <= T <= T_max
 
+where l(x) = h + slope (hand_x(x) - d) is the line through the grasp point: level (slope 0)
+on a rigid line, the chord of a sagging one (cablesim/robots/brachiation/flexible_line.py).
 The swing ends where the hand enters the catch band (``depth`` below the line, inside the
 robot's 2 cm band, at the target's x; until then, over the second half, it stays
 ``approach_depth`` below): the catch rule grasps the hand there, with the velocity it has; the impact (both
@@ -194,10 +196,12 @@ def plan_swing(
     guess: SwingPlan | None = None,
     cache: bool = True,
     line: float | None = None,
+    slope: float = 0.0,
 ) -> SwingPlan:
     """Plan (or read from the cache) one swing; see the module text for ``kind``. ``line``: the
-    line's height above the fixed hand (default: ``settings.depth`` for the gait, else 0). A
-    replan from a measured state is one of a kind: ``cache=False`` keeps it out of the cache."""
+    line's height above the fixed hand at the grasp point (default: ``settings.depth`` for the
+    gait, else 0), ``slope`` its rise per metre there. A replan from a measured state is one of a
+    kind: ``cache=False`` keeps it out of the cache."""
     line = (settings.depth if kind == "gait" else 0.0) if line is None else float(line)
     if kind not in SWING_KINDS:
         raise ValueError(f"unknown swing kind {kind!r}")
@@ -216,6 +220,7 @@ def plan_swing(
         None if end_body is None else np.round(np.asarray(end_body, float), 9).tolist(),
         round(line, 9),
         None if guess is None else np.round(guess.states, 9).tolist(),  # IPOPT finds the optimum near it
+        *(() if slope == 0.0 else (round(slope, 9),)),  # a level line's plans keep their keys
     )
     path = cache_path("swing-plans", key, ".npz")
     saved = load_arrays(path, ("times", "states", "inputs")) if cache else None
@@ -223,11 +228,11 @@ def plan_swing(
         times, states, inputs = saved["times"], saved["states"], saved["inputs"]
         return SwingPlan(times, states, inputs, spacing, kind, line, cache_hit=True)
     try:  # from the given guess (e.g. the gait), else from an interpolated one
-        plan = _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, guess)
+        plan = _solve(chain, spacing, (line, slope), u_max, theta_max, settings, kind, start, end_body, guess)
     except SolverError:
         if guess is None:
             raise
-        plan = _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, None)
+        plan = _solve(chain, spacing, (line, slope), u_max, theta_max, settings, kind, start, end_body, None)
     if cache:
         save_arrays(path, {"times": plan.times, "states": plan.states, "inputs": plan.inputs})
     return plan
@@ -269,8 +274,8 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
     xs = [ca.SX.sym(f"x{k}", NX) for k in range(n + 1)]
     us = [ca.SX.sym(f"u{k}") for k in range(n)]
     slack = ca.SX.sym("s", n - 1) if kind == "replan" else None
-    params = ca.SX.sym("p", 4 if kind == "gait" else 11)
-    spacing, line = params[0], params[-1]
+    params = ca.SX.sym("p", 5 if kind == "gait" else 12)
+    spacing, line, slope = params[0], params[-2], params[-1]
     dt = duration / n
     g, lbg, ubg = [], [], []
 
@@ -286,7 +291,8 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
             if 2 * k >= n:  # the second half: below the catch band
                 approach = settings.entry_approach_depth if kind == "entry" else settings.approach_depth
                 below = max(below, approach)
-            height = free_hand_position(chain, xs[k][:3], ca)[1] - line + below
+            hand = free_hand_position(chain, xs[k][:3], ca)
+            height = hand[1] - (line + slope * (hand[0] - spacing)) + below
             g.append(height if slack is None else height - slack[k - 1])
             lbg.append(-np.inf)
             ubg.append(0.0)
@@ -333,19 +339,20 @@ def _swing_nlp(chain: LinkChain, u_max: float, theta_max: float, settings: Plann
     return solver, bounds
 
 
-def _solve(chain, spacing, line, u_max, theta_max, settings, kind, start, end_body, guess) -> SwingPlan:
+def _solve(chain, spacing, sloped, u_max, theta_max, settings, kind, start, end_body, guess) -> SwingPlan:
     n = settings.stages
+    line, slope = sloped
     solver, bounds = _swing_nlp(chain, u_max, theta_max, settings, kind)
     t0, x_guess, u_guess = _initial_guess(chain, spacing, settings, kind, start, guess)
     if kind == "gait":
         switched = switch_state(x_guess[-1])
         turns = np.round((np.array(switched[:3]) - x_guess[0, :3]) / (2 * np.pi))
-        params = [spacing, turns[0], turns[2], line]
+        params = [spacing, turns[0], turns[2], line, slope]
     else:
         body, weight = (end_body, settings.end_weight) if end_body is not None else (np.zeros(2), 0.0)
         body = np.array(body, dtype=float)  # in the turns the switch gives from the guess's end
         body[0] += 2 * np.pi * np.round((switch_state(x_guess[-1])[2] - body[0]) / (2 * np.pi))
-        params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight, line]
+        params = [spacing, *np.asarray(start, float), *np.asarray(body, float), weight, line, slope]
     w0: list[np.ndarray] = [
         np.array([t0]),
         *[np.append(x_guess[k], u_guess[k]) for k in range(n)],

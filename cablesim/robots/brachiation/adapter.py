@@ -26,7 +26,9 @@ from cablesim.robots.brachiation.dynamics import (
     free_hand_position,
     reachable_spacing,
 )
+from cablesim.robots.brachiation.flexible_line import add_flexible_line
 from cablesim.robots.brachiation.grasps import GraspSupervisor, Phase
+from cablesim.robots.brachiation.lines import MovingLine, level_start, line_of, settled_deflection
 from cablesim.robots.brachiation.observation import BrachiationObservation
 from cablesim.robots.brachiation.obstacles import add_obstacles, check_layout, keep_out
 from cablesim.robots.brachiation.settings import (
@@ -72,11 +74,17 @@ class BrachiationRobot(RobotBase):
 
     @classmethod
     def edit_spec(cls, spec, task: BrachiationTask, plant: BrachiationPlant | None, rng) -> None:
-        add_obstacles(spec, task.layout(), task.line_length)
+        span = None
+        if task.line == "flexible":
+            span = task.span(float(spec.body(names.LINE).pos[2]))
+            add_flexible_line(spec, span)
+        add_obstacles(spec, task.layout(), task.line_length, span)
         if task.solid_line:
             add_solid_line(spec)
         if plant is not None:
             edit_plant(spec, plant)
+        if span is not None:  # last: the robot's weight as the plant has it
+            level_start(spec, span)
 
     @classmethod
     def analytic_model(cls, model: mujoco.MjModel) -> BrachiationModel:
@@ -96,16 +104,39 @@ class BrachiationRobot(RobotBase):
             )
         self._qadr = np.array([model.joint(n).qposadr[0] for n in names.THETA_JOINTS])
         self._dadr = np.array([model.joint(n).dofadr[0] for n in names.THETA_JOINTS])
-        self.line_height = float(model.body(names.LINE).pos[2])
+        self.line = line_of(model, task)
+        self.line_height = self.line.height
         self.torque_max = float(model.actuator(names.SHOULDER).ctrlrange[1])
         self.theta_max = float(model.joint(names.THETA_JOINTS[1]).range[1])
         self.obstacles = task.layout()
         self.line_end = np.inf if task.line_length is None else float(task.line_length)
+        self._span_setup(model, task, reach)
         self.keep_out = keep_out(self.obstacles, task.obstacle_margin)
         self._link_geoms = [model.geom(n).id for n in names.LINK_GEOMS]
         if self.obstacles:
             self._check_layout(model)
-        self.supervisor = GraspSupervisor(model, task, self.obstacles, self.keep_out, self.line_end)
+        self.supervisor = GraspSupervisor(
+            model, task, self.obstacles, self.keep_out, self.line_end, self.line
+        )
+
+    def _span_setup(self, model: mujoco.MjModel, task: BrachiationTask, reach: float) -> None:
+        """A flexible line's end short of its second tower, its rest shapes and its gust."""
+        self._gust = task.gust()
+        if not isinstance(self.line, MovingLine):
+            return
+        if task.span_m <= reach:
+            raise SettingsError(
+                f"task.span_m={task.span_m:g} m is shorter than the robot's reach ({reach:g} m)"
+            )
+        self.span = span = self.line.span
+        self.line_end = min(self.line_end, task.span_m - task.tower_distance_m - reach)
+        if self.line_end <= reach:
+            raise SettingsError(
+                f"task.tower_distance_m={task.tower_distance_m:g} m leaves no grasp before the second tower "
+                f"(the robot keeps its {reach:g} m reach from it)"
+            )
+        self.line_rest = span.static_deflection()  # without the robot
+        self.line_settled = settled_deflection(span, model, float(model.body(names.LINE).pos[0]))
 
     def _check_layout(self, model: mujoco.MjModel) -> None:
         """Refuse, before the run, a layout the robot cannot start on or travel along."""
@@ -126,6 +157,8 @@ class BrachiationRobot(RobotBase):
     def reset(self, data: mujoco.MjData) -> None:
         mujoco.mj_resetData(self.model, data)
         data.qpos[self._qadr] = self.task.initial_theta
+        if self.line.moves:  # the span at rest with the robot hanging at its start grasp
+            data.qpos[self.span.qadr] = self.line_settled
         mujoco.mj_forward(self.model, data)
         self.supervisor.reset(data)
 
@@ -177,7 +210,16 @@ class BrachiationRobot(RobotBase):
             line_end=self.line_end,
             catch_band=self.task.catch_line_tolerance,
             catch_radius=np.inf if self.task.catch_target_radius is None else self.task.catch_target_radius,
+            line_slope=self._slope(data, fixed[0], target[0]) if self.line.moves else 0.0,
+            line_under_fixed=self.line.height_at(data, fixed[0]) if self.line.moves else None,
         )
+
+    def _slope(self, data: mujoco.MjData, x_fixed: float, x_target: float) -> float:
+        """The line's chord from the fixed hand to the target, rise per metre."""
+        if abs(x_target - x_fixed) < 1e-6:
+            return 0.0
+        rise = self.line.height_at(data, x_target) - self.line.height_at(data, x_fixed)
+        return float(rise / (x_target - x_fixed))
 
     def apply(self, data: mujoco.MjData, command: BrachiationCommand | np.ndarray) -> np.ndarray:
         """A :class:`BrachiationCommand` (or an array of one torque) -> ctrl of the shoulder
@@ -195,6 +237,12 @@ class BrachiationRobot(RobotBase):
         torque = float(np.clip(torque, -self.torque_max, self.torque_max))
         data.ctrl[0] = motor_torque(torque, self.phase.fixed_hand)
         return np.array([torque])
+
+    def before_physics_step(self, data: mujoco.MjData) -> None:
+        """``task.wind_gust``: its force now, spread over the span's nodes."""
+        if self._gust is not None:
+            bodies = self.span.bodies
+            data.xfrc_applied[bodies, 2] = self._gust.at(float(data.time)) / len(bodies)
 
     def after_physics_step(self, data: mujoco.MjData) -> list[dict]:
         """The grasp supervisor's look at the physics step (cablesim/robots/brachiation/grasps.py)."""
@@ -221,6 +269,20 @@ class BrachiationRobot(RobotBase):
             "grasps_refused": np.array([len(self.supervisor.refused)]),
             "obstacle_contact_steps": np.array([self.supervisor.contact_steps]),
             "obstacle_clearance": np.array([self._clearance(data, obs.fixed_hand_position)]),
+            **(self._line_row(data, obs) if self.line.moves else {}),
+        }
+
+    def _line_row(self, data: mujoco.MjData, obs: BrachiationObservation) -> dict:
+        """A flexible line: its nodes' heights, its height under each hand, its deflection under
+        the fixed hand against its rest shape without the robot, and its energy."""
+        span, h1, h2 = self.span, self.hand_position(data, 1), self.hand_position(data, 2)
+        x = float(obs.fixed_hand_position[0])
+        rest = span.chord + float(np.interp(x, span.x, self.line_rest))
+        return {
+            "line_z": data.xpos[span.bodies, 2].copy(),
+            "line_at_hands": np.array([self.line.height_at(data, h1[0]), self.line.height_at(data, h2[0])]),
+            "line_deflection": np.array([rest - self.line.height_at(data, x)]),
+            "line_energy": np.array([span.energy(data, self.line_rest)]),
         }
 
     def _clearance(self, data: mujoco.MjData, fixed: np.ndarray) -> float:
@@ -232,7 +294,10 @@ class BrachiationRobot(RobotBase):
         mujoco.mj_kinematics(self.model, data)  # the capsules at this qpos (mj_step's are a step old)
         start, end, radii = geom_segments(self.model, data, self._link_geoms)
         return float(
-            min((segment_obstacle_distance(start, end, o, self.line_height) - radii).min() for o in near)
+            min(
+                (segment_obstacle_distance(start, end, o, self.line.height_at(data, o.centre)) - radii).min()
+                for o in near
+            )
         )
 
     def constants(self) -> dict[str, np.ndarray]:
@@ -248,6 +313,11 @@ class BrachiationRobot(RobotBase):
             [[o.start, o.end, o.radius, float(o.shape == "sphere")] for o in self.obstacles]
         ).reshape(-1, 4)
         out["const_line_end"] = self.line_end
+        if self.line.moves:
+            span = self.span
+            out["const_line_x"] = span.x
+            out["const_line_rest_z"] = span.chord + self.line_rest
+            out["const_line_tension"] = span.span.tension()
         return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
     def prediction_points(self, obs: BrachiationObservation, prediction: np.ndarray) -> np.ndarray:

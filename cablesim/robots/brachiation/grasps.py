@@ -29,19 +29,20 @@ class Phase:
 
 
 class GraspSupervisor:
-    """``GraspSupervisor(model, task, obstacles, keep_out, line_end)``: ``reset(data)`` at the
-    start (hand 1 takes the line), ``after_physics_step(data)`` after each physics step (its
-    events), ``aim(x)`` for the grasp point a controller names (None: the task's)."""
+    """``GraspSupervisor(model, task, obstacles, keep_out, line_end, line)``: ``reset(data)`` at
+    the start (hand 1 takes the line), ``after_physics_step(data)`` after each physics step (its
+    events), ``aim(x)`` for the grasp point a controller names (None: the task's). The catch
+    rule is measured against the ``line`` where it is now (cablesim/robots/brachiation/lines.py):
+    a grasp connects the hand to the body under it, at the point of the catch."""
 
-    def __init__(self, model: mujoco.MjModel, task, obstacles, keep_out: np.ndarray, line_end: float):
-        self.model, self.task = model, task
+    def __init__(self, model: mujoco.MjModel, task, obstacles, keep_out: np.ndarray, line_end: float, line):
+        self.model, self.task, self.line = model, task, line
         self.obstacles, self.keep_out, self.line_end = obstacles, keep_out, line_end
         self._qadr = np.array([model.joint(n).qposadr[0] for n in names.THETA_JOINTS])
         self._dadr = np.array([model.joint(n).dofadr[0] for n in names.THETA_JOINTS])
         self._eq = {h: model.equality(names.grasp(h)).id for h in (1, 2)}
         self._site = {h: model.site(names.hand(h)).id for h in (1, 2)}
-        self._line = model.body(names.LINE).id
-        self.line_height = float(model.body(names.LINE).pos[2])
+        self.line_height = line.height  # at the starting grasp
         self._obstacle_geoms = {
             g for g in range(model.ngeom) if model.geom(g).name.startswith(names.OBSTACLE_PREFIX)
         }
@@ -88,9 +89,10 @@ class GraspSupervisor:
     def target(self, data) -> np.ndarray:
         """The grasp point: the controller's (its command's ``grasp_x``) or the task's."""
         if self.named_target is not None:
-            return np.array([self.named_target, self.line_height])
-        fixed = data.site_xpos[self._site[self.phase.fixed_hand]]
-        return np.array([fixed[0] + self.task.grasp_step, self.line_height])
+            x = self.named_target
+        else:
+            x = float(data.site_xpos[self._site[self.phase.fixed_hand], 0] + self.task.grasp_step)
+        return np.array([x, self.line.height_at(data, x)])
 
     def catch_ready(self, data: mujoco.MjData) -> bool:
         """The catch rule (scenario settings, written into the trace); cheapest tests first,
@@ -99,7 +101,7 @@ class GraspSupervisor:
         if data.time - phase.last_switch < task.catch_min_interval or phase.grasps >= task.max_grasps:
             return False
         free = data.site_xpos[self._site[3 - phase.fixed_hand]]
-        if abs(free[2] - self.line_height) > task.catch_line_tolerance:
+        if abs(free[2] - self.line.height_at(data, free[0])) > task.catch_line_tolerance:
             return False
         fixed_x = data.site_xpos[self._site[phase.fixed_hand], 0]
         if free[0] - fixed_x < task.catch_min_advance:
@@ -107,7 +109,7 @@ class GraspSupervisor:
         if task.catch_target_radius is not None:
             target_x = fixed_x + task.grasp_step if self.named_target is None else self.named_target
             dx = free[0] - target_x
-            dz = free[2] - self.line_height
+            dz = free[2] - self.line.height_at(data, target_x)
             if dx * dx + dz * dz > task.catch_target_radius**2:
                 return False
         if free[0] > self.line_end:
@@ -133,6 +135,7 @@ class GraspSupervisor:
             "x": float(free[0]),
             "z": float(free[2]),
         }
+        self._line_z(data, event)
         for i in range(3):  # no switch, no impact: the rates as they are
             event[f"rate{i + 1}_before"] = event[f"rate{i + 1}_after"] = float(rate[i])
         self.events.append(event)
@@ -142,12 +145,18 @@ class GraspSupervisor:
             self.contact_steps += 1
         if self._solid is not None:
             free = 3 - self.phase.fixed_hand
-            self._solid.arm_when_clear(free, self.line_height - float(data.site_xpos[self._site[free]][2]))
+            hand = data.site_xpos[self._site[free]]
+            self._solid.arm_when_clear(free, self.line.height_at(data, hand[0]) - float(hand[2]))
         before = len(self.events)
         if not self.catch_ready(data):
             return self.events[before:]
         self.grasp(data, 3 - self.phase.fixed_hand, release=self.phase.fixed_hand, project=True)
         return self.events[before:]
+
+    def _line_z(self, data: mujoco.MjData, event: dict) -> None:
+        """A moving line's height under the event's point (a rigid line's is a constant)."""
+        if self.line.moves:
+            event["line_z"] = self.line.height_at(data, event["x"])
 
     def _touches_obstacle(self, data: mujoco.MjData) -> bool:
         """A contact with an obstacle geom (the others: a solid line's, with a free hand)."""
@@ -172,7 +181,10 @@ class GraspSupervisor:
         """``hand`` takes the line where it is (releasing ``release``), with the impact's
         M-orthogonal projection of the velocities when ``project``."""
         m = self.model
-        pos = data.site_xpos[self._site[hand]] - data.xpos[self._line]
+        site = data.site_xpos[self._site[hand]]
+        body = self.line.body_at(float(site[0]))
+        m.eq_obj2id[self._eq[hand]] = body  # the line's body (a flexible line's segment) under the hand
+        pos = site - data.xpos[body]
         m.eq_data[self._eq[hand], 3:6] = pos
         _, rate_before = self.theta(data)  # the old chain's rates, before the impact
         if project:
@@ -182,9 +194,10 @@ class GraspSupervisor:
             "t": float(data.time),
             "kind": "grasp",
             "hand": hand,
-            "x": float(pos[0]),
-            "z": float(data.site_xpos[self._site[hand]][2]),
+            "x": float(site[0]),
+            "z": float(site[2]),
         }
+        self._line_z(data, grasp_event)
         self.events.append(grasp_event)
         switch_events = [grasp_event]
         if release is not None:
@@ -192,6 +205,7 @@ class GraspSupervisor:
             rp = data.site_xpos[self._site[release]]
             release_event = {"t": float(data.time), "kind": "release", "hand": release}
             release_event.update(x=float(rp[0]), z=float(rp[2]))
+            self._line_z(data, release_event)
             switch_events.append(release_event)
             self.events.append(release_event)
             self.phase.grasps += 1

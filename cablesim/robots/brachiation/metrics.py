@@ -44,6 +44,18 @@ def obstacle_metrics(trace: Mapping[str, np.ndarray], events: list[dict]) -> dic
     }
 
 
+def flexible_line_metrics(trace: Mapping[str, np.ndarray], grasps: list[dict]) -> dict:
+    """A flexible line: its deflection under the fixed hand against its rest shape, the hand's
+    distance from the line's axis where it is at each catch, and the line's energy."""
+    catch = [abs(e["z"] - e["line_z"]) for e in grasps]
+    return {
+        "line_deflection_max_m": float(np.max(trace["line_deflection"])),
+        "catch_line_distance_max_m": float(max(catch)) if catch else None,
+        "line_energy_max_J": float(np.max(trace["line_energy"])),
+        "line_tension_N": float(trace["const_line_tension"]),
+    }
+
+
 def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     t = trace["t"]
     if t.size == 0:
@@ -51,10 +63,12 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     events = events_from_trace(trace)
     grasps = grasp_events(events)
     limit = float(trace["const_theta_max"])
-    line = float(trace["const_line_height"])
+    line: float | np.ndarray = float(trace["const_line_height"])
     physical_excess = np.max(np.abs(trace["joint_q"][:, 1])) - limit
     paper_excess = np.max(np.abs(trace["theta"])) - limit
     hands = np.stack([trace["hand_1"][:, 1], trace["hand_2"][:, 1]], axis=1)
+    if "line_at_hands" in trace:  # a flexible line: where it is under each hand
+        line = trace["line_at_hands"]
     dt = np.diff(t, append=t[-1] + (t[1] - t[0] if t.size > 1 else 0.0))
     torque = trace["ctrl"][:, 0]
     shoulder_rate = trace["theta_dot"][:, 1]
@@ -84,6 +98,8 @@ def brachiation_metrics(trace: Mapping[str, np.ndarray]) -> dict:
     }
     if "const_obstacles" in trace and trace["const_obstacles"].size:
         out.update(obstacle_metrics(trace, events))
+    if "line_z" in trace:
+        out.update(flexible_line_metrics(trace, grasps))
     if "extra_over_period" in trace:  # a real-time controller (swing-rti): its deadline misses
         out["ticks_over_period"] = int(np.sum(trace["extra_over_period"]))
     if "extra_plan_cache_hit" in trace:  # its offline plans came from the cache

@@ -6,6 +6,7 @@ from __future__ import annotations
 THETA_JOINTS = ("theta1", "theta2", "theta3")  # hand 1's chain: the paper's theta1..3
 SHOULDER = "shoulder"  # the one motor, on theta2
 LINE = "line"  # the line's body (its height: the body's z)
+ARM_1 = "arm_1"  # the root link (its subtree: the whole robot)
 BODY = "body"  # the body link (pushed by plant.push_*)
 LINK_GEOMS = ("arm_1", "arm_2", "body")  # the links' capsules (obstacle contacts and clearance)
 CAMERA = "track"  # the video's camera

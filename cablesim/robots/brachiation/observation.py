@@ -24,3 +24,5 @@ class BrachiationObservation:
     line_end: float = np.inf  # no grasp beyond this x
     catch_band: float = np.inf  # the catch rule: the free hand this near the line's height ...
     catch_radius: float = np.inf  # ... and this near the grasp point closes it
+    line_slope: float = 0.0  # the line's rise per metre from the fixed hand to the target (0: level)
+    line_under_fixed: float | None = None  # a moving line's height under the fixed hand (None: rigid)

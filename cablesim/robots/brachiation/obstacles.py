@@ -6,8 +6,9 @@ An obstacle is written ``X:LENGTH[:RADIUS[:SHAPE]]``: it starts ``X`` m along th
 starting grasp (hand 1 at x = 0) and covers ``LENGTH`` m of it. A ``cylinder`` (the default) is
 coaxial with the line, of ``RADIUS`` (default :data:`CYLINDER_RADIUS`); a ``sphere`` is centred
 on the line, its diameter the length (a radius, if given, must be half the length). They are
-geoms ``obstacle_<k>`` of the line's body, k from 0 in order along the line, and they collide
-with the robot's links (contype / conaffinity bit :data:`OBSTACLE_BIT`, nothing else changed).
+geoms ``obstacle_<k>`` of the line's body (a flexible line's segment under their centre), k from
+0 in order along the line, and they collide with the robot's links (contype / conaffinity bit
+:data:`OBSTACLE_BIT`, nothing else changed).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import mujoco
 import numpy as np
 
 from cablesim.robots.brachiation import names
+from cablesim.robots.brachiation.flexible_line import NODE_PREFIX, Span
 
 CYLINDER_RADIUS = 0.04  # m: a Stockbridge damper's clamp and a spacer's body are 3-5 cm
 SHAPES = ("cylinder", "sphere")
@@ -195,22 +197,29 @@ def _subtract(intervals, zones: np.ndarray, line_end: float) -> list[tuple[float
     return out
 
 
-def add_obstacles(spec: mujoco.MjSpec, obstacles: tuple[Obstacle, ...], line_end: float | None) -> None:
+def add_obstacles(
+    spec: mujoco.MjSpec, obstacles: tuple[Obstacle, ...], line_end: float | None, span: Span | None = None
+) -> None:
     """The obstacles as geoms of the line's body, colliding with the robot's links only; the
-    line drawn to ``line_end`` when it is set."""
+    line drawn to ``line_end`` when it is set. On a flexible ``span`` each rides on the segment
+    under its centre, moving with it."""
     line = spec.body("line")
-    if line_end is not None:
+    if line_end is not None and span is None:
         spec.geom("line").fromto = [-1.5, 0, 0, line_end, 0, 0]
     for k, o in enumerate(obstacles):
-        geom = line.add_geom()
+        body, x0 = line, 0.0
+        if span is not None:
+            node = int(np.clip(np.rint((o.centre - span.node_x()[0]) / span.h), 0, span.segments - 2))
+            body, x0 = spec.body(f"{NODE_PREFIX}{node}"), float(span.node_x()[node])
+        geom = body.add_geom()
         geom.name = f"obstacle_{k}"
         if o.shape == "cylinder":
             geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-            geom.fromto = [o.start, 0, 0, o.end, 0, 0]
+            geom.fromto = [o.start - x0, 0, 0, o.end - x0, 0, 0]
             geom.size = [o.radius, 0, 0]
         else:
             geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
-            geom.pos = [o.centre, 0, 0]
+            geom.pos = [o.centre - x0, 0, 0]
             geom.size = [o.radius, 0, 0]
         geom.contype, geom.conaffinity = OBSTACLE_BIT, 0
         geom.rgba = [0.55, 0.55, 0.6, 1.0]
@@ -222,12 +231,11 @@ def add_obstacles(spec: mujoco.MjSpec, obstacles: tuple[Obstacle, ...], line_end
 def obstacles_from_model(model: mujoco.MjModel) -> tuple[Obstacle, ...]:
     """The obstacles of a compiled model (geoms ``obstacle_<k>``), as the controller sees them."""
     out = []
-    line_x = float(model.body("line").pos[0])
     for g in range(model.ngeom):
         name = model.geom(g).name
         if not name.startswith("obstacle_"):
             continue
-        centre = line_x + float(model.geom_pos[g, 0])
+        centre = float(model.body_pos[model.geom_bodyid[g], 0] + model.geom_pos[g, 0])
         if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
             r = float(model.geom_size[g, 0])
             out.append((int(name.split("_")[1]), Obstacle(centre - r, 2 * r, r, "sphere")))

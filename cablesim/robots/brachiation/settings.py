@@ -3,7 +3,7 @@ and its scenarios (paper 001, section V)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import mujoco
@@ -12,6 +12,7 @@ import numpy as np
 from cablesim.disturbances import PlantDisturbances
 from cablesim.protocol import Scenario
 from cablesim.robots.brachiation import names
+from cablesim.robots.brachiation.flexible_line import Gust, Span
 from cablesim.robots.brachiation.obstacles import Obstacle, parse_layout, random_layout
 from cablesim.setting_fields import require, setting
 
@@ -114,14 +115,88 @@ class BrachiationTask:
     obstacle_margin: float = setting(
         0.05, "catch rule: no grasp within this of an obstacle (the supervisor refuses it)", "m", 0.0, 0.5
     )
+    line: Literal["rigid", "flexible"] = setting(
+        "rigid",
+        "the line: rigid (a fixed cylinder) or flexible, a sagging span between two towers that moves "
+        "under the robot (cablesim/robots/brachiation/flexible_line.py)",
+    )
+    span_m: float = setting(30.0, "flexible line: the span between its towers", "m", 0.0, 500.0, lo_open=True)
+    sag_m: float = setting(
+        0.4, "flexible line: its sag at mid-span at rest without the robot (at most a tenth of the span)",
+        "m", 0.0, 50.0, lo_open=True,
+    )  # fmt: skip
+    tower_distance_m: float = setting(
+        3.0, "flexible line: the starting grasp's distance from the first tower", "m", 0.0, 500.0,
+        lo_open=True,
+    )  # fmt: skip
+    line_mass_per_m: float = setting(
+        1.5, "flexible line: its mass per metre (a transmission conductor: 1-2 kg/m)", "kg/m", 0.0, 50.0,
+        lo_open=True,
+    )  # fmt: skip
+    line_bending_stiffness: float = setting(
+        50.0, "flexible line: its bending stiffness EI (a conductor's strands slip: tens of N m^2)",
+        "N m^2", 0.0, 1e6,
+    )  # fmt: skip
+    line_damping_ratio: float = setting(
+        0.02, "flexible line: damping ratio of its first mode (stiffness-proportional)", "", 0.0, 1.0
+    )
+    line_segment_m: float = setting(0.25, "flexible line: its segment length (one node each)", "m", 0.02, 2.0)
+    wind_gust: str | None = setting(
+        None,
+        "flexible line: a vertical gust FORCE@START[:DURATION] (N over the span, up positive; a half-sine, "
+        "1 s by default)",
+    )
 
     def __post_init__(self):
         require(len(self.initial_theta) == 3, "initial_theta needs 3 angles")
+        if self.line == "flexible":
+            self._check_span()
+        else:
+            require(
+                self.wind_gust is None, "task.wind_gust needs task.line=flexible (a rigid line does not move)"
+            )
         require(
             self.obstacle_seed is None or self.line_length is not None,
             "task.obstacle_seed needs task.line_length (the obstacles are drawn over the line)",
         )
         self.layout()  # a malformed or overlapping obstacle is refused here
+
+    def _check_span(self) -> None:
+        require(
+            self.sag_m <= self.span_m / 10,
+            f"task.sag_m={self.sag_m:g} m is over a tenth of the {self.span_m:g} m span (the line's "
+            "model holds for small sags)",
+        )
+        require(
+            self.tower_distance_m < self.span_m,
+            f"task.tower_distance_m={self.tower_distance_m:g} m puts the start outside the "
+            f"{self.span_m:g} m span",
+        )
+        free = self.span_m - self.tower_distance_m
+        if self.line_length is not None:
+            require(
+                self.line_length <= free,
+                f"task.line_length={self.line_length:g} m runs past the second tower, {free:g} m from "
+                "the start",
+            )
+        require(not self.solid_line, "task.solid_line needs task.line=rigid")
+        self.gust()  # a malformed gust is refused here
+
+    def span(self, chord_height: float) -> Span:
+        """The flexible line's span, the towers' tops at ``chord_height``."""
+        return Span(
+            first_tower_x=-self.tower_distance_m,
+            length=self.span_m,
+            sag=self.sag_m,
+            mass_per_m=self.line_mass_per_m,
+            bending=self.line_bending_stiffness,
+            segment=self.line_segment_m,
+            damping_ratio=self.line_damping_ratio,
+            chord_height=chord_height,
+        )
+
+    def gust(self) -> Gust | None:
+        return None if self.wind_gust is None else Gust.parse(self.wind_gust)
 
     def layout(self) -> tuple[Obstacle, ...]:
         """The obstacles along the line, in order (drawn when ``obstacle_seed`` is set)."""
@@ -188,6 +263,16 @@ LINE_LENGTH = 20.0
 LINE_CATCH_RADIUS = 0.15
 LINE_LAYOUT = tuple(o.text() for o in random_layout(0, LINE_LENGTH))
 
+# brachiation-powerline: a 30 m span, 0.4 m of sag at rest, the robot 3 m from the first tower,
+# grasps up to a reach short of the second (26 m); brachiation-line's obstacles spread over it,
+# each at its place scaled by 26 / 20, its length kept.
+POWERLINE_SPAN, POWERLINE_START = 30.0, 3.0
+POWERLINE_LENGTH = 26.0
+POWERLINE_LAYOUT = tuple(
+    replace(o, start=round(o.start * POWERLINE_LENGTH / LINE_LENGTH, 3)).text()
+    for o in random_layout(0, LINE_LENGTH)
+)
+
 SCENARIOS = (
     Scenario(
         name="brachiation-sim1",
@@ -231,6 +316,27 @@ SCENARIOS = (
             catch_target_radius=LINE_CATCH_RADIUS,
             line_length=LINE_LENGTH,
             obstacles=LINE_LAYOUT,
+        ),
+        plant=BrachiationPlant(),
+    ),
+    Scenario(
+        name="brachiation-powerline",
+        description=(
+            "60 s along a flexible 30 m span sagging 0.4 m between towers, from 3 m off the first, "
+            "brachiation-line's obstacles spread over it"
+        ),
+        robot="brachiation",
+        duration=60.0,
+        default_controller="swing-line",
+        period=0.02,
+        task=BrachiationTask(
+            initial_theta=SIM1_THETA,
+            catch_target_radius=LINE_CATCH_RADIUS,
+            line="flexible",
+            span_m=POWERLINE_SPAN,
+            tower_distance_m=POWERLINE_START,
+            line_length=POWERLINE_LENGTH,
+            obstacles=POWERLINE_LAYOUT,
         ),
         plant=BrachiationPlant(),
     ),
