@@ -6,6 +6,7 @@ import pytest
 
 import cablesim
 from cablesim.robots.cable.failure_metrics import failure_metrics
+from cablesim.robots.cable.metrics import metrics, snapped
 
 
 def constructed_trace():
@@ -42,6 +43,19 @@ def test_the_failure_metrics_of_a_constructed_trace():
     assert m["failure_lost"] is False
     assert m["failure_time_to_rest_s"] == pytest.approx(1.0)  # at rest from t = 2 s, held 0.5 s
     assert m["post_failure_position_rms_m"] == pytest.approx(0.02)
+
+
+def test_a_snapped_cable_has_no_bounds_from_its_failure_on():
+    """With lower bounds of 5 N, the failed cable's request (-5 N from t = 1 s) counts as outside
+    its bounds only before the failure; the intact cable over umax counts throughout."""
+    trace = {**constructed_trace(), "const_umin": np.full(6, 5.0)}
+    mask = snapped(trace)
+    assert mask[:, 1].sum() == np.count_nonzero(trace["t"] >= 1.0) and not mask[:, [0, 2, 3, 4, 5]].any()
+    trace["command"][50, 1] = 1.0  # below 5 N before the failure: counts
+    trace.update(
+        orientation_error=np.zeros(trace["t"].size), const_settle_time=np.array(2.0), ctrl=trace["command"]
+    )
+    assert metrics(trace)["tension_violation_ticks"] == 1 + 50
 
 
 def test_lost_when_tilted_past_30_degrees_or_out_of_the_anchors_box():

@@ -187,3 +187,104 @@ def test_swing_line_brachiates_on_a_ten_metre_span():
     for e in (e for e in m["events"] if e["kind"] == "grasp" and e["t"] > 0):
         assert abs(e["z"] - e["line_z"]) <= 0.02
         assert np.min(np.abs(x - e["x"])) <= h / 2 + 1e-9  # a segment under the hand
+
+
+def _pivot_rig(stiffness: float):
+    """The robot alone (no grasps) on its root's vertical slide as a spring of ``stiffness``
+    that holds its weight at z = 0, root_x held (a huge armature), no friction."""
+    spec = mujoco.MjSpec.from_file(str(BrachiationRobot.model_path(BrachiationTask())))
+    for eq in list(spec.equalities):
+        spec.delete(eq)
+    model = spec.compile()
+    mass = model.body_subtreemass[model.body("arm_1").id]
+    model.jnt_stiffness[model.joint("root_z").id] = stiffness
+    model.qpos_spring[model.joint("root_z").qposadr[0]] = mass * G / stiffness
+    model.dof_armature[model.joint("root_x").dofadr[0]] = 1e12
+    model.dof_damping[:] = 0.0
+    model.tendon_damping[:] = 0.0
+    return model
+
+
+def _pivot_derivative(model):
+    import casadi as ca
+
+    from cablesim.robots.brachiation.dynamics import chain_from_model
+    from cablesim.robots.brachiation.dynamics_symbolic import pivot_state_derivative
+
+    chain = replace(chain_from_model(model, 1), damping=(0.0, 0.0, 0.0))
+    x, u, line = ca.SX.sym("x", 8), ca.SX.sym("u"), ca.SX.sym("line", 3)
+    f = ca.Function("f", [x, u, line], [pivot_state_derivative(chain, x, u, (line[0], line[1], line[2]))])
+    return chain, lambda xv, uv, lv: np.asarray(f(xv, uv, lv)).ravel()
+
+
+def test_the_pivot_model_equals_mujocos_robot_on_a_spring():
+    """The prediction model of a moving line's pivot (a spring under the fixed hand, no line
+    mass) against MuJoCo's robot on a sprung vertical slide: the same accelerations, to 1e-9."""
+    k = 1500.0
+    model = _pivot_rig(k)
+    data = mujoco.MjData(model)
+    _, f = _pivot_derivative(model)
+    q = [model.joint(n).qposadr[0] for n in ("theta1", "theta2", "theta3")]
+    d = [model.joint(n).dofadr[0] for n in ("theta1", "theta2", "theta3")]
+    zq, zd = model.joint("root_z").qposadr[0], model.joint("root_z").dofadr[0]
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        theta, rate = rng.uniform(-3, 3, 3), rng.uniform(-2, 2, 3)
+        z, z_dot, u = rng.uniform(-0.05, 0.05), rng.uniform(-0.3, 0.3), rng.uniform(-20, 20)
+        data.qpos[:], data.qvel[:] = 0.0, 0.0
+        data.qpos[q], data.qvel[d], data.qpos[zq], data.qvel[zd] = theta, rate, z, z_dot
+        data.ctrl[0] = u
+        mujoco.mj_forward(model, data)
+        ours = f(np.concatenate([theta, rate, [z, z_dot]]), u, [k, 0.0, 0.0])
+        np.testing.assert_allclose(ours[3:6], data.qacc[d], atol=1e-9 * (1 + np.abs(data.qacc[d]).max()))
+        assert ours[7] == pytest.approx(data.qacc[zd], abs=1e-9 * (1 + abs(data.qacc[zd])))
+
+
+def test_the_pivot_model_with_line_mass_conserves_energy():
+    """With a line mass m on the pivot, no damping and no torque, the energy
+    T = 1/2 theta_dot' D theta_dot + M z_dot J_c theta_dot + (M + m) z_dot^2 / 2 and
+    V = V_chain + k z^2 / 2 stays constant along an RK4 integration, to 1e-6 relative."""
+    from cablesim.robots.brachiation.dynamics import energy, gravity
+
+    model = _pivot_rig(1500.0)
+    chain, f = _pivot_derivative(model)
+    mass = chain.m1 + chain.m2 + chain.m3
+    line = [1500.0, 0.0, 15.0]
+
+    def total(x):
+        jc = gravity(chain, x[:3]) / (chain.g * mass)
+        cross = mass * x[7] * (jc @ x[3:6])
+        return (
+            energy(chain, x[:3], x[3:6])
+            + cross
+            + 0.5 * (mass + line[2]) * x[7] ** 2
+            + 0.5 * line[0] * x[6] ** 2
+        )
+
+    x = np.array([-2.0, -1.2, 0.6, 1.0, -0.5, 0.3, 0.02, -0.1])
+    start, h = total(x), 1e-4
+    for _ in range(5000):  # 0.5 s
+        k1 = f(x, 0.0, line)
+        k2 = f(x + h / 2 * k1, 0.0, line)
+        k3 = f(x + h / 2 * k2, 0.0, line)
+        k4 = f(x + h * k3, 0.0, line)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert total(x) == pytest.approx(start, rel=1e-6)
+    assert abs(x[6]) > 1e-3  # the pivot moved
+
+
+def test_a_level_plan_turned_by_the_slope_ends_on_the_sloped_line():
+    """Turning theta1 (the chain's absolute angle) by atan(slope) turns the whole chain, so a
+    level plan's grasp point turns onto the line through the fixed hand with that slope: the
+    turn the travelling controllers give a level plan on a sloped span."""
+    from cablesim.robots.brachiation.dynamics import chain_from_model, free_hand_position
+
+    model, _ = compiled()
+    chain = chain_from_model(model, 1)
+    theta = np.array([-2.4, -1.3, 0.7])
+    hand = np.asarray(free_hand_position(chain, theta))
+    for slope in (-0.05, 0.03):
+        tilt = np.arctan(slope)
+        turned = np.asarray(free_hand_position(chain, theta + [tilt, 0.0, 0.0]))
+        rotation = np.array([[np.cos(tilt), -np.sin(tilt)], [np.sin(tilt), np.cos(tilt)]])
+        np.testing.assert_allclose(turned, rotation @ hand, atol=1e-12)

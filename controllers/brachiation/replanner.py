@@ -85,7 +85,7 @@ class Replanner:
         self.last_request = obs.t
         self.replans += 1
         lead = 0 if tracker is None else min(round(s.replan_lead / self.period), s.horizon)
-        start = x_meas if lead == 0 else tracker.x_bar[lead - 1]  # the guess is already shifted
+        start = x_meas if lead == 0 else tracker.states[lead - 1]  # the guess is already shifted
         line = float(obs.target_relative[1])
         self.pending = (self.submit(obs.fixed_hand, start, line, obs.line_slope), obs.t + lead * self.period)
 
@@ -97,14 +97,14 @@ class Replanner:
             return
         chain = self.model.chains[obs.fixed_hand]
         try:
-            start = post_grasp_state(chain, tracker.x_bar[stage])
+            start = post_grasp_state(chain, tracker.states[stage])
         except np.linalg.LinAlgError:  # arms straight at the predicted grasp: no prediction
             return
         gait_start = self.goal(key[0])[0].states[0]
         if self.error(start, gait_start + whole_turns(start, gait_start)) <= self.settings.replan_error / 2:
             self.upcoming = (key, None)  # the grasp lands on the gait: no plan needed
             return
-        grasp_height = free_hand_position(chain, tracker.x_bar[stage][:3])[1]
+        grasp_height = free_hand_position(chain, tracker.states[stage][:3])[1]
         line = float(obs.target_relative[1] - grasp_height)  # above the hand that will grasp
         self.replans += 1
         self.upcoming = (key, self.submit(key[0], start, line, obs.line_slope))

@@ -26,7 +26,7 @@ import numpy as np
 from cablesim.codegen import compile_function
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain, free_hand_position
-from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
+from cablesim.robots.brachiation.dynamics_symbolic import NX, NX_PIVOT, pivot_step_function, step_function
 from controllers.common.condensing import condense
 from controllers.common.qp import solve_dense
 
@@ -43,23 +43,35 @@ class RtiWeights:
     damping: float  # Levenberg-Marquardt: on each tick's change of the torque guess
 
 
-def linearization(chain: LinkChain, n: int, substeps: int):
+def linearization(chain: LinkChain, n: int, substeps: int, moving_pivot: bool = False):
     """CasADi function (x̄ 6 x (N+1), ū 1 x N, dt, target 2) -> F 6 x N, A 6 x 6N, B 6 x N,
     line height at x̄_1..N (1 x N) and its gradient (6 x N), the hand's residual hand - target
-    at x̄_1..N (2 x N) and its Jacobians (2 x 6N)."""
-    step = step_function(chain, "rk4", substeps)
-    x, u, dt, target = ca.SX.sym("x", NX), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
-    nxt = step(x, u, dt)
-    stage = ca.Function("stage", [x, u, dt], [nxt, ca.jacobian(nxt, x), ca.jacobian(nxt, u)])
+    at x̄_1..N (2 x N) and its Jacobians (2 x 6N). With ``moving_pivot`` the state has the
+    pivot's two more (8), and three more inputs: the line's local stiffness, damping and mass
+    (:func:`~cablesim.robots.brachiation.dynamics_symbolic.pivot_state_derivative`)."""
+    nx = NX_PIVOT if moving_pivot else NX
+    x, u, dt, target = ca.SX.sym("x", nx), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
+    line_sx = [ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m")]
+    if moving_pivot:
+        nxt = pivot_step_function(chain, substeps)(x, u, dt, *line_sx)
+        stage_in = [x, u, dt, *line_sx]
+    else:
+        nxt = step_function(chain, "rk4", substeps)(x, u, dt)
+        stage_in = [x, u, dt]
+    stage = ca.Function("stage", stage_in, [nxt, ca.jacobian(nxt, x), ca.jacobian(nxt, u)])
     hand = free_hand_position(chain, x[:3], ca)
     line = ca.Function("line", [x], [hand[1], ca.jacobian(hand[1], x).T])
     end = ca.Function("end", [x, target], [hand - target, ca.jacobian(hand, x)])
-    xs, us = ca.MX.sym("xs", NX, n + 1), ca.MX.sym("us", 1, n)
+    xs, us = ca.MX.sym("xs", nx, n + 1), ca.MX.sym("us", 1, n)
     dt_mx, target_mx = ca.MX.sym("dt"), ca.MX.sym("target", 2)
-    f, a, b = stage.map(n, "serial")(xs[:, :n], us, ca.repmat(dt_mx, 1, n))
+    line_mx = [ca.MX.sym("k"), ca.MX.sym("c"), ca.MX.sym("m")] if moving_pivot else []
+    f, a, b = stage.map(n, "serial")(
+        xs[:, :n], us, ca.repmat(dt_mx, 1, n), *(ca.repmat(p, 1, n) for p in line_mx)
+    )
     heights, grads = line.map(n, "serial")(xs[:, 1:])
     res, jac = end.map(n, "serial")(xs[:, 1:], ca.repmat(target_mx, 1, n))
-    return ca.Function("brachiation_rti", [xs, us, dt_mx, target_mx], [f, a, b, heights, grads, res, jac])
+    name = "brachiation_rti_pivot" if moving_pivot else "brachiation_rti"
+    return ca.Function(name, [xs, us, dt_mx, target_mx, *line_mx], [f, a, b, heights, grads, res, jac])
 
 
 class RtiTracker:
@@ -73,42 +85,50 @@ class RtiTracker:
         u_max: float,
         weights: RtiWeights,
         response: float = 1.0,
+        moving_pivot: bool = False,
     ):
         self.n, self.u_max, self.weights = n, u_max, weights
+        self.moving_pivot = moving_pivot
+        self.nx = nx = NX_PIVOT if moving_pivot else NX
         self.response = float(response)  # the motor's response k (controllers/common/actuator.py)
         if self.response < 1.0:  # the torque a motor of response k can reach from the last one
             self.rate_rows = np.eye(n) - (1.0 - self.response) * np.eye(n, k=-1)
-        fn = linearization(chain, n, substeps)
+        fn = linearization(chain, n, substeps, moving_pivot)
         self.compiled = compile_function(fn)
         self.interpreted = fn if self.compiled is None else None
-        self.q = np.tile([weights.q_angle] * 3 + [weights.q_rate] * 3, n)
+        self.q = np.tile([weights.q_angle] * 3 + [weights.q_rate] * 3 + [0.0] * (nx - NX), n)
         self.r, self.w_line, self.damping = weights.r, weights.w_line, weights.damping
         self.end_weight = np.sqrt(weights.q_hand)
-        self.x_bar = np.zeros((n + 1, NX))
+        self.x_bar = np.zeros((n + 1, nx))
         self.u_bar = np.zeros(n)
-        self.feedback = np.zeros(NX)  # d u_0 / d x_0 of the last QP (real-time fallback)
+        self.feedback = np.zeros(nx)  # d u_0 / d x_0 of the last QP (real-time fallback)
 
-    def _linearize(self, dt: float, target: np.ndarray):
-        n = self.n
+    def _linearize(self, dt: float, target: np.ndarray, line: tuple[float, ...]):
+        n, nx = self.n, self.nx
         if self.compiled is not None:
             f, a, b, heights, grads, res, jac = self.compiled.call_flat(
-                self.x_bar.reshape(-1), self.u_bar, np.array([dt]), target
+                self.x_bar.reshape(-1), self.u_bar, np.array([dt]), target, *(np.array([p]) for p in line)
             )
-            a = a.reshape(n, NX, NX).transpose(0, 2, 1)
+            a = a.reshape(n, nx, nx).transpose(0, 2, 1)
             return (
-                f.reshape(n, NX),
+                f.reshape(n, nx),
                 a,
-                b.reshape(n, NX),
+                b.reshape(n, nx),
                 heights,
-                grads.reshape(n, NX),
+                grads.reshape(n, nx),
                 res.reshape(n, 2),
-                jac.reshape(n, NX, 2).transpose(0, 2, 1),
+                jac.reshape(n, nx, 2).transpose(0, 2, 1),
             )
         assert self.interpreted is not None  # no compiled code: the CasADi function itself
-        out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target)
+        out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target, *line)
         f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
-        a = a.reshape(NX, n, NX).transpose(1, 0, 2)
-        return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, NX).transpose(1, 0, 2)
+        a = a.reshape(nx, n, nx).transpose(1, 0, 2)
+        return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, nx).transpose(1, 0, 2)
+
+    @property
+    def states(self) -> np.ndarray:
+        """The guess's chain states (N+1, 6), the pivot's left out."""
+        return self.x_bar[:, :NX]
 
     def _reachable(self, level: float | None):
         """Rows R and bounds of R du for |u_k - (1 - k) u_(k-1)| <= k u_max (none for k >= 1)."""
@@ -125,39 +145,42 @@ class RtiTracker:
         return rows, -reach - moved, reach - moved
 
     def warm_start(self, x_guess: np.ndarray, u_guess: np.ndarray) -> None:
-        self.x_bar[:] = x_guess
+        self.x_bar[:, :NX] = x_guess
+        self.x_bar[:, NX:] = 0.0  # a moving pivot: at its equilibrium
         self.u_bar[:] = np.clip(u_guess, -self.u_max, self.u_max)
 
     def shift(self, x_next: np.ndarray, u_next: float) -> None:
         """The last solution moved on by one stage; the new last stage from the plan."""
         self.x_bar[:-1] = self.x_bar[1:]
-        self.x_bar[-1] = x_next
+        self.x_bar[-1, :NX] = x_next
         self.u_bar[:-1] = self.u_bar[1:]
         self.u_bar[-1] = np.clip(u_next, -self.u_max, self.u_max)
 
     def step(self, x_meas, x_ref, u_ref, dt: float, goal: np.ndarray, goal_stage: int, tracked: np.ndarray,
-             level: float | None = None):  # fmt: skip
+             level: float | None = None, line: tuple[float, ...] = ()):  # fmt: skip
         """One RTI iteration; x_ref (N+1, 6), u_ref (N,); the free hand at ``goal`` at stage
         ``goal_stage`` (1..N); ``tracked`` (N,) the weight of each stage's state residual (0 past
         the plan's grasp, where it has no state to follow). With a slow motor (response k < 1)
         each stage's torque must be reachable from the last by a command in range,
         |u_k - (1 - k) u_(k-1)| <= k u_max, u_(-1) = ``level`` (the motor's now, when known).
-        Returns (u_0, QP iterations, cost)."""
-        n = self.n
+        With a moving pivot, x_meas has its two states too and ``line`` is (k, c, m) under it; the
+        pivot is predicted, not tracked. Returns (u_0, QP iterations, cost)."""
+        n, nx = self.n, self.nx
         self.x_bar[0] = x_meas
-        f, a, b, heights, grads, res, jac = self._linearize(dt, goal)
+        f, a, b, heights, grads, res, jac = self._linearize(dt, goal, line)
         gaps = f - self.x_bar[1:]
-        condensed = condense(a, b.reshape(n, NX, 1), gaps)  # dx_(k+1) = Phi_k dx_0 + G_k dU + h_k
+        condensed = condense(a, b.reshape(n, nx, 1), gaps)  # dx_(k+1) = Phi_k dx_0 + G_k dU + h_k
         g, h0, phi = condensed.inputs, condensed.offset, condensed.initial
-        flat_g = g.reshape(n * NX, n)
-        track = (self.x_bar[1:] - x_ref[1:]).reshape(-1) + h0.reshape(-1)
+        flat_g = g.reshape(n * nx, n)
+        ref = np.pad(x_ref[1:], ((0, 0), (0, nx - NX)))
+        track = (self.x_bar[1:] - ref).reshape(-1) + h0.reshape(-1)
         over = heights + np.einsum("ki,ki->k", grads, h0) > 0.0  # the line rows that bind
         line_g = np.einsum("ki,kij->kj", grads[over], g[over])
         line_r = heights[over] + np.einsum("ki,ki->k", grads[over], h0[over])
         k = goal_stage - 1
         end_g = self.end_weight * jac[k] @ g[k]
         end_r = self.end_weight * (res[k] + jac[k] @ h0[k])
-        q = self.q * np.repeat(tracked, NX)
+        q = self.q * np.repeat(tracked, nx)
         qg = flat_g * q[:, None]
         hess = (
             flat_g.T @ qg
@@ -182,7 +205,7 @@ class RtiTracker:
             du = result.x if result.x is not None else np.clip(du, lo, hi)
             iterations = result.iterations
         # d grad / d x_0 of this QP: its feedback gain, for a tick whose step comes too late
-        sens = qg.T @ phi.reshape(n * NX, NX) + end_g.T @ (self.end_weight * jac[k] @ phi[k])
+        sens = qg.T @ phi.reshape(n * nx, nx) + end_g.T @ (self.end_weight * jac[k] @ phi[k])
         sens += self.w_line * line_g.T @ np.einsum("ki,kij->kj", grads[over], phi[over])
         self.feedback = -np.linalg.solve(hess, sens)[0]
         self.u_bar = np.clip(self.u_bar + du, -self.u_max, self.u_max)

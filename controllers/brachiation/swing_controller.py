@@ -101,6 +101,7 @@ class SwingController:
         self.turns = np.zeros(NX)
         self.fresh = True
         self.resting = False
+        self.phase_tilt = 0.0
         self.diverged_run = 0
         self.replanner.reset()
         self.source.reset()
@@ -110,6 +111,8 @@ class SwingController:
             self._prepare(observation)
 
     def _prepare(self, obs) -> None:
+        if obs.pivot is not None:  # a moving line: the pivot on its spring in the prediction
+            self.tracker.use_moving_pivot()
         self.replanner.warm_up(*self.source.prepare(obs))
         self.prepared = True
 
@@ -143,6 +146,9 @@ class SwingController:
             self.resting = True
             return
         self.resting = False
+        # a moving line's slope to the target: a level plan is tracked turned by its angle (the
+        # geometry exact, the gravity off by that angle, which the RTI corrects)
+        self.phase_tilt = float(np.arctan(obs.line_slope)) if obs.pivot is not None else 0.0
         self._adopt(plan, obs.t)
         self.turns = whole_turns(x_meas, plan.states[0])
         if not self.replanner.enter_phase(self.phase_key, obs.t):
@@ -152,6 +158,11 @@ class SwingController:
     def _adopt(self, plan: SwingPlan, t_origin: float) -> None:
         self.plan, self.t_plan, self.turns = plan, t_origin, np.zeros(NX)
         self.fresh = True  # the tracker starts from the new plan
+
+    def _tilt(self) -> float:
+        """The angle by which a plan made for a level line is turned onto this phase's sloped
+        one (0 on a level line, and for a plan made for the slope)."""
+        return self.phase_tilt if self.plan.slope == 0.0 else 0.0
 
     def _take(self, landed: tuple[SwingPlan, float] | None) -> None:
         """A replan that landed, where the source accepts it."""
@@ -163,6 +174,9 @@ class SwingController:
         torque averaged over each stage."""
         grid = (t - self.t_plan) + self.period * np.arange(self.settings.horizon + 2)
         xs, _ = self.plan.sample(grid)
+        tilt = self._tilt()
+        if tilt != 0.0:
+            xs[:, 0] += tilt  # theta1 absolute: the whole chain turned
         return xs + self.turns * TURN_MASK, self.plan.mean_input(grid)
 
     def _hand_goal(self, obs, time_into: float) -> np.ndarray:
@@ -170,7 +184,11 @@ class SwingController:
         moved by the source's grasp point's offset from the planned one."""
         xs, _ = self.plan.sample(np.asarray(time_into))
         planned = np.asarray(free_hand_position(self.model.chains[obs.fixed_hand], xs[0, :3]), dtype=float)
-        return planned + (self.source.target_relative(obs) - self.plan.target)
+        tilt = self._tilt()
+        if tilt == 0.0:
+            return planned + (self.source.target_relative(obs) - self.plan.target)
+        turn = np.array([[np.cos(tilt), -np.sin(tilt)], [np.sin(tilt), np.cos(tilt)]])
+        return turn @ planned + (self.source.target_relative(obs) - turn @ self.plan.target)
 
     # -- the motor and the delay -----------------------------------------------------------
     def _predicted(self, obs, x: np.ndarray) -> tuple[float, np.ndarray]:
@@ -215,7 +233,7 @@ class SwingController:
         # the plan's states up to its grasp; past its end only the grasp point counts
         tracked = (np.arange(1, n + 1) <= goal_stage).astype(float) * float(into <= self.plan.duration)
         done = self.tracker.step(
-            hand, x_meas, x_ref, u_ref, goal, goal_stage, tracked, self._motor_level(obs)
+            hand, x_meas, x_ref, u_ref, goal, goal_stage, tracked, self._motor_level(obs), obs.pivot
         )
         if done.diverged:  # start again from the plan next tick
             self.fresh = True
@@ -227,7 +245,7 @@ class SwingController:
         self._take(self.replanner.pace(0.8 * self.period - (paced - entered)))
         paced = time.perf_counter() - paced
         chain = self.model.chains[hand]
-        hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.x_bar])
+        hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.states])
         return StepResult(
             command=BrachiationCommand(sent, self.source.grasp_x()),
             cost=done.cost,

@@ -102,6 +102,7 @@ class SwingPlan:
     kind: str
     line: float = 0.0  # the line's height above the fixed hand (m)
     cache_hit: bool = False
+    slope: float = 0.0  # the line's rise per metre it was planned for (0: level)
 
     @property
     def target(self) -> np.ndarray:
@@ -226,7 +227,7 @@ def plan_swing(
     saved = load_arrays(path, ("times", "states", "inputs")) if cache else None
     if saved is not None:
         times, states, inputs = saved["times"], saved["states"], saved["inputs"]
-        return SwingPlan(times, states, inputs, spacing, kind, line, cache_hit=True)
+        return SwingPlan(times, states, inputs, spacing, kind, line, cache_hit=True, slope=slope)
     try:  # from the given guess (e.g. the gait), else from an interpolated one
         plan = _solve(chain, spacing, (line, slope), u_max, theta_max, settings, kind, start, end_body, guess)
     except SolverError:
@@ -369,4 +370,4 @@ def _solve(chain, spacing, sloped, u_max, theta_max, settings, kind, start, end_
     stride = NX + 1
     states = np.array([body[k * stride : k * stride + NX] for k in range(n + 1)])
     inputs = np.array([body[k * stride + NX] for k in range(n)])
-    return SwingPlan(np.linspace(0.0, total, n + 1), states, inputs, spacing, kind, line)
+    return SwingPlan(np.linspace(0.0, total, n + 1), states, inputs, spacing, kind, line, slope=slope)

@@ -38,36 +38,50 @@ class SwingTracker:
         weights = RtiWeights(
             settings.q_angle, settings.q_rate, settings.r, settings.q_hand, settings.w_line, settings.damping
         )
-        self.trackers = {
-            hand: RtiTracker(
-                chain,
-                settings.horizon,
-                settings.substeps,
-                model.torque_max,
-                weights,
-                settings.actuator_response,
-            )
-            for hand, chain in model.chains.items()
-        }
+        self.model, self.settings, self.weights = model, settings, weights
+        self.trackers = self._trackers(moving_pivot=False)
         self.torque_max = model.torque_max
         self.real_time = settings.real_time
         self.wall_time_cap = settings.wall_time_cap if settings.wall_time_cap is not None else period
         self.horizon, self.period = settings.horizon, period
 
+    def _trackers(self, moving_pivot: bool) -> dict[int, RtiTracker]:
+        s = self.settings
+        return {
+            hand: RtiTracker(
+                chain, s.horizon, s.substeps, self.model.torque_max, self.weights, s.actuator_response,
+                moving_pivot,
+            )
+            for hand, chain in self.model.chains.items()
+        }  # fmt: skip
+
+    def use_moving_pivot(self) -> None:
+        """Trackers whose prediction has the fixed hand on the moving line's local spring
+        (:func:`~cablesim.robots.brachiation.dynamics_symbolic.pivot_state_derivative`); built once."""
+        if not next(iter(self.trackers.values())).moving_pivot:
+            self.trackers = self._trackers(moving_pivot=True)
+
     def warm_start(self, hand: int, x_ref: np.ndarray, u_ref: np.ndarray) -> None:
         """Start the hand's tracker from a plan's states (N+1) and torques (N)."""
         self.trackers[hand].warm_start(x_ref[: self.horizon + 1], u_ref[: self.horizon])
 
-    def step(self, hand: int, x_meas, x_ref, u_ref, goal, goal_stage: int, tracked, level) -> TrackedStep:
+    def step(
+        self, hand: int, x_meas, x_ref, u_ref, goal, goal_stage: int, tracked, level, pivot=None
+    ) -> TrackedStep:
         """The RTI step towards the plan (x_ref (N+2, 6), u_ref (N+1,)), its guess shifted by a
-        stage after it; the fallback where it fails or comes too late."""
+        stage after it; the fallback where it fails or comes too late. ``pivot``: a moving
+        line's (height, rate, stiffness, damping) under the fixed hand (trackers with a moving
+        pivot)."""
         n, tracker = self.horizon, self.trackers[hand]
+        x_full, line = x_meas, ()
+        if tracker.moving_pivot and pivot is not None:
+            x_full, line = np.concatenate([x_meas, pivot[:2]]), tuple(pivot[2:])
         feedback = tracker.feedback.copy()
         start = time.perf_counter()
         try:
             with np.errstate(all="ignore"):  # a diverging guess is caught below, not warned about
                 u, iterations, cost = tracker.step(
-                    x_meas, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked, level
+                    x_full, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked, level, line
                 )
         except np.linalg.LinAlgError:  # a singular step (a non-finite guess): the fallback
             u, iterations, cost = float("nan"), 0, float("nan")
@@ -77,7 +91,7 @@ class SwingTracker:
         over = self.real_time and wall > self.wall_time_cap
         status, detail = Status.OK, "rti step"
         if over or diverged:  # no usable step in time: feed-forward + the last QP's feedback
-            u = self.fallback(float(u_ref[0]), feedback, x_meas - x_ref[0])
+            u = self.fallback(float(u_ref[0]), feedback[: len(x_meas)], x_meas - x_ref[0])
             status = Status.FALLBACK
             detail = "diverged step" if diverged else "over the wall-time cap"
             detail += ": plan feed-forward + last feedback"

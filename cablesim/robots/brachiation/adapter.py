@@ -212,7 +212,25 @@ class BrachiationRobot(RobotBase):
             catch_radius=np.inf if self.task.catch_target_radius is None else self.task.catch_target_radius,
             line_slope=self._slope(data, fixed[0], target[0]) if self.line.moves else 0.0,
             line_under_fixed=self.line.height_at(data, fixed[0]) if self.line.moves else None,
+            pivot=self._pivot(data) if self.line.moves else None,
         )
+
+    def _pivot(self, data: mujoco.MjData) -> tuple[float, ...]:
+        """The node the fixed hand holds as a mass on a spring: the line's local stiffness
+        1 / F_jj there (F the springs' flexibility), its mass in the shape of its static
+        deflection under a load there (Rayleigh: sum m_i (F_ij / F_jj)^2), its height about its
+        equilibrium under the robot's weight, and its damping ratio's damping."""
+        span = self.span
+        body = int(self.model.eq_obj2id[self.supervisor.grasp_constraint(self.phase.fixed_hand)])
+        j = span.node_of_body[body]
+        mass = float(self.model.body_subtreemass[self.model.body(names.ARM_1).id])
+        flex = float(span.flexibility[j])
+        rest = self.line_rest[j] - mass * float(-self.model.opt.gravity[2]) * flex
+        z, v = float(data.qpos[span.qadr[j]]), float(data.qvel[span.dadr[j]])
+        stiffness = 1.0 / flex
+        line_mass = float(span.rayleigh_mass[j])
+        damping = 2.0 * self.task.line_damping_ratio * np.sqrt(stiffness * (mass + line_mass))
+        return z - rest, v, stiffness, float(damping), line_mass
 
     def _slope(self, data: mujoco.MjData, x_fixed: float, x_target: float) -> float:
         """The line's chord from the fixed hand to the target, rise per metre."""

@@ -4,8 +4,9 @@ its own weight and under the robot, and swings when the robot pushes off.
 The model is a taut string of lumped masses, in the robot's vertical plane. The span of length
 L is cut into n segments of length h = L / n. Each of its n - 1 nodes is a body ``line_node_<k>``
 of mass mu h on a vertical slide joint ``line_w_<k>`` (its deflection w_k below the towers'
-chord), carrying a capsule ``line_<k>`` of length h: the geom that the hands grasp and that the
-obstacles ride on. The towers hold w_0 = w_n = 0. The line's energy is
+chord), carrying a capsule ``line_<k>`` one segment long, along the rest shape's slope there:
+the geom that the hands grasp and that the obstacles ride on. The towers hold w_0 = w_n = 0.
+The line's energy is
 
     V = H / (2h) sum_k (w_(k+1) - w_k)^2 + EI / (2 h^3) sum_k (w_(k-1) - 2 w_k + w_(k+1))^2 + mu g h sum_k w_k
 
@@ -92,6 +93,7 @@ def add_flexible_line(spec: mujoco.MjSpec, span: Span) -> None:
     body stays: its height is the starting grasp's, its x the run's origin)."""
     spec.delete(spec.geom("line"))
     n, h = span.segments, span.h
+    slopes = np.gradient(span.parabola(span.node_x()), h)
     joints = []
     for k, x in enumerate(span.node_x()):
         body = spec.worldbody.add_body()
@@ -108,7 +110,8 @@ def add_flexible_line(spec: mujoco.MjSpec, span: Span) -> None:
         geom = body.add_geom()
         geom.name = f"{GEOM_PREFIX}{k}"
         geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
-        geom.fromto = [-h / 2, 0.0, 0.0, h / 2, 0.0, 0.0]
+        rise = h / 2 * slopes[k]  # along the rest shape's slope there: the segments meet
+        geom.fromto = [-h / 2, 0.0, -rise, h / 2, 0.0, rise]
         geom.size = [LINE_RADIUS, 0.0, 0.0]
         geom.mass = 0.0
         geom.material = "line"
@@ -151,6 +154,11 @@ class FlexibleLine:
         self.mass = model.body_mass[self.bodies].copy()
         self.chord = float(model.body_pos[self.bodies[0], 2])  # the towers' height
         self._stiffness = self._stiffness_matrix()
+        compliance = np.linalg.inv(self._stiffness)
+        self.flexibility = np.diag(compliance).copy()  # m/N at each node, loaded alone
+        shapes = compliance / self.flexibility  # column j: the deflection under a load at j, 1 there
+        self.rayleigh_mass = self.mass @ shapes**2  # the line's mass moving with node j
+        self.node_of_body = {int(b): k for k, b in enumerate(self.bodies)}
 
     def _stiffness_matrix(self) -> np.ndarray:
         """K of V's springs, read from the compiled model's fixed tendons."""

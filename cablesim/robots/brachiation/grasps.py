@@ -65,6 +65,10 @@ class GraspSupervisor:
         self.contact_steps = 0
         self.named_target = None
 
+    def grasp_constraint(self, hand: int) -> int:
+        """The id of the equality holding ``hand`` to the line."""
+        return self._eq[hand]
+
     def aim(self, x: float | None) -> None:
         """The grasp point the controller aims at this tick (None: the task's)."""
         self.named_target = x

@@ -26,3 +26,7 @@ class BrachiationObservation:
     catch_radius: float = np.inf  # ... and this near the grasp point closes it
     line_slope: float = 0.0  # the line's rise per metre from the fixed hand to the target (0: level)
     line_under_fixed: float | None = None  # a moving line's height under the fixed hand (None: rigid)
+    # a moving line under the fixed hand as a mass on a spring: (height above its equilibrium
+    # under the robot's weight (m), upward rate (m/s), stiffness (N/m), damping (N s/m), mass
+    # (kg)); None: rigid
+    pivot: tuple[float, ...] | None = None

@@ -63,6 +63,19 @@ def tension_floor(trace: Mapping[str, np.ndarray]) -> np.ndarray:
     return np.asarray(trace["const_umin"]) if "const_umin" in trace else np.zeros_like(trace["const_umax"])
 
 
+def snapped(trace: Mapping[str, np.ndarray]) -> np.ndarray:
+    """(ticks, cables): True for a cable from the tick of its failure on (``plant.cable_failure``):
+    a snapped cable has no bounds left to respect, and a controller asks it for nothing."""
+    out = np.zeros(trace["command"].shape, dtype=bool)
+    kinds = trace.get("event_kind")
+    if kinds is None:
+        return out
+    for k in np.flatnonzero(kinds == "cable_failure"):
+        cable = int(trace["event_cable"][k]) - 1
+        out[trace["t"] >= float(trace["event_t"][k]) - 1e-9, cable] = True
+    return out
+
+
 def metrics(trace: Mapping[str, np.ndarray]) -> dict:
     """Tracking, tension and, where they apply, sensing and failure metrics of a trace."""
     t = trace["t"]
@@ -72,7 +85,8 @@ def metrics(trace: Mapping[str, np.ndarray]) -> dict:
     settled = t >= float(trace["const_settle_time"])
     cmd = trace["command"]
     umax, umin = trace["const_umax"], tension_floor(trace)
-    violations = np.any((cmd < umin - 1e-6) | (cmd > umax + 1e-6), axis=1)
+    outside = (cmd < umin - 1e-6) | (cmd > umax + 1e-6)
+    violations = np.any(outside & ~snapped(trace), axis=1)
     return {
         "position_rms_m": rms(pos_err),
         "position_rms_settled_m": rms(pos_err[settled]) if settled.any() else None,
