@@ -364,14 +364,11 @@ def _task_model(scenario: Scenario, robot_cls: type[Robot], settings: Mapping[st
     from cablesim.setting_fields import apply_overrides, split_assignments
 
     groups = split_assignments(assignments(settings))
-    other = sorted(set(groups) - {"task", "plant"})
-    if other:
-        raise SettingsError(f"only task.KEY settings (and plant.robot) apply here, not {other[0]}.KEY")
     plant_sets = groups.get("plant", {})
-    if set(plant_sets) - {"robot"}:
-        raise SettingsError(
-            f"of the plant, only plant.robot applies here, not plant.{sorted(set(plant_sets) - {'robot'})[0]}"
-        )
+    other = [f"{g}.KEY" for g in sorted(set(groups) - {"task", "plant"})]
+    other += [f"plant.{k}" for k in sorted(set(plant_sets) - {"robot"})]
+    if other:
+        raise SettingsError(f"only task.KEY settings and only plant.robot apply here, not {other[0]}")
     task = apply_overrides(scenario.task, groups.get("task", {}), "task")
     plant = apply_overrides(scenario.plant, plant_sets, "plant")
     return task, compile_model(robot_cls, task, plant, perturb=False)

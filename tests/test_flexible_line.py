@@ -88,7 +88,7 @@ def test_settled_start_is_the_strings_point_load_deflection():
     model, task = compiled(line_bending_stiffness=0.0)
     line = line_of(model, task)
     settled = settled_deflection(line, model, 0.0)
-    node = line.node_at(0.0)
+    node = line.span.node_at(0.0)
     a = line.x[node] - line.span.first_tower_x
     weight = model.body_subtreemass[model.body("arm_1").id] * G
     drop = weight * a * (task.span_m - a) / (line.span.tension() * task.span_m)

@@ -51,8 +51,8 @@ def linearization(chain: LinkChain, n: int, substeps: int, moving_pivot: bool = 
     (:func:`~cablesim.robots.brachiation.dynamics_symbolic.pivot_state_derivative`)."""
     nx = NX_PIVOT if moving_pivot else NX
     x, u, dt, target = ca.SX.sym("x", nx), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
-    line_sx = [ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m")]
     if moving_pivot:
+        line_sx = [ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m")]
         nxt = pivot_step_function(chain, substeps)(x, u, dt, *line_sx)
         stage_in = [x, u, dt, *line_sx]
     else:

@@ -70,7 +70,7 @@ class SwingTracker:
     ) -> TrackedStep:
         """The RTI step towards the plan (x_ref (N+2, 6), u_ref (N+1,)), its guess shifted by a
         stage after it; the fallback where it fails or comes too late. ``pivot``: a moving
-        line's (height, rate, stiffness, damping) under the fixed hand (trackers with a moving
+        line's (height, rate, stiffness, damping, mass) under the fixed hand (trackers with a moving
         pivot)."""
         n, tracker = self.horizon, self.trackers[hand]
         x_full, line = x_meas, ()

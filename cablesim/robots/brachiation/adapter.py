@@ -28,7 +28,7 @@ from cablesim.robots.brachiation.dynamics import (
 )
 from cablesim.robots.brachiation.flexible_line import add_flexible_line
 from cablesim.robots.brachiation.grasps import GraspSupervisor, Phase
-from cablesim.robots.brachiation.lines import MovingLine, level_start, line_of, settled_deflection
+from cablesim.robots.brachiation.lines import MovingLine, level_start, line_of, robot_mass, settled_deflection
 from cablesim.robots.brachiation.observation import BrachiationObservation
 from cablesim.robots.brachiation.obstacles import add_obstacles, check_layout, keep_out
 from cablesim.robots.brachiation.settings import (
@@ -137,6 +137,14 @@ class BrachiationRobot(RobotBase):
             )
         self.line_rest = span.static_deflection()  # without the robot
         self.line_settled = settled_deflection(span, model, float(model.body(names.LINE).pos[0]))
+        # each node as the pivot of the robot's mass M: its equilibrium under M's weight, its
+        # stiffness 1 / F_jj and its damping with the line's Rayleigh mass (see _pivot)
+        mass = robot_mass(model)
+        self._pivot_rest = self.line_rest - mass * float(-model.opt.gravity[2]) * span.flexibility
+        self._pivot_stiffness = 1.0 / span.flexibility
+        self._pivot_damping = (
+            2.0 * task.line_damping_ratio * np.sqrt(self._pivot_stiffness * (mass + span.rayleigh_mass))
+        )
 
     def _check_layout(self, model: mujoco.MjModel) -> None:
         """Refuse, before the run, a layout the robot cannot start on or travel along."""
@@ -223,14 +231,11 @@ class BrachiationRobot(RobotBase):
         span = self.span
         body = int(self.model.eq_obj2id[self.supervisor.grasp_constraint(self.phase.fixed_hand)])
         j = span.node_of_body[body]
-        mass = float(self.model.body_subtreemass[self.model.body(names.ARM_1).id])
-        flex = float(span.flexibility[j])
-        rest = self.line_rest[j] - mass * float(-self.model.opt.gravity[2]) * flex
         z, v = float(data.qpos[span.qadr[j]]), float(data.qvel[span.dadr[j]])
-        stiffness = 1.0 / flex
-        line_mass = float(span.rayleigh_mass[j])
-        damping = 2.0 * self.task.line_damping_ratio * np.sqrt(stiffness * (mass + line_mass))
-        return z - rest, v, stiffness, float(damping), line_mass
+        return (
+            z - float(self._pivot_rest[j]), v, float(self._pivot_stiffness[j]),
+            float(self._pivot_damping[j]), float(span.rayleigh_mass[j]),
+        )  # fmt: skip
 
     def _slope(self, data: mujoco.MjData, x_fixed: float, x_target: float) -> float:
         """The line's chord from the fixed hand to the target, rise per metre."""

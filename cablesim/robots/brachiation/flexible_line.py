@@ -64,6 +64,11 @@ class Span:
         """The n - 1 nodes' world x."""
         return self.first_tower_x + self.h * np.arange(1, self.segments)
 
+    def node_at(self, x: float) -> int:
+        """The node whose segment holds ``x`` (the nearest node)."""
+        first = self.first_tower_x + self.h
+        return int(np.clip(np.rint((x - first) / self.h), 0, self.segments - 2))
+
     def tension(self) -> float:
         """The horizontal tension H of the sag at rest: sag = mu g L^2 / (8 H)."""
         return self.mass_per_m * GRAVITY * self.length**2 / (8.0 * self.sag)
@@ -181,11 +186,6 @@ class FlexibleLine:
             force[node] += f
         return np.linalg.solve(self._stiffness, force)
 
-    def heights(self, data: mujoco.MjData) -> np.ndarray:
-        """The line's height at the towers and every node (world z)."""
-        z = data.xpos[self.bodies, 2]
-        return np.concatenate([[self.chord], z, [self.chord]])
-
     def height_at(self, data: mujoco.MjData, x: float) -> float:
         """The line's axis height at ``x`` (between the nodes, the straight segment's)."""
         xs = self.xs
@@ -196,10 +196,6 @@ class FlexibleLine:
         za = self.chord if i == 0 else data.xpos[self.bodies[i - 1], 2]
         zb = self.chord if i + 1 == len(xs) - 1 else data.xpos[self.bodies[i], 2]
         return float((1.0 - a) * za + a * zb)
-
-    def node_at(self, x: float) -> int:
-        """The node whose segment holds ``x``."""
-        return int(np.clip(np.rint((x - self.x[0]) / self.span.h), 0, len(self.x) - 1))
 
     def energy(self, data: mujoco.MjData, rest: np.ndarray) -> float:
         """The line's kinetic and potential energy above its rest shape ``rest`` (J)."""

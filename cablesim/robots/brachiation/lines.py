@@ -41,7 +41,7 @@ class MovingLine:
         return self.span.height_at(data, x)
 
     def body_at(self, x: float) -> int:
-        return int(self.span.bodies[self.span.node_at(x)])
+        return int(self.span.bodies[self.span.span.node_at(x)])
 
 
 def line_of(model: mujoco.MjModel, task) -> RigidLine | MovingLine:
@@ -53,7 +53,7 @@ def line_of(model: mujoco.MjModel, task) -> RigidLine | MovingLine:
 
 def chord_height(model: mujoco.MjModel) -> float:
     """The towers' height of a flexible line: its nodes' bodies sit on the chord."""
-    return float(model.body("line_node_0").pos[2])
+    return float(model.body(f"{NODE_PREFIX}0").pos[2])
 
 
 def level_start(spec: mujoco.MjSpec, span: Span) -> None:
@@ -74,7 +74,12 @@ def level_start(spec: mujoco.MjSpec, span: Span) -> None:
         geom.pos = [geom.pos[0], geom.pos[1], geom.pos[2] + lift / 2]
 
 
+def robot_mass(model: mujoco.MjModel) -> float:
+    """The whole robot's mass (its root link's subtree)."""
+    return float(model.body_subtreemass[model.body(names.ARM_1).id])
+
+
 def settled_deflection(line: FlexibleLine, model: mujoco.MjModel, x: float) -> np.ndarray:
     """The nodes' w at rest with the robot's weight on the node under ``x`` (its start grasp)."""
-    weight = float(model.body_subtreemass[model.body(names.ARM_1).id] * -model.opt.gravity[2])
-    return line.static_deflection({line.node_at(x): -weight})
+    weight = robot_mass(model) * float(-model.opt.gravity[2])
+    return line.static_deflection({line.span.node_at(x): -weight})

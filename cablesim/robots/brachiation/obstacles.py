@@ -209,7 +209,7 @@ def add_obstacles(
     for k, o in enumerate(obstacles):
         body, x0 = line, 0.0
         if span is not None:
-            node = int(np.clip(np.rint((o.centre - span.node_x()[0]) / span.h), 0, span.segments - 2))
+            node = span.node_at(o.centre)
             body, x0 = spec.body(f"{NODE_PREFIX}{node}"), float(span.node_x()[node])
         geom = body.add_geom()
         geom.name = f"obstacle_{k}"
