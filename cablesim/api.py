@@ -12,21 +12,24 @@ interrupt) is still a :class:`Run`, with its trace so far and the failure in ``R
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cablesim import interrupt
 from cablesim.errors import CablesimError, ScenarioError, SettingsError
 from cablesim.protocol import Analysis, AnalysisReport, Robot, Scenario, Sink
-from cablesim.runs import PreparedRun
+
+if TYPE_CHECKING:  # cablesim.runs loads the loop and MuJoCo, not needed to name the scenarios
+    from cablesim.runs import PreparedRun
 
 Place = Callable[[Path], Path]
-SinkFactory = Callable[[PreparedRun, Place], Sink | None]
+SinkFactory = Callable[["PreparedRun", Place], Sink | None]
 
 
 def assignments(settings: Mapping[str, Any] | None) -> list[str]:
@@ -37,12 +40,10 @@ def assignments(settings: Mapping[str, Any] | None) -> list[str]:
         if not isinstance(key, str) or "." not in key:
             raise SettingsError(f"a setting is named 'section.key', got {key!r}")
         if isinstance(value, bool):
-            text = "true" if value else "false"
+            value = "true" if value else "false"
         elif isinstance(value, list | tuple):
-            text = ",".join(str(v) for v in value)
-        else:
-            text = str(value)
-        out.append(f"{key}={text}")
+            value = ",".join(str(v) for v in value)
+        out.append(f"{key}={value}")
     return out
 
 
@@ -77,8 +78,6 @@ class Run:
     @property
     def info(self) -> dict:
         """The run's description and outcome (scenario, robot, controller, seed, ...)."""
-        import json
-
         return json.loads(str(self.trace["run_json"]))
 
     def check(self) -> Run:
@@ -90,19 +89,19 @@ class Run:
 
 def scenarios() -> dict[str, Scenario]:
     """Every installed scenario, by name."""
-    from cablesim.runs import all_scenarios
+    from cablesim.robots import all_scenarios
 
     return dict(all_scenarios())
 
 
 def controllers() -> dict[str, str]:
     """Every installed controller and the robot it drives (an error text when it cannot load)."""
-    from cablesim.registry import available_controllers, load_controller_class
+    from cablesim.registry import available_controllers, controller_robot
 
     out = {}
     for name in sorted(available_controllers()):
         try:
-            out[name] = load_controller_class(name).robot
+            out[name] = controller_robot(name)
         except CablesimError as exc:
             out[name] = f"unavailable: {exc}"
     return out
@@ -170,6 +169,7 @@ def run(
     video), each a sink or a function ``(prepared_run, place) -> sink | None`` where ``place``
     maps an output path inside ``out`` to the staging folder that becomes ``out``."""
     from cablesim.outputs import RunFolder
+    from cablesim.runs import PreparedRun
     from cablesim.sinks.progress import ProgressSink
     from cablesim.sinks.trace import TraceSink
 
@@ -220,8 +220,6 @@ def _figures(folder: Path, ticks: int) -> list[Path]:
 
 def load_run(path: str | Path) -> Run:
     """A run folder (``trace.npz`` + ``metrics.json``) read back."""
-    import json
-
     from cablesim.figures import load_run as read
 
     trace, metrics = read(path)
@@ -304,17 +302,17 @@ def robustness(
     workers: int = 1,
     address: str | None = None,
     levels: int | None = None,
+    settings: Mapping[str, Any] | None = None,
 ) -> dict:
-    """The robot's robustness battery for each controller, scored per category
-    (``robustness.json``, ``robustness.md``, ``robustness.png`` in ``out``); with ``levels``,
-    each category swept at that many levels instead (``curve_*.png``, one per category)."""
+    """The robot's battery per controller, scored per category (``robustness.json``, ``.md``,
+    ``.png`` in ``out``), or with ``levels`` its curves (``curve_*.png``); ``settings``: every run's."""
     from cablesim.outputs import check_dir
     from cablesim.sweeps.robustness import run_battery
 
-    out = check_dir(Path(out), "--out")
+    out, sets = check_dir(Path(out), "--out"), tuple(assignments(settings))
     return run_battery(
         scenario, list(controllers) if controllers else None, out, seeds, duration,
-        list(categories) if categories else None, backend, workers, address, levels,
+        list(categories) if categories else None, backend, workers, address, levels, sets,
     )  # fmt: skip
 
 

@@ -77,7 +77,7 @@ class _Recovery:
 def test_the_supervisor_takes_over_on_a_slack_cable_and_hands_back(monkeypatch):
     monkeypatch.setattr(five_cable_recovery, "FiveCableRecovery", _Recovery)
     monkeypatch.setattr(
-        RecoverySupervisor, "_prepare", lambda self: setattr(self, "planner", lambda *args: "the path")
+        RecoverySupervisor, "_prepare", lambda self, obs: setattr(self, "planner", lambda *args: "the path")
     )
     inner = _Inner()
     sup = RecoverySupervisor(inner, None, RecoverySettings(), 0.01)
@@ -101,7 +101,7 @@ def test_the_supervisor_takes_over_on_a_slack_cable_and_hands_back(monkeypatch):
 
 def test_the_recovery_settings_are_bounded_by_the_one_criterion():
     s = RecoverySettings()
-    assert s.tilt_max == pytest.approx(math.radians(14.5)) and s.path_tilt_max == pytest.approx(
+    assert s.tilt_max == pytest.approx(math.radians(14)) and s.path_tilt_max == pytest.approx(
         math.radians(14)
     )
     rows = {r["key"]: r for r in cablesim.settings("cable-seed", "iol-pd")["rows"]}
@@ -124,10 +124,11 @@ def test_plan_latency_is_compute_or_seconds():
 
 @pytest.mark.slow  # the recovery's planner, in its worker process
 def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monkeypatch):
-    """Under plant.compute_latency, the tick that detects the snapped cable plans nothing: the
-    path goes to the worker (not one planner call in this process) and the tick makes one
-    real-time iteration of the recovery's MPC, as every tick after it (two where a diverging
-    one is restarted); the path lands later."""
+    """Under plant.compute_latency, no tick plans: the templates are planned before the run and
+    every path in the worker (not one planner call in this process). The detection tick follows
+    the failed cable's template, moved to where it snapped, with one real-time iteration of the
+    recovery's MPC, as every tick after it (two where a diverging one is restarted); the path
+    planned from the state at detection lands later."""
     from controllers.cable import five_cable_recovery, recovery_plan
 
     calls = {"plan": 0, "iterate": 0}
@@ -148,7 +149,7 @@ def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monk
     def recorded(self, obs):
         before = dict(calls)
         result = step(self, obs)
-        per_tick.append({k: calls[k] - before[k] for k in calls} | {"path": self.path is not None})
+        per_tick.append({k: calls[k] - before[k] for k in calls} | {"planned": self.planned, "t": obs.t})
         return result
 
     monkeypatch.setattr(recovery_plan.RecoveryPlanner, "__call__", counted("plan", plan))
@@ -157,17 +158,30 @@ def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monk
     run = cablesim.run("cable-seed", duration=2.0, settings={**FAILURE, "plant.compute_latency": "measured"})
     assert run.error is None
     detection = per_tick[0]
-    assert detection == {"plan": 0, "iterate": 1, "path": False}
-    assert calls["plan"] == 0  # every path was planned in the worker
-    landed = next(i for i, tick in enumerate(per_tick) if tick["path"])
+    assert detection["plan"] == 0 and detection["iterate"] == 1 and detection["planned"] is False
+    assert calls["plan"] == 0  # the templates and the path were planned in the worker
+    landed = next(i for i, tick in enumerate(per_tick) if tick["planned"])
     # one iteration a tick; two where a diverging one starts again from a plan that stays
     assert landed > 0 and all(tick["iterate"] in (1, 2) for tick in per_tick)
+    following = np.char.find(run.trace["status_detail"].astype(str), "following a template") >= 0
+    assert following.sum() == landed
+
+
+def test_a_template_moved_keeps_its_shape_and_starts_where_asked():
+    from controllers.cable.recovery_plan import RecoveryPath
+
+    rng = np.random.default_rng(0)
+    path = RecoveryPath(0.0, 0.05, rng.normal(size=(21, 12)), rng.uniform(size=(20, 6)), 0.1)
+    placed = path.moved(1.25, np.array([0.1, -0.2, 1.5]))
+    assert placed.t0 == 1.25 and np.array_equal(placed.states[0, :3], [0.1, -0.2, 1.5])
+    np.testing.assert_allclose(np.diff(placed.states, axis=0), np.diff(path.states, axis=0), atol=1e-12)
+    assert np.array_equal(placed.states[:, 3:], path.states[:, 3:]) and placed.tensions is path.tensions
 
 
 @pytest.mark.slow  # a closed loop with the recovery's planner in its worker
 def test_the_hardest_battery_case_with_a_50_ms_plan_meets_every_criterion():
     """Cable 3 at 1 s (the battery's largest excursion), the path landing 50 ms after the
-    detection (planned in the worker, the recovery holding meanwhile)."""
+    detection (planned in the worker, the recovery following cable 3's template meanwhile)."""
     settings = {"plant.cable_failure": "3@1", "controller.recovery.plan_latency": 0.05}
     run = cablesim.run("cable-seed", duration=5.0, settings=settings)
     m = run.metrics
@@ -175,6 +189,6 @@ def test_the_hardest_battery_case_with_a_50_ms_plan_meets_every_criterion():
     assert m["failure_excursion_max_m"] <= RECOVERY.excursion_m
     assert m["failure_tilt_max_deg"] <= RECOVERY.tilt_deg
     assert m["failure_time_to_rest_s"] is not None and m["failure_time_to_rest_s"] <= RECOVERY.rest_s
-    holding = np.char.find(run.trace["status_detail"].astype(str), "its path in flight") >= 0
-    t = run.trace["t"][holding]
+    following = np.char.find(run.trace["status_detail"].astype(str), "its path in flight") >= 0
+    t = run.trace["t"][following]
     assert t.size == 5 and t[0] == pytest.approx(1.01) and t[-1] == pytest.approx(1.05)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cablesim.commands.common import backend_options, finite
+from cablesim.commands.common import backend_options, finite, set_option, settings
 
 NAME = "robustness"
 
@@ -29,6 +29,9 @@ def add_parser(sub) -> None:
         help="sweep each category from its nominal value to its largest at this many levels "
         "(2 to 101; the protocol's 21) and score the mean success over them",
     )
+    set_option(
+        rb, "a setting for every run, under each case's own (repeatable), e.g. plant.compute_latency=measured"
+    )
     backend_options(rb)
     rb.add_argument("--out", required=True, help="output folder; rerunning the same command resumes it")
 
@@ -40,7 +43,7 @@ def execute(args) -> int:
     result = api.robustness(
         args.scenario, out=args.out, controllers=args.controllers, seeds=args.seeds, duration=args.duration,
         categories=categories, backend=args.backend, workers=args.workers, address=args.address,
-        levels=args.levels,
+        levels=args.levels, settings=settings(args.sets),
     )  # fmt: skip
     out = Path(args.out)
     print((out / "robustness.md").read_text(), end="")

@@ -84,9 +84,11 @@ def run_battery(
     workers: int = 1,
     address: str | None = None,
     levels: int | None = None,
+    base_sets: tuple[str, ...] = (),
 ) -> dict:
     """The battery (``levels`` None) or its curves at ``levels`` levels per category
-    (:mod:`cablesim.sweeps.robustness_curves`), for each controller."""
+    (:mod:`cablesim.sweeps.robustness_curves`), for each controller; ``base_sets``
+    (``KEY=VALUE``) apply to every run, before each case's own."""
     from cablesim.robots import load_robot
     from cablesim.runs import get_scenario
     from cablesim.sweeps import robustness_curves as rc
@@ -106,10 +108,12 @@ def run_battery(
     rows_of: dict[str, list[dict]] = {}
     with interrupt.handle_signals():  # one stop request ends the whole battery
         for controller in controllers:
-            plan = SweepPlan(scenario, controller, duration, (), [], seeds, first_seed=first_seed)
+            plan = SweepPlan(scenario, controller, duration, base_sets, [], seeds, first_seed=first_seed)
             rows_of[controller] = _run_controller(plan, cases, runs_of, out, backend, workers, address)
     criterion = " ".join((robot_cls.robustness_success.__doc__ or "").split())
     head = {"scenario": scenario, "duration_s": duration, "seeds": seeds, "criterion": criterion}
+    if base_sets:
+        head["settings"] = list(base_sets)
     if levels is not None:
         units = {**rc.UNITS, **{c: unit for c, (_, _, _, unit) in spec.curves.items()}}
         curves = {c: rc.curves(robot_cls, cases, rows_of[c], runs_of[c][1]) for c in controllers}
@@ -232,7 +236,9 @@ def markdown(result: dict) -> str:
     categories = list(next(iter(result["scores"].values())))
     lines = [
         f"Robustness battery of `{result['scenario']}`, {result['duration_s']:g} s runs, "
-        f"{result['seeds']} seed(s) per case. Success: {result['criterion']}",
+        f"{result['seeds']} seed(s) per case"
+        + "".join(f", `{item}`" for item in result.get("settings", []))
+        + f". Success: {result['criterion']}",
         "",
         "| controller | " + " | ".join(categories) + " |",
         "|---|" + "---|" * len(categories),

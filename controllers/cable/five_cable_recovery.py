@@ -12,7 +12,10 @@ yaw away. So the recovery sees the full state and lets the platform turn:
 1. **Path.** At detection, the motion to rest with the least excursion from where the cable
    snapped, tilted at most ``path_tilt_max``, ending at a resting pose with the five tensions inside their
    bounds: one optimal control problem on the five-cable model, whose end chooses the resting
-   orientation (controllers/cable/recovery_plan.py).
+   orientation (controllers/cable/recovery_plan.py). Where compute takes simulated time, the
+   path is planned in a worker and, until it lands, the MPC follows a *template*: the path to
+   rest for that cable from the start pose at rest, planned before the run, moved to where the
+   cable snapped (controllers/cable/recovery_worker.py).
 2. **Hold.** A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
    step a tick; ``first_iterations`` on the first, from the path) follows the path and then
    holds its end: states x = [y; y'] and tensions per stage of ``stage`` s over ``horizon``
@@ -43,8 +46,7 @@ from cablesim.lazy import lazy_module
 from cablesim.protocol import Status, StepResult
 from cablesim.robots.cable.five_cable_statics import resting_orientations, tilt_grid
 from cablesim.robots.cable.recovery_criteria import RECOVERY
-from cablesim.rotations import rotation_from_euler
-from controllers.cable.five_cable_step import Rk4Step
+from controllers.cable.five_cable_step import Rk4Step, numpy_step
 from controllers.cable.recovery_plan import RecoveryPath
 from controllers.cable.recovery_settings import RecoverySettings
 from controllers.common.condensing import condense
@@ -76,6 +78,22 @@ def rest_target(
     return eta, eq.tensions[i, np.flatnonzero(~failed)]
 
 
+def terminal_weight(dyn, failed, x_end, u_end, settings: RecoverySettings, step=None) -> np.ndarray:
+    """The MPC's terminal weight at a resting state ``x_end`` on six tensions ``u_end``: the
+    discrete Riccati solution of its stage (linearized by ``step``, an :class:`Rk4Step`, or by
+    :func:`numpy_step`), or 10 Q where there is none."""
+    keep = np.flatnonzero(~np.asarray(failed, bool))
+    q, r, h = np.diag(settings.state_weights()), settings.tension_weight, settings.stage
+    if step is None:
+        _, ad, bd = numpy_step(dyn, x_end[None], u_end[None], h)
+    else:
+        _, ad, bd = step(x_end[None], u_end[None])
+    try:
+        return linalg.solve_discrete_are(ad[0], bd[0][:, keep], q * h, r * h * np.eye(keep.size))
+    except (np.linalg.LinAlgError, ValueError):
+        return 10.0 * q
+
+
 class FiveCableRecovery:
     """The recovery of the module docstring: one per failure, created on detection."""
 
@@ -88,10 +106,13 @@ class FiveCableRecovery:
         step: Rk4Step,
         path: RecoveryPath | None,
         settings: RecoverySettings,
+        first_iterations: bool = True,
+        planned: bool = True,
     ):
-        """``path``: the path to rest planned from ``obs`` (:class:`RecoveryPlanner`), or None
-        while it is planned elsewhere: until :meth:`adopt`, the MPC holds the platform where
-        the cable snapped (the pose at detection, at rest, on the least-squares tensions)."""
+        """``path``: the path to rest planned from ``obs`` (:class:`RecoveryPlanner`; None: there
+        is none, a :class:`SolverError`), or a template while it is planned elsewhere
+        (``planned`` False; controllers/cable/recovery_templates.py); ``first_iterations``:
+        as :meth:`adopt`'s."""
         self.dyn = dyn
         self.settings = s = settings
         self.q = s.state_weights()
@@ -107,28 +128,14 @@ class FiveCableRecovery:
         self.ticks = 0
         self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
         self.path: RecoveryPath | None = None
-        if path is None:
-            self._hold_here(obs)
-        else:
-            self.adopt(path, obs)
+        self.planned = planned
+        self.adopt(path, obs, first_iterations, planned)
 
-    def _hold_here(self, obs) -> None:
-        """The target until a path lands: the pose at detection, at rest, on the five tensions
-        nearest (least squares, in bounds) to holding it; the plan: staying there."""
-        x0 = np.concatenate([obs.pose, obs.pose_rate])
-        self.position, self.eta = obs.pose[:3].copy(), obs.pose[3:6].copy()
-        rot = rotation_from_euler(self.eta)
-        columns = self.dyn.structure_matrix(self.position, rot)[:, self.keep]
-        hold = np.linalg.lstsq(columns, self.dyn.bias(rot, np.zeros(3)), rcond=None)[0]
-        self.u_eq = np.clip(hold, 0.0, self.umax[self.keep])
-        self.terminal_root = np.linalg.cholesky(self._fallback_terminal()).T  # no rest: no Riccati
-        horizon = self.settings.horizon
-        self.states, self.plan = np.tile(x0, (horizon + 1, 1)), np.tile(self.u_eq, (horizon, 1))
-        self.plan_time = obs.t
-        self.first = False  # one iteration a tick: the tick fits its period
-
-    def adopt(self, path: RecoveryPath | None, obs, first_iterations: bool = True) -> None:
-        """Track ``path`` (planned from the state at detection) from this tick on, after
+    def adopt(
+        self, path: RecoveryPath | None, obs, first_iterations: bool = True, planned: bool = True
+    ) -> None:
+        """Track ``path`` (planned from the state at detection, or from the state it predicts
+        for when it landed; ``planned`` False: a template) from this tick on, after
         ``first_iterations`` iterations on this tick (else one: a tick that fits its period)."""
         if path is None:
             raise SolverError(
@@ -136,11 +143,12 @@ class FiveCableRecovery:
                 f"within {max(self.settings.path_times):g} s with tilt <= "
                 f"{math.degrees(self.settings.path_tilt_max):.0f} deg"
             )
-        self.path = path
+        self.path, self.planned = path, planned
         end = path.states[-1]
         self.position, self.eta = end[:3].copy(), end[3:6].copy()
         self.u_eq = path.tensions[-1, self.keep].copy()
-        self.terminal_root = np.linalg.cholesky(self._terminal()).T  # P = root' root
+        terminal = self._terminal() if path.terminal is None else path.terminal
+        self.terminal_root = np.linalg.cholesky(terminal).T  # P = root' root
         self.states, self.plan = self._path_reference(obs.t)  # the path as the first plan
         self.states[0] = np.concatenate([obs.pose, obs.pose_rate])
         self.plan_time = obs.t  # the time of the plan's first stage
@@ -152,14 +160,6 @@ class FiveCableRecovery:
     # -- targets -------------------------------------------------------------------------
     def _target(self, position, eta_now, pairs, yaw_range):
         return rest_target(self.dyn, self.failed, self.settings, position, eta_now, pairs, yaw_range)
-
-    def retarget(self, eta: np.ndarray, u_eq: np.ndarray) -> None:
-        """While the path is in flight: rest at ``eta`` on the five tensions ``u_eq`` where the
-        cable snapped (:func:`rest_target`, from the worker), the Riccati weight there."""
-        if self.path is not None or self.tracking:
-            return
-        self.eta, self.u_eq = np.asarray(eta, float).copy(), np.asarray(u_eq, float).copy()
-        self.terminal_root = np.linalg.cholesky(self._terminal()).T
 
     def _continue_target(self, position) -> bool:
         """Move the target to ``position`` with the orientation continued from the last one."""
@@ -223,18 +223,9 @@ class FiveCableRecovery:
     def _terminal(self) -> np.ndarray:
         """The discrete Riccati solution at the target, linearized there."""
         x = np.concatenate([self.position, self.eta, np.zeros(6)])
-        _, ad, bd = self.step_function(x[None], self._full(self.u_eq[None]))
-        try:
-            q, r, h = np.diag(self.q), self.settings.tension_weight, self.settings.stage
-            return linalg.solve_discrete_are(
-                ad[0], bd[0][:, self.keep], q * h, r * h * np.eye(self.keep.size)
-            )
-        except (np.linalg.LinAlgError, ValueError):
-            return self._fallback_terminal()
-
-    def _fallback_terminal(self) -> np.ndarray:
-        """The terminal weight where no Riccati solution is at hand: 10 Q."""
-        return 10.0 * np.diag(self.q)
+        return terminal_weight(
+            self.dyn, self.failed, x, self._full(self.u_eq[None])[0], self.settings, self.step_function
+        )
 
     # -- the tick ------------------------------------------------------------------------
     def _at_rest(self, obs) -> bool:
@@ -285,9 +276,9 @@ class FiveCableRecovery:
             + (
                 "tracking"
                 if self.tracking
-                else "holding the position at the failure"
-                if self.path is not None
-                else "holding the position at the failure, its path in flight"
+                else "following its path to rest"
+                if self.planned
+                else "following a template, its path in flight"
             ),
             solver_time_s=time.perf_counter() - start,
             prediction=self.states[1:, :6],

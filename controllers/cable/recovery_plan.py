@@ -35,6 +35,7 @@ plan, median 0.35 s, instead of 2-10 s interpreted)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -57,13 +58,22 @@ RATE_WEIGHT = 1e-4  # s^-1 per (m/s)^2: a calm path among those of equal excursi
 @dataclass(frozen=True)
 class RecoveryPath:
     """States (path_stages + 1, 12) and six tensions (path_stages, 6) on stages of ``step`` s from ``t0``;
-    its excursion from p0."""
+    its excursion from p0; ``terminal``: the recovery MPC's terminal weight at its end, where
+    computed off the tick (None: the MPC computes it)."""
 
     t0: float
     step: float
     states: np.ndarray
     tensions: np.ndarray
     excursion: float
+    terminal: np.ndarray | None = None
+
+    def moved(self, t0: float, position: np.ndarray) -> RecoveryPath:
+        """The same path from ``t0``, its positions moved so that it starts at ``position`` (a
+        template placed where the cable snapped)."""
+        states = self.states.copy()
+        states[:, :3] += np.asarray(position, float) - states[0, :3]
+        return dataclasses.replace(self, t0=t0, states=states)
 
 
 class RecoveryPlanner:

@@ -20,7 +20,7 @@ class RecoverySettings:
     horizon: int = setting(30, "the recovery MPC's stages", "", 2, 500)
     stage: float = setting(0.05, "seconds per MPC stage (horizon x stage: its look-ahead)", "s", 1e-3, 1.0)
     tilt_margin_deg: float = setting(
-        0.5, "the MPC's tilt bound this far under the recovery criterion's tilt", "deg", 0.0, 10.0
+        1.0, "the MPC's tilt bound this far under the recovery criterion's tilt", "deg", 0.0, 10.0
     )
     position_weight: float = setting(3e3, "MPC weight on the position error", "1/m^2", 0.0, 1e9)
     tilt_weight: float = setting(3e3, "MPC weight on roll and pitch", "1/rad^2", 0.0, 1e9)

@@ -46,11 +46,10 @@ rest_target = lazy_module("controllers.cable.rest_target")
 
 @dataclass
 class PathInFlight:
-    """What the worker was asked on detection: the rest target's and the path's futures (each
-    None once adopted), the simulated and wall times they were sent."""
+    """What the worker was asked on detection: the path's future, the simulated and wall times
+    it was sent."""
 
-    target: concurrent.futures.Future | None
-    path: concurrent.futures.Future | None
+    path: concurrent.futures.Future
     t_sent: float
     wall_sent: float
 
@@ -67,9 +66,10 @@ class RecoverySupervisor:
     The RK4 step's compiled code and the path planner (its NLP compiled, or loaded from the
     cache) are built on the first observation that carries ``failed_cables`` at all: the run's
     warm-up tick when the robot watches for failures. Where compute takes simulated time
-    (``plant.compute_latency``), the path is planned in a worker (its planner built then too)
-    and lands after its compute time in simulated time; until then the recovery holds the
-    platform where the cable snapped, one real-time iteration a tick."""
+    (``plant.compute_latency``), the path is planned in a worker (its planner built then too,
+    and one template per cable: the path to rest from the start pose at rest) and lands after
+    its compute time in simulated time; until then the recovery follows the failed cable's
+    template moved to where it snapped, one real-time iteration a tick."""
 
     def __init__(self, inner, dyn, settings: RecoverySettings, period: float, build=None):
         self.inner, self.dyn, self.period = inner, dyn, period
@@ -83,6 +83,7 @@ class RecoverySupervisor:
         self.planner: Any = None
         self.bind_compute(INSTANT)  # how compute time maps onto simulated time (the loop binds it)
         self.in_flight: PathInFlight | None = None
+        self.templates: dict = {}  # cable -> its template (RecoveryPath), where compute takes time
 
     def bind_compute(self, model: ComputeModel) -> None:
         """The loop's compute model (cablesim/compute.py): where compute takes no simulated time
@@ -105,7 +106,7 @@ class RecoverySupervisor:
         self.active = self.rest = None
         self.inner.reset(observation)
 
-    def _prepare(self) -> None:
+    def _prepare(self, obs) -> None:
         m = self.dyn.params.n_cables
         if self.build is not None and m - 1 >= DOF:  # redundant: a controller for each single failure
             for cable in range(m):
@@ -117,14 +118,16 @@ class RecoverySupervisor:
 
         settings = self.recovery_settings
         self.step_function = Rk4Step(self.dyn, settings.horizon, settings.stage)
-        self.planner = RecoveryPlanner(self.dyn, settings)  # compiled (or loaded) before the run
-        if not self.compute.instant:
-            recovery_worker.warm(self.dyn, settings).result()  # the worker's planner, before the run
+        if self.compute.instant:
+            self.planner = RecoveryPlanner(self.dyn, settings)  # compiled (or loaded) before the run
+        else:  # the worker's planner and the templates, before the run
+            self.templates = recovery_worker.templates(self.dyn, settings, obs.pose).result()
+            self.planner = True
 
     def step(self, obs) -> StepResult:
         failed = failed_cables(obs)
         if failed is not None and self.planner is None:
-            self._prepare()
+            self._prepare(obs)
         if failed is None or not failed.any():
             if self.recovery is not None or self.active is not None:  # hand back: reported taut again
                 self.recovery = self.active = None
@@ -167,43 +170,42 @@ class RecoverySupervisor:
         extra = {**result.extra, "recovery_on_reference": float(self.rest is None)}
         return dataclasses.replace(result, command=command, extra=extra)
 
-    def _start(self, failed: np.ndarray, obs) -> FiveCableRecovery:
-        """The recovery of a new failure: its path planned now, or asked of the worker."""
+    def _start(self, failed: np.ndarray, obs):
+        """The recovery of a new failure: its path planned now; or, where compute takes time, the
+        failed cable's template followed at once and the worker asked for the rest."""
         settings, x0 = self.recovery_settings, np.concatenate([obs.pose, obs.pose_rate])
         if self.compute.instant:
             path = self.planner(obs.t, x0, obs.pose[:3], failed)
             recovery = five_cable.FiveCableRecovery
             return recovery(self.dyn, self.period, failed, obs, self.step_function, path, settings)
+        cable = int(np.flatnonzero(failed)[0])
+        template = self.templates[cable]
+        if template is None:
+            raise SolverError(
+                f"cable {cable + 1} failed where five cables cannot bring the platform to rest from "
+                f"its start within {max(settings.path_times):g} s: no template to follow"
+            )
+        template = template.moved(obs.t, obs.pose[:3])
         request = recovery_worker.PlanRequest(self.dyn, settings, obs.t, x0, obs.pose[:3].copy(), failed)
-        target, path = recovery_worker.submit(request)
-        self.in_flight = PathInFlight(target, path, obs.t, time.perf_counter())
-        holding = five_cable.FiveCableRecovery
-        return holding(self.dyn, self.period, failed, obs, self.step_function, None, settings)
+        self.in_flight = PathInFlight(recovery_worker.submit(request), obs.t, time.perf_counter())
+        recovery = five_cable.FiveCableRecovery
+        step = self.step_function
+        return recovery(self.dyn, self.period, failed, obs, step, template, settings, False, False)
 
     def _land(self, obs) -> float:
-        """Adopt what the worker answered once its compute time has passed in simulated time
-        (the rest target, then the path); return the wall time this tick waited for the worker
-        (where the simulation runs ahead of it)."""
+        """Follow the path once its compute time has passed in simulated time; return the wall
+        time this tick waited for the worker (where the simulation runs ahead of it)."""
         flight, recovery = self.in_flight, self.recovery
         if flight is None or recovery is None:
             return 0.0
-        waited, answer = self._landed(flight.target, flight, obs.t)
+        waited, answer = self._landed(flight.path, flight, obs.t)
         if answer is not None:
-            flight.target = None
-            if answer.eta is not None and flight.path is not None:
-                recovery.retarget(answer.eta, answer.tensions)
-        if flight.target is None:
-            more, answer = self._landed(flight.path, flight, obs.t)
-            waited += more
-            if answer is not None:
-                self.in_flight = None
-                recovery.adopt(answer.path, obs, first_iterations=False)
+            self.in_flight = None
+            recovery.adopt(answer.path, obs, first_iterations=False)  # None: no path, its error
         return waited
 
     def _landed(self, future, flight: PathInFlight, t: float):
         """(wall time waited, the answer if it has landed by now in simulated time, else None)."""
-        if future is None:
-            return 0.0, None
         elapsed = t - flight.t_sent + 1e-9
         waited = 0.0
         if not future.done():

@@ -1,17 +1,18 @@
 """The recovery's path to rest planned in a worker process, off the tick
 (controllers/cable/recovery_supervisor.py): where compute takes simulated time
-(``plant.compute_latency``), the detection tick only asks for the path, and the fallback holds
-the platform until it lands. The worker (a :class:`cablesim.processes.WorkerSlot`, spawned) builds
-the planner once per model and settings (its compiled NLP from the cache) and reports its own
-compute time with each answer, which the supervisor turns into simulated time. It answers twice:
-the resting orientation nearest where the cable snapped (a statics search of tens of ms, which
-the recovery then holds towards), then the path to rest (hundreds of ms)."""
+(``plant.compute_latency``), no tick of the recovery plans. The worker (a
+:class:`cablesim.processes.WorkerSlot`, spawned) builds the planner once per model and settings
+(its compiled NLP from the cache) and, before the run, plans one *template* per cable: the path
+to rest from the start pose at rest. On detection the
+recovery follows the failed cable's template, moved to where it snapped, at once, and the
+worker plans the path from the state at detection (hundreds of ms); it reports its own compute
+time with the answer, which the supervisor turns into simulated time."""
 
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import hashlib
-import math
 import pickle
 import time
 from dataclasses import dataclass
@@ -20,8 +21,7 @@ import numpy as np
 
 from cablesim.blas_threads import prefer_one_blas_thread
 from cablesim.processes import WorkerSlot
-from cablesim.robots.cable.five_cable_statics import tilt_grid
-from controllers.cable.five_cable_recovery import rest_target
+from controllers.cable.five_cable_recovery import terminal_weight
 from controllers.cable.recovery_plan import RecoveryPath, RecoveryPlanner
 from controllers.cable.recovery_settings import RecoverySettings
 
@@ -39,23 +39,11 @@ class PlanRequest:
 
 
 @dataclass(frozen=True)
-class PlanAnswer:
-    path: RecoveryPath | None  # None: no duration of path_times gives one
-    wall_s: float  # the worker's own time for it
+class Answer:
+    """A path to follow (None: none found) and the worker's own compute time for it."""
 
-
-@dataclass(frozen=True)
-class TargetAnswer:
-    """The resting orientation nearest the pose where the cable snapped, and its five tensions
-    (None: none within the tilt bound), found before the path; the worker's time for it."""
-
-    eta: np.ndarray | None
-    tensions: np.ndarray | None
+    path: RecoveryPath | None
     wall_s: float
-
-
-TARGET_GRID_DEG = 2.0  # the (roll, pitch) grid of the first target (the path then refines it)
-TARGET_YAW_SAMPLES = 72
 
 
 _planners: dict[str, RecoveryPlanner] = {}  # in the worker: one per model and settings
@@ -68,44 +56,43 @@ def _planner(dyn, settings: RecoverySettings) -> RecoveryPlanner:
     return _planners[key]
 
 
-def _build(dyn, settings: RecoverySettings) -> None:
-    """The call that builds the worker's planner and pays the statics search's first-call
-    costs, before the run (module level: it is pickled)."""
-    _planner(dyn, settings)
-    failed = np.zeros(dyn.params.tension_max.size, bool)
-    failed[0] = True
-    centre = np.asarray(dyn.params.anchors, float).mean(axis=0)
-    _target(PlanRequest(dyn, settings, 0.0, np.zeros(12), centre, failed))
+def _with_terminal(dyn, settings: RecoverySettings, path: RecoveryPath | None, failed) -> RecoveryPath | None:
+    """``path`` with the recovery MPC's terminal weight at its end (off the tick)."""
+    if path is None:
+        return None
+    weight = terminal_weight(dyn, failed, path.states[-1], path.tensions[-1], settings)
+    return dataclasses.replace(path, terminal=weight)
 
 
-def _target(request: PlanRequest) -> TargetAnswer:
-    """The call in the worker (module level: it is pickled)."""
-    start = time.perf_counter()
-    settings = request.settings
-    pairs = tilt_grid(settings.path_tilt_max, math.radians(TARGET_GRID_DEG))
-    eta, tensions = rest_target(
-        request.dyn, request.failed, settings, request.p0, request.x0[3:6], pairs,
-        (-math.pi, math.pi), yaw_samples=TARGET_YAW_SAMPLES,
-    )  # fmt: skip
-    return TargetAnswer(eta, tensions, time.perf_counter() - start)
+def _templates(dyn, settings: RecoverySettings, pose: np.ndarray) -> dict[int, RecoveryPath | None]:
+    """The planner built and the templates planned, per cable (by index; None: no path to rest
+    from there), before the run (module level: it is pickled)."""
+    planner = _planner(dyn, settings)
+    x_rest = np.concatenate([pose, np.zeros(6)])
+    templates = {}
+    for cable in range(dyn.params.n_cables):
+        failed = np.arange(dyn.params.n_cables) == cable
+        templates[cable] = _with_terminal(dyn, settings, planner(0.0, x_rest, pose[:3], failed), failed)
+    return templates
 
 
-def _plan(request: PlanRequest) -> PlanAnswer:
+def _plan(request: PlanRequest) -> Answer:
     """The call in the worker (module level: it is pickled)."""
     planner = _planner(request.dyn, request.settings)
     start = time.perf_counter()
     path = planner(request.t0, request.x0, request.p0, request.failed)
-    return PlanAnswer(path, time.perf_counter() - start)
+    path = _with_terminal(request.dyn, request.settings, path, request.failed)
+    return Answer(path, time.perf_counter() - start)
 
 
 _worker = WorkerSlot(initializer=prefer_one_blas_thread)  # the tick's core stays the tick's
 
 
-def warm(dyn, settings: RecoverySettings) -> concurrent.futures.Future:
-    """Start the worker and build its planner, before the run."""
-    return _worker.submit(_build, dyn, settings)
+def templates(dyn, settings: RecoverySettings, pose: np.ndarray) -> concurrent.futures.Future:
+    """Start the worker, build its planner and plan the templates from ``pose``, before the run."""
+    return _worker.submit(_templates, dyn, settings, np.asarray(pose, float))
 
 
-def submit(request: PlanRequest) -> tuple[concurrent.futures.Future, concurrent.futures.Future]:
-    """The rest target first (tens of ms), then the path (hundreds), in the one worker."""
-    return _worker.submit(_target, request), _worker.submit(_plan, request)
+def submit(request: PlanRequest) -> concurrent.futures.Future:
+    """The path, in the one worker."""
+    return _worker.submit(_plan, request)
