@@ -1,10 +1,15 @@
 """Controller registry: plugins found through the ``cablesim.controllers`` entry-point group,
-and controllers registered in this process (:func:`register`)."""
+and controllers registered in this process (:func:`register`).
+
+An entry point names a controller class, or a :class:`LazyController`: the robot it drives and
+where its class is, so that naming it (``cablesim list``) does not import its solver stack."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cache
-from importlib.metadata import entry_points
+from importlib import import_module
+from importlib.metadata import EntryPoint, entry_points
 from typing import TYPE_CHECKING
 
 from cablesim.errors import ControllerError
@@ -17,9 +22,37 @@ GROUP = "cablesim.controllers"
 _registered: dict[str, type[Controller]] = {}
 
 
+@dataclass(frozen=True)
+class LazyController:
+    """A controller plugin by reference: ``robot`` (the robot it drives) and ``target``
+    (``"module:attribute"``, its class), imported when it is built."""
+
+    robot: str
+    target: str
+
+    def load(self) -> type[Controller]:
+        module, _, attribute = self.target.partition(":")
+        cls = getattr(import_module(module), attribute)
+        if getattr(cls, "robot", None) != self.robot:
+            raise ControllerError(
+                f"{self.target} drives robot {getattr(cls, 'robot', None)!r}, not {self.robot!r}"
+            )
+        return cls
+
+
+@cache
+def _installed() -> object:
+    return entry_points()  # one scan of the installed distributions, for every group
+
+
+def installed_entry_points(group: str) -> dict[str, EntryPoint]:
+    """Name -> entry point of ``group`` (the distributions scanned once per process)."""
+    return {ep.name: ep for ep in _installed().select(group=group)}  # type: ignore[attr-defined]
+
+
 @cache
 def _entry_points() -> dict[str, object]:
-    return {ep.name: ep for ep in entry_points(group=GROUP)}
+    return dict(installed_entry_points(GROUP))
 
 
 def available_controllers() -> dict[str, object]:
@@ -51,6 +84,24 @@ def load_controller_class(name: str) -> type[Controller]:
     if name in _registered:
         return _registered[name]
     try:
-        return eps[name].load()  # type: ignore[attr-defined]
+        found = eps[name].load()  # type: ignore[attr-defined]
+        return found.load() if isinstance(found, LazyController) else found
+    except ControllerError:
+        raise
     except Exception as exc:  # a broken third-party plugin must not crash 'list'
         raise ControllerError(f"controller '{name}' failed to load: {exc}") from exc
+
+
+def controller_robot(name: str) -> str:
+    """The robot controller ``name`` drives, its class imported only where its entry point is
+    not a :class:`LazyController`."""
+    if name not in _registered:
+        try:
+            found = available_controllers()[name].load()  # type: ignore[attr-defined]
+        except KeyError:
+            load_controller_class(name)  # the unknown name's error
+        except Exception as exc:
+            raise ControllerError(f"controller '{name}' failed to load: {exc}") from exc
+        if isinstance(found, LazyController):
+            return found.robot
+    return load_controller_class(name).robot

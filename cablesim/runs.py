@@ -18,7 +18,7 @@ from cablesim.loop import RunOutcome, bind_compute, simulate
 from cablesim.model_files import compile_spec
 from cablesim.protocol import Controller, Robot, Scenario
 from cablesim.registry import load_controller_class
-from cablesim.robots import available_robots, load_robot
+from cablesim.robots import all_scenarios, load_robot
 from cablesim.setting_fields import apply_overrides, setting, split_assignments
 
 
@@ -32,17 +32,6 @@ class RunSettings:
 
 
 @cache
-def all_scenarios() -> dict[str, Scenario]:
-    """Every installed robot's scenarios, by name."""
-    out: dict[str, Scenario] = {}
-    for name in available_robots():
-        for scenario in load_robot(name).scenarios:
-            if scenario.name in out:
-                raise ScenarioError(f"scenario '{scenario.name}' is defined twice")
-            out[scenario.name] = scenario
-    return out
-
-
 def get_scenario(name: str) -> Scenario:
     scenarios = all_scenarios()
     if name not in scenarios:

@@ -261,3 +261,10 @@ def test_the_executed_swings_clearance_equals_mujocos_along_a_recorded_run():
     assert compared > 200
     assert run.metrics["obstacle_contacts"] == 0
     assert run.metrics["obstacle_clearance_min_m"] >= 0.0
+
+
+def test_brachiation_line_layout_is_seed_0s_draw_written_out():
+    from cablesim.robots.brachiation.obstacles import random_layout
+    from cablesim.robots.brachiation.settings import LINE_LAYOUT, LINE_LENGTH
+
+    assert LINE_LAYOUT == tuple(o.text() for o in random_layout(0, LINE_LENGTH))

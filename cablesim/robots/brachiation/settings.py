@@ -261,7 +261,11 @@ LINE_LENGTH = 20.0
 # traverse's, turns a swing that ends a few cm short into a miss with no catch; none lets a light
 # robot catch wherever it first meets the line, 0.37 m into a 0.7 m swing at -20 % mass).
 LINE_CATCH_RADIUS = 0.15
-LINE_LAYOUT = tuple(o.text() for o in random_layout(0, LINE_LENGTH))
+LINE_LAYOUT = (  # random_layout(0, LINE_LENGTH), as text (tests/test_obstacles.py checks it)
+    "1.964:0.14::sphere", "2.724:0.222:0.04", "4.274:0.209:0.04", "6.205:0.222::sphere",
+    "8.056:0.105:0.04", "8.972:0.229:0.04", "10.161:0.163::sphere", "11.073:0.201:0.04",
+    "12.612:0.158:0.04", "14.547:0.203:0.04", "16.176:0.158::sphere", "17.8:0.179:0.04",
+)  # fmt: skip
 
 # brachiation-powerline: a 30 m span, 0.4 m of sag at rest, the robot 3 m from the first tower,
 # grasps up to a reach short of the second (26 m); brachiation-line's obstacles spread over it,
@@ -270,7 +274,7 @@ POWERLINE_SPAN, POWERLINE_START = 30.0, 3.0
 POWERLINE_LENGTH = 26.0
 POWERLINE_LAYOUT = tuple(
     replace(o, start=round(o.start * POWERLINE_LENGTH / LINE_LENGTH, 3)).text()
-    for o in random_layout(0, LINE_LENGTH)
+    for o in parse_layout(LINE_LAYOUT)
 )
 
 SCENARIOS = (
