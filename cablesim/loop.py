@@ -197,8 +197,9 @@ def simulate(
     """Run ``duration`` seconds; ``disturbances`` applies the plant's delay and pushes (None:
     neither). A CablesimError mid-run stops the loop; the sinks are closed with what they have
     and the error is returned in the outcome (not raised). The heap the controller's reset left
-    is collected and frozen for the ticks (``gc.freeze``): a full collection would otherwise
-    scan it, tens of milliseconds inside one tick."""
+    is frozen for the ticks (``gc.freeze``): a full collection would otherwise scan it, tens of
+    milliseconds inside one tick. It is not collected first (that cost 30-50 ms a run); what of
+    it is garbage is collected after the run, once unfrozen."""
     n_ticks = int(round(duration / period))
     robot.reset(data)
     for sink in sinks:
@@ -209,7 +210,6 @@ def simulate(
     start = time.perf_counter()
     try:
         _reset_controller(controller, robot.observe(data))  # a stop or an error here: 0 ticks, kept
-        gc.collect()
         gc.freeze()  # what the reset built (plans, libraries) is never scanned by a tick's collection
         start = time.perf_counter()
         free_at = 0  # the tick at which the controller can observe again (plant.compute_latency)

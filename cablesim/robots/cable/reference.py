@@ -63,6 +63,7 @@ class EndingReference:
             self._stop = (p0, v0, a0, -(v0 / T**2 + 2 * a0 / (3 * T)), (v0 + a0 * T / 2) / (2 * T**3))
         else:
             self._stop = (p0, 0 * v0, 0 * a0, 0 * v0, 0 * v0)
+        self._final = self._stopping_pose(np.array([[self.stop_s]]))[0]  # held from rest_time on
 
     @property
     def rest_time(self) -> float:
@@ -99,7 +100,9 @@ class EndingReference:
             return self.defined.pose_at(t)
         if t < self.t_start:
             return self._start.copy()
-        return self._stopping_pose(np.array([[min(t - self.t_end, self.stop_s)]]))[0]
+        if t - self.t_end >= self.stop_s:
+            return self._final.copy()
+        return self._stopping_pose(np.array([[t - self.t_end]]))[0]
 
 
 COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
