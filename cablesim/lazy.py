@@ -22,3 +22,16 @@ class LazyModule:
 
 def lazy_module(name: str) -> LazyModule:
     return LazyModule(name)
+
+
+def lazy_attributes(package: str, where: dict[str, str]):
+    """A package's module ``__getattr__`` (PEP 562): attribute ``name`` read from the module
+    ``where[name]`` when first asked for, so that importing one light submodule of the package
+    does not import the heavy ones."""
+
+    def __getattr__(name: str):
+        if name not in where:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        return getattr(importlib.import_module(where[name]), name)
+
+    return __getattr__
