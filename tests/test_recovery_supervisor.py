@@ -157,6 +157,9 @@ def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monk
     monkeypatch.setattr(five_cable_recovery.FiveCableRecovery, "step", recorded)
     run = cablesim.run("cable-seed", duration=2.0, settings={**FAILURE, "plant.compute_latency": "measured"})
     assert run.error is None
+    warm_up = [tick for tick in per_tick if tick["t"] < 1.0]  # prepare's, on a template: first calls paid
+    assert len(warm_up) == 1 and warm_up[0]["plan"] == 0
+    per_tick = per_tick[1:]
     detection = per_tick[0]
     assert detection["plan"] == 0 and detection["iterate"] == 1 and detection["planned"] is False
     assert calls["plan"] == 0  # the templates and the path were planned in the worker

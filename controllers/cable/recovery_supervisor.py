@@ -123,6 +123,28 @@ class RecoverySupervisor:
         else:  # the worker's planner and the templates, before the run
             self.templates = recovery_worker.templates(self.dyn, settings, obs.pose).result()
             self.planner = True
+            self._warm_up(obs)
+
+    def _warm_up(self, obs) -> None:
+        """One recovery tick on a template, discarded: the first calls of the RK4 step's compiled
+        code, the condensing and the QP are paid here, not by the detection tick."""
+        cable = next((c for c, path in self.templates.items() if path is not None), None)
+        if cable is None:
+            return
+        failed = np.arange(self.dyn.params.n_cables) == cable
+        template = self.templates[cable].moved(obs.t, obs.pose[:3])
+        recovery = five_cable.FiveCableRecovery
+        recovery(
+            self.dyn,
+            self.period,
+            failed,
+            obs,
+            self.step_function,
+            template,
+            self.recovery_settings,
+            False,
+            False,
+        ).step(obs)
 
     def step(self, obs) -> StepResult:
         failed = failed_cables(obs)
