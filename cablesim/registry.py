@@ -94,14 +94,10 @@ def load_controller_class(name: str) -> type[Controller]:
 
 def controller_robot(name: str) -> str:
     """The robot controller ``name`` drives, its class imported only where its entry point is
-    not a :class:`LazyController`."""
-    if name not in _registered:
-        try:
-            found = available_controllers()[name].load()  # type: ignore[attr-defined]
-        except KeyError:
-            load_controller_class(name)  # the unknown name's error
-        except Exception as exc:
-            raise ControllerError(f"controller '{name}' failed to load: {exc}") from exc
-        if isinstance(found, LazyController):
-            return found.robot
-    return load_controller_class(name).robot
+    not a :class:`LazyController` (which names the robot itself)."""
+    if name in _registered or name not in available_controllers():
+        return load_controller_class(name).robot  # a registered class, or the unknown name's error
+    try:
+        return available_controllers()[name].load().robot  # type: ignore[attr-defined]
+    except Exception as exc:  # a broken third-party plugin must not crash 'list'
+        raise ControllerError(f"controller '{name}' failed to load: {exc}") from exc

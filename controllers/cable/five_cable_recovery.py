@@ -111,8 +111,8 @@ class FiveCableRecovery:
     ):
         """``path``: the path to rest planned from ``obs`` (:class:`RecoveryPlanner`; None: there
         is none, a :class:`SolverError`), or a template while it is planned elsewhere
-        (``planned`` False; controllers/cable/recovery_templates.py); ``first_iterations``:
-        as :meth:`adopt`'s."""
+        (``planned`` False; controllers/cable/recovery_worker.py); ``first_iterations``: as
+        :meth:`adopt`'s."""
         self.dyn = dyn
         self.settings = s = settings
         self.q = s.state_weights()
@@ -128,14 +128,13 @@ class FiveCableRecovery:
         self.ticks = 0
         self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
         self.path: RecoveryPath | None = None
-        self.planned = planned
         self.adopt(path, obs, first_iterations, planned)
 
     def adopt(
         self, path: RecoveryPath | None, obs, first_iterations: bool = True, planned: bool = True
     ) -> None:
-        """Track ``path`` (planned from the state at detection, or from the state it predicts
-        for when it landed; ``planned`` False: a template) from this tick on, after
+        """Track ``path`` (planned from the state at detection; ``planned`` False: a template,
+        planned from elsewhere) from this tick on, after
         ``first_iterations`` iterations on this tick (else one: a tick that fits its period)."""
         if path is None:
             raise SolverError(

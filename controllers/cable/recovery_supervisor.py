@@ -122,29 +122,32 @@ class RecoverySupervisor:
             self.planner = RecoveryPlanner(self.dyn, settings)  # compiled (or loaded) before the run
         else:  # the worker's planner and the templates, before the run
             self.templates = recovery_worker.templates(self.dyn, settings, obs.pose).result()
-            self.planner = True
+            self.planner = True  # prepared: the planner is the worker's
             self._warm_up(obs)
 
     def _warm_up(self, obs) -> None:
         """One recovery tick on a template, discarded: the first calls of the RK4 step's compiled
         code, the condensing and the QP are paid here, not by the detection tick."""
         cable = next((c for c, path in self.templates.items() if path is not None), None)
-        if cable is None:
-            return
-        failed = np.arange(self.dyn.params.n_cables) == cable
-        template = self.templates[cable].moved(obs.t, obs.pose[:3])
+        if cable is not None:
+            self._follow_template(np.arange(self.dyn.params.n_cables) == cable, obs).step(obs)
+
+    def _follow_template(self, failed: np.ndarray, obs) -> FiveCableRecovery:
+        """The recovery following the failed cable's template, moved to where it snapped."""
+        cable = int(np.flatnonzero(failed)[0])
+        template = self.templates[cable]
+        if template is None:
+            raise SolverError(
+                f"cable {cable + 1} failed where five cables cannot bring the platform to rest from "
+                f"its start within {max(self.recovery_settings.path_times):g} s: no template to follow"
+            )
         recovery = five_cable.FiveCableRecovery
-        recovery(
-            self.dyn,
-            self.period,
-            failed,
-            obs,
+        moved, step, settings = (
+            template.moved(obs.t, obs.pose[:3]),
             self.step_function,
-            template,
             self.recovery_settings,
-            False,
-            False,
-        ).step(obs)
+        )
+        return recovery(self.dyn, self.period, failed, obs, step, moved, settings, False, False)
 
     def step(self, obs) -> StepResult:
         failed = failed_cables(obs)
@@ -192,7 +195,7 @@ class RecoverySupervisor:
         extra = {**result.extra, "recovery_on_reference": float(self.rest is None)}
         return dataclasses.replace(result, command=command, extra=extra)
 
-    def _start(self, failed: np.ndarray, obs):
+    def _start(self, failed: np.ndarray, obs) -> FiveCableRecovery:
         """The recovery of a new failure: its path planned now; or, where compute takes time, the
         failed cable's template followed at once and the worker asked for the rest."""
         settings, x0 = self.recovery_settings, np.concatenate([obs.pose, obs.pose_rate])
@@ -200,19 +203,10 @@ class RecoverySupervisor:
             path = self.planner(obs.t, x0, obs.pose[:3], failed)
             recovery = five_cable.FiveCableRecovery
             return recovery(self.dyn, self.period, failed, obs, self.step_function, path, settings)
-        cable = int(np.flatnonzero(failed)[0])
-        template = self.templates[cable]
-        if template is None:
-            raise SolverError(
-                f"cable {cable + 1} failed where five cables cannot bring the platform to rest from "
-                f"its start within {max(settings.path_times):g} s: no template to follow"
-            )
-        template = template.moved(obs.t, obs.pose[:3])
         request = recovery_worker.PlanRequest(self.dyn, settings, obs.t, x0, obs.pose[:3].copy(), failed)
+        recovery = self._follow_template(failed, obs)
         self.in_flight = PathInFlight(recovery_worker.submit(request), obs.t, time.perf_counter())
-        recovery = five_cable.FiveCableRecovery
-        step = self.step_function
-        return recovery(self.dyn, self.period, failed, obs, step, template, settings, False, False)
+        return recovery
 
     def _land(self, obs) -> float:
         """Follow the path once its compute time has passed in simulated time; return the wall
