@@ -400,7 +400,7 @@ BATTERY_132 = ["robustness", "cable-seed", "--seeds", "2", "--duration", "1",
     ],
 )
 def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
-    """SIGINT to the process group (Ctrl+C) or SIGTERM to the parent, 4 s into the runs: it
+    """SIGINT to the process group (Ctrl+C) or SIGTERM to the parent, 8 rows into the runs: it
     stops promptly (a hang fails it) with one line, exit 128 + N, every finished row kept and no process of
     its own left; the same command then runs only the missing rows."""
     if backend == "ray":
@@ -413,9 +413,8 @@ def test_a_sweep_stops_when_told(tmp_path, command, backend, sig, to_group):
             "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
     deadline = time.time() + 120
-    while not list(out.rglob("rows/*.json")) and time.time() < deadline:  # the runs have begun
-        time.sleep(0.1)
-    time.sleep(4.0)
+    while len(list(out.rglob("rows/*.json"))) < 8 and time.time() < deadline:  # well into the runs
+        time.sleep(0.05)
     sent = time.time()
     os.killpg(proc.pid, sig) if to_group else proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
