@@ -274,3 +274,60 @@ def test_every_mode_is_controllable_from_the_five_cables_at_resting_poses(model)
                 assert np.linalg.matrix_rank(pbh, tol=1e-8 * np.abs(pbh).max()) == 12
             checked += 1
     assert checked >= 12
+
+
+def _recovery_on_a_still_path(model, settings: RecoverySettings):
+    """A recovery of cable 3 following a path that holds the start pose on 30 N (its QP active)."""
+    from types import SimpleNamespace
+
+    from controllers.cable.five_cable_recovery import FiveCableRecovery
+    from controllers.cable.recovery_plan import RecoveryPath
+
+    dyn = CableRobotDynamics.from_model(model)
+    failed = np.arange(6) == FAILED
+    pose = np.array([0.05, -0.05, 1.1, 0.02, -0.03, 0.1])
+    n = settings.path_stages
+    states = np.tile(np.concatenate([pose, np.zeros(6)]), (n + 1, 1))
+    tensions = np.tile(np.where(failed, 0.0, 30.0), (n, 1))
+    path = RecoveryPath(0.0, 0.05, states, tensions, 0.0, 10.0 * np.eye(12))
+    obs = SimpleNamespace(t=0.0, pose=pose + 0.01, pose_rate=np.full(6, 0.05))
+    step = Rk4Step(dyn, settings.horizon, settings.stage, codegen=False)
+    recovery = FiveCableRecovery(dyn, 0.01, failed, obs, step, path, settings, False)
+    reference, u_reference = recovery._path_reference(0.0)
+    return recovery, np.concatenate([obs.pose, obs.pose_rate]), reference[1:], u_reference
+
+
+def test_blocked_tension_corrections_are_held_over_each_block(model):
+    """input_blocks: one correction a block, held over its stages (the plan changes by the same
+    tensions on each stage of a block, where no bound clips it); blocks of one stage are the
+    unblocked QP, to the bit."""
+    settings = RecoverySettings()
+    lengths = settings.block_lengths()
+    assert lengths.sum() == settings.horizon and lengths.size < settings.horizon
+    blocked, x, reference, u_reference = _recovery_on_a_still_path(model, settings)
+    before = blocked.plan.copy()
+    blocked._iterate(x, reference, u_reference)
+    assert blocked.solved
+    change = blocked.plan - before
+    clipped = (blocked.plan <= 0.0) | (blocked.plan >= blocked.umax[blocked.keep])
+    start = 0
+    for length in lengths:
+        stages = slice(start, start + length)
+        free = ~clipped[stages].any(axis=0)
+        assert np.abs(change[stages][:, free] - change[start, free]).max() < 1e-12
+        start += length
+    assert np.abs(change).max() > 1e-3  # the QP did correct the plan
+    commands = []
+    for blocks in ((), (1,) * settings.horizon):
+        recovery, x, reference, u_reference = _recovery_on_a_still_path(
+            model, RecoverySettings(input_blocks=blocks)
+        )
+        commands.append((recovery._iterate(x, reference, u_reference), recovery.plan.copy()))
+    assert all(np.array_equal(a, b) for a, b in zip(*commands, strict=True))
+
+
+def test_input_blocks_are_cut_at_the_horizon_and_the_rest_is_one_block():
+    assert RecoverySettings(horizon=10).block_lengths().tolist() == [1, 1, 1, 1, 2, 2, 2]
+    assert RecoverySettings(horizon=40).block_lengths().tolist() == [1, 1, 1, 1, 2, 2, 2, 4, 4, 4, 18]
+    assert RecoverySettings(horizon=8, input_blocks=(3, 3)).block_lengths().tolist() == [3, 3, 2]
+    assert RecoverySettings(horizon=5, input_blocks=()).block_lengths().tolist() == [1] * 5

@@ -149,7 +149,8 @@ def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monk
     def recorded(self, obs):
         before = dict(calls)
         result = step(self, obs)
-        per_tick.append({k: calls[k] - before[k] for k in calls} | {"planned": self.planned, "t": obs.t})
+        ticks = {k: calls[k] - before[k] for k in calls}
+        per_tick.append(ticks | {"planned": self.planned, "in_flight": self.in_flight, "t": obs.t})
         return result
 
     monkeypatch.setattr(recovery_plan.RecoveryPlanner, "__call__", counted("plan", plan))
@@ -163,11 +164,14 @@ def test_where_compute_takes_time_the_detection_tick_only_asks_for_the_path(monk
     detection = per_tick[0]
     assert detection["plan"] == 0 and detection["iterate"] == 1 and detection["planned"] is False
     assert calls["plan"] == 0  # the templates and the path were planned in the worker
-    landed = next(i for i, tick in enumerate(per_tick) if tick["planned"])
+    landed = next(i for i, tick in enumerate(per_tick) if not tick["in_flight"])
     # one iteration a tick; two where a diverging one starts again from a plan that stays
     assert landed > 0 and all(tick["iterate"] in (1, 2) for tick in per_tick)
-    following = np.char.find(run.trace["status_detail"].astype(str), "following a template") >= 0
-    assert following.sum() == landed
+    in_flight = np.char.find(run.trace["status_detail"].astype(str), "its path in flight") >= 0
+    assert in_flight.sum() == landed
+    # the path that landed is followed, or the template kept where the platform is nearer it
+    kept = np.char.find(run.trace["status_detail"].astype(str), "kept over the path") >= 0
+    assert per_tick[landed]["planned"] or kept.any()
 
 
 def test_a_template_moved_keeps_its_shape_and_starts_where_asked():
@@ -195,3 +199,53 @@ def test_the_hardest_battery_case_with_a_50_ms_plan_meets_every_criterion():
     following = np.char.find(run.trace["status_detail"].astype(str), "its path in flight") >= 0
     t = run.trace["t"][following]
     assert t.size == 5 and t[0] == pytest.approx(1.01) and t[-1] == pytest.approx(1.05)
+
+
+def test_the_templates_start_on_the_reference_every_template_every_seconds():
+    """From the reference's start to where it has come to rest, on its own states."""
+    from cablesim.robots.cable.reference import EndingReference, PaperReference
+    from controllers.cable.recovery_supervisor import template_starts
+
+    reference = EndingReference(PaperReference(), 1.0)
+    obs = SimpleNamespace(t=0.0, pose=np.zeros(6), reference=reference)
+    times, states = template_starts(obs, 0.25)
+    np.testing.assert_allclose(times, 0.25 * np.arange(25), atol=1e-12)  # 0 .. 6 s: 5 s and its 1 s stop
+    pose, rate, _ = reference.sample(times)
+    assert np.array_equal(states, np.hstack([pose, rate]))
+    bare = SimpleNamespace(t=0.5, pose=np.arange(6.0), reference=None)
+    times, states = template_starts(bare, 0.25)
+    assert times.tolist() == [0.5] and np.array_equal(states[0], np.r_[np.arange(6.0), np.zeros(6)])
+
+
+def test_templates_are_cached_by_what_shapes_them_and_read_back_whole(monkeypatch, tmp_path):
+    """A second call reads the first's entry (no planning); a setting of the ticks only shares
+    it, one of the path does not; the paths read back equal those planned."""
+    from controllers.cable import recovery_worker
+    from controllers.cable.recovery_plan import RecoveryPath
+
+    monkeypatch.setenv("CABLESIM_CACHE_DIR", str(tmp_path))
+    rng = np.random.default_rng(1)
+    planned: list[int] = []
+
+    def fake_plan(dyn, settings, times, states):
+        planned.append(len(times))
+        return [
+            (cable, RecoveryPath(float(t), 0.05, rng.normal(size=(21, 12)), rng.uniform(size=(20, 6)),
+                                 0.1 * cable, rng.normal(size=(12, 12))))
+            for cable in (0, 2) for t in times
+        ]  # fmt: skip
+
+    monkeypatch.setattr(recovery_worker, "_plan_templates", fake_plan)
+    dyn = SimpleNamespace(params=SimpleNamespace(n_cables=6, tension_max=np.full(6, 100.0)))
+    times, states = np.array([0.0, 0.25]), rng.normal(size=(2, 12))
+    first = recovery_worker._templates(dyn, RecoverySettings(), times, states)
+    again = recovery_worker._templates(dyn, RecoverySettings(plan_latency="0.05", horizon=20), times, states)
+    assert planned == [2] and sorted(first) == list(range(6)) and first[1] == [] and len(first[2]) == 2
+    for cable in (0, 2):
+        for a, b in zip(first[cable], again[cable], strict=True):
+            assert a.t0 == b.t0 and a.excursion == b.excursion
+            arrays = ("states", "tensions", "terminal")
+            assert all(np.array_equal(getattr(a, f), getattr(b, f)) for f in arrays)
+    recovery_worker._templates(dyn, RecoverySettings(path_stages=10), times, states)
+    recovery_worker._templates(dyn, RecoverySettings(), times, states + 1e-9)
+    assert planned == [2, 2, 2]

@@ -14,8 +14,9 @@ yaw away. So the recovery sees the full state and lets the platform turn:
    bounds: one optimal control problem on the five-cable model, whose end chooses the resting
    orientation (controllers/cable/recovery_plan.py). Where compute takes simulated time, the
    path is planned in a worker and, until it lands, the MPC follows a *template*: the path to
-   rest for that cable from the start pose at rest, planned before the run, moved to where the
-   cable snapped (controllers/cable/recovery_worker.py).
+   rest for that cable from the reference's state nearest in time (planned before the run every
+   ``template_every`` s along the reference), moved to where the cable snapped
+   (controllers/cable/recovery_worker.py).
 2. **Hold.** A nonlinear MPC on the five-cable model by real-time iterations (one Gauss-Newton
    step a tick; ``first_iterations`` on the first, from the path) follows the path and then
    holds its end: states x = [y; y'] and tensions per stage of ``stage`` s over ``horizon``
@@ -122,6 +123,9 @@ class FiveCableRecovery:
         self.failed = np.asarray(failed, bool).copy()
         self.keep = np.flatnonzero(~self.failed)
         self.umax = dyn.params.tension_max
+        self.block_lengths = s.block_lengths()
+        self.block_starts = np.concatenate([[0], np.cumsum(self.block_lengths)[:-1]])
+        self.block_of_stage = np.repeat(np.arange(self.block_lengths.size), self.block_lengths)
         self.rest_since: float | None = None
         self.tracking = False
         self.on_reference = False  # tracking, and the target has reached the reference
@@ -143,6 +147,7 @@ class FiveCableRecovery:
                 f"{math.degrees(self.settings.path_tilt_max):.0f} deg"
             )
         self.path, self.planned = path, planned
+        self.in_flight = not planned  # a template: the path planned from the detection state not landed yet
         end = path.states[-1]
         self.position, self.eta = end[:3].copy(), end[3:6].copy()
         self.u_eq = path.tensions[-1, self.keep].copy()
@@ -152,6 +157,23 @@ class FiveCableRecovery:
         self.states[0] = np.concatenate([obs.pose, obs.pose_rate])
         self.plan_time = obs.t  # the time of the plan's first stage
         self.first = first_iterations
+
+    def prefers(self, path: RecoveryPath | None, obs) -> bool:
+        """Whether to take over ``path`` (landed while a template is followed): not once at rest
+        (its resting orientation would be a new target, the turn there a second recovery), and
+        only where the platform is nearer ``path``'s state now than the template's (in Q)."""
+        if path is None or self.tracking or self.path is None:
+            return path is None and not self.tracking  # no path: adopt's error, unless at rest
+        x = np.concatenate([obs.pose, obs.pose_rate])
+
+        def distance(followed: RecoveryPath) -> float:
+            grid = min((obs.t - followed.t0) / followed.step, len(followed.states) - 1.0)
+            state = np.array([np.interp(grid, np.arange(len(followed.states)), c) for c in followed.states.T])
+            error = x - state
+            error[3:6] = _wrap(error[3:6])
+            return float(self.q @ error**2)
+
+        return distance(path) <= distance(self.path)
 
     def _names(self) -> str:
         return ", ".join(str(i + 1) for i in np.flatnonzero(self.failed))
@@ -278,6 +300,8 @@ class FiveCableRecovery:
                 else "following its path to rest"
                 if self.planned
                 else "following a template, its path in flight"
+                if self.in_flight
+                else "following a template (kept over the path that landed)"
             ),
             solver_time_s=time.perf_counter() - start,
             prediction=self.states[1:, :6],
@@ -293,24 +317,29 @@ class FiveCableRecovery:
     def _iterate(self, x: np.ndarray, reference: np.ndarray, u_reference: np.ndarray) -> np.ndarray:
         """One real-time iteration (module docstring, 2.): linearize at the plan's states and
         tensions, condense the corrections with the defects d_k = F(x_k, u_k) - x_(k+1), solve
-        the QP on the tension corrections, keep the corrected plan; the first stage's tensions."""
+        the QP on the tension corrections, one per block of ``input_blocks`` (held over its
+        stages), keep the corrected plan; the first stage's tensions."""
         n, m = self.settings.horizon, self.keep.size
+        starts, lengths = self.block_starts, self.block_lengths
+        nb = starts.size * m  # the QP's variables
         states, plan = self.states, self.plan
         states[0] = x
         moved, ad, bd = self.step_function(states[:-1], self._full(plan))
         bd = bd[:, :, self.keep]
-        condensed = condense(ad, bd, moved - states[1:])  # the corrections, driven by the defects
-        sens = condensed.inputs  # d x_(k+1) / d u, stage by stage
+        # the corrections, driven by the defects, one a block
+        condensed = condense(ad, bd, moved - states[1:], self.block_of_stage)
+        sens = condensed.inputs  # d x_(k+1) / d (the blocks' corrections)
         offset = states[1:] + condensed.offset  # x_(k+1) with its correction at du = 0
         error = offset - reference
         error[:, 3:6] = _wrap(error[:, 3:6])
-        stages = (self.q_root[:, None] * sens[:-1]).reshape(-1, n * m)
+        stages = (self.q_root[:, None] * sens[:-1]).reshape(-1, nb)
         scaled = np.concatenate([stages, self.terminal_root @ sens[-1]])
         residual = np.concatenate([(self.q_root * error[:-1]).ravel(), self.terminal_root @ error[-1]])
         r = self.settings.tension_weight
-        hessian = scaled.T @ scaled + (r + self.settings.correction_weight) * np.eye(n * m)
-        linear = scaled.T @ residual + r * (plan - u_reference).ravel()
-        upper, lower = (self.umax[self.keep] - plan).ravel(), -plan.ravel()
+        hessian = scaled.T @ scaled + np.diag((r + self.settings.correction_weight) * np.repeat(lengths, m))
+        linear = scaled.T @ residual + r * np.add.reduceat(plan - u_reference, starts, axis=0).ravel()
+        upper = np.minimum.reduceat(self.umax[self.keep] - plan, starts, axis=0).ravel()
+        lower = np.maximum.reduceat(-plan, starts, axis=0).ravel()
         # tilt <= tilt_max: cos(roll) cos(pitch) >= cos(tilt_max), linearized at each stage
         roll, pitch = offset[:, 3], offset[:, 4]
         gradient = np.stack([-np.sin(roll) * np.cos(pitch), -np.cos(roll) * np.sin(pitch)], axis=1)
@@ -320,12 +349,12 @@ class FiveCableRecovery:
         if result.status == QpStatus.INFEASIBLE:  # the tilt bound cannot be met: the best without it
             result = solve_dense(hessian, linear, lower, upper)
         if not result.solved:  # ill-conditioned (a far linearization): once more, more strongly regularized
-            damping = 1e-6 * float(np.trace(hessian)) / (n * m)
-            result = solve_dense(hessian + damping * np.eye(n * m), linear, lower, upper)
+            damping = 1e-6 * float(np.trace(hessian)) / nb
+            result = solve_dense(hessian + damping * np.eye(nb), linear, lower, upper)
         self.solved = result.solved
         if not self.solved:  # keep the plan: its next tensions
             return self.plan[0].copy()
         du = np.asarray(result.x)
         self.states[1:] = offset + sens @ du
-        self.plan = np.clip(plan + du.reshape(n, m), 0.0, self.umax[self.keep])
+        self.plan = np.clip(plan + np.repeat(du.reshape(-1, m), lengths, axis=0), 0.0, self.umax[self.keep])
         return self.plan[0].copy()

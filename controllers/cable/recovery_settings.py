@@ -5,6 +5,7 @@ the metrics and the recovery can never disagree on what is required."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -12,6 +13,11 @@ import numpy as np
 
 from cablesim.robots.cable.recovery_criteria import RECOVERY
 from cablesim.setting_fields import keyword_or_seconds, require, setting
+
+TICK_ONLY = (  # RecoverySettings read by the MPC's ticks or the landing only, never by the path's plan
+    "horizon", "tilt_margin_deg", "correction_weight", "input_blocks", "first_iterations", "approach_speed",
+    "retarget_ticks", "target_tilt_step_deg", "target_tilt_cost", "template_every", "plan_latency",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -33,6 +39,11 @@ class RecoverySettings:
     correction_weight: float = setting(
         1e-4, "MPC weight on each iteration's correction of the plan's tensions", "1/N^2", 0.0, 1e3
     )
+    input_blocks: tuple[int, ...] = setting(
+        (1, 1, 1, 1, 2, 2, 2, 4, 4, 4),
+        "the MPC's tension corrections held over blocks of this many stages from the first, the "
+        "stages after them one block (empty: one a stage)", "", 1, 500,
+    )  # fmt: skip
     first_iterations: int = setting(10, "real-time iterations on the first tick, from the path", "", 1, 100)
     approach_speed: float = setting(
         0.2, "the tracking target's speed towards the reference", "m/s", 0.0, 10.0
@@ -48,6 +59,10 @@ class RecoverySettings:
     path_times: tuple[float, ...] = setting(
         (1.0, 1.5, 2.0), "the path's durations from detection to rest, tried in turn", "s", 0.05, 60.0
     )
+    template_every: float = setting(
+        0.25, "where compute takes time: a template planned from the reference every this often", "s",
+        0.01, 60.0,
+    )  # fmt: skip
     path_stages: int = setting(20, "the path's stages", "", 2, 500)
     path_tilt_margin_deg: float = setting(
         1.0,
@@ -81,6 +96,20 @@ class RecoverySettings:
             self.tilt_margin_deg < RECOVERY.tilt_deg and self.path_tilt_margin_deg < RECOVERY.tilt_deg,
             f"the recovery's tilt margins must stay under the criterion's {RECOVERY.tilt_deg:g} deg",
         )
+
+    def path_shaping(self) -> dict:
+        """The settings that shape a planned path and its terminal weight (what a cached template
+        is keyed by): all but those of the MPC's ticks and of when a path lands."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if k not in TICK_ONLY}
+
+    def block_lengths(self) -> np.ndarray:
+        """The stages of each block of the MPC's tension corrections: ``input_blocks`` cut at
+        the horizon, the stages after them one more block."""
+        if not self.input_blocks:
+            return np.ones(self.horizon, int)
+        ends = np.minimum(np.cumsum(self.input_blocks), self.horizon)
+        ends = np.unique(np.append(ends, self.horizon))
+        return np.diff(ends, prepend=0)
 
     def plan_delay(self) -> float | None:
         """``plan_latency`` parsed: None (``compute``) or the seconds after the detection."""

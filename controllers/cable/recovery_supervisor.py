@@ -54,6 +54,19 @@ class PathInFlight:
     wall_sent: float
 
 
+def template_starts(obs, every: float) -> tuple[np.ndarray, np.ndarray]:
+    """(times, states [pose; rate]) the templates start from: the reference's every ``every`` s
+    from its start to where it comes to rest, or the observed pose at rest where it has no
+    ``sample``."""
+    reference = getattr(obs, "reference", None)
+    if reference is None or not hasattr(reference, "sample"):
+        return np.array([obs.t]), np.concatenate([obs.pose, np.zeros(6)])[None]
+    t_end = getattr(reference, "rest_time", reference.t_end)
+    times = np.arange(reference.t_start, t_end + every / 2, every)
+    pose, rate, _ = reference.sample(times)
+    return times, np.hstack([pose, rate])
+
+
 def failed_cables(obs) -> np.ndarray | None:
     """The cables the robot reports slack (None: it does not watch for failures)."""
     failed = getattr(obs, "failed_cables", None)
@@ -67,9 +80,10 @@ class RecoverySupervisor:
     cache) are built on the first observation that carries ``failed_cables`` at all: the run's
     warm-up tick when the robot watches for failures. Where compute takes simulated time
     (``plant.compute_latency``), the path is planned in a worker (its planner built then too,
-    and one template per cable: the path to rest from the start pose at rest) and lands after
-    its compute time in simulated time; until then the recovery follows the failed cable's
-    template moved to where it snapped, one real-time iteration a tick."""
+    and the templates: per cable, the paths to rest from the reference's states every
+    ``template_every`` s) and lands after its compute time in simulated time; until then the
+    recovery follows the failed cable's template of the nearest time, moved to where it
+    snapped, one real-time iteration a tick."""
 
     def __init__(self, inner, dyn, settings: RecoverySettings, period: float, build=None):
         self.inner, self.dyn, self.period = inner, dyn, period
@@ -121,27 +135,31 @@ class RecoverySupervisor:
         if self.compute.instant:
             self.planner = RecoveryPlanner(self.dyn, settings)  # compiled (or loaded) before the run
         else:  # the worker's planner and the templates, before the run
-            self.templates = recovery_worker.templates(self.dyn, settings, obs.pose).result()
+            times, states = template_starts(obs, settings.template_every)
+            self.templates = recovery_worker.templates(self.dyn, settings, times, states).result()
             self.planner = True  # prepared: the planner is the worker's
             self._warm_up(obs)
 
     def _warm_up(self, obs) -> None:
         """One recovery tick on a template, discarded: the first calls of the RK4 step's compiled
         code, the condensing and the QP are paid here, not by the detection tick."""
-        cable = next((c for c, path in self.templates.items() if path is not None), None)
+        cable = next((c for c, paths in self.templates.items() if paths), None)
         if cable is not None:
             self._follow_template(np.arange(self.dyn.params.n_cables) == cable, obs).step(obs)
 
     def _follow_template(self, failed: np.ndarray, obs) -> FiveCableRecovery:
-        """The recovery following the failed cable's template, moved to where it snapped."""
+        """The recovery following the failed cable's template planned from the reference's
+        state nearest in time, moved to where it snapped."""
         cable = int(np.flatnonzero(failed)[0])
-        template = self.templates[cable]
-        if template is None:
+        paths = self.templates[cable]
+        if not paths:
             raise SolverError(
-                f"cable {cable + 1} failed where five cables cannot bring the platform to rest from "
-                f"its start within {max(self.recovery_settings.path_times):g} s: no template to follow"
+                f"cable {cable + 1} failed, and five cables bring the platform to rest from none of "
+                f"the reference's states within {max(self.recovery_settings.path_times):g} s: no "
+                "template to follow"
             )
         recovery = five_cable.FiveCableRecovery
+        template = min(paths, key=lambda path: abs(path.t0 - obs.t))
         moved, step, settings = (
             template.moved(obs.t, obs.pose[:3]),
             self.step_function,
@@ -216,8 +234,9 @@ class RecoverySupervisor:
             return 0.0
         waited, answer = self._landed(flight.path, flight, obs.t)
         if answer is not None:
-            self.in_flight = None
-            recovery.adopt(answer.path, obs, first_iterations=False)  # None: no path, its error
+            self.in_flight, recovery.in_flight = None, False
+            if recovery.prefers(answer.path, obs):  # else the template goes on
+                recovery.adopt(answer.path, obs, first_iterations=False)  # None: no path, its error
         return waited
 
     def _landed(self, future, flight: PathInFlight, t: float):

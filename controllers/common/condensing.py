@@ -26,16 +26,22 @@ class Condensed:
         return self.offset.shape[0]
 
 
-def condense(a: np.ndarray, b: np.ndarray, c: np.ndarray | None = None) -> Condensed:
-    """The prediction of ``a`` (N, nx, nx), ``b`` (N, nx, nu) and ``c`` (N, nx; None: zero)."""
+def condense(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray | None = None, blocks: np.ndarray | None = None
+) -> Condensed:
+    """The prediction of ``a`` (N, nx, nx), ``b`` (N, nx, nu) and ``c`` (N, nx; None: zero).
+    ``blocks`` (N,), non-decreasing from 0: stage k's input is block blocks[k]'s, held over its
+    stages (move blocking; U stacks one input a block). None: one a stage."""
     n, nx, nu = b.shape
-    width = nx + n * nu + 1
+    block = np.arange(n) if blocks is None else np.asarray(blocks, int)
+    width = nx + (int(block[-1]) + 1) * nu + 1
     s = np.zeros((nx, width))
     s[:, :nx] = np.eye(nx)
     rows = np.empty((n, nx, width))
     for k in range(n):
         s = a[k] @ s
-        s[:, nx + k * nu : nx + (k + 1) * nu] += b[k]
+        j = nx + int(block[k]) * nu
+        s[:, j : j + nu] += b[k]
         if c is not None:
             s[:, -1] += c[k]
         rows[k] = s
