@@ -26,9 +26,13 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import numpy as np
+from cablesim.blas_threads import prefer_one_blas_thread
 
-import cablesim
+prefer_one_blas_thread()  # as `cablesim run` does, before numpy loads (the spawned cases inherit it)
+
+import numpy as np  # noqa: E402
+
+import cablesim  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_report import write_figure, write_table  # noqa: E402

@@ -331,3 +331,24 @@ def test_input_blocks_are_cut_at_the_horizon_and_the_rest_is_one_block():
     assert RecoverySettings(horizon=40).block_lengths().tolist() == [1, 1, 1, 1, 2, 2, 2, 4, 4, 4, 18]
     assert RecoverySettings(horizon=8, input_blocks=(3, 3)).block_lengths().tolist() == [3, 3, 2]
     assert RecoverySettings(horizon=5, input_blocks=()).block_lengths().tolist() == [1] * 5
+
+
+def test_a_landed_path_is_taken_over_where_the_platform_is_nearer_it_and_never_at_rest(model):
+    """prefers: the path that lands replaces the template followed only where the observed state
+    is nearer the path's state now than the template's (in the MPC's Q), and not once at rest."""
+    from types import SimpleNamespace
+
+    from controllers.cable.recovery_plan import RecoveryPath
+
+    recovery, _, _, _ = _recovery_on_a_still_path(model, RecoverySettings())
+    template = recovery.path
+    obs = SimpleNamespace(t=0.2, pose=template.states[0, :6] + [0.05, 0, 0, 0, 0, 0], pose_rate=np.zeros(6))
+    toward = template.states.copy()
+    toward[:, 0] += 0.04  # a path whose states lie 1 cm from the platform, the template's 5 cm
+    away = template.states.copy()
+    away[:, 0] -= 0.04
+    near = RecoveryPath(0.0, template.step, toward, template.tensions, 0.0, template.terminal)
+    far = RecoveryPath(0.0, template.step, away, template.tensions, 0.0, template.terminal)
+    assert recovery.prefers(near, obs) and not recovery.prefers(far, obs)
+    recovery.tracking = True  # at rest: the template's end is kept
+    assert not recovery.prefers(near, obs) and not recovery.prefers(None, obs)
