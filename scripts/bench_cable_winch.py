@@ -20,15 +20,15 @@ import math
 import sys
 from pathlib import Path
 
-import mujoco
-import numpy as np
+from cablesim.blas_threads import prefer_one_blas_thread
+
+prefer_one_blas_thread()  # as `cablesim run` does, before numpy loads
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_report import write_table  # noqa: E402
-
-from cablesim.blas_threads import prefer_one_blas_thread  # noqa: E402
-
-prefer_one_blas_thread()  # as `cablesim run` does
 
 import cablesim  # noqa: E402
 from cablesim.errors import CablesimError  # noqa: E402
