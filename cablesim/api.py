@@ -330,8 +330,8 @@ def analyses() -> dict[str, Analysis]:
 def analysis_scenario(name: str | None, analysis: str) -> tuple[Scenario, type[Robot], Analysis]:
     """The scenario named (or the first one whose robot offers ``analysis``), its robot and
     the robot's analysis of that name."""
-    from cablesim.robots import load_robot
-    from cablesim.runs import all_scenarios, get_scenario
+    from cablesim.robots import all_scenarios, load_robot
+    from cablesim.runs import get_scenario
 
     if name is None:
         offering = [s for s in all_scenarios().values() if _offered(load_robot(s.robot), analysis)]

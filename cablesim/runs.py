@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import sys
 from dataclasses import asdict, dataclass
-from functools import cache
 from typing import Any
 
 import mujoco
@@ -31,7 +30,6 @@ class RunSettings:
     )
 
 
-@cache
 def get_scenario(name: str) -> Scenario:
     scenarios = all_scenarios()
     if name not in scenarios:

@@ -55,8 +55,9 @@ def robot_scenarios(name: str) -> tuple[Scenario, ...]:
         raise ScenarioError(f"robot '{name}' scenarios failed to load: {exc}") from exc
 
 
+@cache
 def all_scenarios() -> dict[str, Scenario]:
-    """Every installed robot's scenarios, by name."""
+    """Every installed robot's scenarios, by name (read once per process)."""
     out: dict[str, Scenario] = {}
     for name in available_robots():
         for scenario in robot_scenarios(name):

@@ -126,12 +126,14 @@ class FiveCableRecovery:
         self.block_lengths = s.block_lengths()
         self.block_starts = np.concatenate([[0], np.cumsum(self.block_lengths)[:-1]])
         self.block_of_stage = np.repeat(np.arange(self.block_lengths.size), self.block_lengths)
+        self.block_regularization = np.diag(  # on the blocks' corrections, each as its stages
+            (s.tension_weight + s.correction_weight) * np.repeat(self.block_lengths, self.keep.size)
+        )
         self.rest_since: float | None = None
         self.tracking = False
         self.on_reference = False  # tracking, and the target has reached the reference
         self.ticks = 0
         self.solved, self.unsolved = True, 0  # the last QP's outcome; ticks that kept the plan
-        self.path: RecoveryPath | None = None
         self.adopt(path, obs, first_iterations, planned)
 
     def adopt(
@@ -162,18 +164,23 @@ class FiveCableRecovery:
         """Whether to take over ``path`` (landed while a template is followed): not once at rest
         (its resting orientation would be a new target, the turn there a second recovery), and
         only where the platform is nearer ``path``'s state now than the template's (in Q)."""
-        if path is None or self.tracking or self.path is None:
+        if path is None or self.tracking:
             return path is None and not self.tracking  # no path: adopt's error, unless at rest
         x = np.concatenate([obs.pose, obs.pose_rate])
 
         def distance(followed: RecoveryPath) -> float:
-            grid = min((obs.t - followed.t0) / followed.step, len(followed.states) - 1.0)
-            state = np.array([np.interp(grid, np.arange(len(followed.states)), c) for c in followed.states.T])
-            error = x - state
+            error = x - followed.states_at(obs.t)
             error[3:6] = _wrap(error[3:6])
             return float(self.q @ error**2)
 
         return distance(path) <= distance(self.path)
+
+    def landed(self, path: RecoveryPath | None, obs) -> None:
+        """The path planned from the detection state has landed: follow it where :meth:`prefers`
+        it, else go on with the template."""
+        self.in_flight = False
+        if self.prefers(path, obs):
+            self.adopt(path, obs, first_iterations=False)  # None: no path, its error
 
     def _names(self) -> str:
         return ", ".join(str(i + 1) for i in np.flatnonzero(self.failed))
@@ -211,13 +218,10 @@ class FiveCableRecovery:
         """The path's states at t + stage k (k = 0..horizon, interpolated; the rest pose after its
         end) and its tensions on the stages from those nodes (the resting ones after its end)."""
         horizon, stage = self.settings.horizon, self.settings.stage
-        if self.path is None:  # holding until the path lands
-            rest = np.concatenate([self.position, self.eta, np.zeros(6)])
-            return np.tile(rest, (horizon + 1, 1)), np.tile(self.u_eq, (horizon, 1))
-        grid = (t + stage * np.arange(horizon + 1) - self.path.t0) / self.path.step
-        nodes = np.arange(len(self.path.states))
-        states = np.stack([np.interp(grid, nodes, column) for column in self.path.states.T], axis=1)
-        states[grid >= nodes[-1]] = np.concatenate([self.position, self.eta, np.zeros(6)])
+        times = t + stage * np.arange(horizon + 1)
+        grid = (times - self.path.t0) / self.path.step
+        states = self.path.states_at(times)
+        states[grid >= len(self.path.states) - 1] = np.concatenate([self.position, self.eta, np.zeros(6)])
         index = np.floor(grid[:-1] + 1e-9).astype(int)
         tensions = self.path.tensions[np.clip(index, 0, len(self.path.tensions) - 1)][:, self.keep]
         tensions[index >= len(self.path.tensions)] = self.u_eq
@@ -336,7 +340,7 @@ class FiveCableRecovery:
         scaled = np.concatenate([stages, self.terminal_root @ sens[-1]])
         residual = np.concatenate([(self.q_root * error[:-1]).ravel(), self.terminal_root @ error[-1]])
         r = self.settings.tension_weight
-        hessian = scaled.T @ scaled + np.diag((r + self.settings.correction_weight) * np.repeat(lengths, m))
+        hessian = scaled.T @ scaled + self.block_regularization
         linear = scaled.T @ residual + r * np.add.reduceat(plan - u_reference, starts, axis=0).ravel()
         upper = np.minimum.reduceat(self.umax[self.keep] - plan, starts, axis=0).ravel()
         lower = np.maximum.reduceat(-plan, starts, axis=0).ravel()

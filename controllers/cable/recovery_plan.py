@@ -68,6 +68,12 @@ class RecoveryPath:
     excursion: float
     terminal: np.ndarray | None = None
 
+    def states_at(self, t: np.ndarray | float) -> np.ndarray:
+        """The states at times ``t`` (interpolated between nodes; the end state after it)."""
+        grid = (np.asarray(t, float) - self.t0) / self.step
+        nodes = np.arange(len(self.states))
+        return np.stack([np.interp(grid, nodes, column) for column in self.states.T], axis=-1)
+
     def moved(self, t0: float, position: np.ndarray) -> RecoveryPath:
         """The same path from ``t0``, its positions moved so that it starts at ``position`` (a
         template placed where the cable snapped)."""

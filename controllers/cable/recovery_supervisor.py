@@ -97,7 +97,7 @@ class RecoverySupervisor:
         self.planner: Any = None
         self.bind_compute(INSTANT)  # how compute time maps onto simulated time (the loop binds it)
         self.in_flight: PathInFlight | None = None
-        self.templates: dict = {}  # cable -> its template (RecoveryPath), where compute takes time
+        self.templates: dict = {}  # cable -> its templates (RecoveryPaths), where compute takes time
 
     def bind_compute(self, model: ComputeModel) -> None:
         """The loop's compute model (cablesim/compute.py): where compute takes no simulated time
@@ -234,9 +234,8 @@ class RecoverySupervisor:
             return 0.0
         waited, answer = self._landed(flight.path, flight, obs.t)
         if answer is not None:
-            self.in_flight, recovery.in_flight = None, False
-            if recovery.prefers(answer.path, obs):  # else the template goes on
-                recovery.adopt(answer.path, obs, first_iterations=False)  # None: no path, its error
+            self.in_flight = None
+            recovery.landed(answer.path, obs)
         return waited
 
     def _landed(self, future, flight: PathInFlight, t: float):

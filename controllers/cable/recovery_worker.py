@@ -69,6 +69,7 @@ def _with_terminal(dyn, settings: RecoverySettings, path: RecoveryPath | None, f
 
 
 TEMPLATE_FORMAT = 1  # bump when the planner's problem changes: older cached templates are not read
+RECOVERY_PATH_FIELDS = ("t0", "step", "states", "tensions", "excursion", "terminal")  # a template's arrays
 
 
 def _templates(dyn, settings: RecoverySettings, times: np.ndarray, states: np.ndarray) -> dict[int, list]:
@@ -79,7 +80,7 @@ def _templates(dyn, settings: RecoverySettings, times: np.ndarray, states: np.nd
         settings.path_shaping(), times.tolist(), states.tolist(),
     )  # fmt: skip
     entry = cache_path("recovery-templates", key, ".npz")
-    saved = load_arrays(entry, ("cable", "t0", "step", "excursion", "states", "tensions", "terminal"))
+    saved = load_arrays(entry, ("cable", *RECOVERY_PATH_FIELDS))
     if saved is None:
         paths = _plan_templates(dyn, settings, times, states)
         saved = {name: np.array([getattr(p, name) for _, p in paths]) for name in RECOVERY_PATH_FIELDS}
@@ -89,9 +90,6 @@ def _templates(dyn, settings: RecoverySettings, times: np.ndarray, states: np.nd
     for i, cable in enumerate(saved["cable"]):
         templates[int(cable)].append(RecoveryPath(**{name: saved[name][i] for name in RECOVERY_PATH_FIELDS}))
     return templates
-
-
-RECOVERY_PATH_FIELDS = ("t0", "step", "states", "tensions", "excursion", "terminal")
 
 
 def _plan_templates(dyn, settings, times, states) -> list[tuple[int, RecoveryPath]]:
