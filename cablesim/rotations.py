@@ -136,7 +136,7 @@ def orientation_error(quat, quat_ref) -> float:
     """Angle (rad) of the rotation taking ``quat_ref`` to ``quat`` (both w-x-y-z), in the
     well-conditioned form 2 atan2(|v|, |w|) of the relative quaternion."""
     w1, x1, y1, z1 = quat_ref
-    w2, x2, y2, z2 = (float(q) for q in quat)
+    w2, x2, y2, z2 = quat.tolist() if isinstance(quat, np.ndarray) else quat
     w = w1 * w2 + x1 * x2 + y1 * y2 + z1 * z2  # conj(quat_ref) * quat
     x = w1 * x2 - x1 * w2 - y1 * z2 + z1 * y2
     y = w1 * y2 + x1 * z2 - y1 * w2 - z1 * x2

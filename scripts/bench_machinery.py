@@ -9,7 +9,11 @@
   editable install (``pip install -e``) adds its import hook's ~12 ms;
 * first tick: for every shipped controller, in a fresh process (lazy imports, solver set-up
   and first calls not yet paid), the controller's wall time of the run's first tick against
-  the median tick (<= 3 is the aim: ``prepare`` warms every controller up before the clock).
+  the median of the ten ticks after it (<= 3 is the aim: ``prepare`` warms every controller up
+  before the clock). The ten ticks after it, not the run's median, because a run's first
+  ticks can do more work than its later ones (``ctc-tdqp``'s QP, as the platform starts to
+  move, takes 2x its median over ticks 1-8): what is left is the first tick's own cost. The
+  run's median tick is in the table too.
 
 Writes ``OUT/machinery.json`` and the tables (``bench_report``).
 """
@@ -67,13 +71,14 @@ import numpy as np
 import cablesim
 run = cablesim.run(sys.argv[1], controller=sys.argv[2], duration=1.0, settings=json.loads(sys.argv[3]))
 wall = run.trace["controller_wall_time_s"]
-print(json.dumps({"first_ms": wall[0] * 1e3, "median_ms": float(np.median(wall)) * 1e3}))
+print(json.dumps({"first_ms": wall[0] * 1e3, "next_ms": float(np.median(wall[1:11])) * 1e3,
+                  "median_ms": float(np.median(wall)) * 1e3}))
 """
 
 
 def first_tick(scenario: str, controller: str) -> dict:
-    """The first tick's and the median tick's controller wall time of a 1 s run in a fresh
-    process (one BLAS thread, as ``cablesim run``)."""
+    """The controller wall time of a 1 s run's first tick, the median of the ten after it and
+    the run's median tick, in a fresh process (one BLAS thread, as ``cablesim run``)."""
     env = {**os.environ, **{name: "1" for name in BLAS_THREAD_VARIABLES}}
     with tempfile.TemporaryDirectory() as folder:  # the installed cablesim, not a source tree here
         done = subprocess.run(
@@ -133,10 +138,11 @@ def markdown(results: dict, repeats: int) -> list[str]:
               f"{r['import_mujoco_numpy_s_median']:.3f}"] for k, r in startup.items()],
         ),
         *table(
-            ["first tick (scenario / controller)", "first tick / median tick", "aim", "first tick (ms)",
-             "median tick (ms)"],
+            ["first tick (scenario / controller)", "first tick / the next ten", "aim", "first tick (ms)",
+             "the next ten's median (ms)", "median tick (ms)"],
             [[k, f"{r['ratio_median']:.2f}", "<= 3", f"{r['first_tick_ms_median']:.3f}",
-              f"{r['median_tick_ms_median']:.3f}"] for k, r in first.items()],
+              f"{r['next_ten_ms_median']:.3f}", f"{r['median_tick_ms_median']:.3f}"]
+             for k, r in first.items()],
         ),
     ]  # fmt: skip
 
@@ -186,8 +192,9 @@ def main() -> int:
         runs = [first_tick(scenario, controller) for _ in range(max(1, args.repeats // 2))]
         results["first_tick"][f"{scenario} / {controller}"] = {
             "first_tick_ms_median": statistics.median(r["first_ms"] for r in runs),
+            "next_ten_ms_median": statistics.median(r["next_ms"] for r in runs),
             "median_tick_ms_median": statistics.median(r["median_ms"] for r in runs),
-            "ratio_median": statistics.median(r["first_ms"] / r["median_ms"] for r in runs),
+            "ratio_median": statistics.median(r["first_ms"] / r["next_ms"] for r in runs),
         }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -262,11 +262,12 @@ class CableRobot(RobotBase):
     def trace_row(self, data: mujoco.MjData, obs: CableObservation) -> dict:
         ref = obs.pose_ref
         truth = obs.true_pose
+        ref_list = ref.tolist()  # Python floats: a third of the time of numpy scalars (every tick)
         row = {
             "pose": truth,
             "pose_ref": ref,
-            "position_error": math.dist(truth[:3].tolist(), ref[:3].tolist()),
-            "orientation_error": orientation_error(data.qpos[3:7], quat_from_euler(ref[3:])),
+            "position_error": math.dist(truth[:3].tolist(), ref_list[:3]),
+            "orientation_error": orientation_error(data.qpos[3:7].tolist(), quat_from_euler(ref_list[3:])),
             "tension": data.sensordata[self._tension].copy(),
         }
         if obs.lengths is not None:
