@@ -4,7 +4,6 @@ which builds the plant, the robot adapter and the controller of a run."""
 from __future__ import annotations
 
 import sys
-import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -225,34 +224,22 @@ def prepare(
     )
 
 
-WARM_TICKS = 10  # warm-up ticks of a fast controller (Python adapts a function after ~8 calls)
-FAST_TICK_S = 1e-3  # a controller whose warm-up tick takes less is warmed on WARM_TICKS ticks
-
-
 def warm_up(robot_cls, model: mujoco.MjModel, task, plant, nominal: mujoco.MjModel, controller) -> None:
-    """Ticks of the controller before the run's clock starts, on the initial observation of a
+    """One tick of the controller before the run's clock starts, on the initial observation of a
     scratch robot (its own data and noise stream: the run's are untouched), so that lazy imports,
-    solver set-up and first-call costs are paid here and not by the first timed tick. A tick
-    that takes under ``FAST_TICK_S`` is repeated, up to ``WARM_TICKS`` in all: Python's
-    specializing interpreter adapts a function's bytecode only after its first few calls, and
-    until then a fast controller's tick runs 2-4x slower. A slower one, whose first-call costs
-    dwarf that, warms on one tick. The loop resets the controller before the run. A warm-up
-    tick that fails is left to the run's own first tick, which reports it with the trace kept;
-    a controller that finds its settings do not fit the scenario (SettingsError, e.g. an
-    obstacle where its first grasp must go) stops the run here, before it starts, as bad input."""
+    solver set-up and first-call costs are paid here and not by the first timed tick. The loop
+    resets the controller before the run. A warm-up tick that fails is left to the run's own
+    first tick, which reports it with the trace kept; a controller that finds its settings do
+    not fit the scenario (SettingsError, e.g. an obstacle where its first grasp must go) stops
+    the run here, before it starts, as bad input."""
     scratch = mujoco.MjData(model)
     robot = robot_cls(model, task, plant, nominal, np.random.default_rng(0))
     robot.reset(scratch)
     observation = robot.observe(scratch)
     try:
         controller.reset(observation)
-        for _ in range(WARM_TICKS):
-            if interrupt.requested() is not None:  # a stop request: no more warming
-                break
-            start = time.perf_counter()
+        if interrupt.requested() is None:  # a stop request: no more warming
             controller.step(observation)
-            if time.perf_counter() - start >= FAST_TICK_S:
-                break
     except SettingsError:
         raise
     except RunInterrupted:

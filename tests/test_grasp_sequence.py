@@ -262,3 +262,43 @@ def test_the_stranded_line_names_the_stretch_and_the_range():
     text = found.line(view)
     assert "obstacle 0 (x 1.2 to 2.2 m)" in text and "spacing 0.4 to 0.9 m" in text
     assert f"from x = {found.furthest_x:.3g} m" in text and found.furthest_x < 1.2
+
+
+def test_a_grasp_half_a_cell_off_reads_the_cell_behind_before_stranding(monkeypatch):
+    """A grasp made about half a cell off (its nearest cell the one further on) whose nearest
+    cell has no sequence on is searched from the cell behind it. Among the layouts there is one
+    where that cell has one: the search finds it, its first swing clear from the grasp as made
+    and its later swings each leading on in the graph from the cell behind."""
+    from controllers.brachiation import grasp_sequence
+
+    def search_from(view, grids, x0, nearest_only):
+        graph = LineGraph(grids, view)
+        plan_to_end(graph, 0.7, np.array([0.0, 0.0]), 1, PREFERRED)  # the cells: from -1 m, every 0.1 m
+        if nearest_only:
+            with monkeypatch.context() as patch:
+                patch.setattr(grasp_sequence, "_start_cells", lambda graph, x0, n0: [n0])
+                return graph, plan_to_end(graph, 0.7, np.array([x0, 0.0]), 1, PREFERRED)
+        return graph, plan_to_end(graph, 0.7, np.array([x0, 0.0]), 1, PREFERRED)
+
+    for seed in range(40):
+        view, grids = layout(seed, count=4)
+        for x0 in np.round(np.arange(0.06, 0.9, CELL), 6):  # 4 cm before a cell: nearest is ahead
+            _, alone = search_from(view, grids, x0, nearest_only=True)
+            graph, found = search_from(view, grids, x0, nearest_only=False)
+            if isinstance(alone, Stranded) and isinstance(found, GraspSequence):
+                break
+        else:
+            continue
+        break
+    else:
+        pytest.fail("no layout among 40 has a grasp that only the cell behind it leads on from")
+    first = float(found.spacings[0])
+    lib = grids[1].library
+    assert swing_clearance(lib.swing(0.7, first), np.array([x0, 0.0]), view) >= view.margin
+    n = graph.cell_of(x0) - 1 + int(round(first / CELL))  # from the cell behind
+    i, h = int(np.argmin(np.abs(SPACINGS - first))), 2
+    for b in found.spacings[1:]:
+        j = int(np.argmin(np.abs(SPACINGS - b)))
+        assert graph.moves(n, h)[i, j]
+        n, i, h = n + int(round(b / CELL)), j, 3 - h
+    assert graph.x_of(n) + SPACINGS[0] > view.line_end

@@ -17,7 +17,8 @@ on when
 These tests are made once per cell and cached. A grasp is made within a few centimetres of its
 planned point, and a swing's clearance changes by at most |dx| when the fixed hand moves by dx
 (the whole robot moves with it): the extra room keeps the tests true for a grasp up to
-LOOK_AHEAD_EXTRA off its cell. A grasp further off is taken at its nearest cell: the search
+LOOK_AHEAD_EXTRA off its cell. A grasp further off is taken at its nearest cell, or at the
+other cell around it where the nearest has no sequence on (:func:`_start_cells`): the search
 starts again from each grasp as made, its first swing tested exactly (a spacing off the grid,
 with ``margin``), so a sequence that no longer holds is replaced at the next grasp. A grasp
 whose cell's point plus the shortest spacing is past the line's end is a last grasp. The cost
@@ -304,24 +305,44 @@ def search(
         graph.tables[preferred] = table
     spacings, steps = graph.spacings, graph.steps
     row = int(np.argmin(np.abs(spacings - made)))
-    after = table.onward(n0 + steps, graph.skim(hand), 2 - hand)[row]
-    first = []
+    moves = []
     for j, gap in first_moves(graph, made, fixed, hand):
-        total = abs(spacings[j] - preferred) + graph.change_weight * abs(spacings[j] - made) + after[j]
-        if np.isfinite(total):
-            first.append((total, j, gap))
+        moves.append((j, gap))
         yield
+    first: list[tuple[float, int, float]] = []
+    for start in _start_cells(graph, x0, n0):
+        after = table.onward(start + steps, graph.skim(hand), 2 - hand)[row]
+        for j, gap in moves:
+            total = abs(spacings[j] - preferred) + graph.change_weight * abs(spacings[j] - made) + after[j]
+            if np.isfinite(total):
+                first.append((total, j, gap))
+        if first:
+            break
     if not first:
         return _stranded(graph, made, fixed, hand)
     total, j, gap = min(first, key=lambda f: (f[0], -spacings[f[1]]))
     points, chosen = [x0 + float(spacings[j])], [float(spacings[j])]
-    n, h = n0 + int(steps[j]), 3 - hand
+    n, h = start + int(steps[j]), 3 - hand
     while not graph.last_grasp(graph.x_of(n)):
         j = int(table.best[n, j, h - 1])
         n, h = n + int(steps[j]), 3 - h
         points.append(graph.x_of(n))
         chosen.append(float(spacings[j]))
     return GraspSequence(tuple(points), tuple(chosen), float(gap), float(total))
+
+
+def _start_cells(graph: LineGraph, x0: float, n0: int) -> list[int]:
+    """The cells a search from a grasp at ``x0`` reads V at, in turn until one has a sequence
+    on: its nearest cell ``n0``, and, where the grasp is more than LOOK_AHEAD_EXTRA off it (the
+    cell's tests do not cover it), the other cell around it. A grasp about half a cell off (made
+    2.5 cm past a point planned on a cell edge) is taken at the cell further on, whose sequences
+    may all be blocked while the one behind it has one; rather than strand, the search reads
+    that one. The first swing is tested exactly from where the grasp is either way, and the
+    search starts again from the next grasp as made."""
+    off = x0 - graph.x_of(n0)
+    if abs(off) <= LOOK_AHEAD_EXTRA:
+        return [n0]
+    return [n0, n0 + (1 if off > 0 else -1)]
 
 
 def _stranded(graph: LineGraph, made: float, fixed: np.ndarray, hand: int) -> Stranded:
