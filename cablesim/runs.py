@@ -224,21 +224,29 @@ def prepare(
     )
 
 
+WARM_TICKS = 10  # the warm-up's ticks (Python adapts a function after its first ~8 calls)
+
+
 def warm_up(robot_cls, model: mujoco.MjModel, task, plant, nominal: mujoco.MjModel, controller) -> None:
-    """One tick of the controller before the run's clock starts, on the initial observation of a
-    scratch robot (its own data and noise stream: the run's are untouched), so that lazy imports,
-    solver set-up and first-call costs are paid here and not by the first timed tick. The loop
-    resets the controller before the run. A warm-up tick that fails is left to the run's own
-    first tick, which reports it with the trace kept; a controller that finds its settings do
-    not fit the scenario (SettingsError, e.g. an obstacle where its first grasp must go) stops
-    the run here, before it starts, as bad input."""
+    """``WARM_TICKS`` ticks of the controller before the run's clock starts, on the initial
+    observation of a scratch robot (its own data and noise stream: the run's are untouched), so
+    that lazy imports, solver set-up and first-call costs are paid here and not by the first
+    timed tick. Several, because Python's specializing interpreter adapts a function's bytecode
+    only after its first few calls: with one, a fast controller's first timed tick ran 2-4x its
+    later ones. A fixed number, so that a controller whose reset keeps something of its ticks
+    is warmed the same way in every run. The loop resets the controller before the run. A
+    warm-up tick that fails is left to the run's own first tick, which reports it with the trace
+    kept; a controller that finds its settings do not fit the scenario (SettingsError, e.g. an
+    obstacle where its first grasp must go) stops the run here, before it starts, as bad input."""
     scratch = mujoco.MjData(model)
     robot = robot_cls(model, task, plant, nominal, np.random.default_rng(0))
     robot.reset(scratch)
     observation = robot.observe(scratch)
     try:
         controller.reset(observation)
-        if interrupt.requested() is None:  # a stop request: no more warming
+        for _ in range(WARM_TICKS):
+            if interrupt.requested() is not None:  # a stop request: no more warming
+                break
             controller.step(observation)
     except SettingsError:
         raise

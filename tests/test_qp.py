@@ -76,6 +76,48 @@ def test_backends_agree_with_osqp_on_recorded_qps(recorded, backend, hessian, wo
         assert shortcuts == 0
 
 
+@pytest.mark.parametrize("working_set", [0, 6], ids=["daqp", "daqp-working-set"])
+def test_a_forgotten_solver_answers_as_a_new_one(recorded, working_set):
+    """After solves that leave an active set (and a working set that grew), ``forget`` makes the
+    next answer bit for bit a new solver's on the same data: what a controller's reset needs for
+    its run not to depend on the ticks before it."""
+    ctrl, recs = recorded
+    pattern = ctrl.problem["slots"].matrix
+    options = backend_options("daqp", 1e-9, 10000)
+
+    def solver():
+        return QpSolver(options, ctrl.qp.hessian, pattern, unconstrained_first=True, working_set=working_set)
+
+    used, fresh = solver(), solver()
+    for rec in recs[:8]:  # the start: bounds active
+        q, values, lo, hi = qp_data(ctrl, rec)
+        used.update(q=q, l=lo, u=hi, a_values=values)
+        used.solve()
+    used.forget()
+    q, values, lo, hi = qp_data(ctrl, recs[2])
+    answers = []
+    for s in (used, fresh):
+        s.update(q=q, l=lo, u=hi, a_values=values)
+        answers.append(s.solve())
+    assert answers[0].detail != "unconstrained optimum meets the bounds"  # DAQP answered
+    np.testing.assert_array_equal(answers[0].x, answers[1].x)
+    assert answers[0].iterations == answers[1].iterations
+
+
+def test_a_run_does_not_depend_on_the_warm_up_ticks(monkeypatch):
+    """iol-lmpc's reset forgets its QP's active set: warmed on one tick or on ten, its run is
+    the same bit for bit."""
+    import cablesim
+    import cablesim.runs as runs
+
+    traces = []
+    for ticks in (1, 10):
+        monkeypatch.setattr(runs, "WARM_TICKS", ticks)
+        traces.append(cablesim.run("cable-seed", controller="iol-lmpc", duration=1.0).trace)
+    for key in ("command", "qpos", "solver_iterations"):
+        np.testing.assert_array_equal(traces[0][key], traces[1][key])
+
+
 @pytest.mark.parametrize("backend", GENERAL)
 def test_unconstrained_first_closed_form(backend):
     """min 0.5 x'x + q'x, -1 <= x <= 1: with q = (0.5, -0.2) the optimum -q is inside and is

@@ -219,6 +219,11 @@ class IolLmpcController:
         self.in_flight.reset()
         self.actuator.reset()
         self.observer.reset()
+        for problem in (self.problem, self.fallback):
+            if problem is not None:
+                problem["solver"].forget()
+                if problem["stagewise"] is not None:
+                    problem["stagewise"].solver.forget()
         self.last_t: float | None = None  # the last tick's time (ticks the loop skipped leave a gap)
 
     def _targets(self, t: float, reference):

@@ -81,6 +81,11 @@ class DaqpBackend:
     def warm_start(self, x) -> None:
         """DAQP warm-starts from the previous active set, kept in its workspace."""
 
+    def forget(self) -> None:
+        """A new workspace, without the last active set (set up now, not in the next solve)."""
+        if self.model is not None:
+            self.model = self.new_model(self.rows)
+
     def linear(self) -> np.ndarray:
         """R^-T q: the least-distance problem's linear term."""
         return self.factor.apply_t(self.q)

@@ -62,6 +62,9 @@ class HpipmBackend:
     def warm_start(self, x) -> None:
         self.guess = x
 
+    def forget(self) -> None:
+        self.guess = None
+
     def solve(self) -> QpResult:
         args = {"h": self.h, "g": self.q, "a": ca.DM(self.a_sp, self.a_values), "lba": self.l, "uba": self.u,
                 "lbx": self.lbx, "ubx": self.ubx}  # fmt: skip

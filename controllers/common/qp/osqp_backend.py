@@ -32,12 +32,20 @@ class OsqpBackend:
     }
 
     def __init__(self, hessian, a, options: OsqpOptions):
-        m, n = a.shape
-        self.prob = osqp.OSQP()
         if isinstance(hessian, KroneckerHessian):
             hessian = hessian.dense()
+        self.hessian, self.a, self.options = hessian, a, options
+        self.a_values: np.ndarray | None = None  # A's values last given, in its CSC order
+        self.forget()
+
+    def forget(self) -> None:
+        """A new workspace: OSQP keeps its last iterate and its step size. Set up on the first
+        A, whose values fix OSQP's scaling, then given A's last values, as the solver was."""
+        a, options = self.a, self.options
+        m, n = a.shape
+        self.prob = osqp.OSQP()
         self.prob.setup(
-            sp.triu(sp.csc_matrix(hessian), format="csc"),
+            sp.triu(sp.csc_matrix(self.hessian), format="csc"),
             np.zeros(n),
             a,
             -np.full(m, BIG),
@@ -49,11 +57,14 @@ class OsqpBackend:
             polishing=False,
             verbose=False,
         )
+        if self.a_values is not None:
+            self.prob.update(Ax=self.a_values)
 
     def update(self, q, l, u, a_values) -> None:  # noqa: E741 (the QP's l)
         if a_values is None:
             self.prob.update(q=q, l=l, u=u)
         else:
+            self.a_values = np.array(a_values, dtype=float)
             self.prob.update(q=q, l=l, u=u, Ax=a_values)
 
     def warm_start(self, x) -> None:

@@ -97,5 +97,11 @@ class QpSolver:
     def warm_start(self, x: np.ndarray) -> None:
         self.impl.warm_start(np.asarray(x, dtype=float))
 
+    def forget(self) -> None:
+        """Drop what the solves so far left for the next one (a warm start, an active set, a
+        working set): the next solve is the same as a new solver's. A controller's ``reset``
+        calls it, so that a run does not depend on the ticks before it (the warm-up's)."""
+        self.impl.forget()
+
     def solve(self) -> QpResult:
         return self.impl.solve()

@@ -32,6 +32,10 @@ class UnconstrainedFirst:
     def warm_start(self, x) -> None:
         self.pending["x"] = x
 
+    def forget(self) -> None:
+        self.pending.pop("x", None)  # the warm start; A's values not yet given still are
+        self.inner.forget()
+
     def solve(self) -> QpResult:
         start = time.perf_counter()
         x = self.unconstrained(self.q)

@@ -19,8 +19,13 @@ from controllers.common.qp.types import BIG, QpResult, QpStatus
 class WorkingSet:
     def __init__(self, backend: DaqpBackend, capacity: int):
         self.backend = backend
-        size = min(capacity, backend.rows)
-        self.model = backend.new_model(size)
+        self.capacity = capacity
+        self.forget()
+
+    def forget(self) -> None:
+        """An empty set in a new model of the first size (DAQP keeps its active set)."""
+        size = min(self.capacity, self.backend.rows)
+        self.model = self.backend.new_model(size)
         self.slots: list[int | None] = [None] * size  # the row in each slot
         self.block, self.upper, self.lower = self._empty(size)
 
