@@ -157,7 +157,10 @@ def test_ctrl_c_to_the_whole_process_group_of_a_run_with_a_planner_worker(tmp_pa
     """Ctrl+C on a terminal signals the run and its swing planner's worker process: one line,
     exit 130, no traceback from the worker, no worker left behind."""
     out = tmp_path / "run"
-    args = ["brachiation-traverse", "--set", "task.grasp_step=0.9", "--out", str(out), "--quiet"]
+    args = [  # 600 s: still running at the signal however fast the machine and warm the plan cache
+        "brachiation-traverse", "--duration", "600", "--set", "task.grasp_step=0.9",
+        "--out", str(out), "--quiet",
+    ]  # fmt: skip
     proc = subprocess.Popen(
         [sys.executable, "-m", "cablesim.cli", "run", *args],
         stderr=subprocess.PIPE,
