@@ -223,7 +223,7 @@ class IolLmpcController:
             if problem is not None:
                 problem["solver"].forget()
                 if problem["stagewise"] is not None:
-                    problem["stagewise"].solver.forget()
+                    problem["stagewise"].forget()
         self.last_t: float | None = None  # the last tick's time (ticks the loop skipped leave a gap)
 
     def _targets(self, t: float, reference):

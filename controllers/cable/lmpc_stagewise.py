@@ -101,6 +101,10 @@ class StagewiseLmpc:
         self.lbx = np.full(nz, -np.inf)
         self.ubx = np.full(nz, np.inf)
 
+    def forget(self) -> None:
+        """Its QP solver's warm start dropped (:meth:`QpSolver.forget`)."""
+        self.solver.forget()
+
     def _g_slot_range(self, k: int) -> np.ndarray:
         """Where G_k's 6 x k values sit in ``self.values`` (the blocks are appended per stage:
         A (NX*NX), B (NX*NU), -I (NX), G (k*NY))."""

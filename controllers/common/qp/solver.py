@@ -71,6 +71,7 @@ class QpSolver:
         self.q = np.zeros(a.shape[1])
         self.l = -np.full(a.shape[0], BIG)
         self.u = np.full(a.shape[0], BIG)
+        self.solved_since_forget = False  # nothing to forget before a solve
 
     def update(self, q=None, l=None, u=None, a_values=None) -> None:  # noqa: E741 (the QP's l)
         """New vectors, and new values of A in its pattern's CSC order."""
@@ -100,8 +101,13 @@ class QpSolver:
     def forget(self) -> None:
         """Drop what the solves so far left for the next one (a warm start, an active set, a
         working set): the next solve is the same as a new solver's. A controller's ``reset``
-        calls it, so that a run does not depend on the ticks before it (the warm-up's)."""
-        self.impl.forget()
+        calls it, so that a run does not depend on the ticks before it (the warm-up's). A
+        solver that has not solved since its last ``forget`` (or since it was built) is left
+        as it is: there is nothing to set up again."""
+        if self.solved_since_forget:
+            self.impl.forget()
+            self.solved_since_forget = False
 
     def solve(self) -> QpResult:
+        self.solved_since_forget = True
         return self.impl.solve()
