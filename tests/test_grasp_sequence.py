@@ -13,6 +13,7 @@ from cablesim.robots.brachiation.obstacles import Obstacle, keep_out
 from controllers.brachiation.grasp_choice import LOOK_AHEAD_EXTRA, GridGeometry, LineView, swing_clearance
 from controllers.brachiation.grasp_sequence import (
     CHANGE_WEIGHT,
+    FRAGILE_SHORT_WEIGHT,
     FRAGILE_WEIGHT,
     SKIM_SLACK,
     GraspSequence,
@@ -142,13 +143,14 @@ def brute_force(view: LineView, grids, made: float, x0: float, hand: int):
 
     def after(x: float, j: int, h: int, early_points: list[float]) -> float:
         """The worst cost on after a swing from x to x + s_j: its catch as planned (and a cost
-        for each neighbour 0.1 m off that would be stranded), and each early catch."""
+        for each neighbour a cell off that would be stranded, more for the one short of it), and
+        each early catch."""
         point = x + float(SPACINGS[j])
         worst = value(point, j, 3 - h)
-        for c in (point - CELL, point + CELL):
+        for c, weight in ((point - CELL, FRAGILE_SHORT_WEIGHT), (point + CELL, FRAGILE_WEIGHT)):
             made = int(np.argmin(np.abs(SPACINGS - (c - x))))
             if catchable(c) and not np.isfinite(value(c, made, 3 - h)):
-                worst += FRAGILE_WEIGHT
+                worst += weight
         for c in early_points:
             worst = max(worst, value(c, int(np.argmin(np.abs(SPACINGS - (c - x)))), 3 - h))
         return worst
@@ -156,7 +158,7 @@ def brute_force(view: LineView, grids, made: float, x0: float, hand: int):
     @cache
     def value(x: float, i: int, h: int) -> float:  # the least worst-case cost on from here
         x = round(x, 9)
-        if x + SPACINGS[0] > view.line_end:
+        if x + SPACINGS[0] + view.grasp_tolerance + LOOK_AHEAD_EXTRA > view.line_end:  # no point fits
             return 0.0
         best = np.inf
         for j, b in enumerate(SPACINGS):
@@ -194,7 +196,8 @@ def test_the_search_finds_what_brute_force_finds(seed, catch):
     if feasible:
         assert found.cost == pytest.approx(cost, abs=1e-9)
         assert found.first in firsts
-        assert found.points[-1] + SPACINGS[0] > view.line_end  # it ends at the line's end
+        room = view.grasp_tolerance + LOOK_AHEAD_EXTRA
+        assert found.points[-1] + SPACINGS[0] + room > view.line_end  # it ends at the line's end
         np.testing.assert_allclose(np.cumsum(found.spacings), found.points)
     else:
         assert isinstance(found, Stranded) and found.furthest_x < view.line_end
@@ -250,7 +253,7 @@ def test_a_layout_that_strands_the_one_step_look_ahead_is_passed():
         j = int(np.argmin(np.abs(SPACINGS - b)))
         assert graph.moves(graph.cell_of(x), h)[i, j]
         x, i, h = nxt, j, 3 - h
-    assert x + SPACINGS[0] > view.line_end
+    assert graph.last_grasp(x) and x + SPACINGS[0] + view.grasp_tolerance + LOOK_AHEAD_EXTRA > view.line_end
 
 
 def test_the_stranded_line_names_the_stretch_and_the_range():

@@ -21,7 +21,8 @@ LOOK_AHEAD_EXTRA off its cell. A grasp further off is taken at its nearest cell,
 other cell around it where the nearest has no sequence on (:func:`_start_cells`): the search
 starts again from each grasp as made, its first swing tested exactly (a spacing off the grid,
 with ``margin``), so a sequence that no longer holds is replaced at the next grasp. A grasp
-whose cell's point plus the shortest spacing is past the line's end is a last grasp. The cost
+whose cell's point plus the shortest spacing (and the room about a point) is past the line's
+end is a last grasp. The cost
 to go, with a grasp costing its spacing's distance from the preferred one and
 :data:`CHANGE_WEIGHT` times its change from the last (large changes are the hardest swings to
 track), is
@@ -62,7 +63,8 @@ from controllers.brachiation.grasp_choice import LOOK_AHEAD_EXTRA, GridGeometry,
 
 SKIM_SLACK = 0.01  # m: a planned hand this much outside the catch band may still enter it (tracking)
 ANCHOR_BEHIND = 1.0  # m: the cells start this far behind the first grasp searched from
-FRAGILE_WEIGHT = 0.3  # a grasp's cost per neighbouring cell (a catch 5 cm off) with no sequence on
+FRAGILE_WEIGHT = 0.3  # a grasp's cost where the cell past it (a catch 5 cm long) has no sequence on
+FRAGILE_SHORT_WEIGHT = 3.0  # and where the cell short of it has none (an early catch: the likelier)
 CHANGE_WEIGHT = 1.0  # a grasp's cost per metre of change of spacing, beside its distance from the preferred
 
 
@@ -119,9 +121,11 @@ class LineGraph:
         view: LineView,
         change_weight: float = CHANGE_WEIGHT,
         fragile_weight: float = FRAGILE_WEIGHT,
+        fragile_short_weight: float = FRAGILE_SHORT_WEIGHT,
     ):
         self.grids, self.view = grids, view
-        self.change_weight, self.fragile_weight = change_weight, fragile_weight
+        self.change_weight = change_weight
+        self.fragile = {-1: fragile_short_weight, 1: fragile_weight}  # by the neighbour's side
         lib = next(iter(grids.values())).library
         self.spacings = lib.spacings
         self.cell = cell_size(lib.spacings)
@@ -215,8 +219,10 @@ class LineGraph:
         return ok
 
     def last_grasp(self, x: float) -> bool:
-        """No spacing reaches the line from ``x``: the sequence ends here."""
-        return x + self.spacings[0] > self.view.line_end
+        """No grasp point fits on the line from ``x`` (the shortest spacing's, with the room
+        :meth:`free` asks about it, is past the line's end): the sequence ends here."""
+        room = self.view.grasp_tolerance + LOOK_AHEAD_EXTRA
+        return x + self.spacings[0] + room > self.view.line_end
 
 
 def first_moves(graph: LineGraph, made: float, fixed: np.ndarray, hand: int) -> Iterator[tuple[int, float]]:
@@ -273,15 +279,14 @@ class CostToGo:
     def onward(self, targets: np.ndarray, skim: np.ndarray, held: int) -> np.ndarray:
         """(m, m): V after the swing i -> j, the worst of its catch as planned and the early
         catches its skim allows (each with the spacing it makes, as its nearest grid row), plus
-        FRAGILE_WEIGHT for each neighbouring cell of its point where a catch would be stranded."""
+        the fragile weight of each neighbouring cell of its point where a catch would be stranded
+        (FRAGILE_SHORT_WEIGHT short of it, FRAGILE_WEIGHT past it)."""
         V, caught, m = self.V, self.caught, len(self.graph.spacings)
         planned = V[targets, np.arange(m), held]
         for d in (-1, 1):
             cells = targets + d
             rows = self.short[1] if d < 0 else self.longer
-            planned = planned + self.graph.fragile_weight * (
-                caught[cells] & ~np.isfinite(V[cells, rows, held])
-            )
+            planned = planned + self.graph.fragile[d] * (caught[cells] & ~np.isfinite(V[cells, rows, held]))
         worst = np.repeat(planned[None, :], m, axis=0)
         for d in range(1, min(int(skim.max()), len(self.short) - 1) + 1):
             cells = targets - d

@@ -6,7 +6,11 @@ Over N stages of one control period dt, with x_0 the measurement and x_{k+1} = F
 
     sqrt(q) (x_k - xr_k)                  k = 1..N   the plan's states (its shape of the swing)
     sqrt(r) (u_k - ur_k)                  k = 0..N-1 the plan's torque
-    sqrt(w_line) max(0, hand_y(x_k))      k = 1..N   never above the line (soft)
+    sqrt(w_line) max(0, hand_y(x_k) - c_k) k = 1..N   never above the line (soft), c_k = 0;
+                                                     and no catch before the point: where the
+                                                     catch rule could close the hand short of
+                                                     its point (within its radius, more than
+                                                     EARLY_GUARD short), c_k = -(band + EARLY_MARGIN)
     sqrt(q_hand) (hand(x_g) - goal)                  the plan's free hand at stage g: the
                                                      horizon's end, or the plan's grasp once
                                                      the horizon reaches it
@@ -32,6 +36,9 @@ from controllers.common.qp import solve_dense
 
 ca = lazy_module("casadi")
 
+EARLY_GUARD = 0.02  # m: the hand this far short of its point and more keeps below the catch band ...
+EARLY_MARGIN = 0.002  # m: ... by this much (the planned approach's depth: 22 mm, the band 20 mm)
+
 
 @dataclass(frozen=True)
 class RtiWeights:
@@ -44,20 +51,23 @@ class RtiWeights:
 
 
 def linearization(chain: LinkChain, n: int, substeps: int, moving_pivot: bool = False):
-    """CasADi function (x̄ 6 x (N+1), ū 1 x N, dt, target 2) -> F 6 x N, A 6 x 6N, B 6 x N,
-    line height at x̄_1..N (1 x N) and its gradient (6 x N), the hand's residual hand - target
-    at x̄_1..N (2 x N) and its Jacobians (2 x 6N). With ``moving_pivot`` the state has the
-    pivot's two more (8), and three more inputs: the line's local stiffness, damping and mass
+    """CasADi function (x̄ 6 x (N+1), ū 1 x N, dt, target 2, link masses 3) -> F 6 x N,
+    A 6 x 6N, B 6 x N, line height at x̄_1..N (1 x N) and its gradient (6 x N), the hand's
+    residual hand - target at x̄_1..N (2 x N) and its Jacobians (2 x 6N). The masses are an
+    input so that an estimate of them (:mod:`controllers.brachiation.mass_estimate`) enters the
+    prediction. With ``moving_pivot`` the state has the pivot's two more (8), and three more
+    inputs before the masses: the line's local stiffness, damping and mass
     (:func:`~cablesim.robots.brachiation.dynamics_symbolic.pivot_state_derivative`)."""
     nx = NX_PIVOT if moving_pivot else NX
     x, u, dt, target = ca.SX.sym("x", nx), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
+    masses = ca.SX.sym("masses", 3)
     if moving_pivot:
         line_sx = [ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m")]
-        nxt = pivot_step_function(chain, substeps)(x, u, dt, *line_sx)
-        stage_in = [x, u, dt, *line_sx]
+        nxt = pivot_step_function(chain, substeps, masses=True)(x, u, dt, *line_sx, masses)
+        stage_in = [x, u, dt, *line_sx, masses]
     else:
-        nxt = step_function(chain, "rk4", substeps)(x, u, dt)
-        stage_in = [x, u, dt]
+        nxt = step_function(chain, "rk4", substeps, masses=True)(x, u, dt, masses)
+        stage_in = [x, u, dt, masses]
     stage = ca.Function("stage", stage_in, [nxt, ca.jacobian(nxt, x), ca.jacobian(nxt, u)])
     hand = free_hand_position(chain, x[:3], ca)
     line = ca.Function("line", [x], [hand[1], ca.jacobian(hand[1], x).T])
@@ -65,13 +75,16 @@ def linearization(chain: LinkChain, n: int, substeps: int, moving_pivot: bool = 
     xs, us = ca.MX.sym("xs", nx, n + 1), ca.MX.sym("us", 1, n)
     dt_mx, target_mx = ca.MX.sym("dt"), ca.MX.sym("target", 2)
     line_mx = [ca.MX.sym("k"), ca.MX.sym("c"), ca.MX.sym("m")] if moving_pivot else []
+    masses_mx = ca.MX.sym("masses", 3)
     f, a, b = stage.map(n, "serial")(
-        xs[:, :n], us, ca.repmat(dt_mx, 1, n), *(ca.repmat(p, 1, n) for p in line_mx)
-    )
+        xs[:, :n], us, ca.repmat(dt_mx, 1, n), *(ca.repmat(p, 1, n) for p in line_mx),
+        ca.repmat(masses_mx, 1, n),
+    )  # fmt: skip
     heights, grads = line.map(n, "serial")(xs[:, 1:])
     res, jac = end.map(n, "serial")(xs[:, 1:], ca.repmat(target_mx, 1, n))
     name = "brachiation_rti_pivot" if moving_pivot else "brachiation_rti"
-    return ca.Function(name, [xs, us, dt_mx, target_mx, *line_mx], [f, a, b, heights, grads, res, jac])
+    inputs = [xs, us, dt_mx, target_mx, *line_mx, masses_mx]
+    return ca.Function(name, inputs, [f, a, b, heights, grads, res, jac])
 
 
 class RtiTracker:
@@ -99,16 +112,18 @@ class RtiTracker:
         self.q = np.tile([weights.q_angle] * 3 + [weights.q_rate] * 3 + [0.0] * (nx - NX), n)
         self.r, self.w_line, self.damping = weights.r, weights.w_line, weights.damping
         self.end_weight = np.sqrt(weights.q_hand)
+        self.nominal_masses = np.array(chain.masses, dtype=float)
         self.x_bar = np.zeros((n + 1, nx))
         self.u_bar = np.zeros(n)
         self.feedback = np.zeros(nx)  # d u_0 / d x_0 of the last QP (real-time fallback)
 
-    def _linearize(self, dt: float, target: np.ndarray, line: tuple[float, ...]):
+    def _linearize(self, dt: float, target: np.ndarray, line: tuple[float, ...], masses: np.ndarray):
         n, nx = self.n, self.nx
         if self.compiled is not None:
             f, a, b, heights, grads, res, jac = self.compiled.call_flat(
-                self.x_bar.reshape(-1), self.u_bar, np.array([dt]), target, *(np.array([p]) for p in line)
-            )
+                self.x_bar.reshape(-1), self.u_bar, np.array([dt]), target, *(np.array([p]) for p in line),
+                masses,
+            )  # fmt: skip
             a = a.reshape(n, nx, nx).transpose(0, 2, 1)
             return (
                 f.reshape(n, nx),
@@ -120,7 +135,7 @@ class RtiTracker:
                 jac.reshape(n, nx, 2).transpose(0, 2, 1),
             )
         assert self.interpreted is not None  # no compiled code: the CasADi function itself
-        out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target, *line)
+        out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target, *line, masses)
         f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
         a = a.reshape(nx, n, nx).transpose(1, 0, 2)
         return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, nx).transpose(1, 0, 2)
@@ -144,6 +159,18 @@ class RtiTracker:
             moved = moved - np.eye(n)[0] * (1.0 - k) * level
         return rows, -reach - moved, reach - moved
 
+    def _ceiling(self, hand_x: np.ndarray, goal_stage: int, catch) -> np.ndarray:
+        """c_k of the line rows (the module text): 0, and below the catch band where the hand at
+        the guess is in the catch rule's reach short of its point, before the goal stage."""
+        ceiling = np.zeros(self.n)
+        if catch is None or not np.isfinite(catch[2]):
+            return ceiling
+        point, band, radius = catch
+        early = (hand_x >= point - radius) & (hand_x <= point - EARLY_GUARD)
+        early &= np.arange(1, self.n + 1) < goal_stage
+        ceiling[early] = -(band + EARLY_MARGIN)
+        return ceiling
+
     def warm_start(self, x_guess: np.ndarray, u_guess: np.ndarray) -> None:
         self.x_bar[:, :NX] = x_guess
         self.x_bar[:, NX:] = 0.0  # a moving pivot: at its equilibrium
@@ -157,23 +184,30 @@ class RtiTracker:
         self.u_bar[-1] = np.clip(u_next, -self.u_max, self.u_max)
 
     def step(self, x_meas, x_ref, u_ref, dt: float, goal: np.ndarray, goal_stage: int, tracked: np.ndarray,
-             level: float | None = None, line: tuple[float, ...] = ()):  # fmt: skip
+             level: float | None = None, line: tuple[float, ...] = (),
+             masses: np.ndarray | None = None, catch: tuple[float, float, float] | None = None):  # fmt: skip
         """One RTI iteration; x_ref (N+1, 6), u_ref (N,); the free hand at ``goal`` at stage
         ``goal_stage`` (1..N); ``tracked`` (N,) the weight of each stage's state residual (0 past
         the plan's grasp, where it has no state to follow). With a slow motor (response k < 1)
         each stage's torque must be reachable from the last by a command in range,
         |u_k - (1 - k) u_(k-1)| <= k u_max, u_(-1) = ``level`` (the motor's now, when known).
         With a moving pivot, x_meas has its two states too and ``line`` is (k, c, m) under it; the
-        pivot is predicted, not tracked. Returns (u_0, QP iterations, cost)."""
+        pivot is predicted, not tracked. ``masses``: the chain's link masses to predict with (the
+        model's where None). ``catch``: (the grasp point's x from the fixed hand, the catch rule's
+        band and radius), for the stages short of the point (the module text). Returns (u_0, QP
+        iterations, cost)."""
         n, nx = self.n, self.nx
         self.x_bar[0] = x_meas
-        f, a, b, heights, grads, res, jac = self._linearize(dt, goal, line)
+        f, a, b, heights, grads, res, jac = self._linearize(
+            dt, goal, line, self.nominal_masses if masses is None else np.asarray(masses, dtype=float)
+        )
         gaps = f - self.x_bar[1:]
         condensed = condense(a, b.reshape(n, nx, 1), gaps)  # dx_(k+1) = Phi_k dx_0 + G_k dU + h_k
         g, h0, phi = condensed.inputs, condensed.offset, condensed.initial
         flat_g = g.reshape(n * nx, n)
         ref = np.pad(x_ref[1:], ((0, 0), (0, nx - NX)))
         track = (self.x_bar[1:] - ref).reshape(-1) + h0.reshape(-1)
+        heights = heights - self._ceiling(res[:, 0] + goal[0], goal_stage, catch)
         over = heights + np.einsum("ki,ki->k", grads, h0) > 0.0  # the line rows that bind
         line_g = np.einsum("ki,kij->kj", grads[over], g[over])
         line_r = heights[over] + np.einsum("ki,ki->k", grads[over], h0[over])

@@ -21,6 +21,7 @@ from cablesim.protocol import Status, StepResult
 from cablesim.robots.brachiation.command import BrachiationCommand, motor_torque
 from cablesim.robots.brachiation.dynamics import BrachiationModel, free_hand_position, state_derivative
 from cablesim.robots.brachiation.dynamics_symbolic import NX
+from controllers.brachiation.mass_estimate import MassEstimator
 from controllers.brachiation.replanner import Replanner
 from controllers.brachiation.swing_plan import TURN_MASK, SwingPlan, whole_turns
 from controllers.brachiation.swing_tracking import SwingTracker
@@ -88,6 +89,7 @@ class SwingController:
         self.source: SwingSource = source_factory(model, settings, self.error)
         self.replanner = Replanner(model, settings, period, self.source.goal, self.error)
         self.tracker = SwingTracker(model, settings, period)
+        self.masses = MassEstimator(model.chains, settings.substeps, period, settings.mass_estimate)
         self.in_flight = InFlight(settings.delay, period, PREDICTION_STEP)  # motor torques (data.ctrl's sign)
         self.actuator = ActuatorInverse(settings.actuator_response, -model.torque_max, model.torque_max)
         self.prepared = False  # the source's plans made (at the first reset with an observation)
@@ -104,6 +106,7 @@ class SwingController:
         self.phase_tilt = 0.0
         self.diverged_run = 0
         self.replanner.reset()
+        self.masses.reset()
         self.source.reset()
         self.in_flight.reset()
         self.actuator.reset()
@@ -118,10 +121,13 @@ class SwingController:
 
     def step(self, obs) -> StepResult:
         x_meas = np.concatenate([obs.theta, obs.theta_dot])
+        self._estimate(obs, x_meas)
         if (obs.fixed_hand, obs.grasps) != self.phase_key:
             self._start_phase(obs, x_meas)
         if self.resting:
-            return self._rest(obs)
+            result = self._rest(obs)
+            result.extra.update(self._mass_extra())
+            return result
         retry = self.source.missed(obs, self.plan, self.t_plan)
         if retry is not None:  # a missed catch: the source's retry, a replan in flight void
             self.replanner.void()
@@ -132,7 +138,25 @@ class SwingController:
         result = self._track(obs, x_meas, entered)
         self.source.tick()
         result.extra.update(self.source.extra())
+        result.extra.update(self._mass_extra())
         return result
+
+    # -- the masses ------------------------------------------------------------------------
+    def _estimate(self, obs, x_meas: np.ndarray) -> None:
+        """The mass estimate's step to this tick's measurement, under the torque that acted since
+        the last (the delayed commands' mean where a delay is compensated)."""
+        if self.in_flight.delay > 0:
+            acting = self.in_flight.mean_command(obs.t - self.period, obs.t)
+            if acting is not None:
+                self.masses.acted(motor_torque(float(acting[0]), obs.fixed_hand))
+        x, line = x_meas, ()
+        if self.tracker.trackers[obs.fixed_hand].moving_pivot and obs.pivot is not None:
+            x, line = np.concatenate([x_meas, obs.pivot[:2]]), tuple(obs.pivot[2:])
+        self.masses.update((obs.fixed_hand, obs.grasps), x, line)
+
+    def _mass_extra(self) -> dict[str, float]:
+        m = self.masses.masses
+        return {"mass_arm_1": float(m[0]), "mass_arm_2": float(m[1]), "mass_body": float(m[2])}
 
     # -- phases and plans ------------------------------------------------------------------
     def _start_phase(self, obs, x_meas: np.ndarray) -> None:
@@ -191,12 +215,20 @@ class SwingController:
         return turn @ planned + (self.source.target_relative(obs) - turn @ self.plan.target)
 
     # -- the motor and the delay -----------------------------------------------------------
+    def _catch(self, obs) -> tuple[float, float, float] | None:
+        """The grasp point (x from the fixed hand) and the catch rule, for the RTI's rows that keep
+        the hand out of the catch band short of its point (``no_early_catch``)."""
+        if not self.settings.no_early_catch:
+            return None
+        return float(self.source.target_relative(obs)[0]), float(obs.catch_band), float(obs.catch_radius)
+
     def _predicted(self, obs, x: np.ndarray) -> tuple[float, np.ndarray]:
         """(t + delay, the state then) under the torques in flight, in this phase's chain (a
         motor torque m is m on theta2 while hand 1 holds, -m while hand 2 does)."""
         if self.in_flight.delay <= 0 or not self.in_flight.sent:
             return obs.t, x
-        chain, hand = self.model.chains[obs.fixed_hand], obs.fixed_hand
+        hand = obs.fixed_hand
+        chain = self.model.chains[hand].with_masses(*self.masses.chain_masses(hand))
 
         def rate(q, m):
             return state_derivative(chain, q, motor_torque(float(m[0]), hand))
@@ -233,8 +265,10 @@ class SwingController:
         # the plan's states up to its grasp; past its end only the grasp point counts
         tracked = (np.arange(1, n + 1) <= goal_stage).astype(float) * float(into <= self.plan.duration)
         done = self.tracker.step(
-            hand, x_meas, x_ref, u_ref, goal, goal_stage, tracked, self._motor_level(obs), obs.pivot
-        )
+            hand, x_meas, x_ref, u_ref, goal, goal_stage, tracked, self._motor_level(obs), obs.pivot,
+            self.masses.chain_masses(hand), self._catch(obs),
+        )  # fmt: skip
+        self.masses.acted(done.u)
         if done.diverged:  # start again from the plan next tick
             self.fresh = True
         self.diverged_run = self.diverged_run + 1 if done.diverged else 0
@@ -283,6 +317,7 @@ class SwingController:
         """Nowhere to go (the line's end, or stranded short of it): the shoulder's rate damped."""
         limit = self.model.torque_max
         torque = float(np.clip(-self.settings.rest_damping * obs.theta_dot[1], -limit, limit))
+        self.masses.acted(torque)
         sent = motor_torque(
             float(self.actuator.command([motor_torque(torque, obs.fixed_hand)])[0]), obs.fixed_hand
         )

@@ -49,6 +49,7 @@ from controllers.brachiation.gait_schedule import GaitSchedule
 from controllers.brachiation.grasp_choice import Choice, GridGeometry, LineView, still_passes, swing_clearance
 from controllers.brachiation.grasp_sequence import (
     CHANGE_WEIGHT,
+    FRAGILE_SHORT_WEIGHT,
     FRAGILE_WEIGHT,
     GraspSequence,
     LineGraph,
@@ -94,7 +95,14 @@ class SwingLineSettings(SwingRtiSettings):
     )
     fragile_weight: float = setting(
         FRAGILE_WEIGHT,
-        "grasp search: a grasp's cost per neighbouring cell (5 cm off) where a catch would be stranded",
+        "grasp search: a grasp's cost where a catch one cell (5 cm) past it would be stranded",
+        "m",
+        0.0,
+        100.0,
+    )
+    fragile_short_weight: float = setting(
+        FRAGILE_SHORT_WEIGHT,
+        "grasp search: a grasp's cost where a catch one cell (5 cm) short of it would be stranded",
         "m",
         0.0,
         100.0,
@@ -167,7 +175,9 @@ class LineSource:
         geometry = {id(lib): GridGeometry(lib, m.capsules) for lib in built.values()}
         self.grids = {hand: geometry[id(lib)] for hand, lib in self.libraries.items()}
         self.libraries_cached = all(lib.cache_hit for lib in built.values())
-        self.graph = LineGraph(self.grids, self.view, s.change_weight, s.fragile_weight)
+        self.graph = LineGraph(
+            self.grids, self.view, s.change_weight, s.fragile_weight, s.fragile_short_weight
+        )
         self._check_sequence(obs)
         return warm_up
 

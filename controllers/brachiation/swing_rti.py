@@ -27,6 +27,7 @@ from typing import Literal
 from cablesim.robots.brachiation.dynamics import BrachiationModel
 from cablesim.setting_fields import nested, setting
 from controllers.brachiation.gait_schedule import GaitSchedule
+from controllers.brachiation.mass_estimate import MassEstimateSettings
 from controllers.brachiation.swing_controller import SwingController
 from controllers.brachiation.swing_plan import PlannerSettings
 
@@ -47,6 +48,9 @@ class SwingRtiSettings:
     w_line: float = setting(1e4, "on the free hand's height above the line (soft)", "1/m^2", 0.0, 1e10)
     damping: float = setting(
         1.0, "Levenberg-Marquardt weight on each tick's change of the torque guess", "1/(N m)^2", 0.0, 1e8
+    )
+    no_early_catch: bool = setting(
+        True, "the RTI keeps the hand below the catch band where the rule could close it short of its point"
     )
     real_time: bool = setting(True, "a tick over its wall-time cap applies feed-forward + the last feedback")
     wall_time_cap: float | None = setting(
@@ -82,6 +86,9 @@ class SwingRtiSettings:
     )  # fmt: skip
     planner: PlannerSettings = nested(
         PlannerSettings, "the swing planner (controllers/brachiation/swing_plan.py)"
+    )
+    mass_estimate: MassEstimateSettings = nested(
+        MassEstimateSettings, "the link masses' online estimate (controllers/brachiation/mass_estimate.py)"
     )
 
 

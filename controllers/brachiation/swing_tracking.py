@@ -66,12 +66,14 @@ class SwingTracker:
         self.trackers[hand].warm_start(x_ref[: self.horizon + 1], u_ref[: self.horizon])
 
     def step(
-        self, hand: int, x_meas, x_ref, u_ref, goal, goal_stage: int, tracked, level, pivot=None
-    ) -> TrackedStep:
+        self, hand: int, x_meas, x_ref, u_ref, goal, goal_stage: int, tracked, level, pivot=None, masses=None,
+        catch=None,
+    ) -> TrackedStep:  # fmt: skip
         """The RTI step towards the plan (x_ref (N+2, 6), u_ref (N+1,)), its guess shifted by a
         stage after it; the fallback where it fails or comes too late. ``pivot``: a moving
         line's (height, rate, stiffness, damping, mass) under the fixed hand (trackers with a moving
-        pivot)."""
+        pivot); ``masses``: the chain's link masses to predict with (the model's where None);
+        ``catch``: the grasp point and the catch rule (:meth:`RtiTracker.step`)."""
         n, tracker = self.horizon, self.trackers[hand]
         x_full, line = x_meas, ()
         if tracker.moving_pivot and pivot is not None:
@@ -81,8 +83,9 @@ class SwingTracker:
         try:
             with np.errstate(all="ignore"):  # a diverging guess is caught below, not warned about
                 u, iterations, cost = tracker.step(
-                    x_full, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked, level, line
-                )
+                    x_full, x_ref[: n + 1], u_ref[:n], self.period, goal, goal_stage, tracked, level, line,
+                    masses, catch,
+                )  # fmt: skip
         except np.linalg.LinAlgError:  # a singular step (a non-finite guess): the fallback
             u, iterations, cost = float("nan"), 0, float("nan")
         wall = time.perf_counter() - start

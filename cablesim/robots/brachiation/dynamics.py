@@ -46,6 +46,15 @@ class LinkChain:
     damping: tuple[float, float, float]  # Fv coefficients (N m s/rad) of theta1..3
     g: float = 9.81
 
+    def with_masses(self, m1, m2, m3) -> LinkChain:
+        """The chain with other link masses (numbers or CasADi symbols), each link's centre of
+        mass and inertia about it kept: eq. (1)-(3) are affine in them."""
+        return replace(self, m1=m1, m2=m2, m3=m3)
+
+    @property
+    def masses(self) -> tuple[float, float, float]:
+        return (self.m1, self.m2, self.m3)
+
     def mirrored(self) -> LinkChain:
         """The chain with the roles of the two arms exchanged (other hand fixed)."""
         return replace(

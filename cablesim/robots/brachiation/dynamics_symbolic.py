@@ -23,11 +23,21 @@ NX_PIVOT = NX + 2  # and the pivot's height above its equilibrium and its upward
 ca = lazy_module("casadi")
 
 
-def step_function(chain: LinkChain, integrator: str, substeps: int):
-    """F(x, u, dt): one stage of the prediction model (eq. 18 for ``euler``)."""
+def _mass_inputs(chain: LinkChain, masses: bool) -> tuple[LinkChain, list]:
+    """The chain with its link masses as a symbolic input (``masses``), else as it is."""
+    if not masses:
+        return chain, []
+    m = ca.SX.sym("masses", 3)
+    return chain.with_masses(m[0], m[1], m[2]), [m]
+
+
+def step_function(chain: LinkChain, integrator: str, substeps: int, masses: bool = False):
+    """F(x, u, dt): one stage of the prediction model (eq. 18 for ``euler``); with ``masses``,
+    F(x, u, dt, m) with the chain's three link masses m an input."""
     x = ca.SX.sym("x", NX)
     u = ca.SX.sym("u")
     dt = ca.SX.sym("dt")
+    chain, extra = _mass_inputs(chain, masses)
     h = dt / substeps
     xk = x
     for _ in range(substeps):
@@ -35,7 +45,7 @@ def step_function(chain: LinkChain, integrator: str, substeps: int):
             xk = xk + h * state_derivative(chain, xk, u, ca)
         else:
             xk = rk4_step(lambda x_, u_: state_derivative(chain, x_, u_, ca), xk, u, h)
-    return ca.Function("F", [x, u, dt], [xk])
+    return ca.Function("F", [x, u, dt, *extra], [xk])
 
 
 def pivot_state_derivative(chain: LinkChain, x, u, line):
@@ -71,15 +81,17 @@ def pivot_state_derivative(chain: LinkChain, x, u, line):
     return ca.vertcat(rate, theta_dd, z_dot, z_dd)
 
 
-def pivot_step_function(chain: LinkChain, substeps: int):
-    """F(x, u, dt, k, c, m): one RK4 stage of :func:`pivot_state_derivative`."""
+def pivot_step_function(chain: LinkChain, substeps: int, masses: bool = False):
+    """F(x, u, dt, k, c, m): one RK4 stage of :func:`pivot_state_derivative`; with ``masses``,
+    the chain's three link masses a last input."""
     x, u, dt = ca.SX.sym("x", NX_PIVOT), ca.SX.sym("u"), ca.SX.sym("dt")
     line = (ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m"))
+    chain, extra = _mass_inputs(chain, masses)
     h = dt / substeps
     xk = x
     for _ in range(substeps):
         xk = rk4_step(lambda x_, u_: pivot_state_derivative(chain, x_, u_, line), xk, u, h)
-    return ca.Function("F_pivot", [x, u, dt, *line], [xk])
+    return ca.Function("F_pivot", [x, u, dt, *line, *extra], [xk])
 
 
 def hand_velocity(chain: LinkChain, theta, theta_dot):
