@@ -41,7 +41,7 @@ def test_the_prediction_takes_the_masses_as_an_input(chains):
     fn = linearization(chain, 2, 2)
     f = np.asarray(fn(np.tile(x, (3, 1)).T, np.array([[4.0, 4.0]]), 0.02, np.zeros(2), masses)[0])
     assert np.allclose(f[:, 0], want, atol=1e-12, rtol=0)
-    stage = sensitivity_function(chain, 2, moving_pivot=False)
+    stage = sensitivity_function(chain, 2)
     nxt, jac = (np.asarray(v) for v in stage(x, 4.0, 0.02, masses))
     assert np.allclose(nxt.ravel(), want, atol=1e-12, rtol=0)
     for k in range(3):

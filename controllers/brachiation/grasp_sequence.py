@@ -64,7 +64,7 @@ from controllers.brachiation.grasp_choice import LOOK_AHEAD_EXTRA, GridGeometry,
 SKIM_SLACK = 0.01  # m: a planned hand this much outside the catch band may still enter it (tracking)
 ANCHOR_BEHIND = 1.0  # m: the cells start this far behind the first grasp searched from
 FRAGILE_WEIGHT = 0.3  # a grasp's cost where the cell past it (a catch 5 cm long) has no sequence on
-FRAGILE_SHORT_WEIGHT = 3.0  # and where the cell short of it has none (an early catch: the likelier)
+FRAGILE_SHORT_WEIGHT = 0.3  # and where the cell short of it has none
 CHANGE_WEIGHT = 1.0  # a grasp's cost per metre of change of spacing, beside its distance from the preferred
 
 

@@ -26,7 +26,8 @@ $$
 A tick whose normalised innovation $e^T S^{-1} e$ exceeds ``gate`` is not used (the model does
 not hold across it: a grasp or release, the joint stop, an obstacle), nor one whose last tick
 had another fixed hand. The estimate is kept within ``bounds`` times the model's masses. On a
-moving line the prediction is the pivot's (the chain on the line's local spring).
+moving line the controllers keep the model's masses: the pivot's spring model of the line is
+too rough to tell them by.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ import numpy as np
 from cablesim.codegen import compile_function
 from cablesim.lazy import lazy_module
 from cablesim.robots.brachiation.dynamics import LinkChain
-from cablesim.robots.brachiation.dynamics_symbolic import NX, NX_PIVOT, pivot_step_function, step_function
+from cablesim.robots.brachiation.dynamics_symbolic import NX, step_function
 from cablesim.setting_fields import setting
 
 ca = lazy_module("casadi")
@@ -71,38 +72,26 @@ class MassEstimateSettings:
     )
 
 
-def sensitivity_function(chain: LinkChain, substeps: int, moving_pivot: bool):
-    """(x, u, dt[, k, c, m], masses 3) -> (F, dF/dmasses): one stage of the RTI's prediction and
-    its derivative in the chain's link masses."""
-    nx = NX_PIVOT if moving_pivot else NX
-    x, u, dt, masses = ca.SX.sym("x", nx), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("masses", 3)
-    line = [ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m")] if moving_pivot else []
-    if moving_pivot:
-        nxt = pivot_step_function(chain, substeps, masses=True)(x, u, dt, *line, masses)
-    else:
-        nxt = step_function(chain, "rk4", substeps, masses=True)(x, u, dt, masses)
-    name = "brachiation_mass_sensitivity" + "_pivot" * moving_pivot
-    return ca.Function(name, [x, u, dt, *line, masses], [nxt, ca.jacobian(nxt, masses)])
+def sensitivity_function(chain: LinkChain, substeps: int):
+    """(x, u, dt, masses 3) -> (F, dF/dmasses): one stage of the RTI's prediction and its
+    derivative in the chain's link masses."""
+    x, u, dt, masses = ca.SX.sym("x", NX), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("masses", 3)
+    nxt = step_function(chain, "rk4", substeps, masses=True)(x, u, dt, masses)
+    return ca.Function("brachiation_mass_sensitivity", [x, u, dt, masses], [nxt, ca.jacobian(nxt, masses)])
 
 
 class _Stage:
     """One hand's stage and sensitivity, compiled (or CasADi's own call without a compiler)."""
 
-    def __init__(self, chain: LinkChain, substeps: int, moving_pivot: bool):
-        self.nx = NX_PIVOT if moving_pivot else NX
-        fn = sensitivity_function(chain, substeps, moving_pivot)
-        self.compiled = compile_function(fn)
-        self.fn = fn
+    def __init__(self, chain: LinkChain, substeps: int):
+        self.fn = sensitivity_function(chain, substeps)
+        self.compiled = compile_function(self.fn)
 
-    def __call__(
-        self, x, u: float, dt: float, line: tuple[float, ...], masses
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, x, u: float, dt: float, masses) -> tuple[np.ndarray, np.ndarray]:
         if self.compiled is not None:
-            f, jac = self.compiled.call_flat(
-                x, np.array([u]), np.array([dt]), *(np.array([p]) for p in line), masses
-            )
-            return f.copy(), jac.reshape(3, self.nx).T.copy()
-        f, jac = self.fn(x, u, dt, *line, masses)
+            f, jac = self.compiled.call_flat(x, np.array([u]), np.array([dt]), masses)
+            return f.copy(), jac.reshape(3, NX).T.copy()
+        f, jac = self.fn(x, u, dt, masses)
         return np.asarray(f).ravel(), np.asarray(jac)
 
 
@@ -116,7 +105,7 @@ class MassEstimator:
         self.settings, self.period, self.substeps = settings, period, substeps
         self.chains = chains
         self.nominal = np.array(chains[1].masses, dtype=float)
-        self.stages: dict[bool, dict[int, _Stage]] = {}
+        self.stages: dict[int, _Stage] = {}
         s = settings
         self.noise = np.array([s.angle_noise**2] * 3 + [s.rate_noise**2] * 3)
         self.walk = np.diag((s.drift * self.nominal) ** 2 * period)
@@ -126,34 +115,30 @@ class MassEstimator:
     def reset(self) -> None:
         self.masses = self.nominal.copy()
         self.covariance = np.diag((self.settings.prior * self.nominal) ** 2)
-        self.last: tuple | None = None  # (phase, x, line) of the last tick
+        self.last: tuple | None = None  # (phase, x) of the last tick
         self.u = 0.0  # the torque on theta2 since the last tick
         self.used = 0
         self.skipped = 0
 
-    def _stage(self, hand: int, moving_pivot: bool) -> _Stage:
-        stages = self.stages.setdefault(moving_pivot, {})
-        if hand not in stages:
-            stages[hand] = _Stage(self.chains[hand], self.substeps, moving_pivot)
-        return stages[hand]
+    def _stage(self, hand: int) -> _Stage:
+        if hand not in self.stages:
+            self.stages[hand] = _Stage(self.chains[hand], self.substeps)
+        return self.stages[hand]
 
     def chain_masses(self, hand: int) -> np.ndarray:
         return self.masses[CHAIN_ORDER[hand]]
 
-    def update(self, phase: tuple[int, int], x: np.ndarray, line: tuple[float, ...] = ()) -> None:
+    def update(self, phase: tuple[int, int], x: np.ndarray) -> None:
         """The EKF's step (the module text) from the last tick to this one's measured state ``x``
-        (the chain's, and a moving line's pivot with ``line`` its (k, c, m)), where both are of
-        the same ``phase`` (fixed hand, grasps)."""
-        last, self.last = self.last, (phase, np.array(x, dtype=float), tuple(line))
-        if not self.settings.enabled or last is None or last[0] != phase or len(last[1]) != len(x):
+        (the chain's), where both are of the same ``phase`` (fixed hand, grasps)."""
+        last, self.last = self.last, (phase, np.array(x, dtype=float))
+        if not self.settings.enabled or last is None or last[0] != phase:
             return
         hand = phase[0]
         order = CHAIN_ORDER[hand]
-        predicted, jac = self._stage(hand, len(x) == NX_PIVOT)(
-            last[1], self.u, self.period, last[2], self.masses[order]
-        )
+        predicted, jac = self._stage(hand)(last[1], self.u, self.period, self.masses[order])
         h = jac[:, order]  # d F / d (world masses): the order is its own inverse
-        noise = np.concatenate([self.noise, np.full(len(x) - NX, self.noise[-1])])
+        noise = self.noise
         prior = self.covariance + self.walk
         innovation_cov = h @ prior @ h.T + np.diag(noise)
         error = np.asarray(x, dtype=float) - predicted

@@ -144,15 +144,15 @@ class SwingController:
     # -- the masses ------------------------------------------------------------------------
     def _estimate(self, obs, x_meas: np.ndarray) -> None:
         """The mass estimate's step to this tick's measurement, under the torque that acted since
-        the last (the delayed commands' mean where a delay is compensated)."""
+        the last (the delayed commands' mean where a delay is compensated). Not on a moving line:
+        its pivot's spring model is too rough to tell the masses by (the model's are kept)."""
+        if obs.pivot is not None:
+            return
         if self.in_flight.delay > 0:
             acting = self.in_flight.mean_command(obs.t - self.period, obs.t)
             if acting is not None:
                 self.masses.acted(motor_torque(float(acting[0]), obs.fixed_hand))
-        x, line = x_meas, ()
-        if self.tracker.trackers[obs.fixed_hand].moving_pivot and obs.pivot is not None:
-            x, line = np.concatenate([x_meas, obs.pivot[:2]]), tuple(obs.pivot[2:])
-        self.masses.update((obs.fixed_hand, obs.grasps), x, line)
+        self.masses.update((obs.fixed_hand, obs.grasps), x_meas)
 
     def _mass_extra(self) -> dict[str, float]:
         m = self.masses.masses
@@ -217,8 +217,9 @@ class SwingController:
     # -- the motor and the delay -----------------------------------------------------------
     def _catch(self, obs) -> tuple[float, float, float] | None:
         """The grasp point (x from the fixed hand) and the catch rule, for the RTI's rows that keep
-        the hand out of the catch band short of its point (``no_early_catch``)."""
-        if not self.settings.no_early_catch:
+        the hand out of the catch band short of its point (``no_early_catch``); not on a moving
+        line, whose band moves with it."""
+        if not self.settings.no_early_catch or obs.pivot is not None:
             return None
         return float(self.source.target_relative(obs)[0]), float(obs.catch_band), float(obs.catch_radius)
 
