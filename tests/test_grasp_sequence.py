@@ -298,10 +298,46 @@ def test_a_grasp_half_a_cell_off_reads_the_cell_behind_before_stranding(monkeypa
     first = float(found.spacings[0])
     lib = grids[1].library
     assert swing_clearance(lib.swing(0.7, first), np.array([x0, 0.0]), view) >= view.margin
-    n = graph.cell_of(x0) - 1 + int(round(first / CELL))  # from the cell behind
-    i, h = int(np.argmin(np.abs(SPACINGS - first))), 2
+    behind = graph.cell_of(x0) - 1
+    # grid swing i, aimed at the cell's point (i plus the shift ahead), else at spacing i itself
+    shift = graph.x_of(behind) - x0
+    i = next(k for k, s in enumerate(SPACINGS) if min(abs(first - s - shift), abs(first - s)) < 1e-9)
+    n, h = behind + int(round(SPACINGS[i] / CELL)), 2
     for b in found.spacings[1:]:
         j = int(np.argmin(np.abs(SPACINGS - b)))
         assert graph.moves(n, h)[i, j]
         n, i, h = n + int(round(b / CELL)), j, 3 - h
     assert graph.x_of(n) + SPACINGS[0] > view.line_end
+
+
+def test_a_grasp_with_no_swing_at_the_margin_takes_one_at_the_floor():
+    """A grasp made where no swing on keeps the clearance margin, but one keeps the floor: with
+    a floor, the search takes that swing (its clearance between the floor and the margin, the
+    sequence on from its point leading on in the graph); without one it is stranded there."""
+    from dataclasses import replace
+
+    for seed in range(40):
+        view, grids = layout(seed, count=4)
+        plain, graph = LineGraph(grids, view), LineGraph(grids, replace(view, clearance_floor=0.02))
+        for x0 in np.round(np.arange(0.0, view.line_end - 1.0, 0.01), 6):  # the cells' tables kept
+            fixed = np.array([x0, 0.0])
+            if not isinstance(plan_to_end(plain, 0.7, fixed, 1, PREFERRED), Stranded):
+                continue
+            found = plan_to_end(graph, 0.7, fixed, 1, PREFERRED)
+            if isinstance(found, GraspSequence):
+                break
+        else:
+            continue
+        break
+    else:
+        pytest.fail("no layout among 40 has a grasp that only the floor leads on from")
+    assert 0.02 <= found.clearance < view.margin
+    lib = grids[1].library
+    assert swing_clearance(lib.swing(0.7, found.first), fixed, view) == pytest.approx(found.clearance)
+    assert len(found.points) > 1  # the cells on, from the first swing's (its point's nearest)
+    n = graph.cell_of(found.points[1] - found.spacings[1])
+    i, h = int(np.argmin(np.abs(SPACINGS - found.first))), 2
+    for b in found.spacings[1:]:
+        j = int(np.argmin(np.abs(SPACINGS - b)))
+        assert graph.moves(n, h)[i, j]
+        n, i, h = n + int(round(b / CELL)), j, 3 - h

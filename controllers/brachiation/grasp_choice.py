@@ -24,8 +24,8 @@ LOOK_AHEAD_EXTRA = 0.01  # m: kept more by the swing looked ahead to (its grasp 
 class LineView:
     """What the choice needs of the line: the obstacles (world x), the no-grasp intervals, the
     line's end and height, the robot's capsules, the clearance kept along a swing, the room
-    left about a grasp point, and the catch rule's band and radius (where a catch can close
-    before its point)."""
+    left about a grasp point, the catch rule's band and radius (where a catch can close
+    before its point), and the least clearance a grasp takes rather than strand."""
 
     obstacles: tuple[Obstacle, ...]
     keep_out: np.ndarray
@@ -36,6 +36,12 @@ class LineView:
     grasp_tolerance: float
     catch_band: float = 0.0
     catch_radius: float = 0.0
+    clearance_floor: float | None = None  # a grasp with no swing keeping ``margin`` takes one
+    # keeping this much rather than strand (None: ``margin``)
+
+    @property
+    def floor(self) -> float:
+        return self.margin if self.clearance_floor is None else min(self.margin, self.clearance_floor)
 
     def point_free(self, x: float) -> bool:
         """A grasp point with ``grasp_tolerance`` either side outside every keep-out interval
@@ -88,6 +94,7 @@ def still_passes(grid: GridGeometry, choice: Choice, a: float, fixed: np.ndarray
     grasp as made: its point free, its swing from spacing ``a`` usable and ``margin`` clear."""
     lib, b = grid.library, choice.spacing
     a = float(np.clip(a, *lib.range))
-    if not view.point_free(fixed[0] + b) or not lib.usable(a, b):
+    lo, hi = lib.range
+    if not lo - 1e-9 <= b <= hi + 1e-9 or not view.point_free(fixed[0] + b) or not lib.usable(a, b):
         return False
     return swing_clearance(lib.swing(a, b), fixed, view) >= view.margin

@@ -18,9 +18,12 @@ These tests are made once per cell and cached. A grasp is made within a few cent
 planned point, and a swing's clearance changes by at most |dx| when the fixed hand moves by dx
 (the whole robot moves with it): the extra room keeps the tests true for a grasp up to
 LOOK_AHEAD_EXTRA off its cell. A grasp further off is taken at its nearest cell, or at the
-other cell around it where the nearest has no sequence on (:func:`_start_cells`): the search
+other cell around it where the nearest has no sequence on (:func:`_start_cells`), and on a
+rigid line its next swing aims at a cell's point (the grid spacing plus the grasp's offset from
+its cell, interpolated), so that the offsets do not add up from grasp to grasp. The search
 starts again from each grasp as made, its first swing tested exactly (a spacing off the grid,
-with ``margin``), so a sequence that no longer holds is replaced at the next grasp. A grasp
+with ``margin``; where none keeps it, the view's ``clearance_floor`` rather than strand), so a
+sequence that no longer holds is replaced at the next grasp. A grasp
 whose cell's point plus the shortest spacing (and the room about a point) is past the line's
 end is a last grasp. The cost
 to go, with a grasp costing its spacing's distance from the preferred one and
@@ -122,8 +125,9 @@ class LineGraph:
         change_weight: float = CHANGE_WEIGHT,
         fragile_weight: float = FRAGILE_WEIGHT,
         fragile_short_weight: float = FRAGILE_SHORT_WEIGHT,
+        aim_at_cells: bool = True,
     ):
-        self.grids, self.view = grids, view
+        self.grids, self.view, self.aim_at_cells = grids, view, aim_at_cells
         self.change_weight = change_weight
         self.fragile = {-1: fragile_short_weight, 1: fragile_weight}  # by the neighbour's side
         lib = next(iter(grids.values())).library
@@ -225,17 +229,29 @@ class LineGraph:
         return x + self.spacings[0] + room > self.view.line_end
 
 
-def first_moves(graph: LineGraph, made: float, fixed: np.ndarray, hand: int) -> Iterator[tuple[int, float]]:
-    """(j, clearance) of the grid spacings the swing from the grasp as made can take (exact),
-    one at a time."""
+def first_moves(
+    graph: LineGraph, made: float, fixed: np.ndarray, hand: int, shift: float = 0.0
+) -> Iterator[tuple[int, float, float]]:
+    """(j, clearance, spacing) of the swings the grasp as made can take (exact, ``view.floor``
+    clear), one at a time. On a graph that aims at cells, a grasp more than LOOK_AHEAD_EXTRA
+    short of its cell by ``shift`` (the cells' tests do not cover it) aims at the cell's point,
+    grid spacing j plus ``shift`` ahead (interpolated off the grid), or where that swing is not
+    usable, at grid spacing j."""
     lib, view = graph.grids[hand].library, graph.view
-    for j, b in enumerate(lib.spacings):
-        b = float(b)
-        if not view.point_free(float(fixed[0]) + b) or not lib.usable(made, b):
-            continue
-        gap = swing_clearance(lib.swing(made, b), fixed, view)
-        if gap >= view.margin:
-            yield j, gap
+    lo, hi = lib.range
+    for j, s in enumerate(lib.spacings):
+        off = graph.aim_at_cells and abs(shift) > LOOK_AHEAD_EXTRA
+        aims = [float(s) + shift, float(s)] if off else [float(s)]
+        for b in aims:
+            if not lo - 1e-9 <= b <= hi + 1e-9:
+                continue
+            b = float(np.clip(b, lo, hi))
+            if not view.point_free(float(fixed[0]) + b) or not lib.usable(made, b):
+                continue
+            gap = swing_clearance(lib.swing(made, b), fixed, view)
+            if gap >= view.floor:
+                yield j, gap, b
+                break
 
 
 class CostToGo:
@@ -310,23 +326,27 @@ def search(
         graph.tables[preferred] = table
     spacings, steps = graph.spacings, graph.steps
     row = int(np.argmin(np.abs(spacings - made)))
-    moves = []
-    for j, gap in first_moves(graph, made, fixed, hand):
-        moves.append((j, gap))
-        yield
-    first: list[tuple[float, int, float]] = []
-    for start in _start_cells(graph, x0, n0):
+    first: list[tuple[float, int, float, float]] = []  # (total, j, clearance, spacing)
+    for start in _start_cells(graph, x0, n0):  # each swing aimed at a cell's point
+        moves = []
+        for move in first_moves(graph, made, fixed, hand, graph.x_of(start) - x0):
+            moves.append(move)
+            yield
         after = table.onward(start + steps, graph.skim(hand), 2 - hand)[row]
-        for j, gap in moves:
-            total = abs(spacings[j] - preferred) + graph.change_weight * abs(spacings[j] - made) + after[j]
-            if np.isfinite(total):
-                first.append((total, j, gap))
+        kept = [move for move in moves if move[1] >= graph.view.margin]
+        for allowed in (kept, moves) if len(kept) < len(moves) else (kept,):  # the margin, else the floor
+            for j, gap, b in allowed:
+                cost = abs(spacings[j] - preferred) + graph.change_weight * abs(spacings[j] - made)
+                if np.isfinite(cost + after[j]):
+                    first.append((cost + after[j], j, gap, b))
+            if first:
+                break
         if first:
             break
     if not first:
         return _stranded(graph, made, fixed, hand)
-    total, j, gap = min(first, key=lambda f: (f[0], -spacings[f[1]]))
-    points, chosen = [x0 + float(spacings[j])], [float(spacings[j])]
+    total, j, gap, b = min(first, key=lambda f: (f[0], -spacings[f[1]]))
+    points, chosen = [x0 + b], [b]
     n, h = start + int(steps[j]), 3 - hand
     while not graph.last_grasp(graph.x_of(n)):
         j = int(table.best[n, j, h - 1])
@@ -354,7 +374,7 @@ def _stranded(graph: LineGraph, made: float, fixed: np.ndarray, hand: int) -> St
     """The furthest grasp reachable from the start (forward over the same tests)."""
     x0, steps = float(fixed[0]), graph.steps
     n0 = graph.cell_of(x0)
-    frontier = {(n0 + int(steps[j]), j, 3 - hand) for j, _ in first_moves(graph, made, fixed, hand)}
+    frontier = {(n0 + int(steps[j]), j, 3 - hand) for j, _, _ in first_moves(graph, made, fixed, hand)}
     seen, furthest = set(frontier), x0
     while frontier:
         n, i, h = frontier.pop()

@@ -79,6 +79,14 @@ class SwingLineSettings(SwingRtiSettings):
     clearance_margin: float = setting(
         0.04, "along a chosen swing every link capsule stays this far from every obstacle", "m", 0.0, 0.5
     )
+    clearance_floor: float = setting(
+        0.03,
+        "a grasp from which no swing keeps clearance_margin takes the best that keeps this much rather "
+        "than strand (its first swing only; the sequence on keeps the margin)",
+        "m",
+        0.0,
+        0.5,
+    )
     grasp_tolerance: float = setting(
         0.03,
         "a chosen grasp point has this much free line either side (the catch lands near it)",
@@ -162,7 +170,7 @@ class LineSource:
         self.view = LineView(
             m.obstacles, np.asarray(obs.keep_out), float(obs.line_end),
             float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
-            s.grasp_tolerance, float(obs.catch_band), float(obs.catch_radius),
+            s.grasp_tolerance, float(obs.catch_band), float(obs.catch_radius), s.clearance_floor,
         )  # fmt: skip
         self._check_opening(obs)
         built: dict = {}
@@ -175,9 +183,10 @@ class LineSource:
         geometry = {id(lib): GridGeometry(lib, m.capsules) for lib in built.values()}
         self.grids = {hand: geometry[id(lib)] for hand, lib in self.libraries.items()}
         self.libraries_cached = all(lib.cache_hit for lib in built.values())
-        self.graph = LineGraph(
-            self.grids, self.view, s.change_weight, s.fragile_weight, s.fragile_short_weight
-        )
+        self.graph = LineGraph(  # a moving line's catches land 10 cm off: aimed at spacings
+            self.grids, self.view, s.change_weight, s.fragile_weight, s.fragile_short_weight,
+            aim_at_cells=obs.line_under_fixed is None,
+        )  # fmt: skip
         self._check_sequence(obs)
         return warm_up
 
@@ -255,11 +264,13 @@ class LineSource:
 
     def _ahead_choice(self, hand: int, made: float) -> Choice | None:
         """The first grasp of the sequence searched during the last swing (from the grasp it
-        planned), if the search is complete and that swing still passes from the grasp as made."""
+        planned), if the search is complete and the swing to its point still passes from the
+        grasp as made."""
         if self.ahead is not None or not isinstance(self.ahead_result, GraspSequence):
             return None  # none, its search did not finish, or it found none from the planned grasp
-        found = self.ahead_result
-        choice = Choice(found.first, found.clearance)
+        found = self.ahead_result  # aimed at its first point (a cell's) from the grasp as made
+        spacing = found.points[0] - float(self.fixed[0]) if self.graph.aim_at_cells else found.first
+        choice = Choice(spacing, found.clearance)
         return choice if still_passes(self.grids[hand], choice, made, self.fixed, self.view) else None
 
     def at_rest(self) -> tuple[Status, str]:
