@@ -56,15 +56,15 @@ def linearization(chain: LinkChain, n: int, substeps: int, moving_pivot: bool = 
     residual hand - target at x̄_1..N (2 x N) and its Jacobians (2 x 6N). The masses are an
     input so that an estimate of them (:mod:`controllers.brachiation.mass_estimate`) enters the
     prediction. With ``moving_pivot`` the state has the pivot's two more (8), and three more
-    inputs before the masses: the line's local stiffness, damping and mass
+    inputs in place of the masses (the chain's own): the line's local stiffness, damping and mass
     (:func:`~cablesim.robots.brachiation.dynamics_symbolic.pivot_state_derivative`)."""
     nx = NX_PIVOT if moving_pivot else NX
     x, u, dt, target = ca.SX.sym("x", nx), ca.SX.sym("u"), ca.SX.sym("dt"), ca.SX.sym("target", 2)
     masses = ca.SX.sym("masses", 3)
-    if moving_pivot:
+    if moving_pivot:  # the chain's own masses: a moving line's controllers estimate none
         line_sx = [ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m")]
-        nxt = pivot_step_function(chain, substeps, masses=True)(x, u, dt, *line_sx, masses)
-        stage_in = [x, u, dt, *line_sx, masses]
+        nxt = pivot_step_function(chain, substeps)(x, u, dt, *line_sx)
+        stage_in = [x, u, dt, *line_sx]
     else:
         nxt = step_function(chain, "rk4", substeps, masses=True)(x, u, dt, masses)
         stage_in = [x, u, dt, masses]
@@ -75,15 +75,14 @@ def linearization(chain: LinkChain, n: int, substeps: int, moving_pivot: bool = 
     xs, us = ca.MX.sym("xs", nx, n + 1), ca.MX.sym("us", 1, n)
     dt_mx, target_mx = ca.MX.sym("dt"), ca.MX.sym("target", 2)
     line_mx = [ca.MX.sym("k"), ca.MX.sym("c"), ca.MX.sym("m")] if moving_pivot else []
-    masses_mx = ca.MX.sym("masses", 3)
+    masses_mx = [] if moving_pivot else [ca.MX.sym("masses", 3)]
     f, a, b = stage.map(n, "serial")(
-        xs[:, :n], us, ca.repmat(dt_mx, 1, n), *(ca.repmat(p, 1, n) for p in line_mx),
-        ca.repmat(masses_mx, 1, n),
-    )  # fmt: skip
+        xs[:, :n], us, ca.repmat(dt_mx, 1, n), *(ca.repmat(p, 1, n) for p in line_mx + masses_mx)
+    )
     heights, grads = line.map(n, "serial")(xs[:, 1:])
     res, jac = end.map(n, "serial")(xs[:, 1:], ca.repmat(target_mx, 1, n))
     name = "brachiation_rti_pivot" if moving_pivot else "brachiation_rti"
-    inputs = [xs, us, dt_mx, target_mx, *line_mx, masses_mx]
+    inputs = [xs, us, dt_mx, target_mx, *line_mx, *masses_mx]
     return ca.Function(name, inputs, [f, a, b, heights, grads, res, jac])
 
 
@@ -122,7 +121,7 @@ class RtiTracker:
         if self.compiled is not None:
             f, a, b, heights, grads, res, jac = self.compiled.call_flat(
                 self.x_bar.reshape(-1), self.u_bar, np.array([dt]), target, *(np.array([p]) for p in line),
-                masses,
+                *([] if self.moving_pivot else [masses]),
             )  # fmt: skip
             a = a.reshape(n, nx, nx).transpose(0, 2, 1)
             return (
@@ -135,7 +134,9 @@ class RtiTracker:
                 jac.reshape(n, nx, 2).transpose(0, 2, 1),
             )
         assert self.interpreted is not None  # no compiled code: the CasADi function itself
-        out = self.interpreted(self.x_bar.T, self.u_bar[None, :], dt, target, *line, masses)
+        out = self.interpreted(
+            self.x_bar.T, self.u_bar[None, :], dt, target, *line, *([] if self.moving_pivot else [masses])
+        )
         f, a, b, heights, grads, res, jac = (np.asarray(o) for o in out)
         a = a.reshape(nx, n, nx).transpose(1, 0, 2)
         return f.T, a, b.T, heights.ravel(), grads.T, res.T, jac.reshape(2, n, nx).transpose(1, 0, 2)

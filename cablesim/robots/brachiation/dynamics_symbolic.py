@@ -81,17 +81,15 @@ def pivot_state_derivative(chain: LinkChain, x, u, line):
     return ca.vertcat(rate, theta_dd, z_dot, z_dd)
 
 
-def pivot_step_function(chain: LinkChain, substeps: int, masses: bool = False):
-    """F(x, u, dt, k, c, m): one RK4 stage of :func:`pivot_state_derivative`; with ``masses``,
-    the chain's three link masses a last input."""
+def pivot_step_function(chain: LinkChain, substeps: int):
+    """F(x, u, dt, k, c, m): one RK4 stage of :func:`pivot_state_derivative`."""
     x, u, dt = ca.SX.sym("x", NX_PIVOT), ca.SX.sym("u"), ca.SX.sym("dt")
     line = (ca.SX.sym("k"), ca.SX.sym("c"), ca.SX.sym("m"))
-    chain, extra = _mass_inputs(chain, masses)
     h = dt / substeps
     xk = x
     for _ in range(substeps):
         xk = rk4_step(lambda x_, u_: pivot_state_derivative(chain, x_, u_, line), xk, u, h)
-    return ca.Function("F_pivot", [x, u, dt, *line, *extra], [xk])
+    return ca.Function("F_pivot", [x, u, dt, *line], [xk])
 
 
 def hand_velocity(chain: LinkChain, theta, theta_dot):
