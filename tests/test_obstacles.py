@@ -125,7 +125,8 @@ def test_a_catch_on_an_obstacle_or_its_margin_is_refused(obstacle, refused):
         (("task.line_length=none", "task.obstacle_seed=2"), "task.obstacle_seed needs task.line_length"),
         (("task.robot_model=paper",), "no measured reachable spacing"),
         (("controller.library.span=0.3,0.8",), "leaves the robot's reachable spacing 0.4-0.9 m"),
-        (("task.obstacles=0.68:0.1",), "the opening's grasp 1 at x = 0.7 m"),
+        (("task.obstacles=0.42:0.4",), "the opening's grasp 1 at x = 0.7 m"),
+        (("task.obstacles=0.42:0.4",), "no opening of another library spacing (0.4 to 0.9 m) fits either"),
     ],
 )
 def test_bad_layouts_get_one_line_and_exit_2(sets, message, cablesim_cli):
@@ -136,6 +137,20 @@ def test_bad_layouts_get_one_line_and_exit_2(sets, message, cablesim_cli):
     assert done.returncode == 2, done.stderr
     lines = [line for line in done.stderr.splitlines() if line.startswith("cablesim: error")]
     assert len(lines) == 1 and message in lines[0], done.stderr
+
+
+def test_an_opening_on_an_obstacle_takes_the_nearest_spacing_that_fits(cablesim_cli, tmp_path):
+    """An obstacle over the task's opening grasp (0.7 m): 0.65, 0.75 and 0.8 m land in its keep-out
+    and from 0.6 m no swing clears it (8 cm ahead), so the opening grasps 0.55 m apart, named to
+    the robot as its target."""
+    out = tmp_path / "r"
+    done = cablesim_cli(
+        "run", "brachiation-line", "--set", "task.obstacles=0.68:0.1", "--duration", "0.1", "--out", out
+    )
+    assert done.returncode == 0, done.stderr
+    assert "the opening grasps 0.55 m apart (from task.grasp_step's 0.7 m" in done.stderr
+    trace = np.load(out / "trace.npz")
+    assert np.all(trace["target_xyz"][1:, 0] == pytest.approx(0.55)) and trace["const_grasp_step"] == 0.7
 
 
 @pytest.fixture(scope="module")

@@ -169,13 +169,14 @@ def test_real_time_fallback_is_counted_with_a_tiny_wall_time_cap(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("sets", "grasps", "above"),
-    [((), 88, 0.001), (("plant.body_mass=3.6",), 88, 0.001)],
+    [((), 88, 0.001), (("plant.body_mass=3.6",), 89, 0.001)],
     ids=["nominal", "body-mass+20%"],
 )
 def test_traverse_closed_loop(sets, grasps, above):
     """60 s of brachiation-traverse with its default controller, replans off (deterministic):
-    its measured 88 strict forward grasps exactly, the hand at most 1 mm above the line
-    (measured 0.22 mm and 2.5 um). Ticks over the period are wall time: the benchmark's."""
+    its measured 88 strict forward grasps exactly (89 with the body 20 % heavier, its mass
+    estimated online; 88 without the estimate), the hand at most 1 mm above the line (measured
+    0.22 mm and 0.23 mm). Ticks over the period are wall time: the benchmark's."""
     row = execute(RunRequest("brachiation-traverse", None, 60.0, (*sets, "controller.replan=off"), 0))
     assert row["status"] == "ok"
     assert row["grasps"] == grasps and row["hand_above_line_max_m"] <= above

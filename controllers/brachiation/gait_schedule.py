@@ -38,10 +38,10 @@ class GaitSchedule:
         m = self.model
         return (m.chains[hand], float(self.spacing or 0.0), m.torque_max, m.theta_max, self.settings.planner)
 
-    def prepare(self, obs) -> tuple[int, np.ndarray, float]:
-        """The gaits for the task's spacing and the opening from the start state; the replanner's
-        warm-up request (hand, start, line)."""
-        spacing = round(float(obs.target_relative[0]), 6)
+    def prepare(self, obs, spacing: float | None = None) -> tuple[int, np.ndarray, float]:
+        """The gaits for ``spacing`` (None: the task's) and the opening from the start state; the
+        replanner's warm-up request (hand, start, line)."""
+        spacing = round(float(obs.target_relative[0] if spacing is None else spacing), 6)
         hits = []
         if spacing != self.spacing:
             self.spacing = spacing

@@ -1,10 +1,12 @@
 """``swing-line``: ``swing-rti`` along a line with obstacles, choosing each grasp point.
 
-The opening is swing-rti's (the entry swing from the start pose and its transitions onto the
-gait of the task's ``grasp_step``, whose grasp points must be clear: a layout that puts one in
-an obstacle's keep-out is refused at reset). From then on, at each grasp, the next spacing is
-chosen (searched during the swing before, a millisecond a tick, for the grasp that swing plans,
-and checked against the grasp made) from the swing library
+The opening is swing-rti's: the entry swing from the start pose and its transitions onto the
+gait of the task's ``grasp_step``. Where that opening does not fit the layout (one of its grasp
+points in an obstacle's keep-out, or no sequence of grasps on from its last), the opening of
+the library spacing nearest the task's that fits is planned before the run (cached) and its
+grasp points are named to the robot; where none fits, the layout is refused. From then on, at
+each grasp, the next spacing is chosen (searched during the swing before, a millisecond a tick,
+for the grasp that swing plans, and checked against the grasp made) from the swing library
 (:mod:`controllers.brachiation.swing_library`: a gait per grid spacing and a swing for every
 pair, planned offline and cached; built before the run), and the library's swing from the
 spacing just made to the chosen one is tracked by swing-rti's real-time iteration, its goal the
@@ -14,9 +16,10 @@ target, where the hand closes).
 Each grasp is the first of a sequence of grasps to the line's end
 (:mod:`controllers.brachiation.grasp_sequence`, a dynamic program over the reachable grasps,
 their swings' clearances and landings). Before the run the sequence from the opening's last
-grasp must exist, or the layout is refused with the stretch named. During each swing the
-sequence is searched again from the grasp that swing plans; at the catch its first swing is
-checked against the grasp as made, and searched again from there when it no longer fits.
+grasp must exist, or the layout is refused with the stretch named (the task's opening's).
+During each swing the sequence is searched again from the grasp that swing plans; at the catch
+its first swing is checked against the grasp as made, and searched again from there when it no
+longer fits.
 
 A missed catch (the swing's time over and the free hand falling, or ``MISS_AFTER`` past it)
 is followed by the library's retry for the spacing (a swing back and forth to the same grasp
@@ -40,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from cablesim.errors import SettingsError
+from cablesim.errors import SettingsError, SolverError
 from cablesim.protocol import Status
 from cablesim.robots.brachiation.dynamics import BrachiationModel
 from cablesim.setting_fields import nested, setting
@@ -142,6 +145,7 @@ class LineSource:
         self.model, self.settings = model, settings
         self.opening = GaitSchedule(model, settings, error)
         self.libraries: dict[int, SwingLibrary] = {}
+        self.told: tuple[float, str] | None = None  # the opening's change last said
         self.reset()
 
     @property
@@ -150,6 +154,8 @@ class LineSource:
 
     def reset(self) -> None:
         self.target_x: float | None = None
+        self.opening_step: float | None = None  # the opening's spacing, where not the task's
+        self.opening_x: float | None = None  # and its grasp point
         self.fixed = np.zeros(2)
         self.rejected = 0
         self.retries = 0
@@ -172,7 +178,6 @@ class LineSource:
             float(obs.fixed_hand_position[1] + obs.target_relative[1]), m.capsules, s.clearance_margin,
             s.grasp_tolerance, float(obs.catch_band), float(obs.catch_radius), s.clearance_floor,
         )  # fmt: skip
-        self._check_opening(obs)
         built: dict = {}
         for hand, chain in m.chains.items():
             if chain not in built:
@@ -187,31 +192,59 @@ class LineSource:
             self.grids, self.view, s.change_weight, s.fragile_weight, s.fragile_short_weight,
             aim_at_cells=obs.line_under_fixed is None,
         )  # fmt: skip
-        self._check_sequence(obs)
-        return warm_up
+        return self._choose_opening(obs, warm_up)
 
-    def _check_sequence(self, obs) -> None:
-        """Before the run: a sequence of grasps from the opening's last grasp to the line's end
-        (the same search the controller makes at every grasp)."""
-        count = len(self.opening.opening)
-        step = self.opening.goal(obs.fixed_hand)[1]
+    def _choose_opening(self, obs, warm_up: tuple[int, np.ndarray, float]) -> tuple[int, np.ndarray, float]:
+        """Before the run: the task's opening where a sequence of grasps leads on from its last
+        grasp; else the opening of the library spacing nearest the task's from which one does
+        (planned now, cached); else the layout is refused with the task's stretch named."""
+        refusal = self._refusal(obs, len(self.opening.opening))
+        if refusal is None:
+            return warm_up
+        task_step = self.opening.goal(obs.fixed_hand)[1]
+        for step in sorted(map(float, self.graph.spacings), key=lambda x: (abs(x - task_step), -x)):
+            if abs(step - task_step) < 1e-9 or self._refusal(obs, len(self.opening.opening), step):
+                continue  # screened with the task's opening's length before one is planned
+            try:
+                warm_up = self.opening.prepare(obs, step)
+            except SolverError:
+                continue
+            if self._refusal(obs, len(self.opening.opening)) is None:
+                self.opening_step = step
+                if self.told != (step, refusal):  # once a layout, not at each reset
+                    self.told = (step, refusal)
+                    print(
+                        f"swing-line: the opening grasps {step:g} m apart (from task.grasp_step's "
+                        f"{task_step:g} m, {refusal})",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+                return warm_up
+        lo, hi = self.spacing_range
+        raise SettingsError(
+            f"swing-line: task.obstacles: {refusal}; no opening of another library spacing "
+            f"({lo:g} to {hi:g} m) fits either"
+        )
+
+    def _refusal(self, obs, count: int, step: float | None = None) -> str | None:
+        """Why an opening of ``count`` grasps ``step`` apart (None: the planned opening's) does
+        not fit the layout: a grasp point of it on an obstacle's keep-out, or no sequence of
+        grasps from its last grasp to the line's end (the same search the controller makes at
+        every grasp); None where it fits."""
+        step = self.opening.goal(obs.fixed_hand)[1] if step is None else step
+        x0 = float(obs.fixed_hand_position[0])
+        for k in range(1, count + 1):
+            if not self.view.point_free(x0 + k * step):
+                return (
+                    f"the opening's grasp {k} at x = {x0 + k * step:.3g} m ({step:g} m apart) is on an "
+                    "obstacle or its margin"
+                )
         start = np.asarray(obs.fixed_hand_position, dtype=float) + np.array([count * step, 0.0])
         hand = obs.fixed_hand if count % 2 == 0 else 3 - obs.fixed_hand
         if self.graph.last_grasp(float(start[0])):
-            return
+            return None
         found = grasp_sequence.plan_to_end(self.graph, step, start, hand, self.settings.preferred_spacing)
-        if isinstance(found, Stranded):
-            raise SettingsError(f"swing-line: task.obstacles: {found.line(self.view)}")
-
-    def _check_opening(self, obs) -> None:
-        """The opening's grasp points (``grasp_step`` apart) must be clear of the obstacles."""
-        for k in range(1, len(self.opening.opening) + 1):
-            x = float(obs.fixed_hand_position[0]) + k * self.opening.goal(obs.fixed_hand)[1]
-            if not self.view.point_free(x):
-                raise SettingsError(
-                    f"swing-line: the opening's grasp {k} at x = {x:.3g} m (task.grasp_step apart) is on an "
-                    "obstacle or its margin; the first obstacles must leave it clear"
-                )
+        return found.line(self.view) if isinstance(found, Stranded) else None
 
     def goal(self, hand: int) -> tuple[SwingPlan, float]:
         """The chosen spacing's gait after the opening (the opening's before)."""
@@ -229,6 +262,8 @@ class LineSource:
             self.fixed = np.array([self.fixed[0], self.view.line_y + self.fixed[1] - obs.line_under_fixed])
         if obs.grasps < len(self.opening.opening) or first:
             self.target_x = None
+            if self.opening_step is not None:
+                self.opening_x = float(self.fixed[0]) + self.opening_step
             return self.opening.phase_plan(obs, x_meas, first)
         made = self._on_grid(float(obs.fixed_hand_position[0] - obs.free_hand_position[0]))
         if self.graph.last_grasp(float(self.fixed[0])):
@@ -283,8 +318,10 @@ class LineSource:
         )
 
     def target_relative(self, obs) -> np.ndarray:
-        """The chosen grasp point relative to the fixed hand (the task's in the opening)."""
+        """The chosen grasp point relative to the fixed hand (the opening's in the opening)."""
         if self.target_x is None:
+            if self.opening_step is not None:
+                return np.array([self.opening_step, obs.target_relative[1]])
             return self.opening.target_relative(obs)
         return np.array([self.target_x - obs.fixed_hand_position[0], obs.target_relative[1]])
 
@@ -321,7 +358,7 @@ class LineSource:
                 self.ahead, self.ahead_result = None, done.value
 
     def grasp_x(self) -> float | None:
-        return self.target_x
+        return self.opening_x if self.target_x is None else self.target_x
 
     def extra(self) -> dict[str, float]:
         return {
