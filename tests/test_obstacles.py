@@ -233,6 +233,29 @@ def test_a_missed_catch_is_followed_by_the_librarys_retry():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize(("clearance", "taken"), [(0.015, True), (0.005, False)])
+def test_a_retry_is_taken_where_it_keeps_the_retry_clearance(monkeypatch, clearance, taken):
+    """After a miss the retry is taken where its clearance is at least ``retry_clearance`` (1 cm)
+    however short of ``clearance_margin`` (4 cm): the late replan that follows otherwise knows
+    no obstacles. A retry of 1.5 cm is taken, one of 5 mm is not."""
+    run = line_run(
+        *THREE, "controller.library.span=0.6,0.8", "controller.replan=off", controller="swing-line"
+    )
+    run.robot.reset(run.data)
+    source, obs = run.controller.source, run.robot.observe(run.data)
+    assert source.settings.retry_clearance == 0.01 and source.view.margin == 0.04
+    swing = source.libraries[obs.fixed_hand].swing(0.7, 0.7)
+    source.phase_plan(obs, np.concatenate([obs.theta, obs.theta_dot]), first=True)
+    source.target_x, source.made = 0.7, 0.7
+    source.current = ({hand: lib.gait(0.7) for hand, lib in source.libraries.items()}, 0.7)
+    monkeypatch.setattr("controllers.brachiation.swing_line.swing_clearance", lambda *args: clearance)
+    for t, height in ((swing.duration - 0.02, 1.95), (swing.duration + 0.04, 1.94)):
+        free = np.array([0.7, height])
+        got = source.missed(dataclasses.replace(obs, t=t, free_hand_position=free), swing, 0.0)
+    assert (got is not None) == taken and source.retries == int(taken)
+
+
+@pytest.mark.slow
 def test_swing_line_passes_three_obstacles_without_contact():
     """A 6 m line with three obstacles (a cylinder, a marker ball, a thick clamp), 12 s, the
     library over 0.55-0.85 m, replans blocking: every obstacle passed, no contact step, no

@@ -23,7 +23,7 @@ longer fits.
 
 A missed catch (the swing's time over and the free hand falling, or ``MISS_AFTER`` past it)
 is followed by the library's retry for the spacing (a swing back and forth to the same grasp
-point, planned offline from that swing's end), where it keeps the clearance
+point, planned offline from that swing's end), where it keeps ``retry_clearance``
 (``extra_retries``); else, and before the opening's end, by swing-rti's late replan.
 A replan from the measured state (swing-rti's, towards the chosen spacing's gait) knows no
 obstacles: it is taken only when it keeps the clearance, else the library's swing stays
@@ -86,6 +86,14 @@ class SwingLineSettings(SwingRtiSettings):
         0.03,
         "a grasp from which no swing keeps clearance_margin takes the best that keeps this much rather "
         "than strand (its first swing only; the sequence on keeps the margin)",
+        "m",
+        0.0,
+        0.5,
+    )
+    retry_clearance: float = setting(
+        0.01,
+        "after a missed catch the library's retry is taken where it keeps this much from every obstacle "
+        "(what follows otherwise, the late replan, knows no obstacles)",
         "m",
         0.0,
         0.5,
@@ -334,7 +342,7 @@ class LineSource:
 
     def missed(self, obs, plan: SwingPlan | None, t_plan: float) -> tuple[SwingPlan, float] | None:
         """After a missed catch, the library's retry for this spacing, its time from the end of
-        the swing that missed, where it keeps the clearance."""
+        the swing that missed, where it keeps ``retry_clearance``."""
         height, self.hand_height = self.hand_height, float(obs.free_hand_position[1])
         if self.target_x is None or plan is None or plan is self.no_retry:
             return None
@@ -342,7 +350,7 @@ class LineSource:
         if late <= 0 or (self.hand_height >= height and late <= MISS_AFTER):
             return None
         retry = self.libraries[obs.fixed_hand].retry(self.made, self.goal(obs.fixed_hand)[1])
-        if retry is None or swing_clearance(retry, self.fixed, self.view) < self.view.margin:
+        if retry is None or swing_clearance(retry, self.fixed, self.view) < self.settings.retry_clearance:
             self.no_retry = plan  # not asked again for this plan: the late replan follows
             return None
         self.retries += 1
