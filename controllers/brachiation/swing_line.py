@@ -322,7 +322,7 @@ class LineSource:
             return Status.OK, "the line's end: resting"
         return (
             Status.STRANDED,
-            f"stranded at x = {self.stranded.furthest_x:.3g} m: {self.stranded.line(self.view)}",
+            f"stranded at x = {float(self.fixed[0]):.3g} m: {self.stranded.line(self.view)}",
         )
 
     def target_relative(self, obs) -> np.ndarray:
