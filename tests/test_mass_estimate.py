@@ -96,6 +96,17 @@ def test_in_closed_loop_the_estimate_is_the_plants_masses():
     assert np.allclose(got, want, rtol=5e-3, atol=0)
 
 
+@pytest.mark.parametrize("sets", [(), ("controller.mass_estimate.enabled=false",)])
+def test_the_reset_builds_every_hands_stage_before_the_first_tick(sets):
+    """The estimate's stages of both hands are built at the reset (the first phase of hand 2,
+    at the first catch, would otherwise generate and load its code, 30-40 ms in one tick), and
+    none where the estimate is off."""
+    run = prepare("brachiation-traverse", controller="swing-rti", sets=list(sets))
+    run.robot.reset(run.data)
+    run.controller.reset(run.robot.observe(run.data))
+    assert set(run.controller.masses.stages) == (set() if sets else {1, 2})
+
+
 def _catch_offsets(result) -> np.ndarray:
     """Each catch's x less the grasp point the controller named for it (after the opening)."""
     trace = result.trace

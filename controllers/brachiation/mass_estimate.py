@@ -120,6 +120,13 @@ class MassEstimator:
         self.used = 0
         self.skipped = 0
 
+    def prepare(self) -> None:
+        """Every hand's stage built (generated and compiled, or read from the cache) before the
+        run, not at the first tick of its first phase (30-40 ms)."""
+        if self.settings.enabled:
+            for hand in self.chains:
+                self._stage(hand)
+
     def _stage(self, hand: int) -> _Stage:
         if hand not in self.stages:
             self.stages[hand] = _Stage(self.chains[hand], self.substeps)

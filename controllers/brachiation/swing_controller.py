@@ -116,6 +116,8 @@ class SwingController:
     def _prepare(self, obs) -> None:
         if obs.pivot is not None:  # a moving line: the pivot on its spring in the prediction
             self.tracker.use_moving_pivot()
+        else:  # the mass estimate's stages (not on a moving line: :meth:`_estimate`)
+            self.masses.prepare()
         self.replanner.warm_up(*self.source.prepare(obs))
         self.prepared = True
 
