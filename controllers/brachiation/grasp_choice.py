@@ -89,12 +89,17 @@ class Choice:
     clearance: float
 
 
+def covers(library, spacing: float) -> bool:
+    """The spacing is inside the library's range (to a nanometre)."""
+    lo, hi = library.range
+    return lo - 1e-9 <= spacing <= hi + 1e-9
+
+
 def still_passes(grid: GridGeometry, choice: Choice, a: float, fixed: np.ndarray, view: LineView) -> bool:
     """A choice made ahead (for the grasp the swing was planned to make) checked against the
     grasp as made: its point free, its swing from spacing ``a`` usable and ``margin`` clear."""
     lib, b = grid.library, choice.spacing
     a = float(np.clip(a, *lib.range))
-    lo, hi = lib.range
-    if not lo - 1e-9 <= b <= hi + 1e-9 or not view.point_free(fixed[0] + b) or not lib.usable(a, b):
+    if not covers(lib, b) or not view.point_free(fixed[0] + b) or not lib.usable(a, b):
         return False
     return swing_clearance(lib.swing(a, b), fixed, view) >= view.margin

@@ -23,33 +23,16 @@ rigid line its next swing aims at a cell's point (the grid spacing plus the gras
 its cell, interpolated), so that the offsets do not add up from grasp to grasp. The search
 starts again from each grasp as made, its first swing tested exactly (a spacing off the grid,
 with ``margin``; where none keeps it, the view's ``clearance_floor`` rather than strand), so a
-sequence that no longer holds is replaced at the next grasp. A grasp
-whose cell's point plus the shortest spacing (and the room about a point) is past the line's
-end is a last grasp. The cost
-to go, with a grasp costing its spacing's distance from the preferred one and
-:data:`CHANGE_WEIGHT` times its change from the last (large changes are the hardest swings to
-track), is
-
-    V(n, i, hand) = min_j  |s_j - preferred| + CHANGE_WEIGHT |s_j - s_i| + V(n + k_j, j, other hand)
-
-(+ the early catches and the fragile neighbours below),
-
-V = 0 at a last grasp and inf where no spacing leads on. The catch rule closes the hand where it
-first comes within its band of the line and its radius of the point, so a swing whose hand is
-planned near the line short of its point (within the band plus :data:`SKIM_SLACK`) may be
-caught there: the V of such a move is the worst over its catch as planned and each early catch
-the rule allows (with the spacing it makes, as its nearest grid row). A catch is also made a few
-centimetres off its point by the tracking alone, so a grasp costs :data:`FRAGILE_WEIGHT` more
-for each neighbouring cell (5 cm off) where a catch would have no sequence on: of two ways, the
-search takes the one that a small miss does not strand. It is computed backwards from the
-line's end, one cell at a time. The next grasp
-is the first swing that minimises its own cost plus V (of two alike, the longer).
-The table of V does not depend on where a search starts: it is built once (a cell a step, before
-the run) and every later search reads it, so the search from a grasp is its first swing's exact
-tests and a look-up. :func:`search` yields after each cell it builds, so a controller can
-spread a build over the ticks of a swing; :func:`plan_to_end` runs it to the end. Where no
-sequence exists, :class:`Stranded` names the furthest grasp any sequence reaches and the
-obstacles beyond it.
+sequence that no longer holds is replaced at the next grasp. A grasp whose cell's point plus
+the shortest spacing (and the room about a point) is past the line's end is a last grasp. The
+next grasp is the first swing that minimises its own cost plus the cost to go V of where it
+lands (:mod:`controllers.brachiation.cost_to_go`: the early catches and fragile neighbours
+counted; of two alike, the longer). The table of V does not depend on where a search starts: it
+is built once (a cell a step, before the run) and every later search reads it, so the search
+from a grasp is its first swing's exact tests and a look-up. :func:`search` yields after each
+cell it builds, so a controller can spread a build over the ticks of a swing;
+:func:`plan_to_end` runs it to the end. Where no sequence exists, :class:`Stranded` names the
+furthest grasp any sequence reaches and the obstacles beyond it.
 """
 
 from __future__ import annotations
@@ -62,7 +45,14 @@ from functools import reduce
 import numpy as np
 
 from cablesim.robots.brachiation.clearance import segments_clearance
-from controllers.brachiation.grasp_choice import LOOK_AHEAD_EXTRA, GridGeometry, LineView, swing_clearance
+from controllers.brachiation.cost_to_go import CostToGo
+from controllers.brachiation.grasp_choice import (
+    LOOK_AHEAD_EXTRA,
+    GridGeometry,
+    LineView,
+    covers,
+    swing_clearance,
+)
 
 SKIM_SLACK = 0.01  # m: a planned hand this much outside the catch band may still enter it (tracking)
 ANCHOR_BEHIND = 1.0  # m: the cells start this far behind the first grasp searched from
@@ -238,77 +228,18 @@ def first_moves(
     grid spacing j plus ``shift`` ahead (interpolated off the grid), or where that swing is not
     usable, at grid spacing j."""
     lib, view = graph.grids[hand].library, graph.view
-    lo, hi = lib.range
+    off = graph.aim_at_cells and abs(shift) > LOOK_AHEAD_EXTRA
     for j, s in enumerate(lib.spacings):
-        off = graph.aim_at_cells and abs(shift) > LOOK_AHEAD_EXTRA
-        aims = [float(s) + shift, float(s)] if off else [float(s)]
-        for b in aims:
-            if not lo - 1e-9 <= b <= hi + 1e-9:
+        for b in [float(s) + shift, float(s)] if off else [float(s)]:
+            if not covers(lib, b):
                 continue
-            b = float(np.clip(b, lo, hi))
+            b = float(np.clip(b, *lib.range))
             if not view.point_free(float(fixed[0]) + b) or not lib.usable(made, b):
                 continue
             gap = swing_clearance(lib.swing(made, b), fixed, view)
             if gap >= view.floor:
                 yield j, gap, b
                 break
-
-
-class CostToGo:
-    """V and the best next spacing at every cell from the anchor to the line's end (the module
-    text): they do not depend on where a search starts, so one table serves every grasp along
-    the line. :meth:`build` makes it a cell at a time."""
-
-    def __init__(self, graph: LineGraph, preferred: float):
-        self.graph, self.preferred, self.anchor = graph, preferred, graph.anchor
-        spacings, steps, cell = graph.spacings, graph.steps, graph.cell
-        m = len(spacings)
-        self.last = int(math.ceil((graph.view.line_end - graph.x_of(0)) / cell)) + 1
-        size = self.last + steps.max() + 2
-        self.cost = np.abs(spacings - preferred)[None, :] + graph.change_weight * np.abs(
-            spacings[None, :] - spacings[:, None]
-        )
-        self.V = np.full((size, m, 2), np.inf)  # the hand index: 0 for hand 1, 1 for hand 2
-        self.best = np.full((self.last + 1, m, 2), -1, dtype=int)
-        self.caught = graph.catchable(graph.x_of(0) + np.arange(size) * cell)
-        self.short = [
-            np.abs((steps[:, None] - d) * cell - spacings[None, :]).argmin(axis=1) for d in range(9)
-        ]
-        self.longer = np.abs((steps[:, None] + 1) * cell - spacings[None, :]).argmin(axis=1)
-
-    @classmethod
-    def build(cls, graph: LineGraph, preferred: float) -> Generator[None, None, CostToGo]:
-        table = cls(graph, preferred)
-        m = len(graph.spacings)
-        for n in range(table.last, -1, -1):
-            if graph.last_grasp(graph.x_of(n)):
-                table.V[n] = 0.0
-                continue
-            for h in (1, 2):
-                ahead = table.cost + table.onward(n + graph.steps, graph.skim(h), 2 - h)
-                total = np.where(graph.moves(n, h), ahead, np.inf)
-                table.best[n, :, h - 1] = np.argmin(total, axis=1)
-                table.V[n, :, h - 1] = total[np.arange(m), table.best[n, :, h - 1]]
-            yield
-        return table
-
-    def onward(self, targets: np.ndarray, skim: np.ndarray, held: int) -> np.ndarray:
-        """(m, m): V after the swing i -> j, the worst of its catch as planned and the early
-        catches its skim allows (each with the spacing it makes, as its nearest grid row), plus
-        the fragile weight of each neighbouring cell of its point where a catch would be stranded
-        (FRAGILE_SHORT_WEIGHT short of it, FRAGILE_WEIGHT past it)."""
-        V, caught, m = self.V, self.caught, len(self.graph.spacings)
-        planned = V[targets, np.arange(m), held]
-        for d in (-1, 1):
-            cells = targets + d
-            rows = self.short[1] if d < 0 else self.longer
-            planned = planned + self.graph.fragile[d] * (caught[cells] & ~np.isfinite(V[cells, rows, held]))
-        worst = np.repeat(planned[None, :], m, axis=0)
-        for d in range(1, min(int(skim.max()), len(self.short) - 1) + 1):
-            cells = targets - d
-            early = np.where(caught[cells], V[cells, self.short[d], held], -np.inf)
-            worst = np.where(skim >= d, np.maximum(worst, early[None, :]), worst)
-        return worst
 
 
 def search(
