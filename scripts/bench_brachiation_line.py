@@ -33,6 +33,7 @@ COLUMNS = (
     ("passed", "{}"),
     ("obstacle_contacts", "{:d}"),
     ("grasps_refused_on_obstacle", "{:d}"),
+    ("catches_declined", "{:d}"),
     ("grasps", "{:d}"),
     ("hand_above_line_max_cm", "{:.2f}"),
     ("obstacle_clearance_min_cm", "{:.1f}"),
@@ -68,6 +69,7 @@ def one_row(name: str, controller: str, settings: dict, duration: float) -> dict
     row = {"case": name, "controller": controller, "settings": settings, **tick_figures(result.trace)}
     row.update({k: m.get(k) for k in ("obstacles", "obstacles_passed", "obstacle_contacts", "grasps")})
     row.update({k: m.get(k) for k in ("grasps_refused_on_obstacle", "forward_speed_mps", "spacing_min_m")})
+    row["catches_declined"] = m.get("catches_declined")
     row.update(spacing_max_m=m.get("spacing_max_m"), health=result.health["status"])
     row["error"] = None if result.error is None else str(result.error)
     row["hand_above_line_max_cm"] = 100 * m["hand_above_line_max_m"]

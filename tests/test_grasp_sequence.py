@@ -19,6 +19,8 @@ from controllers.brachiation.grasp_sequence import (
     GraspSequence,
     LineGraph,
     Stranded,
+    catch_window,
+    leads_on,
     plan_to_end,
 )
 
@@ -341,3 +343,52 @@ def test_a_grasp_with_no_swing_at_the_margin_takes_one_at_the_floor():
         j = int(np.argmin(np.abs(SPACINGS - b)))
         assert graph.moves(n, h)[i, j]
         n, i, h = n + int(round(b / CELL)), j, 3 - h
+
+
+def test_every_catch_in_the_window_has_a_sequence_on():
+    """The catch window about each layout's first grasp point: the point is in it, and a grasp
+    anywhere in it (every centimetre) has a sequence on, searched from the grasp as made; the
+    window stops short of the catch radius where a catch there would be stranded, on some layout
+    (so the test is not vacuous)."""
+    narrowed = checked = 0
+    for seed in range(24):
+        view, grids = layout(seed, count=3 + seed % 3, catch=(0.02, 0.3))
+        graph = LineGraph(grids, view)
+        found = plan_to_end(graph, 0.7, np.array([0.0, 0.0]), 1, PREFERRED)
+        if not isinstance(found, GraspSequence) or len(found.points) < 2:
+            continue
+        target = found.points[0]
+        window = catch_window(graph, 0.0, target, 2, view.catch_radius, PREFERRED)
+        assert window is not None and window[0] <= target <= window[1]
+        assert target - view.catch_radius - LOOK_AHEAD_EXTRA <= window[0]
+        assert window[1] <= target + view.catch_radius + LOOK_AHEAD_EXTRA
+        for x in np.arange(window[0], window[1] + 1e-9, 0.01):
+            at = plan_to_end(graph, float(x), np.array([x, 0.0]), 2, PREFERRED)
+            assert isinstance(at, GraspSequence), (seed, x)
+            checked += 1
+        short = graph.catchable(np.array([target - view.catch_radius]))[0]
+        narrowed += bool(short and window[0] > target - view.catch_radius)
+    assert checked > 50 and narrowed > 0
+
+
+def test_leads_on_answers_as_the_search_does():
+    """The exact test the catch window is widened with: True where the search from the grasp
+    finds a sequence, False where it is stranded, at every 2 cm of the first metres of a layout."""
+    answers = set()
+    for seed in range(6):
+        view, grids = layout(seed, count=4, catch=(0.02, 0.3))
+        graph = LineGraph(grids, view)
+        plan_to_end(graph, 0.7, np.array([0.0, 0.0]), 1, PREFERRED)  # the cost to go, from -1 m
+        for x in np.arange(0.4, 2.5, 0.02):
+            fixed = np.array([x, 0.0])
+            steps = leads_on(graph, 0.7, fixed, 2, PREFERRED)
+            while True:
+                try:
+                    next(steps)
+                except StopIteration as done:
+                    quick = done.value
+                    break
+            found = plan_to_end(graph, 0.7, fixed, 2, PREFERRED)
+            assert quick == isinstance(found, GraspSequence), (seed, x)
+            answers.add(quick)
+    assert answers == {True, False}

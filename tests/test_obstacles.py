@@ -8,7 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from cablesim.errors import ControllerError
 from cablesim.robots.brachiation.clearance import LinkCapsules, clearance
+from cablesim.robots.brachiation.command import BrachiationCommand
 from cablesim.robots.brachiation.dynamics import free_hand_position
 from cablesim.robots.brachiation.obstacles import parse_layout, random_layout
 from cablesim.runs import prepare
@@ -108,6 +110,33 @@ def test_a_catch_on_an_obstacle_or_its_margin_is_refused(obstacle, refused):
     kinds = [e["kind"] for e in events]
     assert kinds == (["refused"] if refused else ["grasp", "release"])
     assert robot.trace_row(d, robot.observe(d))["grasps_refused"][0] == int(refused)
+
+
+@pytest.mark.parametrize(
+    ("window", "caught"), [(None, True), ((0.65, 0.75), True), ((0.71, 0.9), False), ((0.5, 0.69), False)]
+)
+def test_a_catch_outside_the_controllers_window_is_declined(window, caught):
+    """The free hand on the line at x = 0.7, the command naming a catch window: caught inside it
+    (or with none), declined outside it (an event once a swing, however long it stays there),
+    the gripper open and the grasps unchanged."""
+    run = line_run("task.obstacles=3.0:0.1", "task.line_length=5")
+    m, d, robot = run.model, run.data, run.robot
+    robot.reset(d)
+    robot.set_joints(d, q=catch_pose(0.7), dq=np.zeros(3))
+    d.time = 1.0
+    mujoco.mj_forward(m, d)
+    robot.apply(d, BrachiationCommand(0.0, 0.7, window))
+    events = robot.after_physics_step(d) + robot.after_physics_step(d)
+    assert [e["kind"] for e in events] == (["grasp", "release"] if caught else ["declined"])
+    assert robot.phase.grasps == int(caught)
+
+
+@pytest.mark.parametrize("window", [(0.8, 0.7), (np.nan, 0.8), (0.6, np.inf)])
+def test_a_malformed_catch_window_is_an_unusable_command(window):
+    run = line_run("task.obstacles=3.0:0.1", "task.line_length=5")
+    run.robot.reset(run.data)
+    with pytest.raises(ControllerError, match="unusable command"):
+        run.robot.apply(run.data, BrachiationCommand(0.0, 0.7, window))
 
 
 @pytest.mark.parametrize(

@@ -220,16 +220,23 @@ class LineGraph:
 
 
 def first_moves(
-    graph: LineGraph, made: float, fixed: np.ndarray, hand: int, shift: float = 0.0
+    graph: LineGraph,
+    made: float,
+    fixed: np.ndarray,
+    hand: int,
+    shift: float = 0.0,
+    wanted: np.ndarray | None = None,
 ) -> Iterator[tuple[int, float, float]]:
     """(j, clearance, spacing) of the swings the grasp as made can take (exact, ``view.floor``
-    clear), one at a time. On a graph that aims at cells, a grasp more than LOOK_AHEAD_EXTRA
-    short of its cell by ``shift`` (the cells' tests do not cover it) aims at the cell's point,
-    grid spacing j plus ``shift`` ahead (interpolated off the grid), or where that swing is not
-    usable, at grid spacing j."""
+    clear), one at a time (only the grid spacings ``wanted``, where given). On a graph that aims
+    at cells, a grasp more than LOOK_AHEAD_EXTRA short of its cell by ``shift`` (the cells' tests
+    do not cover it) aims at the cell's point, grid spacing j plus ``shift`` ahead (interpolated
+    off the grid), or where that swing is not usable, at grid spacing j."""
     lib, view = graph.grids[hand].library, graph.view
     off = graph.aim_at_cells and abs(shift) > LOOK_AHEAD_EXTRA
     for j, s in enumerate(lib.spacings):
+        if wanted is not None and not wanted[j]:
+            continue
         for b in [float(s) + shift, float(s)] if off else [float(s)]:
             if not covers(lib, b):
                 continue
@@ -285,6 +292,70 @@ def search(
         points.append(graph.x_of(n))
         chosen.append(float(spacings[j]))
     return GraspSequence(tuple(points), tuple(chosen), float(gap), float(total))
+
+
+def catch_window(
+    graph: LineGraph, fixed_x: float, target_x: float, hand: int, radius: float, preferred: float
+) -> tuple[float, float] | None:
+    """Where a catch about the chosen point ``target_x`` still has a sequence on, the fixed hand
+    at ``fixed_x`` and ``hand`` to hold: the run of cells about the point's cell, out to
+    ``radius``, where the catch rule lets the hand close and the cost to go (for ``preferred``,
+    already built) is finite for the spacing such a catch makes (its nearest grid row). A grasp
+    within LOOK_AHEAD_EXTRA of such a cell is covered by the cell's tests, one between two of them
+    is searched from either (:func:`_start_cells`): the window runs from the first cell less that
+    much to the last plus it (``swing-line`` widens it further by exact searches,
+    :func:`leads_on`). None where the table is not built for these cells or the point's own cell
+    has no sequence on."""
+    table = graph.tables.get(preferred)
+    if table is None or table.anchor != graph.anchor or graph.anchor is None:
+        return None
+    n0 = int(round((target_x - graph.anchor) / graph.cell))
+    reach = int(radius / graph.cell + 1e-9)
+
+    def leads_on(n: int) -> bool:
+        if n < 0 or n >= len(table.caught) or not table.caught[n]:
+            return False
+        x = graph.x_of(n)
+        if graph.last_grasp(x):
+            return True
+        row = int(np.argmin(np.abs(graph.spacings - (x - fixed_x))))
+        return bool(np.isfinite(table.V[n, row, hand - 1]))
+
+    if not leads_on(n0):
+        return None
+    lo = hi = n0
+    while n0 - lo < reach and leads_on(lo - 1):
+        lo -= 1
+    while hi - n0 < reach and leads_on(hi + 1):
+        hi += 1
+    return graph.x_of(lo) - LOOK_AHEAD_EXTRA, graph.x_of(hi) + LOOK_AHEAD_EXTRA
+
+
+def leads_on(
+    graph: LineGraph, made: float, fixed: np.ndarray, hand: int, preferred: float
+) -> Generator[None, None, bool]:
+    """Whether :func:`search` from a grasp at ``fixed`` held by ``hand`` after a swing of spacing
+    ``made`` finds a sequence, on the cost to go already built for ``preferred`` (False where it
+    is not built for these cells): its first swings tested exactly (those whose landing cell
+    leads on), one a step, until one clears."""
+    table = graph.tables.get(preferred)
+    x0 = float(fixed[0])
+    if table is None or table.anchor != graph.anchor or graph.anchor is None:
+        return False
+    if graph.last_grasp(x0):
+        return True
+    n0 = graph.cell_of(x0)
+    if table.anchor != graph.anchor:
+        return False  # the cells moved back behind the table
+    row = int(np.argmin(np.abs(graph.spacings - made)))
+    for start in _start_cells(graph, x0, n0):
+        after = table.onward(start + graph.steps, graph.skim(hand), 2 - hand)[row]
+        for j in np.nonzero(np.isfinite(after))[0]:
+            only = np.arange(len(graph.spacings)) == j
+            if next(first_moves(graph, made, fixed, hand, graph.x_of(start) - x0, only), None) is not None:
+                return True
+            yield
+    return False
 
 
 def _start_cells(graph: LineGraph, x0: float, n0: int) -> list[int]:

@@ -57,6 +57,8 @@ class SwingSource(Protocol):
 
     def grasp_x(self) -> float | None: ...  # the grasp point named to the robot
 
+    def catch_window(self) -> tuple[float, float] | None: ...  # where its gripper may close
+
     def extra(self) -> dict[str, float]: ...  # its figures for the trace
 
     def at_rest(self) -> tuple[Status, str]: ...  # why there is no plan (the line's end, stranded)
@@ -284,7 +286,7 @@ class SwingController:
         chain = self.model.chains[hand]
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.states])
         return StepResult(
-            command=BrachiationCommand(sent, self.source.grasp_x()),
+            command=BrachiationCommand(sent, self.source.grasp_x(), self.source.catch_window()),
             cost=done.cost,
             status=done.status,
             detail=done.detail,

@@ -248,15 +248,20 @@ class BrachiationRobot(RobotBase):
         """A :class:`BrachiationCommand` (or an array of one torque) -> ctrl of the shoulder
         motor, clamped, in the motor's frame; its grasp point to the supervisor."""
         if isinstance(command, BrachiationCommand):
-            torque, grasp_x = float(command.torque), command.grasp_x
+            torque, grasp_x, window = float(command.torque), command.grasp_x, command.catch_window
             usable = np.isfinite(torque) and (grasp_x is None or np.isfinite(grasp_x))
+            if window is not None:
+                usable = usable and bool(np.all(np.isfinite(window))) and window[0] <= window[1]
         else:
             array = np.atleast_1d(np.asarray(command, dtype=float))
             usable = array.shape == (1,) and bool(np.isfinite(array[0]))
-            torque, grasp_x = (float(array[0]) if usable else np.nan), None
+            torque, grasp_x, window = (float(array[0]) if usable else np.nan), None, None
         if not usable:
             raise ControllerError(f"brachiation controller returned an unusable command: {command}")
-        self.supervisor.aim(None if grasp_x is None else float(grasp_x))
+        self.supervisor.aim(
+            None if grasp_x is None else float(grasp_x),
+            None if window is None else (float(window[0]), float(window[1])),
+        )
         torque = float(np.clip(torque, -self.torque_max, self.torque_max))
         data.ctrl[0] = motor_torque(torque, self.phase.fixed_hand)
         return np.array([torque])

@@ -54,6 +54,8 @@ class GraspSupervisor:
         self.refused: set[tuple[int, int]] = set()  # (swing, obstacle) refusals counted
         self.contact_steps = 0
         self.named_target: float | None = None  # the controller's grasp point (x)
+        self.window: tuple[float, float] | None = None  # and where its gripper may close
+        self.declined: set[int] = set()  # the swings (grasps made before) with a catch declined
 
     def reset(self, data: mujoco.MjData) -> None:
         """Hand 1 takes the line where it is (no impact): the run's start."""
@@ -64,14 +66,17 @@ class GraspSupervisor:
         self.refused = set()
         self.contact_steps = 0
         self.named_target = None
+        self.window = None
+        self.declined = set()
 
     def grasp_constraint(self, hand: int) -> int:
         """The id of the equality holding ``hand`` to the line."""
         return self._eq[hand]
 
-    def aim(self, x: float | None) -> None:
-        """The grasp point the controller aims at this tick (None: the task's)."""
-        self.named_target = x
+    def aim(self, x: float | None, window: tuple[float, float] | None = None) -> None:
+        """The grasp point the controller aims at this tick (None: the task's) and the interval of
+        x where its gripper may close (None: anywhere the catch rule allows)."""
+        self.named_target, self.window = x, window
 
     def raw_theta(self, data) -> tuple[np.ndarray, np.ndarray]:
         """Paper coordinates of the fixed hand's chain and their rates, angles not wrapped."""
@@ -118,10 +123,27 @@ class GraspSupervisor:
                 return False
         if free[0] > self.line_end:
             return False
+        if self.window is not None and not self.window[0] <= free[0] <= self.window[1]:
+            self._decline(data)
+            return False
         if self.obstacles and (k := blocking(self.keep_out, free[0])) is not None:
             self._refuse(data, k)
             return False
         return True
+
+    def _decline(self, data: mujoco.MjData) -> None:
+        """A catch outside the controller's window: its gripper stays open (an event once a swing)."""
+        if self.phase.grasps in self.declined:
+            return
+        self.declined.add(self.phase.grasps)
+        free = data.site_xpos[self._site[3 - self.phase.fixed_hand]]
+        event = {"t": float(data.time), "kind": "declined", "hand": 3 - self.phase.fixed_hand}
+        event.update(x=float(free[0]), z=float(free[2]))
+        self._line_z(data, event)
+        _, rate = self.theta(data)
+        for i in range(3):  # no switch, no impact: the rates as they are
+            event[f"rate{i + 1}_before"] = event[f"rate{i + 1}_after"] = float(rate[i])
+        self.events.append(event)
 
     def _refuse(self, data: mujoco.MjData, obstacle: int) -> None:
         """A catch on an obstacle or its margin: refused, and counted once per swing and obstacle."""

@@ -40,6 +40,7 @@ def obstacle_metrics(trace: Mapping[str, np.ndarray], events: list[dict]) -> dic
         "obstacles_passed": int(np.sum(obstacles[:, 1] < rear)),
         "obstacle_contacts": int(trace["obstacle_contact_steps"][-1, 0]),
         "grasps_refused_on_obstacle": sum(e["kind"] == "refused" for e in events),
+        "catches_declined": sum(e["kind"] == "declined" for e in events),
         "obstacle_clearance_min_m": float(np.nanmin(clearance)) if np.any(np.isfinite(clearance)) else None,
     }
 
