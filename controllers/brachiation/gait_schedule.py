@@ -104,10 +104,6 @@ class GaitSchedule:
         """The task's grasp point: none named."""
         return None
 
-    def catch_window(self) -> tuple[float, float] | None:
-        """No window: the catch rule's own."""
-        return None
-
     def at_rest(self) -> tuple[Status, str]:
         return Status.OK, "the line's end: resting"  # a gait always has a plan: never asked
 

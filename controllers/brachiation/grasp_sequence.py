@@ -352,9 +352,10 @@ def leads_on(
         after = table.onward(start + graph.steps, graph.skim(hand), 2 - hand)[row]
         for j in np.nonzero(np.isfinite(after))[0]:
             only = np.arange(len(graph.spacings)) == j
-            if next(first_moves(graph, made, fixed, hand, graph.x_of(start) - x0, only), None) is not None:
-                return True
+            clear = next(first_moves(graph, made, fixed, hand, graph.x_of(start) - x0, only), None)
             yield
+            if clear is not None:
+                return True
     return False
 
 

@@ -34,7 +34,8 @@ DIVERGED_REPLAN = 2  # this many diverged RTI steps in a row ask for a plan from
 
 class SwingSource(Protocol):
     """What to track: :class:`~controllers.brachiation.gait_schedule.GaitSchedule` (swing-rti),
-    ``LineSource`` (swing-line, :mod:`controllers.brachiation.swing_line`)."""
+    ``LineSource`` (swing-line, :mod:`controllers.brachiation.swing_line`). A source may also
+    have ``catch_window() -> (lo, hi) | None``, the x where the gripper may close (LineSource's)."""
 
     plans_ahead: bool  # the replanner plans the next swing before a catch
     cache_hit: bool  # every offline plan came from the cache
@@ -56,8 +57,6 @@ class SwingSource(Protocol):
     def tick(self) -> None: ...  # work spread over ticks (a choice ahead)
 
     def grasp_x(self) -> float | None: ...  # the grasp point named to the robot
-
-    def catch_window(self) -> tuple[float, float] | None: ...  # where its gripper may close
 
     def extra(self) -> dict[str, float]: ...  # its figures for the trace
 
@@ -227,6 +226,12 @@ class SwingController:
             return None
         return float(self.source.target_relative(obs)[0]), float(obs.catch_band), float(obs.catch_radius)
 
+    def _catch_window(self) -> tuple[float, float] | None:
+        """Where the gripper may close: the source's ``catch_window()``, a member a source may
+        leave out (then the catch rule's own, None)."""
+        window = getattr(self.source, "catch_window", None)
+        return None if window is None else window()
+
     def _predicted(self, obs, x: np.ndarray) -> tuple[float, np.ndarray]:
         """(t + delay, the state then) under the torques in flight, in this phase's chain (a
         motor torque m is m on theta2 while hand 1 holds, -m while hand 2 does)."""
@@ -286,7 +291,7 @@ class SwingController:
         chain = self.model.chains[hand]
         hand_path = np.array([free_hand_position(chain, s[:3]) for s in tracker.states])
         return StepResult(
-            command=BrachiationCommand(sent, self.source.grasp_x(), self.source.catch_window()),
+            command=BrachiationCommand(sent, self.source.grasp_x(), self._catch_window()),
             cost=done.cost,
             status=done.status,
             detail=done.detail,

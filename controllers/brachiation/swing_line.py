@@ -399,18 +399,19 @@ class LineSource:
 
     def _widen(self, cells: tuple[float, float]):
         """The catch window beyond its cells (:func:`grasp_sequence.catch_window`): each edge moved
-        out WINDOW_STEP at a time, out to the catch radius, while a catch there has a sequence on,
-        searched exactly from it (:func:`grasp_sequence.leads_on`) at either edge of the catch band
-        (a hand declined goes on within the band, and is caught at any height in it), then
-        WINDOW_BISECTIONS halvings between the last point that has one and the first that has not.
-        A cell's tests keep a centimetre more than the margin and the exact search only the floor,
-        so a catch a few centimetres off a good cell often leads on where its nearest cell does
-        not. A generator, a swing tested a step; the window in force is widened as each point
-        passes."""
+        out WINDOW_STEP at a time, up to a cell further (within the catch radius), while a catch
+        there has a sequence on, searched exactly from it (:func:`grasp_sequence.leads_on`) with
+        the hand at the catch band's lower edge and on the line (a hand declined goes on within
+        the band, and is caught wherever it is in it), then WINDOW_BISECTIONS halvings between
+        the last point that has one and the first that has not. A cell's tests keep a centimetre
+        more than the margin and the exact search only the floor, so a catch a few centimetres
+        off a good cell often leads on where its nearest cell does not. A generator, a swing
+        tested a step; the window in force is widened as each point passes."""
         fixed, hand, preferred = self.fixed.copy(), 3 - self.fixed_hand, self.settings.preferred_spacing
         heights = (self.view.line_y - self.view.catch_band, self.view.line_y)  # the band's lower half
         assert self.target_x is not None
-        reach = (self.target_x - self.view.catch_radius, self.target_x + self.view.catch_radius)
+        radius, cell = self.view.catch_radius, self.graph.cell
+        reach = (max(self.target_x - radius, cells[0] - cell), min(self.target_x + radius, cells[1] + cell))
 
         def passes(x: float):
             made = self._on_grid(x - float(fixed[0]))
