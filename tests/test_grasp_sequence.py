@@ -10,6 +10,7 @@ import pytest
 
 from cablesim.robots.brachiation.clearance import LinkCapsules
 from cablesim.robots.brachiation.obstacles import Obstacle, keep_out
+from controllers.brachiation.catch_window import cells_window
 from controllers.brachiation.grasp_choice import LOOK_AHEAD_EXTRA, GridGeometry, LineView, swing_clearance
 from controllers.brachiation.grasp_sequence import (
     CHANGE_WEIGHT,
@@ -19,7 +20,6 @@ from controllers.brachiation.grasp_sequence import (
     GraspSequence,
     LineGraph,
     Stranded,
-    catch_window,
     leads_on,
     plan_to_end,
 )
@@ -358,7 +358,7 @@ def test_every_catch_in_the_window_has_a_sequence_on():
         if not isinstance(found, GraspSequence) or len(found.points) < 2:
             continue
         target = found.points[0]
-        window = catch_window(graph, 0.0, target, 2, view.catch_radius, PREFERRED)
+        window = cells_window(graph, 0.0, target, 2, view.catch_radius, PREFERRED)
         assert window is not None and window[0] <= target <= window[1]
         assert target - view.catch_radius - LOOK_AHEAD_EXTRA <= window[0]
         assert window[1] <= target + view.catch_radius + LOOK_AHEAD_EXTRA

@@ -294,43 +294,6 @@ def search(
     return GraspSequence(tuple(points), tuple(chosen), float(gap), float(total))
 
 
-def catch_window(
-    graph: LineGraph, fixed_x: float, target_x: float, hand: int, radius: float, preferred: float
-) -> tuple[float, float] | None:
-    """Where a catch about the chosen point ``target_x`` still has a sequence on, the fixed hand
-    at ``fixed_x`` and ``hand`` to hold: the run of cells about the point's cell, out to
-    ``radius``, where the catch rule lets the hand close and the cost to go (for ``preferred``,
-    already built) is finite for the spacing such a catch makes (its nearest grid row). A grasp
-    within LOOK_AHEAD_EXTRA of such a cell is covered by the cell's tests, one between two of them
-    is searched from either (:func:`_start_cells`): the window runs from the first cell less that
-    much to the last plus it (``swing-line`` widens it further by exact searches,
-    :func:`leads_on`). None where the table is not built for these cells or the point's own cell
-    has no sequence on."""
-    table = graph.tables.get(preferred)
-    if table is None or table.anchor != graph.anchor or graph.anchor is None:
-        return None
-    n0 = int(round((target_x - graph.anchor) / graph.cell))
-    reach = int(radius / graph.cell + 1e-9)
-
-    def leads_on(n: int) -> bool:
-        if n < 0 or n >= len(table.caught) or not table.caught[n]:
-            return False
-        x = graph.x_of(n)
-        if graph.last_grasp(x):
-            return True
-        row = int(np.argmin(np.abs(graph.spacings - (x - fixed_x))))
-        return bool(np.isfinite(table.V[n, row, hand - 1]))
-
-    if not leads_on(n0):
-        return None
-    lo = hi = n0
-    while n0 - lo < reach and leads_on(lo - 1):
-        lo -= 1
-    while hi - n0 < reach and leads_on(hi + 1):
-        hi += 1
-    return graph.x_of(lo) - LOOK_AHEAD_EXTRA, graph.x_of(hi) + LOOK_AHEAD_EXTRA
-
-
 def leads_on(
     graph: LineGraph, made: float, fixed: np.ndarray, hand: int, preferred: float
 ) -> Generator[None, None, bool]:

@@ -23,7 +23,7 @@ longer fits.
 
 On a rigid line, once the sequence from the planned grasp is found, the command names the
 interval around the point where a catch still has a sequence on (its ``catch_window``: read off
-the cost to go of the cells about it, :func:`grasp_sequence.catch_window`, then widened by exact
+the cost to go of the cells about it, :mod:`controllers.brachiation.catch_window`, then widened by exact
 searches from points beyond them during the swing): the gripper closes only there. A hand that
 reaches the line short of it (an early catch, the swing tracked off its plan) or past it is not
 caught where it would be stranded; it is caught further on in the window, or it misses and the
@@ -56,6 +56,7 @@ from cablesim.protocol import Status
 from cablesim.robots.brachiation.dynamics import BrachiationModel
 from cablesim.setting_fields import nested, setting
 from controllers.brachiation import grasp_sequence
+from controllers.brachiation.catch_window import CatchWindow
 from controllers.brachiation.gait_schedule import GaitSchedule
 from controllers.brachiation.grasp_choice import Choice, GridGeometry, LineView, still_passes, swing_clearance
 from controllers.brachiation.grasp_sequence import (
@@ -73,8 +74,6 @@ from controllers.brachiation.swing_rti import SwingRtiSettings
 
 CHOICE_BUDGET_S = 1e-3  # per tick, for the next grasp's choice during a swing
 MISS_AFTER = 0.1  # s past a swing's end without a catch: missed, even with the hand still rising
-WINDOW_STEP = 0.01  # m: the catch window's edges are widened this much at a time
-WINDOW_BISECTIONS = 3  # then halved between the last point that leads on and the first that does not
 SNAP = 0.01  # m: a spacing made this near a grid spacing is taken as it (the grasp lands mm off)
 
 
@@ -187,8 +186,7 @@ class LineSource:
         self.no_retry: SwingPlan | None = None  # the plan whose miss has no retry
         self.ahead: Any = None  # the next grasp's sequence in progress (a generator), and its result
         self.ahead_result: GraspSequence | Stranded | None = None
-        self.window: tuple[float, float] | None = None  # where the hand may close (None: anywhere)
-        self.widening: Any = None  # its edges' exact search in progress (a generator)
+        self.catch = CatchWindow()  # where the hand may close
         self.stranded: Stranded | None = None
         self.current: tuple[dict[int, SwingPlan], float] | None = None  # the library's gaits, spacing
         self.opening.reset()
@@ -314,7 +312,7 @@ class LineSource:
             self.graph, spacing, ahead, 3 - obs.fixed_hand, self.settings.preferred_spacing
         )
         self.ahead_result = None
-        self.window, self.widening = None, None
+        self.catch.clear()
         return plan
 
     def _on_grid(self, made: float) -> float:
@@ -385,78 +383,15 @@ class LineSource:
             except StopIteration as done:
                 self.ahead, self.ahead_result = None, done.value
                 if self.settings.catch_window and self.graph.aim_at_cells and self.target_x is not None:
-                    self.window = grasp_sequence.catch_window(
-                        self.graph, float(self.fixed[0]), self.target_x, 3 - self.fixed_hand,
-                        self.view.catch_radius, self.settings.preferred_spacing,
+                    self.catch.start(
+                        self.graph, self.fixed, 3 - self.fixed_hand, self.target_x,
+                        self.settings.preferred_spacing, self._on_grid,
                     )  # fmt: skip
-                    if self.window is not None:
-                        self.widening = self._widen(self.window)
-        while self.widening is not None and time.perf_counter() < deadline:
-            try:
-                next(self.widening)
-            except StopIteration:
-                self.widening = None
-
-    def _widen(self, cells: tuple[float, float]):
-        """The catch window beyond its cells (:func:`grasp_sequence.catch_window`): each edge moved
-        out WINDOW_STEP at a time, up to a cell further (within the catch radius), while a catch
-        there has a sequence on, searched exactly from it (:func:`grasp_sequence.leads_on`) with
-        the hand at the catch band's lower edge and on the line (a hand declined goes on within
-        the band, and is caught wherever it is in it), then WINDOW_BISECTIONS halvings between
-        the last point that has one and the first that has not. A cell's tests keep a centimetre
-        more than the margin and the exact search only the floor, so a catch a few centimetres
-        off a good cell often leads on where its nearest cell does not. A generator, a swing
-        tested a step; the window in force is widened as each point passes."""
-        fixed, hand, preferred = self.fixed.copy(), 3 - self.fixed_hand, self.settings.preferred_spacing
-        heights = (self.view.line_y - self.view.catch_band, self.view.line_y)  # the band's lower half
-        assert self.target_x is not None
-        radius, cell = self.view.catch_radius, self.graph.cell
-        reach = (max(self.target_x - radius, cells[0] - cell), min(self.target_x + radius, cells[1] + cell))
-
-        def passes(x: float):
-            made = self._on_grid(x - float(fixed[0]))
-            for height in heights:
-                point = np.array([x, height])
-                if not (yield from grasp_sequence.leads_on(self.graph, made, point, hand, preferred)):
-                    return False
-            return True
-
-        def edge(side: int):
-            sign = -1.0 if side == 0 else 1.0
-            good, bad = cells[side], None
-            while sign * (good + sign * WINDOW_STEP - reach[side]) <= 1e-9:
-                x = good + sign * WINDOW_STEP
-                if not (yield from passes(x)):
-                    bad = x
-                    break
-                good = x
-                self._set_edge(side, good)
-            for _ in range(WINDOW_BISECTIONS if bad is not None else 0):
-                assert bad is not None
-                x = (good + bad) / 2
-                if (yield from passes(x)):
-                    good = x
-                    self._set_edge(side, good)
-                else:
-                    bad = x
-
-        edges = [edge(0), edge(1)]  # a step of each in turn, the short side first
-        while edges:
-            for side in list(edges):
-                try:
-                    next(side)
-                    yield
-                except StopIteration:
-                    edges.remove(side)
-
-    def _set_edge(self, side: int, x: float) -> None:
-        assert self.window is not None
-        lo, hi = self.window
-        self.window = (x, hi) if side == 0 else (lo, x)
+        self.catch.advance(deadline)
 
     def catch_window(self) -> tuple[float, float] | None:
         """Where the hand may close: the chosen point's window once searched (None: anywhere)."""
-        return self.window if self.target_x is not None else None
+        return self.catch.interval if self.target_x is not None else None
 
     def grasp_x(self) -> float | None:
         return self.opening_x if self.target_x is None else self.target_x
