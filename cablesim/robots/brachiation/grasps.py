@@ -133,36 +133,26 @@ class GraspSupervisor:
 
     def _decline(self, data: mujoco.MjData) -> None:
         """A catch outside the controller's window: its gripper stays open (an event once a swing)."""
-        if self.phase.grasps in self.declined:
-            return
-        self.declined.add(self.phase.grasps)
-        free = data.site_xpos[self._site[3 - self.phase.fixed_hand]]
-        event = {"t": float(data.time), "kind": "declined", "hand": 3 - self.phase.fixed_hand}
-        event.update(x=float(free[0]), z=float(free[2]))
-        self._line_z(data, event)
-        _, rate = self.theta(data)
-        for i in range(3):  # no switch, no impact: the rates as they are
-            event[f"rate{i + 1}_before"] = event[f"rate{i + 1}_after"] = float(rate[i])
-        self.events.append(event)
+        if self.phase.grasps not in self.declined:
+            self.declined.add(self.phase.grasps)
+            self._no_catch(data, "declined")
 
     def _refuse(self, data: mujoco.MjData, obstacle: int) -> None:
         """A catch on an obstacle or its margin: refused, and counted once per swing and obstacle."""
         key = (self.phase.grasps, obstacle)
-        if key in self.refused:
-            return
-        self.refused.add(key)
+        if key not in self.refused:
+            self.refused.add(key)
+            self._no_catch(data, "refused")
+
+    def _no_catch(self, data: mujoco.MjData, kind: str) -> None:
+        """The event of a catch not made: the free hand where it is, the rates as they are (no
+        switch, no impact)."""
         hand = 3 - self.phase.fixed_hand
         free = data.site_xpos[self._site[hand]]
-        _, rate = self.theta(data)
-        event = {
-            "t": float(data.time),
-            "kind": "refused",
-            "hand": hand,
-            "x": float(free[0]),
-            "z": float(free[2]),
-        }
+        event = {"t": float(data.time), "kind": kind, "hand": hand, "x": float(free[0]), "z": float(free[2])}
         self._line_z(data, event)
-        for i in range(3):  # no switch, no impact: the rates as they are
+        _, rate = self.theta(data)
+        for i in range(3):
             event[f"rate{i + 1}_before"] = event[f"rate{i + 1}_after"] = float(rate[i])
         self.events.append(event)
 
